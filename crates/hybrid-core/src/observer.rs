@@ -1,0 +1,159 @@
+use crate::engine::Termination;
+use crate::{HybridTime, State};
+
+/// One point of a solution as an observer sees it: hybrid time and the full state.
+#[derive(Debug)]
+pub struct Sample<'a, const N: usize, D> {
+    /// Hybrid time of the point.
+    pub time: HybridTime,
+    /// Continuous state.
+    pub x: &'a State<N>,
+    /// Discrete state.
+    pub d: &'a D,
+}
+
+impl<const N: usize, D> Clone for Sample<'_, N, D> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<const N: usize, D> Copy for Sample<'_, N, D> {}
+
+/// Streaming output of a simulation (MODEL.md section 1): the engine calls it at the start, after
+/// every accepted integrator step, at every jump (with the state before and after, at the same t,
+/// with j and j + 1) and at the end. Whatever is recorded is the observer's business.
+pub trait Observer<const N: usize, D, E> {
+    /// The initial point.
+    fn on_start(&mut self, _start: Sample<'_, N, D>) {}
+    /// An accepted integrator step ending at `end`.
+    fn on_step(&mut self, end: Sample<'_, N, D>);
+    /// A jump from `before` (j) to `after` (j + 1), both at the same t.
+    fn on_jump(&mut self, before: Sample<'_, N, D>, after: Sample<'_, N, D>, event: &E);
+    /// The last point and why the solution ended.
+    fn on_end(&mut self, _last: Sample<'_, N, D>, _termination: Termination) {}
+}
+
+/// Observes nothing.
+impl<const N: usize, D, E> Observer<N, D, E> for () {
+    fn on_step(&mut self, _end: Sample<'_, N, D>) {}
+    fn on_jump(&mut self, _b: Sample<'_, N, D>, _a: Sample<'_, N, D>, _e: &E) {}
+}
+
+impl<const N: usize, D, E, O: Observer<N, D, E> + ?Sized> Observer<N, D, E> for &mut O {
+    fn on_start(&mut self, s: Sample<'_, N, D>) {
+        (**self).on_start(s)
+    }
+    fn on_step(&mut self, s: Sample<'_, N, D>) {
+        (**self).on_step(s)
+    }
+    fn on_jump(&mut self, b: Sample<'_, N, D>, a: Sample<'_, N, D>, e: &E) {
+        (**self).on_jump(b, a, e)
+    }
+    fn on_end(&mut self, s: Sample<'_, N, D>, t: Termination) {
+        (**self).on_end(s, t)
+    }
+}
+
+/// Two observers side by side, called in order.
+impl<const N: usize, D, E, A: Observer<N, D, E>, B: Observer<N, D, E>> Observer<N, D, E>
+    for (A, B)
+{
+    fn on_start(&mut self, s: Sample<'_, N, D>) {
+        self.0.on_start(s);
+        self.1.on_start(s);
+    }
+    fn on_step(&mut self, s: Sample<'_, N, D>) {
+        self.0.on_step(s);
+        self.1.on_step(s);
+    }
+    fn on_jump(&mut self, b: Sample<'_, N, D>, a: Sample<'_, N, D>, e: &E) {
+        self.0.on_jump(b, a, e);
+        self.1.on_jump(b, a, e);
+    }
+    fn on_end(&mut self, s: Sample<'_, N, D>, t: Termination) {
+        self.0.on_end(s, t);
+        self.1.on_end(s, t);
+    }
+}
+
+/// Three observers side by side, called in order.
+impl<const N: usize, D, E, A, B, C> Observer<N, D, E> for (A, B, C)
+where
+    A: Observer<N, D, E>,
+    B: Observer<N, D, E>,
+    C: Observer<N, D, E>,
+{
+    fn on_start(&mut self, s: Sample<'_, N, D>) {
+        self.0.on_start(s);
+        self.1.on_start(s);
+        self.2.on_start(s);
+    }
+    fn on_step(&mut self, s: Sample<'_, N, D>) {
+        self.0.on_step(s);
+        self.1.on_step(s);
+        self.2.on_step(s);
+    }
+    fn on_jump(&mut self, b: Sample<'_, N, D>, a: Sample<'_, N, D>, e: &E) {
+        self.0.on_jump(b, a, e);
+        self.1.on_jump(b, a, e);
+        self.2.on_jump(b, a, e);
+    }
+    fn on_end(&mut self, s: Sample<'_, N, D>, t: Termination) {
+        self.0.on_end(s, t);
+        self.1.on_end(s, t);
+        self.2.on_end(s, t);
+    }
+}
+
+/// Stores every point of the solution: the start, every step and the state after every jump (the
+/// state before a jump is the point recorded just before it). Meant for tests and short runs;
+/// long runs should use a decimating observer instead.
+#[derive(Debug, Clone)]
+pub struct Recorder<const N: usize, D, E> {
+    /// Hybrid times, one per recorded point.
+    pub times: Vec<HybridTime>,
+    /// Continuous states, one per recorded point.
+    pub states: Vec<State<N>>,
+    /// Discrete states, one per recorded point.
+    pub discrete: Vec<D>,
+    /// Every jump: its hybrid time before the jump and the event.
+    pub jumps: Vec<(HybridTime, E)>,
+    /// How the solution ended, once it has.
+    pub termination: Option<Termination>,
+}
+
+impl<const N: usize, D, E> Default for Recorder<N, D, E> {
+    fn default() -> Self {
+        Self {
+            times: Vec::new(),
+            states: Vec::new(),
+            discrete: Vec::new(),
+            jumps: Vec::new(),
+            termination: None,
+        }
+    }
+}
+
+impl<const N: usize, D: Clone, E: Clone> Recorder<N, D, E> {
+    fn push(&mut self, s: Sample<'_, N, D>) {
+        self.times.push(s.time);
+        self.states.push(*s.x);
+        self.discrete.push(s.d.clone());
+    }
+}
+
+impl<const N: usize, D: Clone, E: Clone> Observer<N, D, E> for Recorder<N, D, E> {
+    fn on_start(&mut self, s: Sample<'_, N, D>) {
+        self.push(s);
+    }
+    fn on_step(&mut self, s: Sample<'_, N, D>) {
+        self.push(s);
+    }
+    fn on_jump(&mut self, b: Sample<'_, N, D>, a: Sample<'_, N, D>, e: &E) {
+        self.jumps.push((b.time, e.clone()));
+        self.push(a);
+    }
+    fn on_end(&mut self, _s: Sample<'_, N, D>, t: Termination) {
+        self.termination = Some(t);
+    }
+}
