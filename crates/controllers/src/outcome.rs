@@ -1,0 +1,215 @@
+//! The outcome of a run (MODEL.md section 7), computed by an observer that sees every
+//! integration step.
+
+use crate::{FlowLaw, HybridController, JumpKind, Logic, Vec2};
+use hybrid_core::{Observer, Sample, Solution, Termination};
+use serde::Serialize;
+
+/// Parameters of the outcome.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutcomeParams {
+    /// Converged means final_distance <= tolerance.
+    pub tolerance: f64,
+    /// The final position is the mean over the last `window` seconds.
+    pub window: f64,
+}
+
+impl Default for OutcomeParams {
+    fn default() -> Self {
+        Self {
+            tolerance: 0.05,
+            window: 1.0,
+        }
+    }
+}
+
+/// The status of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Reached t_final within tolerance, no collision.
+    Converged,
+    /// Reached t_final outside the tolerance, no collision.
+    NotConverged,
+    /// Entered an obstacle at some integration step.
+    Collided,
+    /// A state became non-finite.
+    Diverged,
+    /// Jumped without end at one instant.
+    Zeno,
+    /// Ended early for another reason (j_max, outside C and D, step size underflow).
+    Error,
+}
+
+impl Status {
+    /// The name used in outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Converged => "converged",
+            Status::NotConverged => "not_converged",
+            Status::Collided => "collided",
+            Status::Diverged => "diverged",
+            Status::Zeno => "zeno",
+            Status::Error => "error",
+        }
+    }
+}
+
+/// Jumps by the part of D that fired.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct JumpCounts {
+    /// New obstacle stored.
+    pub d1a: u64,
+    /// Sensor shrunk.
+    pub d1b: u64,
+    /// Mode switched.
+    pub d2: u64,
+    /// Obstacle forgotten.
+    pub d3: u64,
+}
+
+impl JumpCounts {
+    /// All jumps.
+    pub fn total(&self) -> u64 {
+        self.d1a + self.d1b + self.d2 + self.d3
+    }
+
+    fn add(&mut self, k: JumpKind) {
+        match k {
+            JumpKind::D1a => self.d1a += 1,
+            JumpKind::D1b => self.d1b += 1,
+            JumpKind::D2 => self.d2 += 1,
+            JumpKind::D3 => self.d3 += 1,
+        }
+    }
+}
+
+/// What a run reports besides its termination cause (MODEL.md section 7).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    /// converged, not_converged, collided, diverged, zeno or error.
+    pub status: Status,
+    /// Why the solution ended.
+    pub termination: &'static str,
+    /// Distance from the source of the mean position over the last `window` seconds.
+    pub final_distance: f64,
+    /// final_distance <= tolerance at t_final.
+    pub converged: bool,
+    /// The vehicle entered an obstacle at some integration step.
+    pub collided: bool,
+    /// Smallest distance to an obstacle's surface over all steps (negative: inside); null
+    /// without obstacles.
+    pub min_clearance: Option<f64>,
+    /// Jumps by kind.
+    pub jumps: JumpCounts,
+    /// First time the vehicle was within tolerance of the source.
+    pub first_arrival: Option<f64>,
+    /// Ordinary time at the end.
+    pub t_end: f64,
+    /// Accepted integrator steps.
+    pub steps: u64,
+}
+
+/// Computes the [`Outcome`] while the run streams past; O(1) memory.
+pub struct OutcomeObserver<'a, L> {
+    ctrl: &'a HybridController<L>,
+    params: OutcomeParams,
+    window_start: f64,
+    target: Vec2,
+    min_clearance: f64,
+    jumps: JumpCounts,
+    first_arrival: Option<f64>,
+    last: Option<(f64, Vec2)>,
+    weighted_sum: Vec2,
+    weight: f64,
+}
+
+impl<'a, L> OutcomeObserver<'a, L> {
+    /// An observer for a run of `ctrl` that should end at `t_final`.
+    pub fn new(ctrl: &'a HybridController<L>, t_final: f64, params: OutcomeParams) -> Self {
+        Self {
+            ctrl,
+            params,
+            window_start: t_final - params.window,
+            target: ctrl.setting.signal.target(),
+            min_clearance: f64::INFINITY,
+            jumps: JumpCounts::default(),
+            first_arrival: None,
+            last: None,
+            weighted_sum: Vec2::zeros(),
+            weight: 0.0,
+        }
+    }
+
+    fn visit(&mut self, t: f64, pos: Vec2) {
+        let cl = self.ctrl.setting.clearance(&pos);
+        if cl < self.min_clearance {
+            self.min_clearance = cl;
+        }
+        if self.first_arrival.is_none() && (pos - self.target).norm() <= self.params.tolerance {
+            self.first_arrival = Some(t);
+        }
+        if let Some((t_prev, p_prev)) = self.last {
+            if t > self.window_start && t > t_prev {
+                let from = t_prev.max(self.window_start);
+                let w = t - from;
+                self.weighted_sum += (p_prev + pos) * (0.5 * w);
+                self.weight += w;
+            }
+        }
+        self.last = Some((t, pos));
+    }
+
+    /// The outcome, given how the solution ended.
+    pub fn finish<const N: usize>(&self, sol: &Solution<N, Logic>) -> Outcome
+    where
+        L: FlowLaw<N>,
+    {
+        let last_pos = self.ctrl.law.position(&sol.x);
+        let mean = if self.weight > 0.0 && sol.termination == Termination::TFinal {
+            self.weighted_sum / self.weight
+        } else {
+            last_pos
+        };
+        let final_distance = (mean - self.target).norm();
+        let collided = self.min_clearance < 0.0;
+        let converged = sol.termination == Termination::TFinal
+            && final_distance.is_finite()
+            && final_distance <= self.params.tolerance;
+        let status = match sol.termination {
+            Termination::NonFinite => Status::Diverged,
+            Termination::Zeno => Status::Zeno,
+            _ if collided => Status::Collided,
+            Termination::TFinal if converged => Status::Converged,
+            Termination::TFinal => Status::NotConverged,
+            Termination::JMax | Termination::OutsideSets | Termination::StepSizeUnderflow => {
+                Status::Error
+            }
+        };
+        Outcome {
+            status,
+            termination: sol.termination.as_str(),
+            final_distance,
+            converged: converged && !collided,
+            collided,
+            min_clearance: self.min_clearance.is_finite().then_some(self.min_clearance),
+            jumps: self.jumps,
+            first_arrival: self.first_arrival,
+            t_end: sol.time.t,
+            steps: sol.steps,
+        }
+    }
+}
+
+impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObserver<'_, L> {
+    fn on_start(&mut self, s: Sample<'_, N, Logic>) {
+        self.visit(s.time.t, self.ctrl.law.position(s.x));
+    }
+    #[inline]
+    fn on_step(&mut self, s: Sample<'_, N, Logic>) {
+        self.visit(s.time.t, self.ctrl.law.position(s.x));
+    }
+    fn on_jump(&mut self, _b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, e: &JumpKind) {
+        self.jumps.add(*e);
+    }
+}

@@ -1,0 +1,193 @@
+//! The hybrid controller: one shared jump logic (MODEL.md sections 3 to 5) joined to a
+//! controller-specific flow map.
+
+use crate::logic::{sensing_jump, sensing_update};
+use crate::{
+    Barrier, Hysteresis, JumpKind, Logic, Obstacle, Outcome, OutcomeObserver, OutcomeParams,
+    Perturbation, Sensor, Signal, Vec2,
+};
+use hybrid_core::{simulate, HybridSystem, Observer, SimConfig, Solution, State};
+
+/// Everything the controllers share: the environment and the parameters of sensing, barrier,
+/// hysteresis and perturbation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setting {
+    /// The signal J and its source.
+    pub signal: Signal,
+    /// The obstacles (unknown to the controller except through the sensor).
+    pub obstacles: Vec<Obstacle>,
+    /// Sensor parameters.
+    pub sensor: Sensor,
+    /// Hysteresis of the mode switch.
+    pub hysteresis: Hysteresis,
+    /// Barrier and wedge distance.
+    pub barrier: Barrier,
+    /// Adversarial signal.
+    pub perturbation: Perturbation,
+}
+
+impl Setting {
+    /// The localization function J_q(x) = J(x) + [p >= 1] B(d_q(x; r)) (MODEL.md section 4,
+    /// [5.7]), measured at the vehicle's position x (moved by the perturbation when it enters the
+    /// measurement).
+    #[inline]
+    pub fn localization(&self, x: &Vec2, q: u8, logic: &Logic) -> f64 {
+        let m = self.perturbation.measured_at(x);
+        let j = self.signal.value(&m);
+        match (logic.p, logic.r) {
+            (1.., Some(i)) => j + self.barrier.value(&m, &self.obstacles[i].center, q),
+            _ => j,
+        }
+    }
+
+    /// (J_q, J_{3-q}) at x for the current mode.
+    #[inline]
+    fn both_modes(&self, x: &Vec2, logic: &Logic) -> (f64, f64) {
+        (
+            self.localization(x, logic.q, logic),
+            self.localization(x, 3 - logic.q, logic),
+        )
+    }
+
+    /// D2: p >= 1 and J_q >= (mu - lambda) J_{3-q}. Where J_{3-q} is infinite as well there is
+    /// nothing to switch to, and no jump.
+    #[inline]
+    fn switch_due(&self, x: &Vec2, logic: &Logic) -> bool {
+        if logic.p == 0 || logic.r.is_none() {
+            return false;
+        }
+        let (jq, jo) = self.both_modes(x, logic);
+        jo.is_finite() && jq >= (self.hysteresis.mu - self.hysteresis.lambda) * jo
+    }
+
+    /// Which part of D the state is in, in jump priority order D1b, D1a, D3, D2 (MODEL.md
+    /// section 3), or None outside D.
+    #[inline]
+    pub fn jump_kind(&self, x: &Vec2, logic: &Logic) -> Option<JumpKind> {
+        sensing_jump(x, logic, &self.sensor, &self.obstacles).or_else(|| {
+            if self.switch_due(x, logic) {
+                Some(JumpKind::D2)
+            } else {
+                None
+            }
+        })
+    }
+
+    /// The flow set C: no sensing jump pending, and in mode q while J_q <= mu J_{3-q}
+    /// (MODEL.md section 4; the sensing conditions of thesis [5.10]).
+    #[inline]
+    pub fn in_flow_set(&self, x: &Vec2, logic: &Logic) -> bool {
+        if sensing_jump(x, logic, &self.sensor, &self.obstacles).is_some() {
+            return false;
+        }
+        if logic.p == 0 || logic.r.is_none() {
+            return true;
+        }
+        let (jq, jo) = self.both_modes(x, logic);
+        jq <= self.hysteresis.mu * jo
+    }
+
+    /// The jump map on the logic state for a jump of `kind` at x.
+    pub fn jump(&self, kind: JumpKind, x: &Vec2, logic: &Logic) -> Logic {
+        sensing_update(kind, x, logic, &self.sensor, &self.obstacles)
+    }
+
+    /// Smallest clearance from `x` to any obstacle's surface (infinity without obstacles).
+    #[inline]
+    pub fn clearance(&self, x: &Vec2) -> f64 {
+        self.obstacles
+            .iter()
+            .map(|o| o.clearance(x))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The controller-specific part: a flow map over a continuous state in R^N that contains the
+/// vehicle's position.
+pub trait FlowLaw<const N: usize> {
+    /// The flow map of the continuous state, with the logic state held constant.
+    fn flow_map(&self, t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N>;
+    /// The vehicle's position (where J is measured).
+    fn position(&self, x: &State<N>) -> Vec2;
+    /// The vehicle's heading in radians (0 for vehicles without one).
+    fn heading(&self, _x: &State<N>) -> f64 {
+        0.0
+    }
+    /// The initial continuous state for a vehicle starting at `start`.
+    fn initial_state(&self, start: &Vec2, setting: &Setting) -> State<N>;
+    /// Names of the components of the continuous state, for logs.
+    fn state_names(&self) -> [&'static str; N];
+}
+
+/// A flow law joined to the shared hybrid logic: a [`HybridSystem`] whose discrete state is
+/// [`Logic`] and whose jump events are [`JumpKind`]s. The flow and jump sets are the same for
+/// every controller; continuous states never change at a jump.
+#[derive(Debug, Clone)]
+pub struct HybridController<L> {
+    /// The flow law.
+    pub law: L,
+    /// The shared setting.
+    pub setting: Setting,
+    /// Start position x0.
+    pub start: Vec2,
+    /// Initial mode q(0).
+    pub q0: u8,
+}
+
+impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
+    type Discrete = Logic;
+    type Event = JumpKind;
+
+    #[inline]
+    fn flow_map(&self, t: f64, x: &State<N>, d: &Logic) -> State<N> {
+        self.law.flow_map(t, x, d, &self.setting)
+    }
+
+    #[inline]
+    fn flow_set(&self, _t: f64, x: &State<N>, d: &Logic) -> bool {
+        self.setting.in_flow_set(&self.law.position(x), d)
+    }
+
+    #[inline]
+    fn jump_set(&self, _t: f64, x: &State<N>, d: &Logic) -> bool {
+        self.setting.jump_kind(&self.law.position(x), d).is_some()
+    }
+
+    fn jump_map(&self, _t: f64, x: &State<N>, d: &Logic) -> (State<N>, Logic, JumpKind) {
+        let pos = self.law.position(x);
+        // Called only on D, so a kind exists; D2 is the last resort of the priority order.
+        let kind = self.setting.jump_kind(&pos, d).unwrap_or(JumpKind::D2);
+        (*x, self.setting.jump(kind, &pos, d), kind)
+    }
+}
+
+impl<L> HybridController<L> {
+    /// The initial state (x(0), logic(0)).
+    pub fn initial<const N: usize>(&self) -> (State<N>, Logic)
+    where
+        L: FlowLaw<N>,
+    {
+        (
+            self.law.initial_state(&self.start, &self.setting),
+            Logic::initial(self.q0, &self.setting.sensor),
+        )
+    }
+}
+
+/// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
+/// MODEL.md section 7 with the solution's end.
+pub fn run<const N: usize, L, O>(
+    ctrl: &HybridController<L>,
+    sim: &SimConfig,
+    params: &OutcomeParams,
+    obs: &mut O,
+) -> (Outcome, Solution<N, Logic>)
+where
+    L: FlowLaw<N>,
+    O: Observer<N, Logic, JumpKind>,
+{
+    let (x0, d0) = ctrl.initial::<N>();
+    let mut outcome = OutcomeObserver::new(ctrl, sim.t_final, *params);
+    let sol = simulate(ctrl, x0, d0, sim, &mut (&mut outcome, obs));
+    (outcome.finish(&sol), sol)
+}

@@ -1,0 +1,92 @@
+//! Behaviour of the point-mass hybrid ESC with the Table A.1 gains (MODEL.md section 6.1).
+//! Long simulations (10^7 RK4 steps): run with `cargo test --release`.
+
+use controllers::{
+    run, Barrier, HybridController, Hysteresis, Obstacle, Outcome, OutcomeParams, Perturbation,
+    PointMassEsc, Sensor, Setting, Signal, Status, Vec2,
+};
+use hybrid_core::{Integrator, SimConfig};
+
+fn two_obstacles() -> Vec<Obstacle> {
+    vec![
+        Obstacle {
+            center: Vec2::new(0.0, 3.0 / 7.0),
+            radius: 0.1,
+        },
+        Obstacle {
+            center: Vec2::new(1.75, 5.0 / 28.0),
+            radius: 0.1,
+        },
+    ]
+}
+
+fn controller(obstacles: Vec<Obstacle>, sensor: Sensor) -> HybridController<PointMassEsc> {
+    HybridController {
+        law: PointMassEsc::default(),
+        setting: Setting {
+            signal: Signal::Quadratic {
+                target: Vec2::new(3.0, 0.0),
+            },
+            obstacles,
+            sensor,
+            hysteresis: Hysteresis::default(),
+            barrier: Barrier::default(),
+            perturbation: Perturbation::default(),
+        },
+        start: Vec2::new(-0.5, 0.5),
+        q0: 1,
+    }
+}
+
+fn simulate(ctrl: &HybridController<PointMassEsc>, t_final: f64) -> Outcome {
+    let h = std::f64::consts::TAU / ctrl.law.omega / 32.0;
+    let sim = SimConfig::new(t_final, Integrator::Rk4 { h });
+    let (outcome, _) = run::<4, _, _>(ctrl, &sim, &OutcomeParams::default(), &mut ());
+    eprintln!("{outcome:?}");
+    outcome
+}
+
+#[test]
+fn without_obstacles_reaches_the_source() {
+    let o = simulate(&controller(vec![], Sensor::default()), 1500.0);
+    assert_eq!(o.status, Status::Converged);
+    assert!(
+        o.final_distance < 0.02,
+        "final distance {}",
+        o.final_distance
+    );
+    assert_eq!(o.jumps.total(), 0);
+    assert_eq!(o.min_clearance, None);
+}
+
+#[test]
+fn passes_two_obstacles_switching_mode() {
+    let o = simulate(&controller(two_obstacles(), Sensor::default()), 2500.0);
+    assert_eq!(o.status, Status::Converged);
+    assert!(!o.collided);
+    assert!(o.min_clearance.unwrap() > 0.0);
+    assert!(
+        o.final_distance < 0.05,
+        "final distance {}",
+        o.final_distance
+    );
+    assert!(o.jumps.d2 >= 1, "no mode switch: {:?}", o.jumps);
+    assert!(o.jumps.d1a >= 2, "both obstacles detected: {:?}", o.jumps);
+    assert!(o.jumps.total() < 50, "jumps {:?}", o.jumps);
+}
+
+#[test]
+fn release_radius_one_chatters() {
+    let o = simulate(
+        &controller(
+            two_obstacles(),
+            Sensor {
+                release: 1.0,
+                ..Sensor::default()
+            },
+        ),
+        2500.0,
+    );
+    assert!(!o.collided);
+    assert!(o.jumps.d1a > 500 && o.jumps.d3 > 500, "jumps {:?}", o.jumps);
+}
