@@ -1,1 +1,194 @@
-fn main() {}
+//! `hsim`: batch simulator of hybrid extremum-seeking controllers.
+//!
+//! A thin binary over the `hybrid-core` and `controllers` crates: it reads TOML scenarios, runs
+//! them in parallel, writes MCAP logs and prints each run's outcome.
+
+mod error;
+mod mcap_log;
+mod runner;
+mod scenario;
+
+use clap::{Parser, Subcommand};
+use error::HsimError;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "hsim",
+    version,
+    about = "Batch simulator of hybrid extremum-seeking controllers"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run scenarios and write one MCAP log per scenario.
+    Run {
+        /// Scenario files (TOML).
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Folder for the logs (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Do not write logs; only print outcomes.
+        #[arg(long)]
+        no_log: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print each outcome as one JSON line instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            scenarios,
+            out,
+            no_log,
+            threads,
+            json,
+        } => match run(&scenarios, (!no_log).then_some(out), threads, json) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(errors) => {
+                for e in errors {
+                    eprintln!("error: {e}");
+                }
+                ExitCode::from(2)
+            }
+        },
+    }
+}
+
+fn run(
+    files: &[PathBuf],
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    json: bool,
+) -> Result<(), Vec<HsimError>> {
+    // Every scenario is validated before anything runs or is written.
+    let mut scenarios = Vec::new();
+    let mut errors = Vec::new();
+    for f in files {
+        match scenario::load(f) {
+            Ok(s) => scenarios.push(s),
+            Err(e) => errors.push(e),
+        }
+    }
+    for (i, s) in scenarios.iter().enumerate() {
+        if let Some(first) = scenarios[..i].iter().find(|o| o.name == s.name) {
+            errors.push(HsimError::scenario(
+                &s.path,
+                0,
+                "name",
+                format!(
+                    "run name {:?} is also the name of {}; each run needs its own output file",
+                    s.name,
+                    first.path.display()
+                ),
+            ));
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    if let Some(dir) = &out {
+        std::fs::create_dir_all(dir).map_err(|e| vec![HsimError::output(dir, e)])?;
+    }
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| vec![HsimError::output("thread pool", e)])?;
+
+    let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    });
+    let style = ProgressStyle::with_template(
+        "{prefix:>24} [{bar:40}] {pos}/{len} s simulated  {elapsed_precise} (eta {eta})",
+    )
+    .expect("static template")
+    .progress_chars("=> ");
+    let bars: Vec<ProgressBar> = scenarios
+        .iter()
+        .map(|s| {
+            let b = multi.add(ProgressBar::new(s.sim.t_final.ceil() as u64));
+            b.set_style(style.clone());
+            b.set_prefix(s.name.clone());
+            b
+        })
+        .collect();
+
+    let results: Vec<Result<runner::RunReport, HsimError>> = pool.install(|| {
+        scenarios
+            .par_iter()
+            .zip(bars.into_par_iter())
+            .map(|(s, bar)| runner::run_scenario(s, out.as_deref(), bar))
+            .collect()
+    });
+
+    let mut errors = Vec::new();
+    for r in results {
+        match r {
+            Ok(report) => print_report(&report, json),
+            Err(e) => errors.push(e),
+        }
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors)
+    }
+}
+
+fn print_report(r: &runner::RunReport, json: bool) {
+    let o = &r.outcome;
+    if json {
+        let v = serde_json::json!({
+            "name": r.name,
+            "outcome": o,
+            "log": r.log.as_ref().map(|p| p.display().to_string()),
+            "wall_seconds": r.wall_seconds,
+        });
+        println!("{v}");
+        return;
+    }
+    let clearance = o
+        .min_clearance
+        .map_or("none".to_string(), |c| format!("{c:.4}"));
+    let arrival = o
+        .first_arrival
+        .map_or("never".to_string(), |t| format!("{t:.1} s"));
+    println!(
+        "{}: {}  final_distance={:.6}  min_clearance={}  collided={}  jumps: D1a={} D1b={} D2={} D3={}  first_arrival={}  t_end={} ({})  steps={}  wall={:.2} s{}",
+        r.name,
+        o.status.as_str(),
+        o.final_distance,
+        clearance,
+        o.collided,
+        o.jumps.d1a,
+        o.jumps.d1b,
+        o.jumps.d2,
+        o.jumps.d3,
+        arrival,
+        o.t_end,
+        o.termination,
+        o.steps,
+        r.wall_seconds,
+        r.log
+            .as_ref()
+            .map_or(String::new(), |p| format!("  log={}", p.display())),
+    );
+}

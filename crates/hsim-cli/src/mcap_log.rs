@@ -1,0 +1,440 @@
+//! The MCAP log of one run (../shared/spec/LOGS.md), written by an observer of the engine.
+
+use controllers::{FlowLaw, HybridController, JumpKind, Logic, Vec2};
+use hybrid_core::{Observer, Sample, Termination};
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Attachment, WriteOptions, Writer};
+use serde::ser::{SerializeMap, Serializer};
+use serde::Serialize;
+use serde_json::json;
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+const LOG_SCHEMA: &str = include_str!("../schemas/foxglove/Log.json");
+const SCENE_UPDATE_SCHEMA: &str = include_str!("../schemas/foxglove/SceneUpdate.json");
+const FRAME_TRANSFORM_SCHEMA: &str = include_str!("../schemas/foxglove/FrameTransform.json");
+
+/// Version string recorded in every log.
+pub const HSIM_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Simulated seconds to MCAP nanoseconds.
+fn nanos(t: f64) -> u64 {
+    (t * 1e9).round().max(0.0) as u64
+}
+
+#[derive(Serialize)]
+struct Timestamp {
+    sec: u64,
+    nsec: u64,
+}
+
+impl Timestamp {
+    fn of(ns: u64) -> Self {
+        Self {
+            sec: ns / 1_000_000_000,
+            nsec: ns % 1_000_000_000,
+        }
+    }
+}
+
+/// The JSON schema of hsim.State for a controller whose extra states are `names` (LOGS.md
+/// schema rules: every property typed, no nullable types, no arrays of arrays, q a oneOf of
+/// consts).
+pub fn state_schema(names: &[&str]) -> serde_json::Value {
+    let num = |d: &str| json!({"type": "number", "description": d});
+    let mut props = serde_json::Map::new();
+    props.insert(
+        "timestamp".into(),
+        json!({
+            "type": "object",
+            "title": "time",
+            "description": "Simulated time (same instant as the log time)",
+            "properties": {
+                "sec": {"type": "integer", "minimum": 0},
+                "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}
+            },
+            "required": ["sec", "nsec"]
+        }),
+    );
+    props.insert("t".into(), num("Ordinary time t (s)"));
+    props.insert(
+        "j".into(),
+        json!({"type": "integer", "minimum": 0, "description": "Jump counter j"}),
+    );
+    props.insert("x".into(), num("Vehicle position x (m)"));
+    props.insert("y".into(), num("Vehicle position y (m)"));
+    props.insert("heading".into(), num("Vehicle heading (rad)"));
+    props.insert(
+        "q".into(),
+        json!({
+            "description": "Mode q: 1 passes the stored obstacle below, 2 above",
+            "oneOf": [
+                {"title": "below", "const": 1},
+                {"title": "above", "const": 2}
+            ]
+        }),
+    );
+    props.insert(
+        "p".into(),
+        json!({"type": "integer", "minimum": 0, "description": "Obstacles handled p"}),
+    );
+    props.insert(
+        "r".into(),
+        json!({"type": "integer", "minimum": -1, "description": "Index of the stored obstacle (-1: none)"}),
+    );
+    props.insert("c".into(), num("Sensor radius c (m)"));
+    props.insert("J".into(), num("Signal J at the vehicle"));
+    props.insert(
+        "J_q".into(),
+        num("Localization function J_q at the vehicle"),
+    );
+    props.insert("distance".into(), num("Distance to the source (m)"));
+    for n in names {
+        props.insert((*n).into(), num("Controller state"));
+    }
+    let required: Vec<String> = props.keys().cloned().collect();
+    json!({
+        "title": "hsim.State",
+        "description": "State of an hsim run on hybrid time (t, j)",
+        "type": "object",
+        "properties": props,
+        "required": required
+    })
+}
+
+/// One /state payload, serialised without intermediate allocation.
+struct StateMsg<'a, const N: usize> {
+    ns: u64,
+    t: f64,
+    j: u64,
+    pos: Vec2,
+    heading: f64,
+    logic: &'a Logic,
+    signal: f64,
+    jq: f64,
+    distance: f64,
+    names: &'a [&'static str],
+    extra: &'a [f64],
+}
+
+impl<const N: usize> Serialize for StateMsg<'_, N> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(None)?;
+        m.serialize_entry("timestamp", &Timestamp::of(self.ns))?;
+        m.serialize_entry("t", &self.t)?;
+        m.serialize_entry("j", &self.j)?;
+        m.serialize_entry("x", &self.pos[0])?;
+        m.serialize_entry("y", &self.pos[1])?;
+        m.serialize_entry("heading", &self.heading)?;
+        m.serialize_entry("q", &self.logic.q)?;
+        m.serialize_entry("p", &self.logic.p)?;
+        m.serialize_entry("r", &self.logic.r.map_or(-1, |i| i as i64))?;
+        m.serialize_entry("c", &self.logic.c)?;
+        m.serialize_entry("J", &self.signal)?;
+        m.serialize_entry("J_q", &self.jq)?;
+        m.serialize_entry("distance", &self.distance)?;
+        for (n, v) in self.names.iter().zip(self.extra) {
+            m.serialize_entry(n, v)?;
+        }
+        m.end()
+    }
+}
+
+/// The writer with its reusable payload buffer and sequence counter.
+struct Sink<W: Write + Seek> {
+    writer: Writer<W>,
+    buf: Vec<u8>,
+    seq: u32,
+}
+
+impl<W: Write + Seek> Sink<W> {
+    fn write<T: Serialize>(
+        &mut self,
+        channel: u16,
+        ns: u64,
+        msg: &T,
+    ) -> Result<(), mcap::McapError> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, msg).map_err(|e| {
+            mcap::McapError::Io(std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+        })?;
+        self.seq = self.seq.wrapping_add(1);
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: self.seq,
+            log_time: ns,
+            publish_time: ns,
+        };
+        self.writer.write_to_known_channel(&header, &self.buf)
+    }
+}
+
+/// Streams a run into an MCAP file: /state at `rate` samples per simulated second and around
+/// every jump, /tf with every /state sample, /events at every jump, /world at t = 0, the
+/// scenario as metadata and attachment.
+pub struct McapLogger<'a, W: Write + Seek, L, const N: usize> {
+    sink: Sink<W>,
+    ctrl: &'a HybridController<L>,
+    state_ch: u16,
+    tf_ch: u16,
+    events_ch: u16,
+    extra_idx: Vec<usize>,
+    extra_names: Vec<&'static str>,
+    extra: Vec<f64>,
+    period: f64,
+    next_sample: u64,
+    last_logged: Option<(u64, u64)>,
+    source_file: String,
+    error: Option<mcap::McapError>,
+    /// Messages on /events, for the caller's checks.
+    pub events_written: u64,
+}
+
+impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N> {
+    /// Opens the log on `w` and writes the schemas, channels, /world, metadata and attachment.
+    pub fn new(
+        w: W,
+        ctrl: &'a HybridController<L>,
+        rate: f64,
+        source_file: &str,
+        scenario_text: &str,
+        metadata: BTreeMap<String, String>,
+    ) -> Result<Self, mcap::McapError> {
+        let opts = WriteOptions::new()
+            .library(format!("hsim {HSIM_VERSION}"))
+            .compression_threads(0);
+        let mut writer = opts.create(w)?;
+        let names = ctrl.law.state_names();
+        let (extra_idx, extra_names): (Vec<usize>, Vec<&'static str>) = names
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| !matches!(**n, "x" | "y" | "heading"))
+            .map(|(i, n)| (i, *n))
+            .unzip();
+        let schema = serde_json::to_vec(&state_schema(&extra_names)).expect("static schema");
+        let no_meta = BTreeMap::new();
+        let state_schema_id = writer.add_schema("hsim.State", "jsonschema", &schema)?;
+        let state_ch = writer.add_channel(state_schema_id, "/state", "json", &no_meta)?;
+        let tf_schema = writer.add_schema(
+            "foxglove.FrameTransform",
+            "jsonschema",
+            FRAME_TRANSFORM_SCHEMA.as_bytes(),
+        )?;
+        let tf_ch = writer.add_channel(tf_schema, "/tf", "json", &no_meta)?;
+        let world_schema = writer.add_schema(
+            "foxglove.SceneUpdate",
+            "jsonschema",
+            SCENE_UPDATE_SCHEMA.as_bytes(),
+        )?;
+        let world_ch = writer.add_channel(world_schema, "/world", "json", &no_meta)?;
+        let log_schema = writer.add_schema("foxglove.Log", "jsonschema", LOG_SCHEMA.as_bytes())?;
+        let events_ch = writer.add_channel(log_schema, "/events", "json", &no_meta)?;
+
+        writer.write_metadata(&Metadata {
+            name: "scenario".into(),
+            metadata,
+        })?;
+        writer.attach(&Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: "scenario.toml".into(),
+            media_type: "application/toml".into(),
+            data: Cow::Borrowed(scenario_text.as_bytes()),
+        })?;
+
+        let mut me = Self {
+            sink: Sink {
+                writer,
+                buf: Vec::with_capacity(1024),
+                seq: 0,
+            },
+            ctrl,
+            state_ch,
+            tf_ch,
+            events_ch,
+            extra: vec![0.0; extra_idx.len()],
+            extra_idx,
+            extra_names,
+            period: 1.0 / rate,
+            next_sample: 0,
+            last_logged: None,
+            source_file: source_file.to_string(),
+            error: None,
+            events_written: 0,
+        };
+        let world = me.world_message();
+        me.sink.write(world_ch, 0, &world)?;
+        Ok(me)
+    }
+
+    fn world_message(&self) -> serde_json::Value {
+        let ts = json!({"sec": 0, "nsec": 0});
+        let ident = json!({"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0});
+        let target = self.ctrl.setting.signal.target();
+        let cylinders: Vec<serde_json::Value> = self
+            .ctrl
+            .setting
+            .obstacles
+            .iter()
+            .map(|o| {
+                json!({
+                    "pose": {"position": {"x": o.center[0], "y": o.center[1], "z": 0.0}, "orientation": ident},
+                    "size": {"x": 2.0 * o.radius, "y": 2.0 * o.radius, "z": 0.02},
+                    "bottom_scale": 1.0,
+                    "top_scale": 1.0,
+                    "color": {"r": 0.8, "g": 0.2, "b": 0.2, "a": 0.9}
+                })
+            })
+            .collect();
+        json!({
+            "deletions": [],
+            "entities": [{
+                "timestamp": ts,
+                "frame_id": "map",
+                "id": "world",
+                "lifetime": {"sec": 0, "nsec": 0},
+                "frame_locked": false,
+                "metadata": [],
+                "arrows": [],
+                "cubes": [],
+                "spheres": [{
+                    "pose": {"position": {"x": target[0], "y": target[1], "z": 0.0}, "orientation": ident},
+                    "size": {"x": 0.08, "y": 0.08, "z": 0.08},
+                    "color": {"r": 0.1, "g": 0.7, "b": 0.2, "a": 1.0}
+                }],
+                "cylinders": cylinders,
+                "lines": [],
+                "triangles": [],
+                "texts": [],
+                "models": []
+            }]
+        })
+    }
+
+    fn log_state(&mut self, s: Sample<'_, N, Logic>) -> Result<(), mcap::McapError> {
+        let ns = nanos(s.time.t);
+        if self.last_logged == Some((ns, s.time.j)) {
+            return Ok(());
+        }
+        let setting = &self.ctrl.setting;
+        let pos = self.ctrl.law.position(s.x);
+        let heading = self.ctrl.law.heading(s.x);
+        let signal = setting
+            .signal
+            .value(&setting.perturbation.measured_at(&pos));
+        let jq = setting.localization(&pos, s.d.q, s.d);
+        let distance = (pos - setting.signal.target()).norm();
+        for (slot, &i) in self.extra.iter_mut().zip(&self.extra_idx) {
+            *slot = s.x[i];
+        }
+        // serde_json writes non-finite numbers as null, which the schema forbids: such a sample
+        // (the last one of a diverged run, or J_q inside a wedge) is not logged.
+        let all_finite = [pos[0], pos[1], heading, signal, jq, distance, s.d.c]
+            .iter()
+            .chain(&self.extra)
+            .all(|v| v.is_finite());
+        if !all_finite {
+            return Ok(());
+        }
+        let msg = StateMsg::<N> {
+            ns,
+            t: s.time.t,
+            j: s.time.j,
+            pos,
+            heading,
+            logic: s.d,
+            signal,
+            jq,
+            distance,
+            names: &self.extra_names,
+            extra: &self.extra,
+        };
+        self.sink.write(self.state_ch, ns, &msg)?;
+        let (sh, ch) = (0.5 * heading).sin_cos();
+        let tf = json!({
+            "timestamp": Timestamp::of(ns),
+            "parent_frame_id": "map",
+            "child_frame_id": "vehicle",
+            "translation": {"x": pos[0], "y": pos[1], "z": 0.0},
+            "rotation": {"x": 0.0, "y": 0.0, "z": sh, "w": ch}
+        });
+        self.sink.write(self.tf_ch, ns, &tf)?;
+        self.last_logged = Some((ns, s.time.j));
+        Ok(())
+    }
+
+    fn keep(&mut self, r: Result<(), mcap::McapError>) {
+        if let Err(e) = r {
+            if self.error.is_none() {
+                self.error = Some(e);
+            }
+        }
+    }
+
+    /// Finishes the file (summary, indexes, CRCs) and returns the writer's sink.
+    pub fn finish(mut self) -> Result<W, mcap::McapError> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.sink.writer.finish()?;
+        Ok(self.sink.writer.into_inner())
+    }
+}
+
+impl<W: Write + Seek, L: FlowLaw<N>, const N: usize> Observer<N, Logic, JumpKind>
+    for McapLogger<'_, W, L, N>
+{
+    fn on_start(&mut self, s: Sample<'_, N, Logic>) {
+        let r = self.log_state(s);
+        self.keep(r);
+        self.next_sample = 1;
+    }
+
+    #[inline]
+    fn on_step(&mut self, s: Sample<'_, N, Logic>) {
+        if self.error.is_some() || s.time.t < self.next_sample as f64 * self.period {
+            return;
+        }
+        let r = self.log_state(s);
+        self.keep(r);
+        self.next_sample = (s.time.t / self.period).floor() as u64 + 1;
+    }
+
+    fn on_jump(&mut self, b: Sample<'_, N, Logic>, a: Sample<'_, N, Logic>, e: &JumpKind) {
+        if self.error.is_some() {
+            return;
+        }
+        let r = self.log_state(b);
+        self.keep(r);
+        let r = self.log_state(a);
+        self.keep(r);
+        let ns = nanos(b.time.t);
+        let msg = json!({
+            "timestamp": Timestamp::of(ns),
+            "level": 2,
+            "message": format!(
+                "{} at t = {:.6} s, j = {} -> {}: q {} -> {}, p {} -> {}, c {} -> {}, r {} -> {}",
+                e.as_str(), b.time.t, b.time.j, a.time.j, b.d.q, a.d.q, b.d.p, a.d.p, b.d.c, a.d.c,
+                b.d.r.map_or("none".to_string(), |i| i.to_string()),
+                a.d.r.map_or("none".to_string(), |i| i.to_string()),
+            ),
+            "name": e.as_str(),
+            "file": self.source_file,
+            "line": 0
+        });
+        let r = self.sink.write(self.events_ch, ns, &msg);
+        if r.is_ok() {
+            self.events_written += 1;
+        }
+        self.keep(r);
+    }
+
+    fn on_end(&mut self, s: Sample<'_, N, Logic>, _t: Termination) {
+        if self.error.is_some() {
+            return;
+        }
+        let r = self.log_state(s);
+        self.keep(r);
+    }
+}
