@@ -494,7 +494,10 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
     let loc = Locator {
         path,
         text,
-        doc: toml::de::DeValue::parse(text).ok(),
+        doc: toml::de::DeTable::parse(text).ok().map(|t| {
+            let span = t.span();
+            toml::Spanned::new(span, toml::de::DeValue::Table(t.into_inner()))
+        }),
     };
     use Seg::{Idx, Key};
 
@@ -852,17 +855,17 @@ mod tests {
             assert_eq!((l, k.as_str()), (*line, *key), "{to}: {m}");
         }
         let extra: &[(&str, usize, &str)] = &[
-            ("[sensor]\neta = 1.0\n", 10, "sensor.eta"),
-            ("[sensor]\neta = 0.0\n", 10, "sensor.eta"),
-            ("[hysteresis]\nmu = 1.0\n", 10, "hysteresis.mu"),
+            ("[sensor]\neta = 1.0\n", 11, "sensor.eta"),
+            ("[sensor]\neta = 0.0\n", 11, "sensor.eta"),
+            ("[hysteresis]\nmu = 1.0\n", 11, "hysteresis.mu"),
             (
                 "[hysteresis]\nmu = 1.1\nlambda = 0.1\n",
-                11,
+                12,
                 "hysteresis.lambda",
             ),
-            ("[integrator]\nstep = 0.0\n", 10, "integrator.step"),
-            ("[integrator]\nstep = -1e-4\n", 10, "integrator.step"),
-            ("[barrier]\ndelta = 0.1\n", 10, "barrier.delta"),
+            ("[integrator]\nstep = 0.0\n", 11, "integrator.step"),
+            ("[integrator]\nstep = -1e-4\n", 11, "integrator.step"),
+            ("[barrier]\ndelta = 0.1\n", 11, "barrier.delta"),
         ];
         for (tail, line, key) in extra {
             let text = format!("{BASE}\n{tail}");

@@ -1,0 +1,26 @@
+# hsim tasks. `just --list` shows them.
+
+# Build the hsim binary (release).
+build:
+    cargo build --release
+
+# Run the test suite (release mode: some tests run 10^7 integrator steps).
+test:
+    cargo test --workspace --release
+
+# Run a scenario (default: the two-obstacle point mass) and write its log to out/.
+run scenario="scenarios/pm_two_obstacles.toml":
+    cargo run --release -p hsim-cli -- run {{scenario}}
+
+# Check logs with the official Python MCAP reader (pip install mcap).
+check-logs +files="out/*.mcap":
+    python3 scripts/check_mcap.py {{files}}
+
+# Formatting and lints, as CI runs them.
+lint:
+    cargo fmt --all -- --check
+    cargo clippy --workspace --all-targets --release -- -D warnings
+
+# Everything CI runs.
+ci:
+    bash .ci/run
