@@ -8,20 +8,26 @@
 //! Nothing here knows about files or logs: output goes through [`hybrid_core::Observer`]s.
 
 mod barrier;
+mod des;
 mod environment;
 mod logic;
 mod outcome;
 mod perturbation;
 mod point_mass;
 mod system;
+mod unicycle;
 
 pub use barrier::{barrier, wedge_distance, Barrier, DistanceKind};
+pub use des::{
+    check_richness, weights_for_order, BarrierModel, DesLaw, DesParams, PoorData, MAX_ORDER,
+};
 pub use environment::{Obstacle, Signal};
 pub use logic::{Detection, Hysteresis, JumpKind, Logic, Sensor, SensorMode};
 pub use outcome::{JumpCounts, Outcome, OutcomeObserver, OutcomeParams, Status};
 pub use perturbation::{Entry, Perturbation, Window};
 pub use point_mass::PointMassEsc;
-pub use system::{run, FlowLaw, HybridController, Setting};
+pub use system::{run, FlowLaw, HybridController, Localization, Setting};
+pub use unicycle::UnicycleEsc;
 
 /// A point or vector of the plane.
 pub type Vec2 = nalgebra::Vector2<f64>;

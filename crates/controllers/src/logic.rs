@@ -3,10 +3,17 @@
 use crate::{Obstacle, Vec2};
 
 /// How obstacles become known to the controller.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SensorMode {
     /// A sensor disc of radius c around the vehicle (the thesis).
     Range,
+    /// Every obstacle is known from t = 0 (the setting of Poveda et al., ACC 2018): the stored
+    /// obstacle is always the nearest one by distance to its surface, changed by a D1a jump when
+    /// another becomes nearer by more than `margin`. No D1b or D3 jumps.
+    Known {
+        /// Hysteresis margin (m) of the change of stored obstacle.
+        margin: f64,
+    },
 }
 
 /// The sensor: initial radius c0, shrink factor eta and release factor.
@@ -76,6 +83,34 @@ impl Logic {
             c: sensor.c0,
         }
     }
+
+    /// The initial logic state of a vehicle at `x`: as [`Logic::initial`], except that with
+    /// known obstacles the nearest one is stored from the start.
+    pub fn initial_at(q: u8, sensor: &Sensor, x: &Vec2, obstacles: &[Obstacle]) -> Self {
+        let mut l = Self::initial(q, sensor);
+        if let SensorMode::Known { .. } = sensor.mode {
+            if let Some(i) = nearest(x, obstacles) {
+                l.p = 1;
+                l.r = Some(i);
+            }
+        }
+        l
+    }
+}
+
+/// The obstacle with the smallest clearance from `x`, if any.
+#[inline]
+fn nearest(x: &Vec2, obstacles: &[Obstacle]) -> Option<usize> {
+    let mut best = f64::INFINITY;
+    let mut idx = None;
+    for (i, o) in obstacles.iter().enumerate() {
+        let cl = o.clearance(x);
+        if cl < best {
+            best = cl;
+            idx = Some(i);
+        }
+    }
+    idx
 }
 
 /// Which part of the jump set D fired.
@@ -160,6 +195,16 @@ pub fn sensing_jump(
     if obstacles.is_empty() {
         return None;
     }
+    if let SensorMode::Known { margin } = sensor.mode {
+        let i = nearest(x, obstacles)?;
+        return match logic.r {
+            None => Some(JumpKind::D1a),
+            Some(r) if r != i && obstacles[i].clearance(x) < obstacles[r].clearance(x) - margin => {
+                Some(JumpKind::D1a)
+            }
+            _ => None,
+        };
+    }
     let det = Detection::of(x, logic.c, obstacles);
     if det.count >= 2 {
         return Some(JumpKind::D1b);
@@ -206,9 +251,11 @@ pub fn sensing_update(
             }
         }
         JumpKind::D1a => {
-            let det = Detection::of(x, logic.c, obstacles);
             next.p = 1;
-            next.r = det.single();
+            next.r = match sensor.mode {
+                SensorMode::Range => Detection::of(x, logic.c, obstacles).single(),
+                SensorMode::Known { .. } => nearest(x, obstacles),
+            };
         }
         JumpKind::D3 => {
             next.p = 0;
@@ -335,6 +382,29 @@ mod tests {
             sensing_jump(&Vec2::new(-0.21, 0.0), &l, &s1, &obs),
             Some(JumpKind::D3)
         );
+    }
+
+    #[test]
+    fn known_obstacles_store_the_nearest_and_change_with_a_margin() {
+        let obs = obstacles();
+        let s = Sensor {
+            mode: SensorMode::Known { margin: 0.05 },
+            ..Sensor::default()
+        };
+        // Far from both, the nearest (the first) is stored from the start.
+        let x = Vec2::new(-2.0, 1.0);
+        let l = Logic::initial_at(1, &s, &x, &obs);
+        assert_eq!((l.p, l.r), (1, Some(0)));
+        assert_eq!(sensing_jump(&x, &l, &s, &obs), None);
+        // Slightly nearer the second: within the margin, no change.
+        let y = Vec2::new(0.27, 0.0);
+        assert_eq!(sensing_jump(&y, &l, &s, &obs), None);
+        // Clearly nearer the second: D1a stores it.
+        let z = Vec2::new(0.4, 0.0);
+        assert_eq!(sensing_jump(&z, &l, &s, &obs), Some(JumpKind::D1a));
+        let l2 = sensing_update(JumpKind::D1a, &z, &l, &s, &obs);
+        assert_eq!((l2.p, l2.r, l2.c), (1, Some(1), l.c));
+        assert_eq!(sensing_jump(&z, &l2, &s, &obs), None);
     }
 
     #[test]

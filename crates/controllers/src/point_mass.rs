@@ -61,7 +61,7 @@ impl FlowLaw<4> for PointMassEsc {
         State::<4>::new(start[0], start[1] + self.a, 0.0, 0.0)
     }
 
-    fn state_names(&self) -> [&'static str; 4] {
-        ["x", "y", "xi_x", "xi_y"]
+    fn state_names(&self) -> Vec<&'static str> {
+        vec!["x", "y", "xi_x", "xi_y"]
     }
 }

@@ -3,10 +3,21 @@
 
 use crate::logic::{sensing_jump, sensing_update};
 use crate::{
-    Barrier, Hysteresis, JumpKind, Logic, Obstacle, Outcome, OutcomeObserver, OutcomeParams,
-    Perturbation, Sensor, Signal, Vec2,
+    barrier, Barrier, Hysteresis, JumpKind, Logic, Obstacle, Outcome, OutcomeObserver,
+    OutcomeParams, Perturbation, Sensor, Signal, Vec2,
 };
 use hybrid_core::{simulate, HybridSystem, Observer, SimConfig, Solution, State};
+
+/// How the barrier enters the localization function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Localization {
+    /// J_q = J + B(d_q): the wedge distance of mode q, with hysteresis switching (the hybrid
+    /// controllers, MODEL.md section 4).
+    Hybrid,
+    /// J_s = J + B(|x - r| - b): a radial barrier around the stored obstacle and no switching
+    /// (the smooth baseline of MODEL.md section 6.4).
+    Smooth,
+}
 
 /// Everything the controllers share: the environment and the parameters of sensing, barrier,
 /// hysteresis and perturbation.
@@ -24,6 +35,8 @@ pub struct Setting {
     pub barrier: Barrier,
     /// Adversarial signal.
     pub perturbation: Perturbation,
+    /// Hybrid (wedges and switching) or smooth (radial barrier, no switching).
+    pub localization: Localization,
 }
 
 impl Setting {
@@ -32,11 +45,29 @@ impl Setting {
     /// measurement).
     #[inline]
     pub fn localization(&self, x: &Vec2, q: u8, logic: &Logic) -> f64 {
-        let m = self.perturbation.measured_at(x);
-        let j = self.signal.value(&m);
+        self.localization_at(&self.perturbation.measured_at(x), q, logic)
+    }
+
+    /// J_q at the point `m` itself, with no perturbation (used for recorded data).
+    #[inline]
+    pub fn localization_at(&self, m: &Vec2, q: u8, logic: &Logic) -> f64 {
+        self.signal.value(m) + self.barrier_term(m, q, logic)
+    }
+
+    /// The barrier part [p >= 1] B(d_q(m; r)) of the localization function at `m`: the wedge of
+    /// mode q (hybrid) or the radial barrier (smooth). The controller builds it itself from the
+    /// stored obstacle, so it is known exactly.
+    #[inline]
+    pub fn barrier_term(&self, m: &Vec2, q: u8, logic: &Logic) -> f64 {
         match (logic.p, logic.r) {
-            (1.., Some(i)) => j + self.barrier.value(&m, &self.obstacles[i].center, q),
-            _ => j,
+            (1.., Some(i)) => {
+                let o = &self.obstacles[i];
+                match self.localization {
+                    Localization::Hybrid => self.barrier.value(m, &o.center, q),
+                    Localization::Smooth => barrier(o.clearance(m), self.barrier.rho),
+                }
+            }
+            _ => 0.0,
         }
     }
 
@@ -53,7 +84,7 @@ impl Setting {
     /// nothing to switch to, and no jump.
     #[inline]
     fn switch_due(&self, x: &Vec2, logic: &Logic) -> bool {
-        if logic.p == 0 || logic.r.is_none() {
+        if logic.p == 0 || logic.r.is_none() || self.localization == Localization::Smooth {
             return false;
         }
         let (jq, jo) = self.both_modes(x, logic);
@@ -80,7 +111,7 @@ impl Setting {
         if sensing_jump(x, logic, &self.sensor, &self.obstacles).is_some() {
             return false;
         }
-        if logic.p == 0 || logic.r.is_none() {
+        if logic.p == 0 || logic.r.is_none() || self.localization == Localization::Smooth {
             return true;
         }
         let (jq, jo) = self.both_modes(x, logic);
@@ -115,8 +146,8 @@ pub trait FlowLaw<const N: usize> {
     }
     /// The initial continuous state for a vehicle starting at `start`.
     fn initial_state(&self, start: &Vec2, setting: &Setting) -> State<N>;
-    /// Names of the components of the continuous state, for logs.
-    fn state_names(&self) -> [&'static str; N];
+    /// Names of the components of the continuous state, for logs (called once per run).
+    fn state_names(&self) -> Vec<&'static str>;
 }
 
 /// A flow law joined to the shared hybrid logic: a [`HybridSystem`] whose discrete state is
@@ -167,9 +198,10 @@ impl<L> HybridController<L> {
     where
         L: FlowLaw<N>,
     {
+        let s = &self.setting;
         (
-            self.law.initial_state(&self.start, &self.setting),
-            Logic::initial(self.q0, &self.setting.sensor),
+            self.law.initial_state(&self.start, s),
+            Logic::initial_at(self.q0, &s.sensor, &self.start, &s.obstacles),
         )
     }
 }

@@ -2,8 +2,8 @@
 //! Long simulations (10^7 RK4 steps): run with `cargo test --release`.
 
 use controllers::{
-    run, Barrier, HybridController, Hysteresis, Obstacle, Outcome, OutcomeParams, Perturbation,
-    PointMassEsc, Sensor, Setting, Signal, Status, Vec2,
+    run, Barrier, HybridController, Hysteresis, Localization, Obstacle, Outcome, OutcomeParams,
+    Perturbation, PointMassEsc, Sensor, Setting, Signal, Status, Vec2,
 };
 use hybrid_core::{Integrator, SimConfig};
 
@@ -32,6 +32,7 @@ fn controller(obstacles: Vec<Obstacle>, sensor: Sensor) -> HybridController<Poin
             hysteresis: Hysteresis::default(),
             barrier: Barrier::default(),
             perturbation: Perturbation::default(),
+            localization: Localization::Hybrid,
         },
         start: Vec2::new(-0.5, 0.5),
         q0: 1,

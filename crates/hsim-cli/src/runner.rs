@@ -4,7 +4,7 @@
 use crate::error::HsimError;
 use crate::mcap_log::{McapLogger, HSIM_VERSION};
 use crate::scenario::{ControllerSpec, Scenario};
-use controllers::{run, FlowLaw, HybridController, JumpKind, Logic, Outcome};
+use controllers::{run, DesLaw, FlowLaw, HybridController, JumpKind, Logic, Outcome};
 use hybrid_core::{Observer, Sample};
 use indicatif::ProgressBar;
 use std::collections::BTreeMap;
@@ -74,7 +74,26 @@ pub fn run_scenario(
     bar: ProgressBar,
 ) -> Result<RunReport, HsimError> {
     match &sc.controller {
-        ControllerSpec::PointMassHybrid(law) => run_law::<4, _>(sc, *law, out_dir, bar),
+        ControllerSpec::PointMass(law) => run_law::<4, _>(sc, *law, out_dir, bar),
+        ControllerSpec::Unicycle(law) => run_law::<4, _>(sc, *law, out_dir, bar),
+        ControllerSpec::Des(params, data) => {
+            // One monomorphised engine per polynomial order: N = 2 + (m + 1)(m + 2) / 2.
+            macro_rules! des {
+                ($($m:literal => $n:literal),*) => {
+                    match params.order {
+                        $($m => run_law::<$n, _>(
+                            sc,
+                            DesLaw::<$n>::new(*params, data.clone(), &sc.setting)
+                                .map_err(|e| HsimError::scenario(&sc.path, 0, "controller", format!("{e:?}")))?,
+                            out_dir,
+                            bar,
+                        ),)*
+                        m => Err(HsimError::scenario(&sc.path, 0, "controller.order", format!("unsupported order {m}"))),
+                    }
+                };
+            }
+            des!(1 => 5, 2 => 8, 3 => 12, 4 => 17, 5 => 23, 6 => 30, 7 => 38, 8 => 47)
+        }
     }
 }
 

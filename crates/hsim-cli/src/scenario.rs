@@ -3,8 +3,9 @@
 
 use crate::error::HsimError;
 use controllers::{
-    Barrier, DistanceKind, Entry, Hysteresis, Obstacle, OutcomeParams, Perturbation, PointMassEsc,
-    Sensor, SensorMode, Setting, Signal, Vec2, Window,
+    check_richness, Barrier, BarrierModel, DesParams, DistanceKind, Entry, Hysteresis,
+    Localization, Obstacle, OutcomeParams, Perturbation, PointMassEsc, Sensor, SensorMode, Setting,
+    Signal, UnicycleEsc, Vec2, Window, MAX_ORDER,
 };
 use hybrid_core::{Dopri5Options, Integrator, Priority, SimConfig};
 use serde::{Deserialize, Serialize};
@@ -51,6 +52,7 @@ enum VehicleKind {
 struct RawVehicle {
     kind: VehicleKind,
     start: [f64; 2],
+    heading: f64,
 }
 
 impl Default for RawVehicle {
@@ -58,6 +60,7 @@ impl Default for RawVehicle {
         Self {
             kind: VehicleKind::PointMass,
             start: [-0.5, 0.5],
+            heading: UnicycleEsc::default().theta0,
         }
     }
 }
@@ -70,29 +73,43 @@ enum ControllerKind {
     Des,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+/// Controller keys: which apply depends on the vehicle and the law (docs/scenario-format.md).
+/// Every key is optional; a key that does not apply to the chosen law is an error.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 struct RawController {
-    kind: ControllerKind,
-    omega: f64,
-    omega_bar: f64,
-    a: f64,
-    k: f64,
-    q0: u8,
+    kind: Option<ControllerKind>,
+    q0: Option<u8>,
+    // Extremum seeking (point mass and unicycle).
+    omega: Option<f64>,
+    a: Option<f64>,
+    // Point mass.
+    omega_bar: Option<f64>,
+    k: Option<f64>,
+    // Unicycle.
+    c_g: Option<f64>,
+    h: Option<f64>,
+    k1: Option<f64>,
+    // DES.
+    order: Option<usize>,
+    kappa: Option<f64>,
+    gamma: Option<f64>,
+    alpha1: Option<f64>,
+    alpha2: Option<f64>,
+    nav_center: Option<[f64; 2]>,
+    nav_radius: Option<f64>,
+    scale: Option<f64>,
+    barrier_model: Option<RawBarrierModel>,
+    grid_size: Option<usize>,
+    grid_half_width: Option<f64>,
+    data_points: Option<Vec<[f64; 2]>>,
 }
 
-impl Default for RawController {
-    fn default() -> Self {
-        let d = PointMassEsc::default();
-        Self {
-            kind: ControllerKind::HybridEsc,
-            omega: d.omega,
-            omega_bar: d.omega_bar,
-            a: d.a,
-            k: d.k,
-            q0: 1,
-        }
-    }
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RawBarrierModel {
+    Known,
+    Learned,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -148,6 +165,7 @@ struct RawSensor {
     c0: f64,
     eta: f64,
     release: f64,
+    margin: f64,
 }
 
 impl Default for RawSensor {
@@ -158,6 +176,7 @@ impl Default for RawSensor {
             c0: d.c0,
             eta: d.eta,
             release: d.release,
+            margin: 0.05,
         }
     }
 }
@@ -262,7 +281,7 @@ enum RawPriority {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 struct RawIntegrator {
-    method: Method,
+    method: Option<Method>,
     steps_per_period: f64,
     step: Option<f64>,
     rtol: f64,
@@ -279,7 +298,7 @@ impl Default for RawIntegrator {
     fn default() -> Self {
         let o = Dopri5Options::default();
         Self {
-            method: Method::Rk4,
+            method: None,
             steps_per_period: 32.0,
             step: None,
             rtol: o.rtol,
@@ -326,8 +345,12 @@ impl Default for RawLog {
 /// Which controller a scenario runs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ControllerSpec {
-    /// The point-mass hybrid ESC of MODEL.md 6.1.
-    PointMassHybrid(PointMassEsc),
+    /// The point-mass ESC of MODEL.md 6.1 (hybrid, or smooth with [`Localization::Smooth`]).
+    PointMass(PointMassEsc),
+    /// The unicycle ESC of MODEL.md 6.2.
+    Unicycle(UnicycleEsc),
+    /// The DES law of MODEL.md 6.3 with its recorded points.
+    Des(DesParams, Vec<Vec2>),
 }
 
 /// Logging settings.
@@ -488,6 +511,14 @@ fn finite(loc: &Locator<'_>, path: &[Seg<'_>], v: &[f64]) -> Result<(), HsimErro
     }
 }
 
+/// A size x size grid over the square of half-width `half` centred at `center`.
+fn grid(center: Vec2, half: f64, size: usize) -> Vec<Vec2> {
+    let f = |i: usize| -half + 2.0 * half * i as f64 / (size - 1) as f64;
+    (0..size)
+        .flat_map(|a| (0..size).map(move |b| center + Vec2::new(f(a), f(b))))
+        .collect()
+}
+
 /// Parses and validates scenario text; `path` names it in errors and gives the default name.
 pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
     let raw: RawScenario = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
@@ -524,35 +555,172 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
 
     let v = &raw.vehicle;
     finite(&loc, &[Key("vehicle"), Key("start")], &v.start)?;
-    if v.kind != VehicleKind::PointMass {
-        return Err(loc.err(
-            &[Key("vehicle"), Key("kind")],
-            "only \"point_mass\" is implemented in this version",
-        ));
-    }
-
+    finite(&loc, &[Key("vehicle"), Key("heading")], &[v.heading])?;
     let c = &raw.controller;
-    if c.kind != ControllerKind::HybridEsc {
-        return Err(loc.err(
-            &[Key("controller"), Key("kind")],
-            "only \"hybrid_esc\" is implemented in this version",
-        ));
+    let ckey = |k: &'static str| [Key("controller"), Key(k)];
+    let kind = c.kind.unwrap_or(ControllerKind::HybridEsc);
+    let q0 = c.q0.unwrap_or(1);
+    if q0 != 1 && q0 != 2 {
+        return Err(loc.err(&ckey("q0"), format!("must be 1 or 2 (got {q0})")));
     }
-    positive(&loc, &[Key("controller"), Key("omega")], c.omega)?;
-    positive(&loc, &[Key("controller"), Key("omega_bar")], c.omega_bar)?;
-    positive(&loc, &[Key("controller"), Key("a")], c.a)?;
-    positive(&loc, &[Key("controller"), Key("k")], c.k)?;
-    if c.q0 != 1 && c.q0 != 2 {
-        return Err(loc.err(
-            &[Key("controller"), Key("q0")],
-            format!("must be 1 or 2 (got {})", c.q0),
-        ));
+    // Keys that apply to each (vehicle, law) pair; any other controller key is an error.
+    let applies: &[&str] = match (v.kind, kind) {
+        (VehicleKind::PointMass, ControllerKind::HybridEsc | ControllerKind::SmoothEsc) => {
+            &["omega", "a", "omega_bar", "k"]
+        }
+        (VehicleKind::Unicycle, ControllerKind::HybridEsc | ControllerKind::SmoothEsc) => {
+            &["omega", "a", "c_g", "h", "k1"]
+        }
+        (VehicleKind::PointMass, ControllerKind::Des) => &[
+            "order",
+            "kappa",
+            "gamma",
+            "alpha1",
+            "alpha2",
+            "nav_center",
+            "nav_radius",
+            "scale",
+            "barrier_model",
+            "grid_size",
+            "grid_half_width",
+            "data_points",
+        ],
+        (VehicleKind::Unicycle, ControllerKind::Des) => {
+            return Err(loc.err(
+                &ckey("kind"),
+                "the DES law steers a point mass; use vehicle.kind = \"point_mass\"",
+            ))
+        }
+    };
+    let given: [(&str, bool); 20] = [
+        ("omega", c.omega.is_some()),
+        ("a", c.a.is_some()),
+        ("omega_bar", c.omega_bar.is_some()),
+        ("k", c.k.is_some()),
+        ("c_g", c.c_g.is_some()),
+        ("h", c.h.is_some()),
+        ("k1", c.k1.is_some()),
+        ("order", c.order.is_some()),
+        ("kappa", c.kappa.is_some()),
+        ("gamma", c.gamma.is_some()),
+        ("alpha1", c.alpha1.is_some()),
+        ("alpha2", c.alpha2.is_some()),
+        ("nav_center", c.nav_center.is_some()),
+        ("nav_radius", c.nav_radius.is_some()),
+        ("scale", c.scale.is_some()),
+        ("barrier_model", c.barrier_model.is_some()),
+        ("grid_size", c.grid_size.is_some()),
+        ("grid_half_width", c.grid_half_width.is_some()),
+        ("data_points", c.data_points.is_some()),
+        ("q0", false),
+    ];
+    for (key, present) in given {
+        if present && !applies.contains(&key) {
+            return Err(loc.err(
+                &ckey(key),
+                format!(
+                    "does not apply to vehicle {:?} with controller {:?}",
+                    v.kind, kind
+                ),
+            ));
+        }
     }
-    let law = PointMassEsc {
-        omega: c.omega,
-        omega_bar: c.omega_bar,
-        a: c.a,
-        k: c.k,
+    let pos = |key: &'static str, val: Option<f64>, default: f64| -> Result<f64, HsimError> {
+        let x = val.unwrap_or(default);
+        positive(&loc, &ckey(key), x)?;
+        Ok(x)
+    };
+    let (controller, omega) = match (v.kind, kind) {
+        (VehicleKind::PointMass, ControllerKind::Des) => {
+            let d = DesParams::default();
+            let order = c.order.unwrap_or(d.order);
+            if !(1..=MAX_ORDER).contains(&order) {
+                return Err(loc.err(
+                    &ckey("order"),
+                    format!("must be an integer from 1 to {MAX_ORDER} (got {order})"),
+                ));
+            }
+            let nav_center = c.nav_center.unwrap_or([0.0, 0.0]);
+            finite(&loc, &ckey("nav_center"), &nav_center)?;
+            let nav_radius = pos("nav_radius", c.nav_radius, d.nav_radius)?;
+            let params = DesParams {
+                order,
+                kappa: pos("kappa", c.kappa, d.kappa)?,
+                gamma: pos("gamma", c.gamma, d.gamma)?,
+                alpha1: c.alpha1.unwrap_or(d.alpha1),
+                alpha2: c.alpha2.unwrap_or(d.alpha2),
+                nav_center: Vec2::new(nav_center[0], nav_center[1]),
+                nav_radius,
+                scale: pos("scale", c.scale, nav_radius / std::f64::consts::SQRT_2)?,
+                barrier: match c.barrier_model.unwrap_or(RawBarrierModel::Known) {
+                    RawBarrierModel::Known => BarrierModel::Known,
+                    RawBarrierModel::Learned => BarrierModel::Learned,
+                },
+            };
+            for (key, val) in [("alpha1", params.alpha1), ("alpha2", params.alpha2)] {
+                if !(val.is_finite() && val >= 0.0) {
+                    return Err(loc.err(&ckey(key), format!("must be >= 0 (got {val})")));
+                }
+            }
+            let (data, data_key) = match &c.data_points {
+                Some(points) => {
+                    finite(&loc, &ckey("data_points"), points.as_flattened())?;
+                    (
+                        points.iter().map(|p| Vec2::new(p[0], p[1])).collect(),
+                        "data_points",
+                    )
+                }
+                None => {
+                    let size = c.grid_size.unwrap_or(order + 1);
+                    if size < 2 {
+                        return Err(loc.err(&ckey("grid_size"), "must be >= 2"));
+                    }
+                    let half = pos(
+                        "grid_half_width",
+                        c.grid_half_width,
+                        0.99 * nav_radius / std::f64::consts::SQRT_2,
+                    )?;
+                    (grid(params.nav_center, half, size), "grid_size")
+                }
+            };
+            if let Err(p) = check_richness(&params, &data) {
+                return Err(loc.err(
+                    &ckey(data_key),
+                    format!(
+                        "recorded data are not sufficiently rich: rank(D) = {} with {} points, \
+                         but order {} needs rank {} (one per weight)",
+                        p.rank, p.points, order, p.needed
+                    ),
+                ));
+            }
+            (ControllerSpec::Des(params, data), None)
+        }
+        (VehicleKind::PointMass, _) => {
+            let d = PointMassEsc::default();
+            let law = PointMassEsc {
+                omega: pos("omega", c.omega, d.omega)?,
+                omega_bar: pos("omega_bar", c.omega_bar, d.omega_bar)?,
+                a: pos("a", c.a, d.a)?,
+                k: pos("k", c.k, d.k)?,
+            };
+            (ControllerSpec::PointMass(law), Some(law.omega))
+        }
+        (VehicleKind::Unicycle, _) => {
+            let d = UnicycleEsc::default();
+            let law = UnicycleEsc {
+                omega: pos("omega", c.omega, d.omega)?,
+                a: pos("a", c.a, d.a)?,
+                c_g: pos("c_g", c.c_g, d.c_g)?,
+                h: pos("h", c.h, d.h)?,
+                k1: pos("k1", c.k1, d.k1)?,
+                theta0: v.heading,
+            };
+            (ControllerSpec::Unicycle(law), Some(law.omega))
+        }
+    };
+    let localization = match kind {
+        ControllerKind::SmoothEsc => Localization::Smooth,
+        _ => Localization::Hybrid,
     };
 
     let s = &raw.signal;
@@ -582,12 +750,18 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
     }
 
     let se = &raw.sensor;
-    if se.mode != RawSensorMode::Range {
-        return Err(loc.err(
-            &[Key("sensor"), Key("mode")],
-            "only \"range\" is implemented in this version",
-        ));
-    }
+    let sensor_mode = match se.mode {
+        RawSensorMode::Range => SensorMode::Range,
+        RawSensorMode::Known => {
+            if !(se.margin.is_finite() && se.margin >= 0.0) {
+                return Err(loc.err(
+                    &[Key("sensor"), Key("margin")],
+                    format!("must be >= 0 (got {})", se.margin),
+                ));
+            }
+            SensorMode::Known { margin: se.margin }
+        }
+    };
     positive(&loc, &[Key("sensor"), Key("c0")], se.c0)?;
     if !(se.eta > 0.0 && se.eta < 1.0) {
         return Err(loc.err(
@@ -662,15 +836,21 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
     }
 
     let ig = &raw.integrator;
-    let period = std::f64::consts::TAU / c.omega;
-    let integrator = match ig.method {
+    // Dithered laws default to RK4 at 32 steps per dither period; DES (no dither) to dopri5.
+    let method = ig.method.unwrap_or(if omega.is_some() {
+        Method::Rk4
+    } else {
+        Method::Dopri5
+    });
+    let period = omega.map(|w| std::f64::consts::TAU / w);
+    let integrator = match method {
         Method::Rk4 => {
-            let h = match ig.step {
-                Some(h) => {
+            let h = match (ig.step, period) {
+                (Some(h), _) => {
                     positive(&loc, &[Key("integrator"), Key("step")], h)?;
                     h
                 }
-                None => {
+                (None, Some(period)) => {
                     positive(
                         &loc,
                         &[Key("integrator"), Key("steps_per_period")],
@@ -678,14 +858,21 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
                     )?;
                     period / ig.steps_per_period
                 }
+                (None, None) => {
+                    return Err(loc.err(
+                        &[Key("integrator"), Key("step")],
+                        "rk4 needs a step for a law without dither",
+                    ))
+                }
             };
             Integrator::Rk4 { h }
         }
         Method::Dopri5 => {
             positive(&loc, &[Key("integrator"), Key("rtol")], ig.rtol)?;
             positive(&loc, &[Key("integrator"), Key("atol")], ig.atol)?;
-            // A dithered law must not step over its dither: at most 1/8 period by default.
-            let h_max = ig.max_step.unwrap_or(period / 8.0);
+            // A dithered law must not step over its dither: at most 1/8 period by default;
+            // without dither 0.01 s, so that logs at 100 samples per second stay smooth.
+            let h_max = ig.max_step.unwrap_or(period.map_or(0.01, |p| p / 8.0));
             positive(&loc, &[Key("integrator"), Key("max_step")], h_max)?;
             Integrator::Dopri5(Dopri5Options {
                 rtol: ig.rtol,
@@ -734,7 +921,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
         signal,
         obstacles,
         sensor: Sensor {
-            mode: SensorMode::Range,
+            mode: sensor_mode,
             c0: se.c0,
             eta: se.eta,
             release: se.release,
@@ -748,6 +935,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
             delta: b.delta,
             distance,
         },
+        localization,
         perturbation: Perturbation {
             epsilon: p.epsilon,
             center: Vec2::new(p.center[0], p.center[1]),
@@ -772,10 +960,10 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
         name,
         path: path.to_path_buf(),
         source: text.to_string(),
-        controller: ControllerSpec::PointMassHybrid(law),
+        controller,
         setting,
         start: Vec2::new(v.start[0], v.start[1]),
-        q0: c.q0,
+        q0,
         sim,
         outcome: OutcomeParams {
             tolerance: raw.outcome.tolerance,
@@ -875,12 +1063,49 @@ mod tests {
     }
 
     #[test]
-    fn unimplemented_kinds_are_scenario_errors() {
-        let (line, key, _) = err_of("t_final = 1.0\n[vehicle]\nkind = \"unicycle\"\n");
-        assert_eq!((line, key.as_str()), (3, "vehicle.kind"));
+    fn unknown_kinds_and_keys_of_another_law_are_scenario_errors() {
         let (_, key, msg) = err_of("t_final = 1.0\n[vehicle]\nkind = \"boat\"\n");
         assert_eq!(key, "vehicle.kind");
         assert!(msg.contains("unknown variant"), "{msg}");
+    }
+
+    #[test]
+    fn keys_of_another_law_are_rejected() {
+        let (line, key, msg) = err_of("t_final = 1.0\n[controller]\nc_g = 0.8\n");
+        assert_eq!((line, key.as_str()), (3, "controller.c_g"), "{msg}");
+        let (_, key, _) =
+            err_of("t_final = 1.0\n[vehicle]\nkind = \"unicycle\"\n[controller]\nk = 0.002\n");
+        assert_eq!(key, "controller.k");
+        let (_, key, _) =
+            err_of("t_final = 1.0\n[vehicle]\nkind = \"unicycle\"\n[controller]\nkind = \"des\"\n");
+        assert_eq!(key, "controller.kind");
+    }
+
+    #[test]
+    fn des_defaults_and_poor_data() {
+        let s = parse(
+            Path::new("d.toml"),
+            "t_final = 1.0\n[controller]\nkind = \"des\"\norder = 4\n",
+        )
+        .unwrap();
+        assert!(matches!(s.sim.integrator, Integrator::Dopri5(_)));
+        match &s.controller {
+            ControllerSpec::Des(p, data) => {
+                assert_eq!((p.order, data.len()), (4, 25));
+                assert!((p.scale - 5.0 / 2f64.sqrt()).abs() < 1e-12);
+            }
+            other => panic!("{other:?}"),
+        }
+        let (line, key, msg) = err_of(
+            "t_final = 1.0\n[controller]\nkind = \"des\"\ndata_points = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]]\n",
+        );
+        assert_eq!((line, key.as_str()), (4, "controller.data_points"));
+        assert!(
+            msg.contains("rank(D) = 3") && msg.contains("needs rank 6"),
+            "{msg}"
+        );
+        let (_, key, _) = err_of("t_final = 1.0\n[controller]\nkind = \"des\"\norder = 9\n");
+        assert_eq!(key, "controller.order");
     }
 
     #[test]

@@ -1,0 +1,490 @@
+//! Hybrid data-enabled extremum seeking H_DES (MODEL.md section 6.3, thesis [4.16]-[4.21]).
+
+use crate::{FlowLaw, Logic, Setting, Vec2};
+use hybrid_core::State;
+
+/// Largest polynomial order supported (45 weights).
+pub const MAX_ORDER: usize = 8;
+const MAX_WEIGHTS: usize = (MAX_ORDER + 1) * (MAX_ORDER + 2) / 2;
+
+/// Number of monomials z1^i z2^j with i + j <= m.
+pub const fn weights_for_order(m: usize) -> usize {
+    (m + 1) * (m + 2) / 2
+}
+
+/// What the weights learn where an obstacle is stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BarrierModel {
+    /// The weights learn the signal J only; the controller adds the exact gradient of its own
+    /// barrier B(d_q(z; r)): grad J_q ~ grad(b(z)^T w) + grad B. (hsim's default, docs/controllers.md.)
+    Known,
+    /// MODEL.md 6.3 literally: the weights learn the whole localization function J_q, barrier
+    /// included, from y = J_q(z) and y_k = J_q(z_k).
+    Learned,
+}
+
+/// Gains of the DES law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesParams {
+    /// Polynomial order m (2, 4, 6 or 8 in the thesis; any 1..=8 here).
+    pub order: usize,
+    /// kappa: rate of the projected gradient flow of z.
+    pub kappa: f64,
+    /// gamma: adaptation gain of the weights.
+    pub gamma: f64,
+    /// alpha1: weight of the real-time term.
+    pub alpha1: f64,
+    /// alpha2: weight of the recorded-data term.
+    pub alpha2: f64,
+    /// Centre z_c of the navigation set F.
+    pub nav_center: Vec2,
+    /// Radius r_ns of the navigation set F.
+    pub nav_radius: f64,
+    /// The monomials are formed of (z - z_c) / scale (docs/controllers.md: unscaled high-order
+    /// monomials make Psi vanishingly small). Default: r_ns / sqrt(2), which maps the default
+    /// data grid onto about [-1, 1]^2.
+    pub scale: f64,
+    /// Whether the barrier is learned with the signal or added exactly.
+    pub barrier: BarrierModel,
+}
+
+impl Default for DesParams {
+    fn default() -> Self {
+        Self {
+            order: 2,
+            kappa: 5.0,
+            gamma: 20.0,
+            alpha1: 1.0,
+            alpha2: 1.0,
+            nav_center: Vec2::zeros(),
+            nav_radius: 5.0,
+            scale: 5.0 / std::f64::consts::SQRT_2,
+            barrier: BarrierModel::Known,
+        }
+    }
+}
+
+/// The recorded data are not sufficiently rich: rank(D) < n.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PoorData {
+    /// Rank of the data matrix D = [b(z_1) ... b(z_K)].
+    pub rank: usize,
+    /// Number of weights n.
+    pub needed: usize,
+    /// Number of data points K.
+    pub points: usize,
+}
+
+/// The exponents (i, j) of the monomials z1^i z2^j, i + j <= m, in basis order.
+fn exponents(order: usize) -> Vec<(i32, i32)> {
+    let mut exps = Vec::with_capacity(weights_for_order(order));
+    for d in 0..=order as i32 {
+        for i in (0..=d).rev() {
+            exps.push((i, d - i));
+        }
+    }
+    exps
+}
+
+/// Checks sufficient richness before a run: the data matrix D = [b(z_1) ... b(z_K)] of the
+/// (scaled) basis at the recorded points must have rank n, one per weight.
+pub fn check_richness(params: &DesParams, data: &[Vec2]) -> Result<(), PoorData> {
+    let n = weights_for_order(params.order);
+    let exps = exponents(params.order);
+    let mut rows: Vec<Vec<f64>> = data
+        .iter()
+        .map(|z| {
+            let u = (z - params.nav_center) / params.scale;
+            exps.iter()
+                .map(|&(i, j)| u[0].powi(i) * u[1].powi(j))
+                .collect()
+        })
+        .collect();
+    let r = rank(&mut rows, n);
+    if r < n {
+        Err(PoorData {
+            rank: r,
+            needed: n,
+            points: data.len(),
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// The recorded-data term for one logic state (q, r): M = sum_k Psi(z_k) b(z_k)^T (n x n,
+/// row-major) and v = sum_k Psi(z_k) y_k, over the points where y_k is finite.
+#[derive(Debug, Clone)]
+struct DataTerm {
+    m: Vec<f64>,
+    v: Vec<f64>,
+}
+
+/// The DES law over a continuous state (z1, z2, w_1 .. w_n), N = 2 + n.
+///
+/// - dz/dt = kappa (-z + P_F(z - grad_b(z)^T w) - epsilon s(z))
+/// - dw/dt = -gamma [alpha1 Psi(z) (b(z)^T w - y) + alpha2 sum_k Psi(z_k) (b(z_k)^T w - y_k)]
+/// - Psi(v) = b(v) / (1 + b(v)^T b(v))^2
+///
+/// The recorded sum is precomputed for every logic state it can see (no barrier, and each
+/// obstacle stored in each mode), so a flow evaluation costs O(n^2) and allocates nothing.
+#[derive(Debug, Clone)]
+pub struct DesLaw<const N: usize> {
+    params: DesParams,
+    exps: Vec<(i32, i32)>,
+    data: Vec<Vec2>,
+    terms: Vec<DataTerm>,
+}
+
+impl<const N: usize> DesLaw<N> {
+    /// Builds the law for `setting` from the recorded points `data`; fails if the data are not
+    /// sufficiently rich.
+    pub fn new(params: DesParams, data: Vec<Vec2>, setting: &Setting) -> Result<Self, PoorData> {
+        let n = weights_for_order(params.order);
+        assert!(
+            params.order >= 1 && params.order <= MAX_ORDER && N == n + 2,
+            "DesLaw<{N}> does not fit order {}",
+            params.order
+        );
+        check_richness(&params, &data)?;
+        let mut law = Self {
+            params,
+            exps: exponents(params.order),
+            data,
+            terms: Vec::new(),
+        };
+        let mut terms = vec![law.term(setting, None, 1)];
+        let learned = params.barrier == BarrierModel::Learned;
+        for i in (0..setting.obstacles.len()).filter(|_| learned) {
+            for q in [1, 2] {
+                terms.push(law.term(setting, Some(i), q));
+            }
+        }
+        law.terms = terms;
+        Ok(law)
+    }
+
+    /// The default recorded data: an (m + 1) x (m + 1) grid over the square inscribed in F.
+    pub fn default_grid(params: &DesParams) -> Vec<Vec2> {
+        let k = params.order + 1;
+        let half = params.nav_radius / std::f64::consts::SQRT_2 * 0.99;
+        let mut pts = Vec::with_capacity(k * k);
+        for a in 0..k {
+            for b in 0..k {
+                let f = |i: usize| -half + 2.0 * half * i as f64 / (k - 1) as f64;
+                pts.push(params.nav_center + Vec2::new(f(a), f(b)));
+            }
+        }
+        pts
+    }
+
+    /// Number of weights n.
+    pub fn weights(&self) -> usize {
+        self.exps.len()
+    }
+
+    /// The gains.
+    pub fn params(&self) -> &DesParams {
+        &self.params
+    }
+
+    /// The recorded points.
+    pub fn data(&self) -> &[Vec2] {
+        &self.data
+    }
+
+    /// The weights of the state `x` converted to the unscaled monomials z1^i z2^j (about the
+    /// navigation centre), in the basis order 1, z1, z2, z1^2, z1 z2, z2^2, ...
+    pub fn unscaled_weights(&self, x: &State<N>) -> Vec<f64> {
+        self.exps
+            .iter()
+            .enumerate()
+            .map(|(i, (a, b))| x[2 + i] / self.params.scale.powi(a + b))
+            .collect()
+    }
+
+    /// b(z) into `out[..n]`.
+    #[inline]
+    fn basis(&self, z: &Vec2, out: &mut [f64; MAX_WEIGHTS]) {
+        let u = (z - self.params.nav_center) / self.params.scale;
+        let mut pu = [1.0; MAX_ORDER + 1];
+        let mut pv = [1.0; MAX_ORDER + 1];
+        for k in 1..=self.params.order {
+            pu[k] = pu[k - 1] * u[0];
+            pv[k] = pv[k - 1] * u[1];
+        }
+        for (o, &(i, j)) in out.iter_mut().zip(&self.exps) {
+            *o = pu[i as usize] * pv[j as usize];
+        }
+    }
+
+    /// grad_z (b(z)^T w).
+    #[inline]
+    fn gradient(&self, z: &Vec2, w: &[f64]) -> Vec2 {
+        let s = self.params.scale;
+        let u = (z - self.params.nav_center) / s;
+        let mut pu = [1.0; MAX_ORDER + 1];
+        let mut pv = [1.0; MAX_ORDER + 1];
+        for k in 1..=self.params.order {
+            pu[k] = pu[k - 1] * u[0];
+            pv[k] = pv[k - 1] * u[1];
+        }
+        let mut g = Vec2::zeros();
+        for (wi, &(i, j)) in w.iter().zip(&self.exps) {
+            if i > 0 {
+                g[0] += wi * i as f64 * pu[i as usize - 1] * pv[j as usize];
+            }
+            if j > 0 {
+                g[1] += wi * j as f64 * pu[i as usize] * pv[j as usize - 1];
+            }
+        }
+        g / s
+    }
+
+    fn term(&self, setting: &Setting, r: Option<usize>, q: u8) -> DataTerm {
+        let n = self.weights();
+        let logic = Logic {
+            q,
+            p: u8::from(r.is_some()),
+            r,
+            c: setting.sensor.c0,
+        };
+        let mut m = vec![0.0; n * n];
+        let mut v = vec![0.0; n];
+        let mut b = [0.0; MAX_WEIGHTS];
+        for z in &self.data {
+            let y = match self.params.barrier {
+                BarrierModel::Known => setting.signal.value(z),
+                BarrierModel::Learned => setting.localization_at(z, q, &logic),
+            };
+            if !y.is_finite() {
+                continue;
+            }
+            self.basis(z, &mut b);
+            let bb: f64 = b[..n].iter().map(|x| x * x).sum();
+            let scale = 1.0 / ((1.0 + bb) * (1.0 + bb));
+            for i in 0..n {
+                let psi = b[i] * scale;
+                v[i] += psi * y;
+                for j in 0..n {
+                    m[i * n + j] += psi * b[j];
+                }
+            }
+        }
+        DataTerm { m, v }
+    }
+
+    #[inline]
+    fn term_for(&self, logic: &Logic) -> &DataTerm {
+        match (self.params.barrier, logic.p, logic.r) {
+            (BarrierModel::Learned, 1.., Some(i)) => {
+                &self.terms[1 + 2 * i + (logic.q as usize - 1)]
+            }
+            _ => &self.terms[0],
+        }
+    }
+
+    /// Central-difference gradient of the known barrier term at z (zero without an obstacle).
+    #[inline]
+    fn barrier_gradient(&self, z: &Vec2, logic: &Logic, setting: &Setting) -> Vec2 {
+        if logic.p == 0 || logic.r.is_none() {
+            return Vec2::zeros();
+        }
+        let h = 1e-7;
+        let f = |dx: f64, dy: f64| setting.barrier_term(&(z + Vec2::new(dx, dy)), logic.q, logic);
+        Vec2::new(
+            (f(h, 0.0) - f(-h, 0.0)) / (2.0 * h),
+            (f(0.0, h) - f(0.0, -h)) / (2.0 * h),
+        )
+    }
+
+    /// P_F(v): the projection onto the disc F.
+    #[inline]
+    fn project(&self, v: &Vec2) -> Vec2 {
+        let c = self.params.nav_center;
+        let d = (v - c).norm();
+        if d <= self.params.nav_radius {
+            *v
+        } else {
+            c + (v - c) * (self.params.nav_radius / d)
+        }
+    }
+}
+
+/// Rank by Gaussian elimination with partial pivoting, relative tolerance 1e-10.
+fn rank(rows: &mut [Vec<f64>], n: usize) -> usize {
+    let max = rows
+        .iter()
+        .flat_map(|r| r.iter())
+        .fold(0.0f64, |a, b| a.max(b.abs()));
+    let tol = 1e-10 * max.max(f64::MIN_POSITIVE);
+    let mut rank = 0;
+    for col in 0..n {
+        let Some(p) = (rank..rows.len()).max_by(|&a, &b| {
+            rows[a][col]
+                .abs()
+                .partial_cmp(&rows[b][col].abs())
+                .unwrap_or(std::cmp::Ordering::Equal)
+        }) else {
+            break;
+        };
+        if rows[p][col].abs() <= tol {
+            continue;
+        }
+        rows.swap(rank, p);
+        let (done, rest) = rows.split_at_mut(rank + 1);
+        let pivot = &done[rank];
+        for row in rest {
+            let f = row[col] / pivot[col];
+            if f != 0.0 {
+                for (x, pv) in row[col..n].iter_mut().zip(&pivot[col..n]) {
+                    *x -= f * pv;
+                }
+            }
+        }
+        rank += 1;
+    }
+    rank
+}
+
+const WEIGHT_NAMES: [&str; MAX_WEIGHTS] = [
+    "w0", "w1", "w2", "w3", "w4", "w5", "w6", "w7", "w8", "w9", "w10", "w11", "w12", "w13", "w14",
+    "w15", "w16", "w17", "w18", "w19", "w20", "w21", "w22", "w23", "w24", "w25", "w26", "w27",
+    "w28", "w29", "w30", "w31", "w32", "w33", "w34", "w35", "w36", "w37", "w38", "w39", "w40",
+    "w41", "w42", "w43", "w44",
+];
+
+impl<const N: usize> FlowLaw<N> for DesLaw<N> {
+    #[inline]
+    fn flow_map(&self, _t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N> {
+        let n = N - 2;
+        let p = &self.params;
+        let z = Vec2::new(x[0], x[1]);
+        let w = &x.as_slice()[2..];
+        let mut b = [0.0; MAX_WEIGHTS];
+        self.basis(&z, &mut b);
+        let bb: f64 = b[..n].iter().map(|v| v * v).sum();
+        let psi_scale = 1.0 / ((1.0 + bb) * (1.0 + bb));
+        let known = self.params.barrier == BarrierModel::Known;
+        let y = if known {
+            setting.signal.value(&setting.perturbation.measured_at(&z))
+        } else {
+            setting.localization(&z, logic.q, logic)
+        };
+        let err: f64 = b[..n].iter().zip(w).map(|(bi, wi)| bi * wi).sum::<f64>() - y;
+        let term = self.term_for(logic);
+        let mut dx = State::<N>::zeros();
+        for i in 0..n {
+            let row = &term.m[i * n..(i + 1) * n];
+            let mw: f64 = row.iter().zip(w).map(|(a, b)| a * b).sum();
+            dx[2 + i] =
+                -p.gamma * (p.alpha1 * b[i] * psi_scale * err + p.alpha2 * (mw - term.v[i]));
+        }
+        let mut grad = self.gradient(&z, w);
+        if known {
+            grad += self.barrier_gradient(&setting.perturbation.measured_at(&z), logic, setting);
+        }
+        let target = self.project(&(z - grad));
+        let e = setting.perturbation.velocity(&z);
+        let dz = (target - z - e) * p.kappa;
+        dx[0] = dz[0];
+        dx[1] = dz[1];
+        dx
+    }
+
+    #[inline]
+    fn position(&self, x: &State<N>) -> Vec2 {
+        Vec2::new(x[0], x[1])
+    }
+
+    /// z(0) = x0, w(0) = 0.
+    fn initial_state(&self, start: &Vec2, _setting: &Setting) -> State<N> {
+        let mut x = State::<N>::zeros();
+        x[0] = start[0];
+        x[1] = start[1];
+        x
+    }
+
+    fn state_names(&self) -> Vec<&'static str> {
+        let mut v = vec!["x", "y"];
+        v.extend_from_slice(&WEIGHT_NAMES[..N - 2]);
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Barrier, Hysteresis, Localization, Perturbation, Sensor, Signal};
+
+    fn setting() -> Setting {
+        Setting {
+            signal: Signal::Quadratic {
+                target: Vec2::new(3.0, 0.0),
+            },
+            obstacles: vec![],
+            sensor: Sensor::default(),
+            hysteresis: Hysteresis::default(),
+            barrier: Barrier::default(),
+            perturbation: Perturbation::default(),
+            localization: Localization::Hybrid,
+        }
+    }
+
+    #[test]
+    fn weight_counts() {
+        assert_eq!([2, 4, 6, 8].map(weights_for_order), [6, 15, 28, 45]);
+    }
+
+    #[test]
+    fn basis_and_gradient_agree_with_finite_differences() {
+        let p = DesParams {
+            order: 4,
+            ..Default::default()
+        };
+        let law = DesLaw::<17>::new(p, DesLaw::<17>::default_grid(&p), &setting()).unwrap();
+        let w: Vec<f64> = (0..15).map(|i| (i as f64 * 0.37).sin()).collect();
+        let f = |z: &Vec2| {
+            let mut b = [0.0; MAX_WEIGHTS];
+            law.basis(z, &mut b);
+            b[..15].iter().zip(&w).map(|(a, b)| a * b).sum::<f64>()
+        };
+        let z = Vec2::new(0.7, -1.3);
+        let g = law.gradient(&z, &w);
+        let h = 1e-6;
+        let gx = (f(&(z + Vec2::new(h, 0.0))) - f(&(z - Vec2::new(h, 0.0)))) / (2.0 * h);
+        let gy = (f(&(z + Vec2::new(0.0, h))) - f(&(z - Vec2::new(0.0, h)))) / (2.0 * h);
+        assert!(
+            (g[0] - gx).abs() < 1e-6 && (g[1] - gy).abs() < 1e-6,
+            "{g:?} vs {gx} {gy}"
+        );
+    }
+
+    #[test]
+    fn poor_data_is_rejected_with_the_rank() {
+        let p = DesParams::default();
+        // Four points on a line: rank 3 (1, t, t^2 along the line) of 6 needed.
+        let line: Vec<Vec2> = (0..4).map(|i| Vec2::new(i as f64, 0.0)).collect();
+        let e = DesLaw::<8>::new(p, line, &setting()).unwrap_err();
+        assert_eq!(
+            e,
+            PoorData {
+                rank: 3,
+                needed: 6,
+                points: 4
+            }
+        );
+        assert!(DesLaw::<8>::new(p, DesLaw::<8>::default_grid(&p), &setting()).is_ok());
+        let p8 = DesParams { order: 8, ..p };
+        assert!(DesLaw::<47>::new(p8, DesLaw::<47>::default_grid(&p8), &setting()).is_ok());
+    }
+
+    #[test]
+    fn projection_keeps_the_navigation_set() {
+        let p = DesParams::default();
+        let law = DesLaw::<8>::new(p, DesLaw::<8>::default_grid(&p), &setting()).unwrap();
+        assert_eq!(law.project(&Vec2::new(1.0, 1.0)), Vec2::new(1.0, 1.0));
+        let q = law.project(&Vec2::new(10.0, 0.0));
+        assert!((q - Vec2::new(5.0, 0.0)).norm() < 1e-12);
+    }
+}

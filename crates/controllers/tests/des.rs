@@ -1,0 +1,106 @@
+//! Behaviour of the hybrid DES controller (MODEL.md section 6.3) with its defaults.
+
+mod common;
+
+use controllers::{
+    run, DesLaw, DesParams, FlowLaw, HybridController, JumpKind, Logic, Obstacle, Outcome,
+    OutcomeParams, Status, Vec2,
+};
+use hybrid_core::{Dopri5Options, Integrator, Recorder, SimConfig};
+
+struct Run<const N: usize> {
+    outcome: Outcome,
+    ctrl: HybridController<DesLaw<N>>,
+    rec: Recorder<N, Logic, JumpKind>,
+}
+
+fn simulate<const N: usize>(order: usize, obstacles: Vec<Obstacle>, t_final: f64) -> Run<N> {
+    let params = DesParams {
+        order,
+        ..Default::default()
+    };
+    let setting = common::setting(obstacles);
+    let law = DesLaw::<N>::new(params, DesLaw::<N>::default_grid(&params), &setting).unwrap();
+    let ctrl = HybridController {
+        law,
+        setting,
+        start: Vec2::new(-0.5, 0.5),
+        q0: 1,
+    };
+    let sim = SimConfig::new(
+        t_final,
+        Integrator::Dopri5(Dopri5Options {
+            h_max: 0.05,
+            ..Default::default()
+        }),
+    );
+    let mut rec = Recorder::default();
+    let (outcome, _) = run::<N, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut rec);
+    eprintln!("order {order}: {outcome:?}");
+    Run { outcome, ctrl, rec }
+}
+
+impl<const N: usize> Run<N> {
+    fn path(&self) -> Vec<Vec2> {
+        self.rec
+            .states
+            .iter()
+            .map(|x| self.ctrl.law.position(x))
+            .collect()
+    }
+}
+
+#[test]
+fn quadratic_weights_converge_and_the_path_does_not_oscillate() {
+    let r = simulate::<8>(2, vec![], 60.0);
+    assert_eq!(r.outcome.status, Status::Converged);
+    assert!(r.outcome.final_distance < 1e-6);
+    let w = r.ctrl.law.unscaled_weights(r.rec.states.last().unwrap());
+    let truth = [9.0, -6.0, 0.0, 1.0, 0.0, 1.0];
+    for (a, b) in w.iter().zip(truth) {
+        assert!((a - b).abs() < 1e-3, "weights {w:?}");
+    }
+    // No dither: y falls monotonically, x turns back at most once (a small overshoot while the
+    // weights are still being learned), and the path is close to the straight segment.
+    let p = r.path();
+    assert!(
+        p.windows(2).all(|s| s[1][1] <= s[0][1] + 1e-12),
+        "y not monotone"
+    );
+    let dx: Vec<f64> = p
+        .windows(2)
+        .map(|s| s[1][0] - s[0][0])
+        .filter(|d| d.abs() > 1e-12)
+        .collect();
+    let reversals = dx
+        .windows(2)
+        .filter(|d| d[0].signum() != d[1].signum())
+        .count();
+    assert!(reversals <= 1, "x reverses {reversals} times");
+    let overshoot = p.iter().map(|q| q[0]).fold(f64::MIN, f64::max) - 3.0;
+    assert!(overshoot < 0.5, "overshoot {overshoot}");
+    let length: f64 = p.windows(2).map(|s| (s[1] - s[0]).norm()).sum();
+    let straight = (Vec2::new(3.0, 0.0) - Vec2::new(-0.5, 0.5)).norm();
+    assert!(
+        length < 1.25 * straight,
+        "path {length} vs straight {straight}"
+    );
+}
+
+#[test]
+fn quadratic_passes_two_obstacles() {
+    let r = simulate::<8>(2, common::two_obstacles(), 120.0);
+    assert_eq!(r.outcome.status, Status::Converged, "{:?}", r.outcome);
+    assert!(!r.outcome.collided && r.outcome.min_clearance.unwrap() > 0.0);
+    assert!(r.outcome.jumps.d1a >= 1);
+}
+
+#[test]
+fn higher_orders_converge() {
+    let o4 = simulate::<17>(4, vec![], 200.0).outcome;
+    let o6 = simulate::<30>(6, vec![], 200.0).outcome;
+    let o8 = simulate::<47>(8, vec![], 200.0).outcome;
+    for o in [o4, o6, o8] {
+        assert_eq!(o.status, Status::Converged, "{o:?}");
+    }
+}

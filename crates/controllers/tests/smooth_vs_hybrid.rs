@@ -1,0 +1,71 @@
+//! The smooth barrier controller is held at the saddle point in front of an obstacle by a small
+//! adversarial signal; the hybrid controller, with the same signal, reaches the source
+//! (MODEL.md sections 5 and 6.4). Long simulations: run with `cargo test --release`.
+
+mod common;
+
+use controllers::{
+    run, HybridController, Localization, Obstacle, Outcome, OutcomeParams, Perturbation,
+    PointMassEsc, Sensor, SensorMode, Status, Vec2,
+};
+use hybrid_core::{Integrator, SimConfig};
+
+fn simulate(smooth: bool, epsilon: f64, t_final: f64) -> Outcome {
+    let mut setting = common::setting(vec![Obstacle {
+        center: Vec2::new(1.0, 0.0),
+        radius: 0.1,
+    }]);
+    setting.perturbation = Perturbation {
+        epsilon,
+        ..Perturbation::default()
+    };
+    if smooth {
+        setting.localization = Localization::Smooth;
+        setting.sensor = Sensor {
+            mode: SensorMode::Known { margin: 0.05 },
+            ..Sensor::default()
+        };
+    }
+    let ctrl = HybridController {
+        law: PointMassEsc::default(),
+        setting,
+        start: Vec2::new(-0.5, 0.0),
+        q0: 1,
+    };
+    let h = std::f64::consts::TAU / ctrl.law.omega / 32.0;
+    let sim = SimConfig::new(t_final, Integrator::Rk4 { h });
+    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ());
+    eprintln!("smooth={smooth} epsilon={epsilon}: {o:?}");
+    o
+}
+
+/// Where the smooth controller's saddle point lies for this geometry (measured: x = 0.648).
+const SADDLE: f64 = 0.648;
+
+#[test]
+fn a_small_perturbation_holds_the_smooth_controller_but_not_the_hybrid_one() {
+    let eps = 0.02;
+    let (smooth, hybrid) = std::thread::scope(|s| {
+        let a = s.spawn(|| simulate(true, eps, 2500.0));
+        let b = s.spawn(|| simulate(false, eps, 2500.0));
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    // Smooth: held in front of the obstacle, near the saddle point, for the whole run.
+    assert_eq!(smooth.status, Status::NotConverged);
+    assert!(
+        (smooth.final_distance - (3.0 - SADDLE)).abs() < 0.05,
+        "smooth ended {} from the source",
+        smooth.final_distance
+    );
+    assert!(smooth.first_arrival.is_none());
+    // Hybrid, same perturbation: reaches the source without collision.
+    assert_eq!(hybrid.status, Status::Converged, "{hybrid:?}");
+    assert!(hybrid.final_distance < 0.05 && !hybrid.collided);
+    assert!(hybrid.jumps.d2 >= 1);
+}
+
+#[test]
+fn without_the_perturbation_the_smooth_controller_gets_through() {
+    let o = simulate(true, 0.0, 2500.0);
+    assert_eq!(o.status, Status::Converged, "{o:?}");
+}
