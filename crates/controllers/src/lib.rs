@@ -9,6 +9,7 @@
 
 mod barrier;
 mod des;
+mod dither;
 mod environment;
 mod logic;
 mod outcome;
@@ -21,6 +22,7 @@ pub use barrier::{barrier, wedge_distance, Barrier, DistanceKind};
 pub use des::{
     check_richness, weights_for_order, BarrierModel, DesLaw, DesParams, PoorData, MAX_ORDER,
 };
+pub use dither::Dither;
 pub use environment::{Obstacle, Signal};
 pub use logic::{Detection, Hysteresis, JumpKind, Logic, Sensor, SensorMode};
 pub use outcome::{JumpCounts, Outcome, OutcomeObserver, OutcomeParams, Status};

@@ -160,10 +160,11 @@ impl Detection {
         let mut nearest = None;
         let mut best = f64::INFINITY;
         for (i, o) in obstacles.iter().enumerate() {
-            let dist = (x - o.center).norm();
-            if dist <= c + o.radius {
+            let reach = c + o.radius;
+            let d2 = (x - o.center).norm_squared();
+            if d2 <= reach * reach {
                 count += 1;
-                let clearance = dist - o.radius;
+                let clearance = d2.sqrt() - o.radius;
                 if clearance < best {
                     best = clearance;
                     nearest = Some(i);

@@ -1,6 +1,6 @@
 //! Point-mass hybrid extremum seeking H_pm (MODEL.md section 6.1, thesis [5.1]-[5.6]).
 
-use crate::{FlowLaw, Logic, Setting, Vec2};
+use crate::{Dither, FlowLaw, Logic, Setting, Vec2};
 use hybrid_core::State;
 
 /// The point-mass hybrid ESC law. Continuous state (x1, x2, xi1, xi2): the (dithered) position
@@ -10,38 +10,50 @@ use hybrid_core::State;
 /// - dxi/dt = -wbar (xi - (2/a) (sin wt, cos wt) J_q(x))
 ///
 /// Descent on J_q (the thesis prints "+ k x"; see docs/model.md).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PointMassEsc {
-    /// Dither frequency w (rad/s).
-    pub omega: f64,
     /// Filter rate wbar (1/s).
     pub omega_bar: f64,
     /// Dither amplitude a.
     pub a: f64,
     /// Descent gain k.
     pub k: f64,
+    dither: Dither,
+}
+
+impl PointMassEsc {
+    /// The law with dither frequency `omega` (rad/s), a table of `points` dither values per
+    /// period (2 per RK4 step; 0 for none) and the gains wbar, a, k.
+    pub fn new(omega: f64, points: usize, omega_bar: f64, a: f64, k: f64) -> Self {
+        Self {
+            omega_bar,
+            a,
+            k,
+            dither: Dither::new(omega, points),
+        }
+    }
+
+    /// Dither frequency w (rad/s).
+    pub fn omega(&self) -> f64 {
+        self.dither.omega()
+    }
 }
 
 impl Default for PointMassEsc {
-    /// Table A.1 of the thesis.
+    /// Table A.1 of the thesis, dither table for RK4 at 32 steps per period.
     fn default() -> Self {
-        Self {
-            omega: 1000.0,
-            omega_bar: 1.0,
-            a: 0.01,
-            k: 0.002,
-        }
+        Self::new(1000.0, 64, 1.0, 0.01, 0.002)
     }
 }
 
 impl FlowLaw<4> for PointMassEsc {
     #[inline]
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
-        let (s, c) = (self.omega * t).sin_cos();
+        let (s, c) = self.dither.sin_cos(t);
         let pos = Vec2::new(x[0], x[1]);
         let jq = setting.localization(&pos, logic.q, logic);
         let e = setting.perturbation.velocity(&pos);
-        let aw = self.a * self.omega;
+        let aw = self.a * self.dither.omega();
         let g = 2.0 / self.a * jq;
         State::<4>::new(
             aw * c - self.k * x[2] - e[0],

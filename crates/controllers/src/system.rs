@@ -71,23 +71,23 @@ impl Setting {
         }
     }
 
-    /// (J_q, J_{3-q}) at x for the current mode.
+    /// (J_q, J_{3-q}) at x, or None where no switching applies (nothing stored, or the smooth
+    /// law).
     #[inline]
-    fn both_modes(&self, x: &Vec2, logic: &Logic) -> (f64, f64) {
-        (
+    fn both_modes(&self, x: &Vec2, logic: &Logic) -> Option<(f64, f64)> {
+        if logic.p == 0 || logic.r.is_none() || self.localization == Localization::Smooth {
+            return None;
+        }
+        Some((
             self.localization(x, logic.q, logic),
             self.localization(x, 3 - logic.q, logic),
-        )
+        ))
     }
 
-    /// D2: p >= 1 and J_q >= (mu - lambda) J_{3-q}. Where J_{3-q} is infinite as well there is
-    /// nothing to switch to, and no jump.
+    /// D2 on (J_q, J_{3-q}): J_q >= (mu - lambda) J_{3-q}. Where J_{3-q} is infinite as well
+    /// there is nothing to switch to, and no jump.
     #[inline]
-    fn switch_due(&self, x: &Vec2, logic: &Logic) -> bool {
-        if logic.p == 0 || logic.r.is_none() || self.localization == Localization::Smooth {
-            return false;
-        }
-        let (jq, jo) = self.both_modes(x, logic);
+    fn switch_due(&self, (jq, jo): (f64, f64)) -> bool {
         jo.is_finite() && jq >= (self.hysteresis.mu - self.hysteresis.lambda) * jo
     }
 
@@ -96,26 +96,29 @@ impl Setting {
     #[inline]
     pub fn jump_kind(&self, x: &Vec2, logic: &Logic) -> Option<JumpKind> {
         sensing_jump(x, logic, &self.sensor, &self.obstacles).or_else(|| {
-            if self.switch_due(x, logic) {
-                Some(JumpKind::D2)
-            } else {
-                None
-            }
+            self.both_modes(x, logic)
+                .filter(|&j| self.switch_due(j))
+                .map(|_| JumpKind::D2)
         })
     }
 
-    /// The flow set C: no sensing jump pending, and in mode q while J_q <= mu J_{3-q}
-    /// (MODEL.md section 4; the sensing conditions of thesis [5.10]).
+    /// (in C, in D) at x. C: no sensing jump pending and, in mode q with an obstacle stored,
+    /// J_q <= mu J_{3-q} (MODEL.md section 4; the sensing conditions of thesis [5.10]).
+    #[inline]
+    pub fn sets(&self, x: &Vec2, logic: &Logic) -> (bool, bool) {
+        if sensing_jump(x, logic, &self.sensor, &self.obstacles).is_some() {
+            return (false, true);
+        }
+        match self.both_modes(x, logic) {
+            None => (true, false),
+            Some((jq, jo)) => (jq <= self.hysteresis.mu * jo, self.switch_due((jq, jo))),
+        }
+    }
+
+    /// Membership in the flow set C.
     #[inline]
     pub fn in_flow_set(&self, x: &Vec2, logic: &Logic) -> bool {
-        if sensing_jump(x, logic, &self.sensor, &self.obstacles).is_some() {
-            return false;
-        }
-        if logic.p == 0 || logic.r.is_none() || self.localization == Localization::Smooth {
-            return true;
-        }
-        let (jq, jo) = self.both_modes(x, logic);
-        jq <= self.hysteresis.mu * jo
+        self.sets(x, logic).0
     }
 
     /// The jump map on the logic state for a jump of `kind` at x.
@@ -182,6 +185,11 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
     #[inline]
     fn jump_set(&self, _t: f64, x: &State<N>, d: &Logic) -> bool {
         self.setting.jump_kind(&self.law.position(x), d).is_some()
+    }
+
+    #[inline]
+    fn sets(&self, _t: f64, x: &State<N>, d: &Logic) -> (bool, bool) {
+        self.setting.sets(&self.law.position(x), d)
     }
 
     fn jump_map(&self, _t: f64, x: &State<N>, d: &Logic) -> (State<N>, Logic, JumpKind) {

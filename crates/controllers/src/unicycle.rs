@@ -4,7 +4,7 @@
 //! seeking with constant turning (Zhang, Arnold, Ghods, Siranosian and Krstic, Systems & Control
 //! Letters 2007), written for minimisation.
 
-use crate::{FlowLaw, Logic, Setting, Vec2};
+use crate::{Dither, FlowLaw, Logic, Setting, Vec2};
 use hybrid_core::State;
 
 /// The unicycle hybrid ESC law. Continuous state (x1, x2, theta, nu): position, heading and the
@@ -14,10 +14,8 @@ use hybrid_core::State;
 /// - dx/dt = u (cos theta, sin theta) - epsilon s(x)
 /// - dtheta/dt = w0 = w / k1
 /// - dnu/dt = h (J_q(x) - nu)
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct UnicycleEsc {
-    /// Dither frequency w (rad/s).
-    pub omega: f64,
     /// Dither amplitude a.
     pub a: f64,
     /// Gradient gain c_g.
@@ -28,35 +26,50 @@ pub struct UnicycleEsc {
     pub k1: f64,
     /// Initial heading theta(0) (rad).
     pub theta0: f64,
+    dither: Dither,
+}
+
+impl UnicycleEsc {
+    /// The law with dither frequency `omega` (rad/s), a table of `points` dither values per
+    /// period (2 per RK4 step; 0 for none), and a, c_g, h, k1, theta0.
+    pub fn new(omega: f64, points: usize, a: f64, c_g: f64, h: f64, k1: f64, theta0: f64) -> Self {
+        Self {
+            a,
+            c_g,
+            h,
+            k1,
+            theta0,
+            dither: Dither::new(omega, points),
+        }
+    }
+
+    /// Dither frequency w (rad/s).
+    pub fn omega(&self) -> f64 {
+        self.dither.omega()
+    }
 }
 
 impl Default for UnicycleEsc {
     /// MODEL.md 6.2: c_g = 0.8 gives the point mass's averaged rate with a = 0.01.
     fn default() -> Self {
-        Self {
-            omega: 1000.0,
-            a: 0.01,
-            c_g: 0.8,
-            h: 1.0,
-            k1: 8.0,
-            theta0: 0.1,
-        }
+        Self::new(1000.0, 64, 0.01, 0.8, 1.0, 8.0, 0.1)
     }
 }
 
 impl FlowLaw<4> for UnicycleEsc {
     #[inline]
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
-        let (s, c) = (self.omega * t).sin_cos();
+        let (s, c) = self.dither.sin_cos(t);
         let pos = Vec2::new(x[0], x[1]);
         let jq = setting.localization(&pos, logic.q, logic);
         let e = setting.perturbation.velocity(&pos);
-        let u = -self.c_g * (jq - x[3]) * s + self.a * self.omega * c;
+        let w = self.dither.omega();
+        let u = -self.c_g * (jq - x[3]) * s + self.a * w * c;
         let (sh, ch) = x[2].sin_cos();
         State::<4>::new(
             u * ch - e[0],
             u * sh - e[1],
-            self.omega / self.k1,
+            w / self.k1,
             self.h * (jq - x[3]),
         )
     }

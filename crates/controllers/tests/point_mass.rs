@@ -40,7 +40,7 @@ fn controller(obstacles: Vec<Obstacle>, sensor: Sensor) -> HybridController<Poin
 }
 
 fn simulate(ctrl: &HybridController<PointMassEsc>, t_final: f64) -> Outcome {
-    let h = std::f64::consts::TAU / ctrl.law.omega / 32.0;
+    let h = std::f64::consts::TAU / ctrl.law.omega() / 32.0;
     let sim = SimConfig::new(t_final, Integrator::Rk4 { h });
     let (outcome, _) = run::<4, _, _>(ctrl, &sim, &OutcomeParams::default(), &mut ());
     eprintln!("{outcome:?}");

@@ -32,7 +32,7 @@ fn simulate(smooth: bool, epsilon: f64, t_final: f64) -> Outcome {
         start: Vec2::new(-0.5, 0.0),
         q0: 1,
     };
-    let h = std::f64::consts::TAU / ctrl.law.omega / 32.0;
+    let h = std::f64::consts::TAU / ctrl.law.omega() / 32.0;
     let sim = SimConfig::new(t_final, Integrator::Rk4 { h });
     let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ());
     eprintln!("smooth={smooth} epsilon={epsilon}: {o:?}");

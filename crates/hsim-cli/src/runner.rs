@@ -74,8 +74,8 @@ pub fn run_scenario(
     bar: ProgressBar,
 ) -> Result<RunReport, HsimError> {
     match &sc.controller {
-        ControllerSpec::PointMass(law) => run_law::<4, _>(sc, *law, out_dir, bar),
-        ControllerSpec::Unicycle(law) => run_law::<4, _>(sc, *law, out_dir, bar),
+        ControllerSpec::PointMass(law) => run_law::<4, _>(sc, law.clone(), out_dir, bar),
+        ControllerSpec::Unicycle(law) => run_law::<4, _>(sc, law.clone(), out_dir, bar),
         ControllerSpec::Des(params, data) => {
             // One monomorphised engine per polynomial order: N = 2 + (m + 1)(m + 2) / 2.
             macro_rules! des {

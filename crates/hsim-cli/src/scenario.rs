@@ -625,6 +625,25 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
             ));
         }
     }
+    // Dither values per period on the RK4 stage grid (2 per step), when that is a whole number:
+    // the laws then read sin and cos from a table instead of computing them at every stage.
+    let dither_points = |omega: f64| -> usize {
+        let ig = &raw.integrator;
+        if ig.method == Some(Method::Dopri5) {
+            return 0;
+        }
+        let per_period = match ig.step {
+            Some(h) if h > 0.0 => std::f64::consts::TAU / omega / h,
+            Some(_) => return 0,
+            None => ig.steps_per_period,
+        };
+        let points = 2.0 * per_period;
+        if (1.0..=1e6).contains(&points) && (points - points.round()).abs() < 1e-9 {
+            points.round() as usize
+        } else {
+            0
+        }
+    };
     let pos = |key: &'static str, val: Option<f64>, default: f64| -> Result<f64, HsimError> {
         let x = val.unwrap_or(default);
         positive(&loc, &ckey(key), x)?;
@@ -697,25 +716,29 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
         }
         (VehicleKind::PointMass, _) => {
             let d = PointMassEsc::default();
-            let law = PointMassEsc {
-                omega: pos("omega", c.omega, d.omega)?,
-                omega_bar: pos("omega_bar", c.omega_bar, d.omega_bar)?,
-                a: pos("a", c.a, d.a)?,
-                k: pos("k", c.k, d.k)?,
-            };
-            (ControllerSpec::PointMass(law), Some(law.omega))
+            let omega = pos("omega", c.omega, d.omega())?;
+            let law = PointMassEsc::new(
+                omega,
+                dither_points(omega),
+                pos("omega_bar", c.omega_bar, d.omega_bar)?,
+                pos("a", c.a, d.a)?,
+                pos("k", c.k, d.k)?,
+            );
+            (ControllerSpec::PointMass(law), Some(omega))
         }
         (VehicleKind::Unicycle, _) => {
             let d = UnicycleEsc::default();
-            let law = UnicycleEsc {
-                omega: pos("omega", c.omega, d.omega)?,
-                a: pos("a", c.a, d.a)?,
-                c_g: pos("c_g", c.c_g, d.c_g)?,
-                h: pos("h", c.h, d.h)?,
-                k1: pos("k1", c.k1, d.k1)?,
-                theta0: v.heading,
-            };
-            (ControllerSpec::Unicycle(law), Some(law.omega))
+            let omega = pos("omega", c.omega, d.omega())?;
+            let law = UnicycleEsc::new(
+                omega,
+                dither_points(omega),
+                pos("a", c.a, d.a)?,
+                pos("c_g", c.c_g, d.c_g)?,
+                pos("h", c.h, d.h)?,
+                pos("k1", c.k1, d.k1)?,
+                v.heading,
+            );
+            (ControllerSpec::Unicycle(law), Some(omega))
         }
     };
     let localization = match kind {

@@ -154,6 +154,8 @@ where
     let mut steps: u64 = 0;
     let mut located: u64 = 0;
     let mut jumps_here: u64 = 0;
+    // (C, D) membership of the current point, when the last step already computed it.
+    let mut known_sets: Option<(bool, bool)> = None;
     stepper.reset(t);
     obs.on_start(Sample {
         time: HybridTime::new(t, j),
@@ -171,8 +173,7 @@ where
         if j >= cfg.j_max {
             break Termination::JMax;
         }
-        let in_c = sys.flow_set(t, &x, &d);
-        let in_d = sys.jump_set(t, &x, &d);
+        let (in_c, in_d) = known_sets.take().unwrap_or_else(|| sys.sets(t, &x, &d));
         if !in_c && !in_d {
             break Termination::OutsideSets;
         }
@@ -215,14 +216,20 @@ where
             Priority::Flow => false,
             Priority::Random { .. } => !in_d,
         };
+        let fires = |c: bool, dd: bool| !c || (stop_on_d && dd);
         let trigger = |tt: f64, xx: &State<N>| {
-            !is_finite(xx) || !sys.flow_set(tt, xx, &d) || (stop_on_d && sys.jump_set(tt, xx, &d))
+            if !is_finite(xx) {
+                return true;
+            }
+            let (c, dd) = sys.sets(tt, xx, &d);
+            fires(c, dd)
         };
         let (mut t_new, mut x_new) = match stepper.step(sys, t, &x, &d, cfg.t_final) {
             Ok(p) => p,
             Err(_) => break Termination::StepSizeUnderflow,
         };
-        if trigger(t_new, &x_new) {
+        let end_sets = is_finite(&x_new).then(|| sys.sets(t_new, &x_new, &d));
+        if end_sets.is_none_or(|(c, dd)| fires(c, dd)) {
             let (mut lo, mut hi) = (0.0, t_new - t);
             let h = hi;
             while hi - lo > cfg.event_tol {
@@ -242,7 +249,11 @@ where
                 t_new = t + hi;
                 stepper.reset(t_new);
                 located += 1;
+            } else {
+                known_sets = end_sets;
             }
+        } else {
+            known_sets = end_sets;
         }
         t = t_new;
         x = x_new;

@@ -6,9 +6,9 @@ use crate::{HybridSystem, State};
 /// Which integrator the engine uses during flows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Integrator {
-    /// Classical fixed-step fourth-order Runge-Kutta with step `h` seconds. The step grid is
-    /// anchored at the start of each flow interval: t = t_start + n h, so long runs do not
-    /// accumulate rounding in t.
+    /// Classical fixed-step fourth-order Runge-Kutta with step `h` seconds on the grid
+    /// t = t0 + n h, computed from n so that long runs do not accumulate rounding in t. A step
+    /// cut short by an event, or a jump, is followed by a partial step back onto the grid.
     Rk4 {
         /// Step size in seconds (> 0).
         h: f64,
@@ -93,11 +93,12 @@ pub(crate) fn rk4_step<const N: usize, S: HybridSystem<N>>(
     x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
 }
 
-/// Fixed-step RK4 on a grid anchored at the last reset.
+/// Fixed-step RK4 on the grid t0 + n h anchored at the first reset.
 #[derive(Debug, Clone)]
 pub(crate) struct Rk4 {
     h: f64,
-    anchor: f64,
+    anchor: Option<f64>,
+    /// Index of the last grid point at or before the current time.
     n: u64,
 }
 
@@ -105,7 +106,7 @@ impl Rk4 {
     pub(crate) fn new(h: f64) -> Self {
         Self {
             h,
-            anchor: 0.0,
+            anchor: None,
             n: 0,
         }
     }
@@ -113,8 +114,13 @@ impl Rk4 {
 
 impl<const N: usize> Stepper<N> for Rk4 {
     fn reset(&mut self, t: f64) {
-        self.anchor = t;
-        self.n = 0;
+        match self.anchor {
+            None => {
+                self.anchor = Some(t);
+                self.n = 0;
+            }
+            Some(a) => self.n = ((t - a) / self.h).floor().max(0.0) as u64,
+        }
     }
 
     #[inline]
@@ -126,8 +132,14 @@ impl<const N: usize> Stepper<N> for Rk4 {
         d: &S::Discrete,
         t_end: f64,
     ) -> Result<(f64, State<N>), StepUnderflow> {
+        let anchor = self.anchor.unwrap_or(t);
         self.n += 1;
-        let mut t_next = self.anchor + self.n as f64 * self.h;
+        let mut t_next = anchor + self.n as f64 * self.h;
+        // Back onto the grid after an event: skip a grid point closer than a sliver.
+        if t_next <= t + 1e-9 * self.h {
+            self.n += 1;
+            t_next = anchor + self.n as f64 * self.h;
+        }
         // Do not leave a sliver of a step before t_end.
         if t_next >= t_end - 1e-9 * self.h {
             t_next = t_end;

@@ -23,6 +23,13 @@ pub trait HybridSystem<const N: usize> {
     /// Membership in the jump set D.
     fn jump_set(&self, t: f64, x: &State<N>, d: &Self::Discrete) -> bool;
 
+    /// Membership in (C, D) together. The engine calls this once per accepted step; override it
+    /// when the two sets share work.
+    #[inline]
+    fn sets(&self, t: f64, x: &State<N>, d: &Self::Discrete) -> (bool, bool) {
+        (self.flow_set(t, x, d), self.jump_set(t, x, d))
+    }
+
     /// The jump map G(t, x, d), called only at points of D. Returns the state after the jump and
     /// the event describing it.
     fn jump_map(

@@ -343,3 +343,27 @@ fn zeno_guard_ends_endless_jumping_at_one_instant() {
     assert_eq!(sol.d, 50);
     assert_eq!(sol.time.t, 0.0);
 }
+
+#[test]
+fn rk4_returns_to_its_grid_after_a_located_event() {
+    // Jumps at t = 1, 1.5, 2, ... fall on the grid of h = 0.03 only sometimes; every step that
+    // does not end at a jump must end on the grid t = n h.
+    let h = 0.03;
+    let cfg = SimConfig::new(5.0, Integrator::Rk4 { h });
+    let mut rec = Recorder::<1, (), ()>::default();
+    simulate(&Overlap, State::<1>::new(0.0), (), &cfg, &mut rec);
+    let jump_times: Vec<f64> = rec.jumps.iter().map(|(t, _)| t.t).collect();
+    let mut off_grid = 0;
+    for w in rec.times.windows(2) {
+        let t = w[1].t;
+        if w[1].j != w[0].j || jump_times.iter().any(|tj| (tj - t).abs() < 1e-9) || t == 5.0 {
+            continue;
+        }
+        let n = (t / h).round();
+        if (t - n * h).abs() > 1e-9 {
+            off_grid += 1;
+        }
+    }
+    assert!(jump_times.len() > 5);
+    assert_eq!(off_grid, 0, "steps off the grid");
+}
