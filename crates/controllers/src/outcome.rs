@@ -141,12 +141,23 @@ impl<'a, L> OutcomeObserver<'a, L> {
         }
     }
 
+    #[inline]
     fn visit(&mut self, t: f64, pos: Vec2) {
-        let cl = self.ctrl.setting.clearance(&pos);
-        if cl < self.min_clearance {
-            self.min_clearance = cl;
+        // Clearance to each obstacle, with the square root taken only for an obstacle that can
+        // lower the minimum.
+        for o in &self.ctrl.setting.obstacles {
+            let d2 = (pos - o.center).norm_squared();
+            let bound = self.min_clearance + o.radius;
+            if bound <= 0.0 || d2 < bound * bound {
+                let cl = d2.sqrt() - o.radius;
+                if cl < self.min_clearance {
+                    self.min_clearance = cl;
+                }
+            }
         }
-        if self.first_arrival.is_none() && (pos - self.target).norm() <= self.params.tolerance {
+        if self.first_arrival.is_none()
+            && (pos - self.target).norm_squared() <= self.params.tolerance * self.params.tolerance
+        {
             self.first_arrival = Some(t);
         }
         if let Some((t_prev, p_prev)) = self.last {

@@ -3,6 +3,7 @@
 //! A thin binary over the `hybrid-core` and `controllers` crates: it reads TOML scenarios, runs
 //! them in parallel, writes MCAP logs and prints each run's outcome.
 
+mod bench;
 mod error;
 mod mcap_log;
 mod runner;
@@ -47,11 +48,52 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Print speed and memory figures of the engine against a hand-fused reference.
+    Bench {
+        /// Repetitions per case; medians are printed.
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// Horizons divided by 10.
+        #[arg(long)]
+        quick: bool,
+        /// Folder for the logs of the logging cases.
+        #[arg(long, default_value = "out/bench")]
+        out: PathBuf,
+        /// Internal: run one case in this process and print its peak memory.
+        #[arg(long, hide = true)]
+        probe: Option<String>,
+        /// Internal: horizon scale of a probe.
+        #[arg(long, hide = true, default_value_t = 1.0)]
+        t_scale: f64,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Bench {
+            reps,
+            quick,
+            out,
+            probe,
+            t_scale,
+        } => {
+            let r = match probe {
+                Some(case) => bench::probe(&case, t_scale, &out),
+                None => bench::bench(&bench::BenchOptions {
+                    reps: reps.max(1),
+                    quick,
+                    out,
+                }),
+            };
+            match r {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Run {
             scenarios,
             out,

@@ -1,7 +1,7 @@
 //! The MCAP log of one run (../shared/spec/LOGS.md), written by an observer of the engine.
 
 use controllers::{FlowLaw, HybridController, JumpKind, Logic, Vec2};
-use hybrid_core::{Observer, Sample, Termination};
+use hybrid_core::{HybridTime, Observer, Sample, State, Termination};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
 use serde::ser::{SerializeMap, Serializer};
@@ -10,6 +10,7 @@ use serde_json::json;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 
 const LOG_SCHEMA: &str = include_str!("../schemas/foxglove/Log.json");
 const SCENE_UPDATE_SCHEMA: &str = include_str!("../schemas/foxglove/SceneUpdate.json");
@@ -36,6 +37,31 @@ impl Timestamp {
             nsec: ns % 1_000_000_000,
         }
     }
+}
+
+#[derive(Serialize)]
+struct Xyz {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+#[derive(Serialize)]
+struct Quaternion {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+/// A foxglove.FrameTransform payload.
+#[derive(Serialize)]
+struct FrameTransform {
+    timestamp: Timestamp,
+    parent_frame_id: &'static str,
+    child_frame_id: &'static str,
+    translation: Xyz,
+    rotation: Quaternion,
 }
 
 /// The JSON schema of hsim.State for a controller whose extra states are `names` (LOGS.md
@@ -170,9 +196,9 @@ impl<W: Write + Seek> Sink<W> {
     }
 }
 
-/// Streams a run into an MCAP file: /state at `rate` samples per simulated second and around
-/// every jump, /tf with every /state sample, /events at every jump, /world at t = 0, the
-/// scenario as metadata and attachment.
+/// Writes a run into an MCAP file: /state and /tf for every sample it is given, /state before
+/// and after and /events at every jump, /world at t = 0, the scenario as metadata and
+/// attachment. [`Decimator`] decides which samples reach it.
 pub struct McapLogger<'a, W: Write + Seek, L, const N: usize> {
     sink: Sink<W>,
     ctrl: &'a HybridController<L>,
@@ -182,8 +208,6 @@ pub struct McapLogger<'a, W: Write + Seek, L, const N: usize> {
     extra_idx: Vec<usize>,
     extra_names: Vec<&'static str>,
     extra: Vec<f64>,
-    period: f64,
-    next_sample: u64,
     last_logged: Option<(u64, u64)>,
     source_file: String,
     error: Option<mcap::McapError>,
@@ -196,13 +220,13 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
     pub fn new(
         w: W,
         ctrl: &'a HybridController<L>,
-        rate: f64,
         source_file: &str,
         scenario_text: &str,
         metadata: BTreeMap<String, String>,
     ) -> Result<Self, mcap::McapError> {
         let opts = WriteOptions::new()
             .library(format!("hsim {HSIM_VERSION}"))
+            .compression_level(1)
             .compression_threads(0);
         let mut writer = opts.create(w)?;
         let names = ctrl.law.state_names();
@@ -256,8 +280,6 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
             extra: vec![0.0; extra_idx.len()],
             extra_idx,
             extra_names,
-            period: 1.0 / rate,
-            next_sample: 0,
             last_logged: None,
             source_file: source_file.to_string(),
             error: None,
@@ -312,7 +334,7 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
         })
     }
 
-    fn log_state(&mut self, s: Sample<'_, N, Logic>) -> Result<(), mcap::McapError> {
+    fn write_state(&mut self, s: Sample<'_, N, Logic>) -> Result<(), mcap::McapError> {
         let ns = nanos(s.time.t);
         if self.last_logged == Some((ns, s.time.j)) {
             return Ok(());
@@ -352,13 +374,22 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
         };
         self.sink.write(self.state_ch, ns, &msg)?;
         let (sh, ch) = (0.5 * heading).sin_cos();
-        let tf = json!({
-            "timestamp": Timestamp::of(ns),
-            "parent_frame_id": "map",
-            "child_frame_id": "vehicle",
-            "translation": {"x": pos[0], "y": pos[1], "z": 0.0},
-            "rotation": {"x": 0.0, "y": 0.0, "z": sh, "w": ch}
-        });
+        let tf = FrameTransform {
+            timestamp: Timestamp::of(ns),
+            parent_frame_id: "map",
+            child_frame_id: "vehicle",
+            translation: Xyz {
+                x: pos[0],
+                y: pos[1],
+                z: 0.0,
+            },
+            rotation: Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: sh,
+                w: ch,
+            },
+        };
         self.sink.write(self.tf_ch, ns, &tf)?;
         self.last_logged = Some((ns, s.time.j));
         Ok(())
@@ -382,32 +413,29 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
     }
 }
 
-impl<W: Write + Seek, L: FlowLaw<N>, const N: usize> Observer<N, Logic, JumpKind>
-    for McapLogger<'_, W, L, N>
-{
-    fn on_start(&mut self, s: Sample<'_, N, Logic>) {
-        let r = self.log_state(s);
-        self.keep(r);
-        self.next_sample = 1;
-    }
+/// What a log records: samples of the solution and jumps.
+pub trait LogSink<const N: usize> {
+    /// A sample of the solution.
+    fn state(&mut self, s: Sample<'_, N, Logic>);
+    /// A jump, with the state before and after.
+    fn jump(&mut self, before: Sample<'_, N, Logic>, after: Sample<'_, N, Logic>, e: JumpKind);
+}
 
-    #[inline]
-    fn on_step(&mut self, s: Sample<'_, N, Logic>) {
-        if self.error.is_some() || s.time.t < self.next_sample as f64 * self.period {
-            return;
+impl<W: Write + Seek, L: FlowLaw<N>, const N: usize> LogSink<N> for McapLogger<'_, W, L, N> {
+    fn state(&mut self, s: Sample<'_, N, Logic>) {
+        if self.error.is_none() {
+            let r = self.write_state(s);
+            self.keep(r);
         }
-        let r = self.log_state(s);
-        self.keep(r);
-        self.next_sample = (s.time.t / self.period).floor() as u64 + 1;
     }
 
-    fn on_jump(&mut self, b: Sample<'_, N, Logic>, a: Sample<'_, N, Logic>, e: &JumpKind) {
+    fn jump(&mut self, b: Sample<'_, N, Logic>, a: Sample<'_, N, Logic>, e: JumpKind) {
         if self.error.is_some() {
             return;
         }
-        let r = self.log_state(b);
+        let r = self.write_state(b);
         self.keep(r);
-        let r = self.log_state(a);
+        let r = self.write_state(a);
         self.keep(r);
         let ns = nanos(b.time.t);
         let msg = json!({
@@ -429,12 +457,166 @@ impl<W: Write + Seek, L: FlowLaw<N>, const N: usize> Observer<N, Logic, JumpKind
         }
         self.keep(r);
     }
+}
 
-    fn on_end(&mut self, s: Sample<'_, N, Logic>, _t: Termination) {
-        if self.error.is_some() {
+/// The observer in front of a log: passes on one sample per 1 / rate simulated seconds (the
+/// first step at or after each sample time), every jump, and the first and last points.
+pub struct Decimator<S> {
+    sink: S,
+    period: f64,
+    next_sample: u64,
+}
+
+impl<S> Decimator<S> {
+    /// A decimator at `rate` samples per simulated second in front of `sink`.
+    pub fn new(sink: S, rate: f64) -> Self {
+        Self {
+            sink,
+            period: 1.0 / rate,
+            next_sample: 0,
+        }
+    }
+
+    /// The sink behind it.
+    pub fn into_inner(self) -> S {
+        self.sink
+    }
+}
+
+impl<const N: usize, S: LogSink<N>> Observer<N, Logic, JumpKind> for Decimator<S> {
+    fn on_start(&mut self, s: Sample<'_, N, Logic>) {
+        self.sink.state(s);
+        self.next_sample = 1;
+    }
+
+    #[inline]
+    fn on_step(&mut self, s: Sample<'_, N, Logic>) {
+        if s.time.t < self.next_sample as f64 * self.period {
             return;
         }
-        let r = self.log_state(s);
-        self.keep(r);
+        self.sink.state(s);
+        self.next_sample = (s.time.t / self.period).floor() as u64 + 1;
     }
+
+    fn on_jump(&mut self, b: Sample<'_, N, Logic>, a: Sample<'_, N, Logic>, e: &JumpKind) {
+        self.sink.jump(b, a, *e);
+    }
+
+    fn on_end(&mut self, s: Sample<'_, N, Logic>, _t: Termination) {
+        self.sink.state(s);
+    }
+}
+
+/// One record on its way to the writer thread.
+#[derive(Clone, Copy)]
+enum Record<const N: usize> {
+    State(HybridTime, State<N>, Logic),
+    Jump(HybridTime, State<N>, Logic, State<N>, Logic, JumpKind),
+}
+
+const BATCH: usize = 4096;
+
+/// A sink that hands records in batches to a writer on another thread, so that serialising and
+/// compressing the log overlaps the simulation. Batches are recycled: no allocation per sample
+/// once the first few batches exist.
+pub struct ChannelSink<const N: usize> {
+    batch: Vec<Record<N>>,
+    tx: Option<SyncSender<Vec<Record<N>>>>,
+    recycled: Receiver<Vec<Record<N>>>,
+}
+
+impl<const N: usize> ChannelSink<N> {
+    fn push(&mut self, r: Record<N>) {
+        self.batch.push(r);
+        if self.batch.len() >= BATCH {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        if self.batch.is_empty() {
+            return;
+        }
+        let next = self
+            .recycled
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(BATCH));
+        let full = std::mem::replace(&mut self.batch, next);
+        if let Some(tx) = &self.tx {
+            // A writer that has stopped (after an error) reports it when joined.
+            if tx.send(full).is_err() {
+                self.tx = None;
+            }
+        }
+    }
+
+    /// Sends what is left and closes the channel.
+    pub fn close(mut self) {
+        self.flush();
+        self.tx = None;
+    }
+}
+
+impl<const N: usize> LogSink<N> for ChannelSink<N> {
+    #[inline]
+    fn state(&mut self, s: Sample<'_, N, Logic>) {
+        self.push(Record::State(s.time, *s.x, *s.d));
+    }
+
+    fn jump(&mut self, b: Sample<'_, N, Logic>, a: Sample<'_, N, Logic>, e: JumpKind) {
+        self.push(Record::Jump(b.time, *b.x, *b.d, *a.x, *a.d, e));
+    }
+}
+
+/// Runs `simulate` with a [`ChannelSink`] while `logger` writes on a scoped thread; returns what
+/// `simulate` returned and the finished logger's sink.
+pub fn with_background_log<'a, W, L, const N: usize, R>(
+    logger: McapLogger<'a, W, L, N>,
+    simulate: impl FnOnce(ChannelSink<N>) -> R,
+) -> (R, Result<W, mcap::McapError>)
+where
+    W: Write + Seek + Send,
+    L: FlowLaw<N> + Sync,
+{
+    let (tx, rx) = sync_channel::<Vec<Record<N>>>(4);
+    let (back_tx, back_rx) = sync_channel::<Vec<Record<N>>>(4);
+    std::thread::scope(|scope| {
+        let writer = scope.spawn(move || {
+            let mut logger = logger;
+            for mut batch in rx {
+                for r in batch.drain(..) {
+                    match r {
+                        Record::State(time, x, d) => logger.state(Sample { time, x: &x, d: &d }),
+                        Record::Jump(time, xb, db, xa, da, e) => logger.jump(
+                            Sample {
+                                time,
+                                x: &xb,
+                                d: &db,
+                            },
+                            Sample {
+                                time: HybridTime::new(time.t, time.j + 1),
+                                x: &xa,
+                                d: &da,
+                            },
+                            e,
+                        ),
+                    }
+                }
+                let _ = back_tx.try_send(batch);
+            }
+            logger.finish()
+        });
+        let sink = ChannelSink {
+            batch: Vec::with_capacity(BATCH),
+            tx: Some(tx),
+            recycled: back_rx,
+        };
+        let r = simulate(sink);
+        let w = writer.join().unwrap_or_else(|_| {
+            Err(mcap::McapError::Io(std::io::Error::other(
+                "the log writer thread panicked",
+            )))
+        });
+        (r, w)
+    })
 }

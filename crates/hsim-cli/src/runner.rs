@@ -2,7 +2,7 @@
 //! MCAP log and the progress bar, and puts the log in place only once it is complete.
 
 use crate::error::HsimError;
-use crate::mcap_log::{McapLogger, HSIM_VERSION};
+use crate::mcap_log::{with_background_log, Decimator, McapLogger, HSIM_VERSION};
 use crate::scenario::{ControllerSpec, Scenario};
 use controllers::{run, DesLaw, FlowLaw, HybridController, JumpKind, Logic, Outcome};
 use hybrid_core::{Observer, Sample};
@@ -97,7 +97,7 @@ pub fn run_scenario(
     }
 }
 
-fn run_law<const N: usize, L: FlowLaw<N>>(
+fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
     sc: &Scenario,
     law: L,
     out_dir: Option<&Path>,
@@ -147,7 +147,7 @@ fn run_law<const N: usize, L: FlowLaw<N>>(
     })
 }
 
-fn write_log<const N: usize, L: FlowLaw<N>>(
+fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
     sc: &Scenario,
     ctrl: &HybridController<L>,
     tmp_path: &Path,
@@ -159,23 +159,27 @@ fn write_log<const N: usize, L: FlowLaw<N>>(
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut logger = McapLogger::<_, L, N>::new(
+    let logger = McapLogger::<_, L, N>::new(
         BufWriter::with_capacity(1 << 20, file),
         ctrl,
-        sc.log.rate,
         &source_file,
         &sc.source,
         metadata(sc),
     )
     .map_err(|e| HsimError::output(tmp_path, e))?;
-    let (outcome, _) = run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, &mut (&mut logger, progress));
-    let sink = logger
-        .finish()
-        .map_err(|e| HsimError::output(tmp_path, e))?;
+    // Serialising and compressing the log runs on its own thread, fed in batches.
+    let (outcome, sink) = with_background_log(logger, |channel| {
+        let mut front = Decimator::new(channel, sc.log.rate);
+        let (outcome, _) = run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, &mut (&mut front, progress));
+        front.into_inner().close();
+        outcome
+    });
+    let sink = sink.map_err(|e| HsimError::output(tmp_path, e))?;
+    // Flushed and closed before the rename: a crash or an interrupt never leaves a partial file
+    // under the final name. (No fsync: it would cost more than the whole log at 100 samples/s.)
     let file = sink
         .into_inner()
         .map_err(|e| HsimError::output(tmp_path, e.error().to_string()))?;
-    file.sync_all()
-        .map_err(|e| HsimError::output(tmp_path, e))?;
+    drop(file);
     Ok(outcome)
 }

@@ -164,7 +164,8 @@ where
     });
 
     let termination = loop {
-        if !is_finite(&x) {
+        // A point whose sets the last step computed is known to be finite.
+        if known_sets.is_none() && !is_finite(&x) {
             break Termination::NonFinite;
         }
         if t >= cfg.t_final {
