@@ -24,3 +24,7 @@ lint:
 # Everything CI runs.
 ci:
     bash .ci/run
+
+# Speed and memory figures (docs/performance.md).
+bench:
+    cargo run --release -p hsim-cli -- bench
