@@ -8,6 +8,7 @@ mod error;
 mod mcap_log;
 mod runner;
 mod scenario;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use error::HsimError;
@@ -16,6 +17,7 @@ use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser)]
 #[command(
@@ -48,6 +50,37 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a sweep: a base scenario over a grid of parameters, or a perturbation-limit search.
+    Sweep {
+        /// The sweep file (TOML).
+        sweep: PathBuf,
+        /// Folder for the summary, limits and logs.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Print the number of runs and a few expanded points; run nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Skip runs already in the summary of an earlier, interrupted, sweep.
+        #[arg(long)]
+        resume: bool,
+        /// Run a deterministic share of the runs: i/N, or `auto` for a Slurm job array.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Join shard summaries of a sweep; fails unless every run appears exactly once.
+    Merge {
+        /// The sweep file the shards ran.
+        sweep: PathBuf,
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Folder for the merged summary.
+        #[arg(long, short)]
+        out: PathBuf,
+    },
     /// Print speed and memory figures of the engine against a hand-fused reference.
     Bench {
         /// Repetitions per case; medians are printed.
@@ -68,9 +101,65 @@ enum Command {
     },
 }
 
+fn report(r: Result<(), HsimError>) -> ExitCode {
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Sweep {
+            sweep,
+            out,
+            dry_run,
+            resume,
+            shard,
+            threads,
+        } => {
+            let shard = match shard.as_deref().map(sweep::parse_shard).transpose() {
+                Ok(s) => s,
+                Err(m) => {
+                    eprintln!("error: --shard: {m}");
+                    return ExitCode::from(2);
+                }
+            };
+            // Ctrl-C (or SIGTERM from a batch system) stops starting new runs; the rows of the
+            // runs already done stay on disk and --resume continues.
+            static STOP: AtomicBool = AtomicBool::new(false);
+            if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
+                eprintln!("warning: no interrupt handler: {e}");
+            }
+            let pool = match rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .build()
+            {
+                Ok(p) => p,
+                Err(e) => return report(Err(HsimError::output("thread pool", e))),
+            };
+            let opts = sweep::SweepOptions {
+                out,
+                dry_run,
+                resume,
+                shard,
+            };
+            match pool.install(|| sweep::sweep(&sweep, &opts, &STOP)) {
+                Ok(true) => ExitCode::SUCCESS,
+                Ok(false) => {
+                    eprintln!(
+                        "interrupted: the completed runs are in the summary; rerun with --resume"
+                    );
+                    ExitCode::from(130)
+                }
+                Err(e) => report(Err(e)),
+            }
+        }
+        Command::Merge { sweep, dirs, out } => report(sweep::merge(&sweep, &dirs, &out)),
         Command::Bench {
             reps,
             quick,
