@@ -180,7 +180,7 @@ pub fn probe(case: &str, t_scale: f64, out: &Path) -> Result<(), HsimError> {
     };
     std::fs::create_dir_all(out).map_err(|e| HsimError::output(out, e))?;
     run_once(&sc, log, out)?;
-    println!("peak_rss_kib {}", peak_rss_kib().unwrap_or(0));
+    outln!("peak_rss_kib {}", peak_rss_kib().unwrap_or(0));
     Ok(())
 }
 
@@ -209,13 +209,21 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
     std::fs::create_dir_all(&opts.out).map_err(|e| HsimError::output(&opts.out, e))?;
     let cases = cases(t_scale)?;
     let threads = rayon::current_num_threads();
-    println!(
+    outln!(
         "hsim bench: {} repetitions per case, medians; {} threads available; horizons x{}",
-        opts.reps, threads, t_scale
+        opts.reps,
+        threads,
+        t_scale
     );
-    println!(
+    outln!(
         "{:<28} {:>10} {:>12} {:>14} {:>10} {:>12} {:>10}",
-        "case", "t_final s", "steps", "ns/step", "Msteps/s", "wall s", "peak MiB"
+        "case",
+        "t_final s",
+        "steps",
+        "ns/step",
+        "Msteps/s",
+        "wall s",
+        "peak MiB"
     );
 
     // Engine cases with the reference interleaved in the same repetitions.
@@ -243,7 +251,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
         let ns = w / steps[i] as f64 * 1e9;
         let mem = probe_child(label, t_scale, &opts.out)
             .map_or("?".to_string(), |k| format!("{:.1}", k as f64 / 1024.0));
-        println!(
+        outln!(
             "{:<28} {:>10} {:>12} {:>14.1} {:>10.2} {:>12.3} {:>10}",
             label,
             sc.sim.t_final,
@@ -254,7 +262,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
             mem
         );
     }
-    println!(
+    outln!(
         "{:<28} {:>10} {:>12} {:>14.1} {:>10.2} {:>12.3} {:>10}",
         "reference (hand-fused)",
         cases[0].1.sim.t_final,
@@ -265,16 +273,16 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
         "-"
     );
     let ns = |i: usize| medians[i] / steps[i] as f64 * 1e9;
-    println!();
-    println!(
+    outln!();
+    outln!(
         "engine / reference, pm_no_obstacle (ns per step): {:.3}",
         ns(0) / ref_ns
     );
-    println!(
+    outln!(
         "engine with two obstacles / reference without (cost of the hybrid logic): {:.3}",
         ns(1) / ref_ns
     );
-    println!(
+    outln!(
         "logging at 100 /s adds {:+.1} %, at 1000 /s {:+.1} % (against pm_two_obstacles unlogged)",
         (medians[5] / medians[1] - 1.0) * 100.0,
         (medians[6] / medians[1] - 1.0) * 100.0
@@ -284,7 +292,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
         ("pm_two_obstacles_log1000", "pm_two_obstacles_log1000.mcap"),
     ] {
         if let Ok(m) = std::fs::metadata(opts.out.join(file)) {
-            println!(
+            outln!(
                 "log size {label}: {:.1} MiB",
                 m.len() as f64 / (1024.0 * 1024.0)
             );
@@ -295,7 +303,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
     let short = probe_child("pm_two_obstacles_log100", t_scale * 0.1, &opts.out);
     let long = probe_child("pm_two_obstacles_log100", t_scale, &opts.out);
     if let (Some(s), Some(l)) = (short, long) {
-        println!(
+        outln!(
             "peak memory, pm_two_obstacles_log100 at t_final {} s: {:.1} MiB; at {} s: {:.1} MiB (ratio {:.3})",
             PM_T_FINAL * t_scale * 0.1,
             s as f64 / 1024.0,
@@ -340,7 +348,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
         all.push(t0.elapsed().as_secs_f64());
     }
     let (m1, ma) = (median(&mut one), median(&mut all));
-    println!(
+    outln!(
         "sweep of 16 point-mass runs: 1 thread {m1:.3} s, {threads} threads {ma:.3} s, speed-up {:.2}",
         m1 / ma
     );

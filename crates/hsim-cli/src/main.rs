@@ -3,6 +3,23 @@
 //! A thin binary over the `hybrid-core` and `controllers` crates: it reads TOML scenarios, runs
 //! them in parallel, writes MCAP logs and prints each run's outcome.
 
+/// println! that ends the process quietly (exit 141, as after SIGPIPE) when stdout is a closed
+/// pipe, e.g. under `hsim sweep ... | head`, and with exit 2 on any other write error: never a
+/// panic.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        if let Err(e) = writeln!(out, $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(141);
+            }
+            eprintln!("error: cannot write to stdout: {e}");
+            std::process::exit(2);
+        }
+    }};
+}
+
 mod bench;
 mod error;
 mod mcap_log;
@@ -293,7 +310,7 @@ fn print_report(r: &runner::RunReport, json: bool) {
             "log": r.log.as_ref().map(|p| p.display().to_string()),
             "wall_seconds": r.wall_seconds,
         });
-        println!("{v}");
+        outln!("{v}");
         return;
     }
     let clearance = o
@@ -302,7 +319,7 @@ fn print_report(r: &runner::RunReport, json: bool) {
     let arrival = o
         .first_arrival
         .map_or("never".to_string(), |t| format!("{t:.1} s"));
-    println!(
+    outln!(
         "{}: {}  final_distance={:.6}  min_clearance={}  collided={}  jumps: D1a={} D1b={} D2={} D3={}  first_arrival={}  t_end={} ({})  steps={}  wall={:.2} s{}",
         r.name,
         o.status.as_str(),

@@ -728,7 +728,8 @@ pub struct SweepOptions {
     pub shard: Option<(usize, usize)>,
 }
 
-/// Parses `i/N` or `auto` (SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT).
+/// Parses `i/N` or `auto`: SLURM_ARRAY_TASK_ID less SLURM_ARRAY_TASK_MIN (when set) of
+/// SLURM_ARRAY_TASK_COUNT, so that `--array=0-3` and `--array=1-4` both give shards 0 to 3.
 pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let (i, n) = if s == "auto" {
         let get = |k: &str| {
@@ -737,7 +738,16 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
                 .parse::<usize>()
                 .map_err(|e| format!("{k}: {e}"))
         };
-        (get("SLURM_ARRAY_TASK_ID")?, get("SLURM_ARRAY_TASK_COUNT")?)
+        let min = if std::env::var_os("SLURM_ARRAY_TASK_MIN").is_some() {
+            get("SLURM_ARRAY_TASK_MIN")?
+        } else {
+            0
+        };
+        let id = get("SLURM_ARRAY_TASK_ID")?;
+        let i = id.checked_sub(min).ok_or_else(|| {
+            format!("SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}")
+        })?;
+        (i, get("SLURM_ARRAY_TASK_COUNT")?)
     } else {
         let (a, b) = s.split_once('/').ok_or("expected i/N or auto")?;
         (
@@ -922,8 +932,8 @@ pub fn sweep(path: &Path, opts: &SweepOptions, stop: &AtomicBool) -> Result<bool
     let keys = sweep.keys();
     if opts.dry_run {
         match &sweep.limit {
-            None => println!("{}: {} runs ({} in this shard)", sweep.name, points.len(), mine.len()),
-            Some((k, l)) => println!(
+            None => outln!("{}: {} runs ({} in this shard)", sweep.name, points.len(), mine.len()),
+            Some((k, l)) => outln!(
                 "{}: limit search on {k} in [{}, {}] to {} at {} grid points ({} in this shard), about {} runs each",
                 sweep.name,
                 l.low,
@@ -936,7 +946,7 @@ pub fn sweep(path: &Path, opts: &SweepOptions, stop: &AtomicBool) -> Result<bool
         }
         for p in mine.iter().take(5) {
             let run = sweep.run(p, sweep.limit.as_ref().map(|(_, l)| l.low))?;
-            println!(
+            outln!(
                 "  run {} point {}: {}",
                 run.id,
                 p.index,
@@ -944,7 +954,7 @@ pub fn sweep(path: &Path, opts: &SweepOptions, stop: &AtomicBool) -> Result<bool
             );
         }
         if mine.len() > 5 {
-            println!("  ... {} more", mine.len() - 5);
+            outln!("  ... {} more", mine.len() - 5);
         }
         return Ok(true);
     }
@@ -1010,7 +1020,7 @@ pub fn sweep(path: &Path, opts: &SweepOptions, stop: &AtomicBool) -> Result<bool
             if complete {
                 write_limits(&opts.out, &limits_stem, &sweep, &mut limits)?;
                 for l in &limits {
-                    println!(
+                    outln!(
                         "limit at point {} ({}): {} lower={} upper={} monotone={} runs={}",
                         l.point,
                         l.values.join(", "),
@@ -1032,7 +1042,7 @@ pub fn sweep(path: &Path, opts: &SweepOptions, stop: &AtomicBool) -> Result<bool
         write_summary(&opts.out, &stem, &keys, &mut rows)?;
     }
     let ok = rows.iter().filter(|r| r.success).count();
-    println!(
+    outln!(
         "{}: {} runs in the summary, {} converged without collision -> {}",
         sweep.name,
         rows.len(),
@@ -1173,7 +1183,7 @@ pub fn merge(sweep_path: &Path, dirs: &[PathBuf], out: &Path) -> Result<(), Hsim
     if sweep.limit.is_some() {
         write_limits(out, "limits", &sweep, &mut limits)?;
     }
-    println!(
+    outln!(
         "merged {} runs into {}",
         rows.len(),
         out.join("summary.csv").display()

@@ -278,3 +278,28 @@ fn shipped_scenarios_are_valid() {
     }
     assert!(n >= 3, "found {n} scenarios");
 }
+
+#[test]
+fn a_closed_stdout_pipe_is_not_a_panic() {
+    use std::io::Read;
+    let d = tmpdir("pipe");
+    let sc = write(&d, "short.toml", SHORT);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hsim"))
+        .args(["run", sc.to_str().unwrap(), "--no-log"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the reading end before hsim prints its outcome.
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(matches!(status.code(), Some(0) | Some(141)), "{status:?}");
+}
