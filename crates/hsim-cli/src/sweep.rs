@@ -826,9 +826,9 @@ impl Ctx<'_> {
 
     /// The limit search at one grid point.
     fn limit(&self, p: &Point, spec: &LimitSpec) -> Result<Option<LimitRow>, HsimError> {
-        let mut runs = 0;
-        let mut eval = |v: f64| -> Result<Option<bool>, HsimError> {
-            runs += 1;
+        let runs = std::cell::Cell::new(0usize);
+        let eval = |v: f64| -> Result<Option<bool>, HsimError> {
+            runs.set(runs.get() + 1);
             let run = self.sweep.run(p, Some(v))?;
             Ok(self.execute(&run).map(|r| r.success))
         };
@@ -838,13 +838,18 @@ impl Ctx<'_> {
             let vs: Vec<f64> = (0..spec.scan)
                 .map(|k| spec.low + (spec.high - spec.low) * k as f64 / (spec.scan - 1) as f64)
                 .collect();
-            let mut ok = Vec::new();
-            for &v in &vs {
-                match eval(v)? {
-                    Some(s) => ok.push(s),
-                    None => return Ok(None),
-                }
-            }
+            // The scan's runs are independent: run them in parallel.
+            let scanned: Vec<Option<bool>> = vs
+                .par_iter()
+                .map(|&v| -> Result<Option<bool>, HsimError> {
+                    let run = self.sweep.run(p, Some(v))?;
+                    Ok(self.execute(&run).map(|r| r.success))
+                })
+                .collect::<Result<_, _>>()?;
+            runs.set(runs.get() + vs.len());
+            let Some(ok) = scanned.into_iter().collect::<Option<Vec<bool>>>() else {
+                return Ok(None);
+            };
             let first_fail = ok.iter().position(|s| !s);
             monotone = Some(first_fail.is_none_or(|k| ok[k..].iter().all(|s| !s)));
             match first_fail {
@@ -856,7 +861,7 @@ impl Ctx<'_> {
                         lower: Some(spec.high),
                         upper: None,
                         monotone,
-                        runs,
+                        runs: runs.get(),
                     }))
                 }
                 Some(0) => {
@@ -867,7 +872,7 @@ impl Ctx<'_> {
                         lower: None,
                         upper: Some(spec.low),
                         monotone,
-                        runs,
+                        runs: runs.get(),
                     }))
                 }
                 Some(k) => {
@@ -895,7 +900,7 @@ impl Ctx<'_> {
                     lower,
                     upper,
                     monotone,
-                    runs,
+                    runs: runs.get(),
                 }));
             }
             lo = spec.low;
@@ -916,7 +921,7 @@ impl Ctx<'_> {
             lower: Some(lo),
             upper: Some(hi),
             monotone,
-            runs,
+            runs: runs.get(),
         }))
     }
 }
