@@ -23,6 +23,8 @@ macro_rules! outln {
 mod bench;
 mod error;
 mod mcap_log;
+mod plot;
+mod runlog;
 mod runner;
 mod scenario;
 mod sweep;
@@ -97,6 +99,33 @@ enum Command {
         /// Folder for the merged summary.
         #[arg(long, short)]
         out: PathBuf,
+    },
+    /// Draw runs (logs, or scenarios run first) into one SVG figure: the path with obstacles,
+    /// sensor ranges, source and start; q, p, c and the distance to the source against time.
+    Plot {
+        /// Logs (.mcap) or scenarios (.toml); several runs share one figure.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The SVG to write.
+        #[arg(long, short)]
+        output: PathBuf,
+        /// Also draw the two wedges W_1 and W_2 around every obstacle.
+        #[arg(long)]
+        wedges: bool,
+        /// Figure title (default: the run names).
+        #[arg(long)]
+        title: Option<String>,
+        /// Folder for the logs of scenarios given as input.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Print the scenario, the outcome and the jumps recorded in a log.
+    Inspect {
+        /// The log (.mcap).
+        log: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
     },
     /// Print speed and memory figures of the engine against a hand-fused reference.
     Bench {
@@ -177,6 +206,21 @@ fn main() -> ExitCode {
             }
         }
         Command::Merge { sweep, dirs, out } => report(sweep::merge(&sweep, &dirs, &out)),
+        Command::Plot {
+            inputs,
+            output,
+            wedges,
+            title,
+            out,
+        } => report(plot::plot(
+            &inputs,
+            &output,
+            &plot::PlotOptions { wedges, title },
+            &out,
+        )),
+        Command::Inspect { log, json } => report(runlog::inspect(&log, json).map(|text| {
+            outln!("{}", text.trim_end());
+        })),
         Command::Bench {
             reps,
             quick,

@@ -1,6 +1,6 @@
 //! The MCAP log of one run (../shared/spec/LOGS.md), written by an observer of the engine.
 
-use controllers::{FlowLaw, HybridController, JumpKind, Logic, Vec2};
+use controllers::{FlowLaw, HybridController, JumpKind, Logic, Outcome, Vec2};
 use hybrid_core::{HybridTime, Observer, Sample, State, Termination};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
@@ -15,6 +15,10 @@ use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 const LOG_SCHEMA: &str = include_str!("../schemas/foxglove/Log.json");
 const SCENE_UPDATE_SCHEMA: &str = include_str!("../schemas/foxglove/SceneUpdate.json");
 const FRAME_TRANSFORM_SCHEMA: &str = include_str!("../schemas/foxglove/FrameTransform.json");
+const POSES_IN_FRAME_SCHEMA: &str = include_str!("../schemas/foxglove/PosesInFrame.json");
+
+/// Most poses kept for /trajectory: the path is decimated by doubling its stride when full.
+const TRAJECTORY_POSES: usize = 4000;
 
 /// Version string recorded in every log.
 pub const HSIM_VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -62,6 +66,70 @@ struct FrameTransform {
     child_frame_id: &'static str,
     translation: Xyz,
     rotation: Quaternion,
+}
+
+/// The /vehicle scene in the frame "vehicle" (frame-locked, so it moves with /tf): a heading
+/// arrow and the sensor disc of radius c.
+fn vehicle_message(ns: u64, c: f64) -> serde_json::Value {
+    let ident = json!({"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0});
+    json!({
+        "deletions": [],
+        "entities": [{
+            "timestamp": Timestamp::of(ns),
+            "frame_id": "vehicle",
+            "id": "vehicle",
+            "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": true,
+            "metadata": [{"key": "sensor_radius", "value": format!("{c}")}],
+            "arrows": [{
+                "pose": {"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": ident},
+                "shaft_length": 0.08,
+                "shaft_diameter": 0.01,
+                "head_length": 0.03,
+                "head_diameter": 0.025,
+                "color": {"r": 1.0, "g": 0.8, "b": 0.1, "a": 1.0}
+            }],
+            "cubes": [],
+            "spheres": [],
+            "cylinders": [{
+                "pose": {"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": ident},
+                "size": {"x": 2.0 * c, "y": 2.0 * c, "z": 0.005},
+                "bottom_scale": 1.0,
+                "top_scale": 1.0,
+                "color": {"r": 0.2, "g": 0.5, "b": 1.0, "a": 0.25}
+            }],
+            "lines": [],
+            "triangles": [],
+            "texts": [],
+            "models": []
+        }]
+    })
+}
+
+/// The outcome as MCAP metadata (string values).
+pub fn outcome_metadata(o: &Outcome) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    m.insert("status".into(), o.status.as_str().into());
+    m.insert("termination".into(), o.termination.into());
+    m.insert("final_distance".into(), format!("{}", o.final_distance));
+    m.insert("converged".into(), o.converged.to_string());
+    m.insert("collided".into(), o.collided.to_string());
+    m.insert(
+        "min_clearance".into(),
+        o.min_clearance.map_or(String::new(), |c| format!("{c}")),
+    );
+    m.insert("jumps_d1a".into(), o.jumps.d1a.to_string());
+    m.insert("jumps_d1b".into(), o.jumps.d1b.to_string());
+    m.insert("jumps_d2".into(), o.jumps.d2.to_string());
+    m.insert("jumps_d3".into(), o.jumps.d3.to_string());
+    m.insert("jumps".into(), o.jumps.total().to_string());
+    m.insert(
+        "first_arrival".into(),
+        o.first_arrival.map_or(String::new(), |t| format!("{t}")),
+    );
+    m.insert("t_end".into(), format!("{}", o.t_end));
+    m.insert("steps".into(), o.steps.to_string());
+    m
 }
 
 /// The JSON schema of hsim.State for a controller whose extra states are `names` (LOGS.md
@@ -211,6 +279,15 @@ pub struct McapLogger<'a, W: Write + Seek, L, const N: usize> {
     last_logged: Option<(u64, u64)>,
     source_file: String,
     error: Option<mcap::McapError>,
+    vehicle_ch: u16,
+    trajectory_ch: u16,
+    /// Sensor radius last drawn on /vehicle.
+    drawn_c: Option<f64>,
+    /// The decimated path: (log time, position, heading), every `path_stride`-th sample.
+    path: Vec<(u64, Vec2, f64)>,
+    path_stride: u64,
+    samples: u64,
+    outcome: Option<Outcome>,
     /// Messages on /events, for the caller's checks.
     pub events_written: u64,
 }
@@ -254,6 +331,13 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
         let world_ch = writer.add_channel(world_schema, "/world", "json", &no_meta)?;
         let log_schema = writer.add_schema("foxglove.Log", "jsonschema", LOG_SCHEMA.as_bytes())?;
         let events_ch = writer.add_channel(log_schema, "/events", "json", &no_meta)?;
+        let vehicle_ch = writer.add_channel(world_schema, "/vehicle", "json", &no_meta)?;
+        let poses_schema = writer.add_schema(
+            "foxglove.PosesInFrame",
+            "jsonschema",
+            POSES_IN_FRAME_SCHEMA.as_bytes(),
+        )?;
+        let trajectory_ch = writer.add_channel(poses_schema, "/trajectory", "json", &no_meta)?;
 
         writer.write_metadata(&Metadata {
             name: "scenario".into(),
@@ -283,6 +367,13 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
             last_logged: None,
             source_file: source_file.to_string(),
             error: None,
+            vehicle_ch,
+            trajectory_ch,
+            drawn_c: None,
+            path: Vec::with_capacity(TRAJECTORY_POSES),
+            path_stride: 1,
+            samples: 0,
+            outcome: None,
             events_written: 0,
         };
         let world = me.world_message();
@@ -391,8 +482,49 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
             },
         };
         self.sink.write(self.tf_ch, ns, &tf)?;
+        if self.drawn_c != Some(s.d.c) {
+            let v = vehicle_message(ns, s.d.c);
+            self.sink.write(self.vehicle_ch, ns, &v)?;
+            self.drawn_c = Some(s.d.c);
+        }
+        if self.samples % self.path_stride == 0 {
+            if self.path.len() == TRAJECTORY_POSES {
+                // Full: keep every other pose and sample half as often from now on.
+                let mut k = 0;
+                self.path.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.path_stride *= 2;
+            }
+            if self.samples % self.path_stride == 0 {
+                self.path.push((ns, pos, heading));
+            }
+        }
+        self.samples += 1;
         self.last_logged = Some((ns, s.time.j));
         Ok(())
+    }
+
+    /// Records the run's outcome, written as the metadata record "outcome" at the end.
+    pub fn set_outcome(&mut self, o: Outcome) {
+        self.outcome = Some(o);
+    }
+
+    fn trajectory_message(&self) -> serde_json::Value {
+        let ns = self.last_logged.map_or(0, |(ns, _)| ns);
+        let poses: Vec<serde_json::Value> = self
+            .path
+            .iter()
+            .map(|(_, p, h)| {
+                let (sh, ch) = (0.5 * h).sin_cos();
+                json!({
+                    "position": {"x": p[0], "y": p[1], "z": 0.0},
+                    "orientation": {"x": 0.0, "y": 0.0, "z": sh, "w": ch}
+                })
+            })
+            .collect();
+        json!({"timestamp": Timestamp::of(ns), "frame_id": "map", "poses": poses})
     }
 
     fn keep(&mut self, r: Result<(), mcap::McapError>) {
@@ -403,10 +535,20 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
         }
     }
 
-    /// Finishes the file (summary, indexes, CRCs) and returns the writer's sink.
+    /// Writes /trajectory and the outcome, finishes the file (summary, indexes, CRCs) and
+    /// returns the writer's sink.
     pub fn finish(mut self) -> Result<W, mcap::McapError> {
         if let Some(e) = self.error.take() {
             return Err(e);
+        }
+        let ns = self.last_logged.map_or(0, |(ns, _)| ns);
+        let traj = self.trajectory_message();
+        self.sink.write(self.trajectory_ch, ns, &traj)?;
+        if let Some(o) = &self.outcome {
+            self.sink.writer.write_metadata(&Metadata {
+                name: "outcome".into(),
+                metadata: outcome_metadata(o),
+            })?;
         }
         self.sink.writer.finish()?;
         Ok(self.sink.writer.into_inner())
@@ -508,10 +650,10 @@ impl<const N: usize, S: LogSink<N>> Observer<N, Logic, JumpKind> for Decimator<S
 }
 
 /// One record on its way to the writer thread.
-#[derive(Clone, Copy)]
 enum Record<const N: usize> {
     State(HybridTime, State<N>, Logic),
     Jump(HybridTime, State<N>, Logic, State<N>, Logic, JumpKind),
+    Outcome(Box<Outcome>),
 }
 
 const BATCH: usize = 4096;
@@ -550,8 +692,9 @@ impl<const N: usize> ChannelSink<N> {
         }
     }
 
-    /// Sends what is left and closes the channel.
-    pub fn close(mut self) {
+    /// Sends what is left with the run's outcome and closes the channel.
+    pub fn close(mut self, outcome: &Outcome) {
+        self.push(Record::Outcome(Box::new(outcome.clone())));
         self.flush();
         self.tx = None;
     }
@@ -600,6 +743,7 @@ where
                             },
                             e,
                         ),
+                        Record::Outcome(o) => logger.set_outcome(*o),
                     }
                 }
                 let _ = back_tx.try_send(batch);

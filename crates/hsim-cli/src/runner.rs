@@ -171,7 +171,7 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
     let (outcome, sink) = with_background_log(logger, |channel| {
         let mut front = Decimator::new(channel, sc.log.rate);
         let (outcome, _) = run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, &mut (&mut front, progress));
-        front.into_inner().close();
+        front.into_inner().close(&outcome);
         outcome
     });
     let sink = sink.map_err(|e| HsimError::output(tmp_path, e))?;

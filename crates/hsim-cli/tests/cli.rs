@@ -303,3 +303,92 @@ fn a_closed_stdout_pipe_is_not_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(matches!(status.code(), Some(0) | Some(141)), "{status:?}");
 }
+
+#[test]
+fn inspect_reads_back_the_outcome_and_the_jumps() {
+    let d = tmpdir("inspect");
+    let sc = write(&d, "short.toml", SHORT);
+    let out = d.join("out");
+    let o = hsim(&[
+        "run",
+        sc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success());
+    let run: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let log = out.join("short.mcap");
+    let o = hsim(&["inspect", log.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["outcome"]["status"], run["outcome"]["status"]);
+    let jumps = run["outcome"]["jumps"].as_object().unwrap();
+    let total: u64 = jumps.values().map(|x| x.as_u64().unwrap()).sum();
+    assert_eq!(v["outcome"]["jumps"], total.to_string());
+    assert_eq!(v["events"].as_array().unwrap().len() as u64, total);
+    assert!(v["scenario_toml"]
+        .as_str()
+        .unwrap()
+        .contains("name = \"short\""));
+    assert_eq!(v["scenario"]["name"], "short");
+    let text = hsim(&["inspect", log.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("D1a at t ="));
+    // Not a log: a user error.
+    let o = hsim(&["inspect", sc.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn plot_draws_a_deterministic_svg_from_logs_and_scenarios() {
+    let d = tmpdir("plot");
+    let a = write(&d, "short.toml", SHORT);
+    let b = write(
+        &d,
+        "other.toml",
+        &SHORT
+            .replace("name = \"short\"", "name = \"other\"")
+            .replace("k = 0.02", "k = 0.03"),
+    );
+    let out = d.join("out");
+    assert!(
+        hsim(&["run", a.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let f1 = d.join("one.svg");
+    let f2 = d.join("two.svg");
+    for f in [&f1, &f2] {
+        // From a log and from a scenario (run first), in one figure.
+        let o = hsim(&[
+            "plot",
+            out.join("short.mcap").to_str().unwrap(),
+            b.to_str().unwrap(),
+            "-o",
+            f.to_str().unwrap(),
+            "--wedges",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let svg = std::fs::read_to_string(&f1).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("short") && svg.contains("other"));
+    assert!(svg.contains("path in the plane") && svg.contains("sensor radius c"));
+    assert!(
+        svg.matches("<polyline").count() >= 8,
+        "paths and panels drawn"
+    );
+    assert_eq!(
+        std::fs::read(&f1).unwrap(),
+        std::fs::read(&f2).unwrap(),
+        "SVG not deterministic"
+    );
+    let o = hsim(&[
+        "plot",
+        d.join("missing.mcap").to_str().unwrap(),
+        "-o",
+        f1.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
