@@ -188,8 +188,19 @@ fn draw(logs: &[RunLog], out: &Path, opts: &PlotOptions) -> Result<(), String> {
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(draw_err)?;
+    // Every run's obstacles (runs may differ, as in the thesis's figures with 0 to 6 obstacles),
+    // each distinct one drawn once, with the sensing radii of the first run that has it.
     let g0 = &geos[0];
-    for (c, b) in &g0.obstacles {
+    let mut drawn: Vec<([f64; 2], f64, f64, f64)> = Vec::new();
+    for g in &geos {
+        for (c, b) in &g.obstacles {
+            if !drawn.iter().any(|(dc, db, _, _)| dc == c && db == b) {
+                drawn.push((*c, *b, g.c0, g.release));
+            }
+        }
+    }
+    for (c, b, c0, release) in &drawn {
+        let (c, b, c0, release) = (c, b, *c0, *release);
         plane
             .draw_series(std::iter::once(Polygon::new(
                 circle(*c, *b),
@@ -199,13 +210,13 @@ fn draw(logs: &[RunLog], out: &Path, opts: &PlotOptions) -> Result<(), String> {
         // Where the sensor first sees it, and where it is forgotten.
         plane
             .draw_series(LineSeries::new(
-                circle(*c, b + g0.c0),
+                circle(*c, b + c0),
                 RGBColor(120, 120, 120).stroke_width(1),
             ))
             .map_err(draw_err)?;
         plane
             .draw_series(LineSeries::new(
-                circle(*c, b + g0.release * g0.c0),
+                circle(*c, b + release * c0),
                 RGBColor(190, 190, 190).stroke_width(1),
             ))
             .map_err(draw_err)?;
