@@ -96,7 +96,7 @@ pub fn plot(
             input.clone()
         };
         let mut log = runlog::read(&path)?;
-        log.states = decimate(&log.states, 3000);
+        log.states = decimate(&log.states, 1500);
         logs.push(log);
     }
     if logs.is_empty() {
