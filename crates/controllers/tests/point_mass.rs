@@ -2,37 +2,19 @@
 //! Long simulations (10^7 RK4 steps): run with `cargo test --release`.
 
 use controllers::{
-    run, Barrier, HybridController, Hysteresis, Localization, Obstacle, Outcome, OutcomeParams,
-    Perturbation, PointMassEsc, Sensor, Setting, Signal, Status, Vec2,
+    run, HybridController, Obstacle, Outcome, OutcomeParams, PointMassEsc, Sensor, Status, Vec2,
 };
 use hybrid_core::{Integrator, SimConfig};
 
-fn two_obstacles() -> Vec<Obstacle> {
-    vec![
-        Obstacle {
-            center: Vec2::new(0.0, 3.0 / 7.0),
-            radius: 0.1,
-        },
-        Obstacle {
-            center: Vec2::new(1.75, 5.0 / 28.0),
-            radius: 0.1,
-        },
-    ]
-}
+mod common;
+use common::two_obstacles;
 
 fn controller(obstacles: Vec<Obstacle>, sensor: Sensor) -> HybridController<PointMassEsc> {
     HybridController {
         law: PointMassEsc::default(),
-        setting: Setting {
-            signal: Signal::Quadratic {
-                target: Vec2::new(3.0, 0.0),
-            },
-            obstacles,
+        setting: controllers::Setting {
             sensor,
-            hysteresis: Hysteresis::default(),
-            barrier: Barrier::default(),
-            perturbation: Perturbation::default(),
-            localization: Localization::Hybrid,
+            ..common::setting(obstacles)
         },
         start: Vec2::new(-0.5, 0.5),
         q0: 1,

@@ -3,18 +3,14 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+
 fn hsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hsim"))
-        .args(args)
-        .output()
-        .expect("run hsim")
+    common::hsim(args)
 }
 
 fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hsim-cli-test-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmpdir("cli", tag)
 }
 
 /// A short two-obstacle run: the vehicle starts just before the first obstacle so jumps happen
