@@ -261,8 +261,7 @@ impl<const N: usize> DesLaw<N> {
                 continue;
             }
             self.basis(z, &mut b);
-            let bb: f64 = b[..n].iter().map(|x| x * x).sum();
-            let scale = 1.0 / ((1.0 + bb) * (1.0 + bb));
+            let scale = psi_factor(&b[..n]);
             for i in 0..n {
                 let psi = b[i] * scale;
                 v[i] += psi * y;
@@ -309,6 +308,13 @@ impl<const N: usize> DesLaw<N> {
             c + (v - c) * (self.params.nav_radius / d)
         }
     }
+}
+
+/// The factor of Psi(v) = b(v) / (1 + b(v)^T b(v))^2 (MODEL.md 6.3) for the basis values `b`.
+#[inline]
+fn psi_factor(b: &[f64]) -> f64 {
+    let bb: f64 = b.iter().map(|x| x * x).sum();
+    1.0 / ((1.0 + bb) * (1.0 + bb))
 }
 
 /// Rank by Gaussian elimination with partial pivoting, relative tolerance 1e-10.
@@ -363,8 +369,7 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
         let w = &x.as_slice()[2..];
         let mut b = [0.0; MAX_WEIGHTS];
         self.basis(&z, &mut b);
-        let bb: f64 = b[..n].iter().map(|v| v * v).sum();
-        let psi_scale = 1.0 / ((1.0 + bb) * (1.0 + bb));
+        let psi_scale = psi_factor(&b[..n]);
         let known = self.params.barrier == BarrierModel::Known;
         let y = if known {
             setting.signal.value(&setting.perturbation.measured_at(&z))

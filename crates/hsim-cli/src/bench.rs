@@ -302,12 +302,17 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
     // Memory against the horizon: the logged two-obstacle run at 1/10 and at the full horizon.
     let short = probe_child("pm_two_obstacles_log100", t_scale * 0.1, &opts.out);
     let long = probe_child("pm_two_obstacles_log100", t_scale, &opts.out);
+    // The probe's horizon is the case's own (already scaled by t_scale).
+    let t_long = cases
+        .iter()
+        .find(|(l, _, _)| *l == "pm_two_obstacles_log100")
+        .map_or(f64::NAN, |(_, sc, _)| sc.sim.t_final);
     if let (Some(s), Some(l)) = (short, long) {
         outln!(
             "peak memory, pm_two_obstacles_log100 at t_final {} s: {:.1} MiB; at {} s: {:.1} MiB (ratio {:.3})",
-            PM_T_FINAL * t_scale * 0.1,
+            t_long * 0.1,
             s as f64 / 1024.0,
-            PM_T_FINAL * t_scale,
+            t_long,
             l as f64 / 1024.0,
             l as f64 / s as f64
         );
@@ -354,8 +359,6 @@ pub fn bench(opts: &BenchOptions) -> Result<(), HsimError> {
     );
     Ok(())
 }
-
-const PM_T_FINAL: f64 = 2500.0;
 
 #[cfg(test)]
 mod tests {

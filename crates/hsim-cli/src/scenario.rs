@@ -592,7 +592,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
             ))
         }
     };
-    let given: [(&str, bool); 20] = [
+    let given = [
         ("omega", c.omega.is_some()),
         ("a", c.a.is_some()),
         ("omega_bar", c.omega_bar.is_some()),
@@ -612,7 +612,6 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, HsimError> {
         ("grid_size", c.grid_size.is_some()),
         ("grid_half_width", c.grid_half_width.is_some()),
         ("data_points", c.data_points.is_some()),
-        ("q0", false),
     ];
     for (key, present) in given {
         if present && !applies.contains(&key) {
