@@ -58,6 +58,20 @@ struct Quaternion {
     w: f64,
 }
 
+#[derive(Serialize)]
+struct Pose {
+    position: Xyz,
+    orientation: Quaternion,
+}
+
+/// A foxglove.PosesInFrame payload.
+#[derive(Serialize)]
+struct PosesInFrame {
+    timestamp: Timestamp,
+    frame_id: &'static str,
+    poses: Vec<Pose>,
+}
+
 /// A foxglove.FrameTransform payload.
 #[derive(Serialize)]
 struct FrameTransform {
@@ -288,8 +302,6 @@ pub struct McapLogger<'a, W: Write + Seek, L, const N: usize> {
     path_stride: u64,
     samples: u64,
     outcome: Option<Outcome>,
-    /// Messages on /events, for the caller's checks.
-    pub events_written: u64,
 }
 
 impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N> {
@@ -374,7 +386,6 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
             path_stride: 1,
             samples: 0,
             outcome: None,
-            events_written: 0,
         };
         let world = me.world_message();
         me.sink.write(world_ch, 0, &world)?;
@@ -511,20 +522,33 @@ impl<'a, W: Write + Seek, L: FlowLaw<N>, const N: usize> McapLogger<'a, W, L, N>
         self.outcome = Some(o);
     }
 
-    fn trajectory_message(&self) -> serde_json::Value {
+    fn trajectory_message(&self) -> PosesInFrame {
         let ns = self.last_logged.map_or(0, |(ns, _)| ns);
-        let poses: Vec<serde_json::Value> = self
+        let poses = self
             .path
             .iter()
             .map(|(_, p, h)| {
                 let (sh, ch) = (0.5 * h).sin_cos();
-                json!({
-                    "position": {"x": p[0], "y": p[1], "z": 0.0},
-                    "orientation": {"x": 0.0, "y": 0.0, "z": sh, "w": ch}
-                })
+                Pose {
+                    position: Xyz {
+                        x: p[0],
+                        y: p[1],
+                        z: 0.0,
+                    },
+                    orientation: Quaternion {
+                        x: 0.0,
+                        y: 0.0,
+                        z: sh,
+                        w: ch,
+                    },
+                }
             })
             .collect();
-        json!({"timestamp": Timestamp::of(ns), "frame_id": "map", "poses": poses})
+        PosesInFrame {
+            timestamp: Timestamp::of(ns),
+            frame_id: "map",
+            poses,
+        }
     }
 
     fn keep(&mut self, r: Result<(), mcap::McapError>) {
@@ -594,9 +618,6 @@ impl<W: Write + Seek, L: FlowLaw<N>, const N: usize> LogSink<N> for McapLogger<'
             "line": 0
         });
         let r = self.sink.write(self.events_ch, ns, &msg);
-        if r.is_ok() {
-            self.events_written += 1;
-        }
         self.keep(r);
     }
 }
