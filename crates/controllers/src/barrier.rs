@@ -1,24 +1,32 @@
-//! The barrier B and the distance d_q to the forbidden wedge W_q (MODEL.md section 4, thesis
-//! [5.7], [5.8]).
+//! The barrier B and the distance d_q to the forbidden wedge W_q (docs/model.md §4, (4.1)-(4.3)).
 
-use crate::Vec2;
+use crate::{Mode, Vec2};
+use hybrid_core::param::{positive, ParamError};
 use std::f64::consts::FRAC_1_SQRT_2;
 
 /// How d_q is computed.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum DistanceKind {
-    /// Exact Euclidean distance to the 90-degree wedge W_q (the default).
+    /// Exact Euclidean distance to the 90-degree wedge W_q (the default, (4.2)).
+    #[default]
     Wedge,
-    /// The piecewise formula printed in section 5 of the thesis, sign typos fixed, with
-    /// tolerance d_s.
-    Thesis {
-        /// The tolerance d_s (plays the part of delta).
-        ds: f64,
-    },
+    /// The piecewise formula printed in the thesis, sign typos fixed, with tolerance
+    /// [`Barrier::ds`] ((4.3)).
+    Thesis,
 }
 
 /// Parameters of the barrier term of the localization function.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct Barrier {
     /// rho > 0: B vanishes beyond distance rho.
     pub rho: f64,
@@ -26,6 +34,8 @@ pub struct Barrier {
     pub delta: f64,
     /// Exact wedge or thesis variant.
     pub distance: DistanceKind,
+    /// With [`DistanceKind::Thesis`]: the tolerance d_s (default: delta).
+    pub ds: Option<f64>,
 }
 
 impl Default for Barrier {
@@ -34,24 +44,36 @@ impl Default for Barrier {
             rho: 1.0,
             delta: 0.15,
             distance: DistanceKind::Wedge,
+            ds: None,
         }
     }
 }
 
 impl Barrier {
-    /// B(d_q(x; r)) for mode `q` and a stored obstacle centred at `r`.
+    /// rho > 0, delta > 0, d_s > 0 where given. (delta against the obstacles' radii is checked
+    /// by [`crate::Setting::validate`].)
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("rho", self.rho)?;
+        positive("delta", self.delta)?;
+        if let Some(ds) = self.ds {
+            positive("ds", ds)?;
+        }
+        Ok(())
+    }
+
+    /// B(d_q(x; r)) for mode `q` and a stored obstacle centred at `r` (4.1).
     #[inline]
-    pub fn value(&self, x: &Vec2, r: &Vec2, q: u8) -> f64 {
+    pub fn value(&self, x: &Vec2, r: &Vec2, q: Mode) -> f64 {
         let d = match self.distance {
             DistanceKind::Wedge => wedge_distance(x, r, self.delta, q),
-            DistanceKind::Thesis { ds } => thesis_distance(x, r, ds, q),
+            DistanceKind::Thesis => thesis_distance(x, r, self.ds.unwrap_or(self.delta), q),
         };
         barrier(d, self.rho)
     }
 }
 
 /// B(d) = (d - rho)^2 ln(rho / d) for 0 < d <= rho, 0 for d > rho, +infinity for d <= 0
-/// (MODEL.md section 4, [5.8]). C^1 at d = rho.
+/// (docs/model.md §4, (4.1)). C^1 at d = rho.
 #[inline]
 pub fn barrier(d: f64, rho: f64) -> f64 {
     if d <= 0.0 {
@@ -63,17 +85,16 @@ pub fn barrier(d: f64, rho: f64) -> f64 {
     }
 }
 
-/// Exact distance from `x` to the wedge W_q around an obstacle centred at `r` (MODEL.md
-/// section 4). W_1 is the upward 90-degree wedge with vertex (r1, r2 - delta) (mode 1 passes
+/// Exact distance from `x` to the wedge W_q around an obstacle centred at `r` (docs/model.md §4,
+/// (4.2)). W_1 is the upward 90-degree wedge with vertex (r1, r2 - delta) (mode 1 passes
 /// below), W_2 the downward wedge with vertex (r1, r2 + delta) (mode 2 passes above). Zero
 /// inside the wedge.
 #[inline]
-pub fn wedge_distance(x: &Vec2, r: &Vec2, delta: f64, q: u8) -> f64 {
+pub fn wedge_distance(x: &Vec2, r: &Vec2, delta: f64, q: Mode) -> f64 {
     let u = x[0] - r[0];
-    let v = if q == 1 {
-        x[1] - (r[1] - delta)
-    } else {
-        (r[1] + delta) - x[1]
+    let v = match q {
+        Mode::Below => x[1] - (r[1] - delta),
+        Mode::Above => (r[1] + delta) - x[1],
     };
     let au = u.abs();
     if v >= au {
@@ -89,10 +110,13 @@ pub fn wedge_distance(x: &Vec2, r: &Vec2, delta: f64, q: u8) -> f64 {
 /// (q = 1) or w = r2 - x2 + d_s (q = 2), d_q = (|u| - w) / sqrt(2) where |w| < |u|, and the
 /// distance to the centre less d_s elsewhere (never below zero).
 #[inline]
-pub fn thesis_distance(x: &Vec2, r: &Vec2, ds: f64, q: u8) -> f64 {
+pub fn thesis_distance(x: &Vec2, r: &Vec2, ds: f64, q: Mode) -> f64 {
     let u = x[0] - r[0];
     let dy = x[1] - r[1];
-    let w = if q == 1 { dy + ds } else { -dy + ds };
+    let w = match q {
+        Mode::Below => dy + ds,
+        Mode::Above => -dy + ds,
+    };
     if w.abs() < u.abs() {
         (u.abs() - w) * FRAC_1_SQRT_2
     } else {
@@ -137,27 +161,39 @@ mod tests {
     fn wedge_mode_1_every_region() {
         // Vertex of W_1 at (1, -0.15).
         // Inside the wedge (above the vertex, within the 90-degree cone): zero.
-        assert_eq!(wedge_distance(&Vec2::new(1.0, 0.0), &R, DELTA, 1), 0.0);
-        assert_eq!(wedge_distance(&Vec2::new(1.3, 1.0), &R, DELTA, 1), 0.0);
+        assert_eq!(
+            wedge_distance(&Vec2::new(1.0, 0.0), &R, DELTA, Mode::Below),
+            0.0
+        );
+        assert_eq!(
+            wedge_distance(&Vec2::new(1.3, 1.0), &R, DELTA, Mode::Below),
+            0.0
+        );
         // On the boundary line v = |u|: zero.
         assert!(close(
-            wedge_distance(&Vec2::new(1.2, 0.05), &R, DELTA, 1),
+            wedge_distance(&Vec2::new(1.2, 0.05), &R, DELTA, Mode::Below),
             0.0
         ));
         // Below the vertex, inside the opposite cone: distance to the vertex.
         assert!(close(
-            wedge_distance(&Vec2::new(1.0, -0.65), &R, DELTA, 1),
+            wedge_distance(&Vec2::new(1.0, -0.65), &R, DELTA, Mode::Below),
             0.5
         ));
         assert!(close(
-            wedge_distance(&Vec2::new(1.3, -0.55), &R, DELTA, 1),
+            wedge_distance(&Vec2::new(1.3, -0.55), &R, DELTA, Mode::Below),
             0.5
         ));
         // Beside a side: perpendicular distance (|u| - v) / sqrt(2).
         let x = Vec2::new(1.5, -0.15); // u = 0.5, v = 0
-        assert!(close(wedge_distance(&x, &R, DELTA, 1), 0.5 / 2f64.sqrt()));
+        assert!(close(
+            wedge_distance(&x, &R, DELTA, Mode::Below),
+            0.5 / 2f64.sqrt()
+        ));
         let x = Vec2::new(0.5, 0.05); // u = -0.5, v = 0.2
-        assert!(close(wedge_distance(&x, &R, DELTA, 1), 0.3 / 2f64.sqrt()));
+        assert!(close(
+            wedge_distance(&x, &R, DELTA, Mode::Below),
+            0.3 / 2f64.sqrt()
+        ));
     }
 
     #[test]
@@ -169,14 +205,14 @@ mod tests {
             (1.3, -0.55),
             (0.2, 0.9),
         ] {
-            let a = wedge_distance(&Vec2::new(px, py), &R, DELTA, 1);
-            let b = wedge_distance(&Vec2::new(px, -py), &R, DELTA, 2);
+            let a = wedge_distance(&Vec2::new(px, py), &R, DELTA, Mode::Below);
+            let b = wedge_distance(&Vec2::new(px, -py), &R, DELTA, Mode::Above);
             assert!(close(a, b), "({px}, {py}): {a} vs {b}");
         }
         // Above the obstacle is free for mode 2 (it passes above) but forbidden for mode 1.
         let above = Vec2::new(1.0, 0.5);
-        assert_eq!(wedge_distance(&above, &R, DELTA, 1), 0.0);
-        assert!(close(wedge_distance(&above, &R, DELTA, 2), 0.35));
+        assert_eq!(wedge_distance(&above, &R, DELTA, Mode::Below), 0.0);
+        assert!(close(wedge_distance(&above, &R, DELTA, Mode::Above), 0.35));
     }
 
     #[test]
@@ -186,8 +222,8 @@ mod tests {
         for k in 0..64 {
             let a = k as f64 * std::f64::consts::TAU / 64.0;
             let p = R + Vec2::new(a.cos(), a.sin()) * b;
-            assert_eq!(wedge_distance(&p, &R, 1.5 * b, 1), 0.0);
-            assert_eq!(wedge_distance(&p, &R, 1.5 * b, 2), 0.0);
+            assert_eq!(wedge_distance(&p, &R, 1.5 * b, Mode::Below), 0.0);
+            assert_eq!(wedge_distance(&p, &R, 1.5 * b, Mode::Above), 0.0);
         }
     }
 
@@ -195,21 +231,21 @@ mod tests {
     fn thesis_variant_agrees_with_the_wedge_beside_the_sides() {
         for &(px, py) in &[(1.5, -0.15), (0.5, 0.05), (1.6, 0.1)] {
             let x = Vec2::new(px, py);
-            for q in [1, 2] {
+            for q in [Mode::Below, Mode::Above] {
                 let w = wedge_distance(&x, &R, DELTA, q);
                 let t = thesis_distance(&x, &R, DELTA, q);
                 if w > 0.0
                     && (x[0] - R[0]).abs()
-                        > (x[1] - R[1] + if q == 1 { DELTA } else { -DELTA }).abs()
+                        > (x[1] - R[1] + if q == Mode::Below { DELTA } else { -DELTA }).abs()
                 {
-                    assert!(close(w, t), "({px}, {py}) q={q}: {w} vs {t}");
+                    assert!(close(w, t), "({px}, {py}) q={q:?}: {w} vs {t}");
                 }
             }
         }
         // Elsewhere it is the distance to the centre less d_s.
         let x = Vec2::new(1.0, -0.65);
-        assert!(close(thesis_distance(&x, &R, DELTA, 1), 0.5));
-        assert_eq!(thesis_distance(&R, &R, DELTA, 1), 0.0);
+        assert!(close(thesis_distance(&x, &R, DELTA, Mode::Below), 0.5));
+        assert_eq!(thesis_distance(&R, &R, DELTA, Mode::Below), 0.0);
     }
 
     #[test]
@@ -217,7 +253,7 @@ mod tests {
         let b = Barrier::default();
         let x = Vec2::new(1.5, -0.15);
         let d = 0.5 / 2f64.sqrt();
-        assert!(close(b.value(&x, &R, 1), barrier(d, 1.0)));
-        assert_eq!(b.value(&R, &R, 1), f64::INFINITY);
+        assert!(close(b.value(&x, &R, Mode::Below), barrier(d, 1.0)));
+        assert_eq!(b.value(&R, &R, Mode::Below), f64::INFINITY);
     }
 }

@@ -1,6 +1,7 @@
-//! Hybrid data-enabled extremum seeking H_DES (MODEL.md section 6.3, thesis [4.16]-[4.21]).
+//! Hybrid data-enabled extremum seeking H_DES (docs/model.md §6.3, (6.4)-(6.6)).
 
-use crate::{FlowLaw, Logic, Setting, Vec2};
+use crate::{FlowLaw, Logic, Mode, ObstacleId, Setting, Vec2};
+use hybrid_core::param::{finite, non_negative, positive, ParamError};
 use hybrid_core::State;
 
 /// Largest polynomial order supported (45 weights).
@@ -13,18 +14,30 @@ pub const fn weights_for_order(m: usize) -> usize {
 }
 
 /// What the weights learn where an obstacle is stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum BarrierModel {
     /// The weights learn the signal J only; the controller adds the exact gradient of its own
-    /// barrier B(d_q(z; r)): grad J_q ~ grad(b(z)^T w) + grad B. (hsim's default, docs/controllers.md.)
+    /// barrier B(d_q(z; r)): grad J_q ~ grad(b(z)^T w) + grad B. (hsim's default,
+    /// docs/model.md §8, item 13.)
+    #[default]
     Known,
-    /// MODEL.md 6.3 literally: the weights learn the whole localization function J_q, barrier
-    /// included, from y = J_q(z) and y_k = J_q(z_k).
+    /// The specification literally: the weights learn the whole localization function J_q,
+    /// barrier included, from y = J_q(z) and y_k = J_q(z_k).
     Learned,
 }
 
 /// Gains of the DES law.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct DesParams {
     /// Polynomial order m (2, 4, 6 or 8 in the thesis; any 1..=8 here).
     pub order: usize,
@@ -41,10 +54,11 @@ pub struct DesParams {
     /// Radius r_ns of the navigation set F.
     pub nav_radius: f64,
     /// The monomials are formed of (z - z_c) / scale (docs/controllers.md: unscaled high-order
-    /// monomials make Psi vanishingly small). Default: r_ns / sqrt(2), which maps the default
-    /// data grid onto about [-1, 1]^2.
-    pub scale: f64,
+    /// monomials make Psi vanishingly small). None: r_ns / sqrt(2), which maps the default
+    /// data grid onto about [-1, 1]^2 ([`DesParams::scale`]).
+    pub scale: Option<f64>,
     /// Whether the barrier is learned with the signal or added exactly.
+    #[cfg_attr(feature = "serde", serde(rename = "barrier_model"))]
     pub barrier: BarrierModel,
 }
 
@@ -58,14 +72,85 @@ impl Default for DesParams {
             alpha2: 1.0,
             nav_center: Vec2::zeros(),
             nav_radius: 5.0,
-            scale: 5.0 / std::f64::consts::SQRT_2,
+            scale: None,
             barrier: BarrierModel::Known,
         }
     }
 }
 
+impl DesParams {
+    /// Order 1 to [`MAX_ORDER`], kappa and gamma > 0, alpha1 and alpha2 >= 0, a finite
+    /// navigation centre, r_ns > 0 and a scale > 0 where given.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if !(1..=MAX_ORDER).contains(&self.order) {
+            return Err(ParamError::new(
+                "order",
+                format!(
+                    "must be an integer from 1 to {MAX_ORDER} (got {})",
+                    self.order
+                ),
+            ));
+        }
+        positive("kappa", self.kappa)?;
+        positive("gamma", self.gamma)?;
+        non_negative("alpha1", self.alpha1)?;
+        non_negative("alpha2", self.alpha2)?;
+        finite("nav_center", self.nav_center.as_slice())?;
+        positive("nav_radius", self.nav_radius)?;
+        if let Some(s) = self.scale {
+            positive("scale", s)?;
+        }
+        Ok(())
+    }
+
+    /// The scale of the monomials: the given one, or r_ns / sqrt(2).
+    pub fn scale(&self) -> f64 {
+        self.scale
+            .unwrap_or(self.nav_radius / std::f64::consts::SQRT_2)
+    }
+
+    /// The half-width of the default data grid: 0.99 r_ns / sqrt(2), the square inscribed in F
+    /// with a 1 % margin.
+    pub fn default_grid_half_width(&self) -> f64 {
+        0.99 * self.nav_radius / std::f64::consts::SQRT_2
+    }
+
+    /// The default recorded data: an (m + 1) x (m + 1) grid over the square inscribed in F.
+    pub fn default_grid(&self) -> Vec<Vec2> {
+        grid(
+            self.nav_center,
+            self.default_grid_half_width(),
+            self.order + 1,
+        )
+    }
+}
+
+/// A `size` x `size` grid (size >= 2) over the square of half-width `half` centred at `center`,
+/// row by row in x.
+pub fn grid(center: Vec2, half: f64, size: usize) -> Vec<Vec2> {
+    let f = |i: usize| -half + 2.0 * half * i as f64 / (size - 1) as f64;
+    (0..size)
+        .flat_map(|a| (0..size).map(move |b| center + Vec2::new(f(a), f(b))))
+        .collect()
+}
+
+/// Why a DES law cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesError {
+    /// A gain out of range, or a state dimension that does not fit the order.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// The recorded data are not sufficiently rich.
+    #[error(transparent)]
+    PoorData(#[from] PoorData),
+}
+
 /// The recorded data are not sufficiently rich: rank(D) < n.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "recorded data are not sufficiently rich: rank(D) = {rank} with {points} points, but the \
+     basis needs rank {needed} (one per weight)"
+)]
 pub struct PoorData {
     /// Rank of the data matrix D = [b(z_1) ... b(z_K)].
     pub rank: usize,
@@ -94,7 +179,7 @@ pub fn check_richness(params: &DesParams, data: &[Vec2]) -> Result<(), PoorData>
     let mut rows: Vec<Vec<f64>> = data
         .iter()
         .map(|z| {
-            let u = (z - params.nav_center) / params.scale;
+            let u = (z - params.nav_center) / params.scale();
             exps.iter()
                 .map(|&(i, j)| u[0].powi(i) * u[1].powi(j))
                 .collect()
@@ -131,66 +216,82 @@ struct DataTerm {
 #[derive(Debug, Clone)]
 pub struct DesLaw<const N: usize> {
     params: DesParams,
+    scale: f64,
     exps: Vec<(i32, i32)>,
     data: Vec<Vec2>,
     terms: Vec<DataTerm>,
 }
 
+/// Something to do with a DES law, whatever state dimension N = 2 + n its order needs: the
+/// engine is monomorphised over N, and [`with_des_law`] picks it from the order at run time.
+pub trait WithDesLaw {
+    /// What it gives.
+    type Output;
+    /// Does it with `law`.
+    fn call<const N: usize>(self, law: DesLaw<N>) -> Self::Output;
+}
+
+/// Builds the DES law of `params.order` (state dimension 2 + (m + 1)(m + 2) / 2) and hands it to
+/// `f`.
+pub fn with_des_law<F: WithDesLaw>(
+    params: DesParams,
+    data: Vec<Vec2>,
+    setting: &Setting,
+    f: F,
+) -> Result<F::Output, DesError> {
+    params.validate()?;
+    Ok(match params.order {
+        1 => f.call(DesLaw::<5>::new(params, data, setting)?),
+        2 => f.call(DesLaw::<8>::new(params, data, setting)?),
+        3 => f.call(DesLaw::<12>::new(params, data, setting)?),
+        4 => f.call(DesLaw::<17>::new(params, data, setting)?),
+        5 => f.call(DesLaw::<23>::new(params, data, setting)?),
+        6 => f.call(DesLaw::<30>::new(params, data, setting)?),
+        7 => f.call(DesLaw::<38>::new(params, data, setting)?),
+        _ => f.call(DesLaw::<47>::new(params, data, setting)?),
+    })
+}
+
 impl<const N: usize> DesLaw<N> {
-    /// Builds the law for `setting` from the recorded points `data`; fails if the data are not
+    /// Builds the law for `setting` from the recorded points `data`; fails if a gain is out of
+    /// range, if N is not 2 plus the number of weights of the order, or if the data are not
     /// sufficiently rich.
-    pub fn new(params: DesParams, data: Vec<Vec2>, setting: &Setting) -> Result<Self, PoorData> {
+    pub fn new(params: DesParams, data: Vec<Vec2>, setting: &Setting) -> Result<Self, DesError> {
+        params.validate()?;
         let n = weights_for_order(params.order);
-        assert!(
-            params.order >= 1 && params.order <= MAX_ORDER && N == n + 2,
-            "DesLaw<{N}> does not fit order {}",
-            params.order
-        );
+        if N != n + 2 {
+            return Err(ParamError::new(
+                "order",
+                format!(
+                    "order {} needs a state of dimension {}, not {N}",
+                    params.order,
+                    n + 2
+                ),
+            )
+            .into());
+        }
         check_richness(&params, &data)?;
         let mut law = Self {
             params,
+            scale: params.scale(),
             exps: exponents(params.order),
             data,
             terms: Vec::new(),
         };
-        let mut terms = vec![law.term(setting, None, 1)];
+        let mut terms = vec![law.term(setting, None, Mode::Below)];
         let learned = params.barrier == BarrierModel::Learned;
         for i in (0..setting.obstacles.len()).filter(|_| learned) {
-            for q in [1, 2] {
-                terms.push(law.term(setting, Some(i), q));
+            for q in [Mode::Below, Mode::Above] {
+                terms.push(law.term(setting, Some(ObstacleId(i)), q));
             }
         }
         law.terms = terms;
         Ok(law)
     }
 
-    /// The default recorded data: an (m + 1) x (m + 1) grid over the square inscribed in F.
-    pub fn default_grid(params: &DesParams) -> Vec<Vec2> {
-        let k = params.order + 1;
-        let half = params.nav_radius / std::f64::consts::SQRT_2 * 0.99;
-        let mut pts = Vec::with_capacity(k * k);
-        for a in 0..k {
-            for b in 0..k {
-                let f = |i: usize| -half + 2.0 * half * i as f64 / (k - 1) as f64;
-                pts.push(params.nav_center + Vec2::new(f(a), f(b)));
-            }
-        }
-        pts
-    }
-
     /// Number of weights n.
     pub fn weights(&self) -> usize {
         self.exps.len()
-    }
-
-    /// The gains.
-    pub fn params(&self) -> &DesParams {
-        &self.params
-    }
-
-    /// The recorded points.
-    pub fn data(&self) -> &[Vec2] {
-        &self.data
     }
 
     /// The weights of the state `x` converted to the unscaled monomials z1^i z2^j (about the
@@ -199,20 +300,27 @@ impl<const N: usize> DesLaw<N> {
         self.exps
             .iter()
             .enumerate()
-            .map(|(i, (a, b))| x[2 + i] / self.params.scale.powi(a + b))
+            .map(|(i, (a, b))| x[2 + i] / self.scale.powi(a + b))
             .collect()
     }
 
-    /// b(z) into `out[..n]`.
+    /// The powers u1^k and u2^k, k = 0..=m, of u = (z - z_c) / scale.
     #[inline]
-    fn basis(&self, z: &Vec2, out: &mut [f64; MAX_WEIGHTS]) {
-        let u = (z - self.params.nav_center) / self.params.scale;
+    fn powers(&self, z: &Vec2) -> ([f64; MAX_ORDER + 1], [f64; MAX_ORDER + 1]) {
+        let u = (z - self.params.nav_center) / self.scale;
         let mut pu = [1.0; MAX_ORDER + 1];
         let mut pv = [1.0; MAX_ORDER + 1];
         for k in 1..=self.params.order {
             pu[k] = pu[k - 1] * u[0];
             pv[k] = pv[k - 1] * u[1];
         }
+        (pu, pv)
+    }
+
+    /// b(z) into `out[..n]`.
+    #[inline]
+    fn basis(&self, z: &Vec2, out: &mut [f64; MAX_WEIGHTS]) {
+        let (pu, pv) = self.powers(z);
         for (o, &(i, j)) in out.iter_mut().zip(&self.exps) {
             *o = pu[i as usize] * pv[j as usize];
         }
@@ -221,14 +329,8 @@ impl<const N: usize> DesLaw<N> {
     /// grad_z (b(z)^T w).
     #[inline]
     fn gradient(&self, z: &Vec2, w: &[f64]) -> Vec2 {
-        let s = self.params.scale;
-        let u = (z - self.params.nav_center) / s;
-        let mut pu = [1.0; MAX_ORDER + 1];
-        let mut pv = [1.0; MAX_ORDER + 1];
-        for k in 1..=self.params.order {
-            pu[k] = pu[k - 1] * u[0];
-            pv[k] = pv[k - 1] * u[1];
-        }
+        let s = self.scale;
+        let (pu, pv) = self.powers(z);
         let mut g = Vec2::zeros();
         for (wi, &(i, j)) in w.iter().zip(&self.exps) {
             if i > 0 {
@@ -241,12 +343,11 @@ impl<const N: usize> DesLaw<N> {
         g / s
     }
 
-    fn term(&self, setting: &Setting, r: Option<usize>, q: u8) -> DataTerm {
+    fn term(&self, setting: &Setting, stored: Option<ObstacleId>, q: Mode) -> DataTerm {
         let n = self.weights();
         let logic = Logic {
             q,
-            p: u8::from(r.is_some()),
-            r,
+            stored,
             c: setting.sensor.c0,
         };
         let mut m = vec![0.0; n * n];
@@ -275,9 +376,9 @@ impl<const N: usize> DesLaw<N> {
 
     #[inline]
     fn term_for(&self, logic: &Logic) -> &DataTerm {
-        match (self.params.barrier, logic.p, logic.r) {
-            (BarrierModel::Learned, 1.., Some(i)) => {
-                &self.terms[1 + 2 * i + (logic.q as usize - 1)]
+        match (self.params.barrier, logic.stored) {
+            (BarrierModel::Learned, Some(ObstacleId(i))) => {
+                &self.terms[1 + 2 * i + usize::from(logic.q == Mode::Above)]
             }
             _ => &self.terms[0],
         }
@@ -286,7 +387,7 @@ impl<const N: usize> DesLaw<N> {
     /// Central-difference gradient of the known barrier term at z (zero without an obstacle).
     #[inline]
     fn barrier_gradient(&self, z: &Vec2, logic: &Logic, setting: &Setting) -> Vec2 {
-        if logic.p == 0 || logic.r.is_none() {
+        if logic.stored.is_none() {
             return Vec2::zeros();
         }
         let h = 1e-7;
@@ -310,7 +411,8 @@ impl<const N: usize> DesLaw<N> {
     }
 }
 
-/// The factor of Psi(v) = b(v) / (1 + b(v)^T b(v))^2 (MODEL.md 6.3) for the basis values `b`.
+/// The factor of Psi(v) = b(v) / (1 + b(v)^T b(v))^2 (docs/model.md §6.3, (6.6)) for the basis
+/// values `b`.
 #[inline]
 fn psi_factor(b: &[f64]) -> f64 {
     let bb: f64 = b.iter().map(|x| x * x).sum();
@@ -420,20 +522,10 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Barrier, Hysteresis, Localization, Perturbation, Sensor, Signal};
+    use crate::Signal;
 
     fn setting() -> Setting {
-        Setting {
-            signal: Signal::Quadratic {
-                target: Vec2::new(3.0, 0.0),
-            },
-            obstacles: vec![],
-            sensor: Sensor::default(),
-            hysteresis: Hysteresis::default(),
-            barrier: Barrier::default(),
-            perturbation: Perturbation::default(),
-            localization: Localization::Hybrid,
-        }
+        Setting::new(Signal::default(), vec![])
     }
 
     #[test]
@@ -447,7 +539,7 @@ mod tests {
             order: 4,
             ..Default::default()
         };
-        let law = DesLaw::<17>::new(p, DesLaw::<17>::default_grid(&p), &setting()).unwrap();
+        let law = DesLaw::<17>::new(p, p.default_grid(), &setting()).unwrap();
         let w: Vec<f64> = (0..15).map(|i| (i as f64 * 0.37).sin()).collect();
         let f = |z: &Vec2| {
             let mut b = [0.0; MAX_WEIGHTS];
@@ -473,21 +565,27 @@ mod tests {
         let e = DesLaw::<8>::new(p, line, &setting()).unwrap_err();
         assert_eq!(
             e,
-            PoorData {
+            DesError::PoorData(PoorData {
                 rank: 3,
                 needed: 6,
                 points: 4
-            }
+            })
         );
-        assert!(DesLaw::<8>::new(p, DesLaw::<8>::default_grid(&p), &setting()).is_ok());
+        // A state dimension that does not fit the order, and a gain out of range.
+        let e = DesLaw::<9>::new(p, p.default_grid(), &setting()).unwrap_err();
+        assert!(matches!(e, DesError::Param(ParamError { ref field, .. }) if field == "order"));
+        let bad = DesParams { gamma: 0.0, ..p };
+        let e = DesLaw::<8>::new(bad, p.default_grid(), &setting()).unwrap_err();
+        assert!(matches!(e, DesError::Param(ParamError { ref field, .. }) if field == "gamma"));
+        assert!(DesLaw::<8>::new(p, p.default_grid(), &setting()).is_ok());
         let p8 = DesParams { order: 8, ..p };
-        assert!(DesLaw::<47>::new(p8, DesLaw::<47>::default_grid(&p8), &setting()).is_ok());
+        assert!(DesLaw::<47>::new(p8, p8.default_grid(), &setting()).is_ok());
     }
 
     #[test]
     fn projection_keeps_the_navigation_set() {
         let p = DesParams::default();
-        let law = DesLaw::<8>::new(p, DesLaw::<8>::default_grid(&p), &setting()).unwrap();
+        let law = DesLaw::<8>::new(p, p.default_grid(), &setting()).unwrap();
         assert_eq!(law.project(&Vec2::new(1.0, 1.0)), Vec2::new(1.0, 1.0));
         let q = law.project(&Vec2::new(10.0, 0.0));
         assert!((q - Vec2::new(5.0, 0.0)).norm() < 1e-12);

@@ -1,5 +1,6 @@
 //! The dither (sin wt, cos wt) of the extremum-seeking laws, without a sin or cos per stage.
 
+use hybrid_core::Integrator;
 use std::f64::consts::TAU;
 
 /// sin(wt) and cos(wt). With a fixed-step integrator whose stages fall on multiples of
@@ -35,6 +36,18 @@ impl Dither {
             inv_len: 1.0 / points.max(1) as f64,
             table,
         }
+    }
+
+    /// A dither of frequency `omega` tabulated for `integrator`: with RK4 at a step that divides
+    /// the period into a whole number s of steps, the stages fall on multiples of period / (2 s)
+    /// and a table of 2 s values serves them; otherwise (or above 10^6 points) no table.
+    pub fn for_integrator(omega: f64, integrator: &Integrator) -> Self {
+        let points = match integrator {
+            Integrator::Rk4 { h } if *h > 0.0 => 2.0 * TAU / omega / h,
+            _ => 0.0,
+        };
+        let whole = (1.0..=1e6).contains(&points) && (points - points.round()).abs() < 1e-9;
+        Self::new(omega, if whole { points.round() as usize } else { 0 })
     }
 
     /// Frequency w (rad/s).

@@ -1,11 +1,35 @@
 //! `controllers`: the vehicles, extremum-seeking laws and obstacle logic of hsim.
 //!
 //! Every controller shares one implementation of the sensing, obstacle memory and mode switching
-//! of MODEL.md sections 3 to 5 ([`Setting`], [`Logic`]); only the flow map differs, supplied by a
-//! [`FlowLaw`]. [`HybridController`] joins the two into a [`hybrid_core::HybridSystem`], and
-//! [`run`] simulates it and reports the outcome of MODEL.md section 7.
+//! of docs/model.md §3 to §5 ([`Setting`], [`Logic`]); only the flow map differs, supplied by a
+//! [`FlowLaw`] (§6). [`HybridController`] joins the two into a [`hybrid_core::HybridSystem`],
+//! and [`run`] simulates it and reports the outcome of §7.
 //!
-//! Nothing here knows about files or logs: output goes through [`hybrid_core::Observer`]s.
+//! Every parameter type validates itself (`validate() -> Result<(), ParamError>`, field names
+//! as in the scenario format), and the laws' constructors check their gains, so a program using
+//! this crate gets the checks of the `hsim` command line. With the `serde` feature the parameter
+//! types (de)serialise in the scenario format's shape.
+//!
+//! Nothing here knows about files or logs: output goes through [`hybrid_core::Observer`]s, and
+//! [`Snapshotter`] gives flat samples for whoever records them.
+//!
+//! # Example: a point-mass run
+//!
+//! ```
+//! use controllers::{run, HybridController, Mode, OutcomeParams, PointMassEsc, PointMassParams};
+//! use controllers::{Setting, Signal, Vec2};
+//! use hybrid_core::{Integrator, SimConfig};
+//!
+//! let params = PointMassParams { k: 0.02, ..Default::default() }; // ten times Table A.1's rate
+//! let h = std::f64::consts::TAU / params.omega / 32.0; // 32 RK4 steps per dither period
+//! let sim = SimConfig::new(200.0, Integrator::Rk4 { h });
+//! let law = PointMassEsc::new(params, &sim.integrator)?;
+//! let setting = Setting::new(Signal::default(), vec![]); // source at (3, 0), no obstacles
+//! let ctrl = HybridController::new(law, setting, Vec2::new(-0.5, 0.5), Mode::Below)?;
+//! let (outcome, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ())?;
+//! assert!(outcome.converged, "{outcome:?}");
+//! # Ok::<(), controllers::ParamError>(())
+//! ```
 
 mod barrier;
 mod des;
@@ -15,21 +39,25 @@ mod logic;
 mod outcome;
 mod perturbation;
 mod point_mass;
+mod snapshot;
 mod system;
 mod unicycle;
 
-pub use barrier::{barrier, wedge_distance, Barrier, DistanceKind};
+pub use barrier::{barrier, thesis_distance, wedge_distance, Barrier, DistanceKind};
 pub use des::{
-    check_richness, weights_for_order, BarrierModel, DesLaw, DesParams, PoorData, MAX_ORDER,
+    check_richness, grid, weights_for_order, with_des_law, BarrierModel, DesError, DesLaw,
+    DesParams, PoorData, WithDesLaw, MAX_ORDER,
 };
 pub use dither::Dither;
-pub use environment::{Obstacle, Signal};
-pub use logic::{Detection, Hysteresis, JumpKind, Logic, Sensor, SensorMode};
+pub use environment::{Obstacle, Signal, DEFAULT_RADIUS, DEFAULT_TARGET};
+pub use hybrid_core::ParamError;
+pub use logic::{Detection, Hysteresis, JumpKind, Logic, Mode, ObstacleId, Sensor, SensorMode};
 pub use outcome::{JumpCounts, Outcome, OutcomeObserver, OutcomeParams, Status};
 pub use perturbation::{Entry, Perturbation, Window};
-pub use point_mass::PointMassEsc;
+pub use point_mass::{PointMassEsc, PointMassParams};
+pub use snapshot::{Snapshot, Snapshotter, MAX_EXTRA};
 pub use system::{run, FlowLaw, HybridController, Localization, Setting};
-pub use unicycle::UnicycleEsc;
+pub use unicycle::{UnicycleEsc, UnicycleParams, DEFAULT_HEADING};
 
 /// A point or vector of the plane.
 pub type Vec2 = nalgebra::Vector2<f64>;

@@ -1,23 +1,32 @@
-//! Sensing, obstacle memory and the logic state (q, p, r, c) (MODEL.md section 3, thesis [5.9]).
+//! Sensing, obstacle memory and the logic state (q, p, r, c) (docs/model.md §3, (3.1)-(3.5)).
 
 use crate::{Obstacle, Vec2};
+use hybrid_core::param::{at_least, non_negative, open_interval, positive, ParamError};
 
 /// How obstacles become known to the controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum SensorMode {
     /// A sensor disc of radius c around the vehicle (the thesis).
+    #[default]
     Range,
     /// Every obstacle is known from t = 0 (the setting of Poveda et al., ACC 2018): the stored
     /// obstacle is always the nearest one by distance to its surface, changed by a D1a jump when
-    /// another becomes nearer by more than `margin`. No D1b or D3 jumps.
-    Known {
-        /// Hysteresis margin (m) of the change of stored obstacle.
-        margin: f64,
-    },
+    /// another becomes nearer by more than [`Sensor::margin`]. No D1b or D3 jumps.
+    Known,
 }
 
-/// The sensor: initial radius c0, shrink factor eta and release factor.
+/// The sensor: initial radius c0, shrink factor eta and release factor (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct Sensor {
     /// Sensing variant.
     pub mode: SensorMode,
@@ -28,6 +37,8 @@ pub struct Sensor {
     /// The stored obstacle is forgotten (D3) once nothing is within `release * c0`; 1 is the
     /// thesis literally (and chatters), the default 2 does not.
     pub release: f64,
+    /// With [`SensorMode::Known`]: hysteresis margin (m) of the change of stored obstacle.
+    pub margin: f64,
 }
 
 impl Default for Sensor {
@@ -37,13 +48,29 @@ impl Default for Sensor {
             c0: 0.1,
             eta: 0.9,
             release: 2.0,
+            margin: 0.05,
         }
     }
 }
 
-/// Hysteresis of the mode switch (MODEL.md section 4): flow in mode q while
+impl Sensor {
+    /// c0 > 0, eta in (0, 1), release >= 1, margin >= 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("c0", self.c0)?;
+        open_interval("eta", self.eta, 0.0, 1.0)?;
+        at_least("release", self.release, 1.0)?;
+        non_negative("margin", self.margin)
+    }
+}
+
+/// Hysteresis of the mode switch (docs/model.md §4, (4.4)): flow in mode q while
 /// J_q <= mu J_{3-q}, jump (D2) when J_q >= (mu - lambda) J_{3-q}.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct Hysteresis {
     /// mu > 1.
     pub mu: f64,
@@ -60,54 +87,120 @@ impl Default for Hysteresis {
     }
 }
 
-/// The discrete state every controller carries (MODEL.md section 3).
+impl Hysteresis {
+    /// mu > 1, lambda > 0 and mu - lambda > 1.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        at_least("mu", self.mu, 1.0)?;
+        if self.mu == 1.0 {
+            return Err(ParamError::new("mu", "must be > 1 (got 1)"));
+        }
+        positive("lambda", self.lambda)?;
+        if self.mu - self.lambda <= 1.0 {
+            return Err(ParamError::new(
+                "lambda",
+                format!(
+                    "mu - lambda must be > 1 (got {} - {} = {})",
+                    self.mu,
+                    self.lambda,
+                    self.mu - self.lambda
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The mode q: which way round the stored obstacle the vehicle goes (docs/model.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Mode {
+    /// q = 1: pass the stored obstacle below (the wedge W_1 opens upwards).
+    #[default]
+    Below,
+    /// q = 2: pass it above (the wedge W_2 opens downwards).
+    Above,
+}
+
+impl Mode {
+    /// The other mode (the D2 jump map, q+ = 3 - q).
+    #[inline]
+    pub fn other(self) -> Self {
+        match self {
+            Mode::Below => Mode::Above,
+            Mode::Above => Mode::Below,
+        }
+    }
+
+    /// q as the thesis numbers it, 1 or 2 (for logs and scenario files).
+    pub fn number(self) -> u8 {
+        match self {
+            Mode::Below => 1,
+            Mode::Above => 2,
+        }
+    }
+
+    /// The mode numbered `q` (1 or 2).
+    pub fn from_number(q: u8) -> Result<Self, ParamError> {
+        match q {
+            1 => Ok(Mode::Below),
+            2 => Ok(Mode::Above),
+            _ => Err(ParamError::new("q0", format!("must be 1 or 2 (got {q})"))),
+        }
+    }
+}
+
+/// An obstacle, by its index in the setting's list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ObstacleId(pub usize);
+
+/// The discrete state every controller carries (docs/model.md §3): the mode q, the stored
+/// obstacle r (p = 1 exactly when one is stored) and the sensor radius c.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Logic {
-    /// Mode q in {1, 2}: 1 passes the stored obstacle below, 2 above.
-    pub q: u8,
-    /// Number of obstacles being handled: 0 or 1.
-    pub p: u8,
-    /// Index of the stored obstacle (its centre and radius, as the sensor saw them).
-    pub r: Option<usize>,
+    /// Mode q.
+    pub q: Mode,
+    /// The stored obstacle r (its centre and radius, as the sensor saw them), if any.
+    pub stored: Option<ObstacleId>,
     /// Current sensor radius c.
     pub c: f64,
 }
 
 impl Logic {
     /// The initial logic state: mode `q`, nothing stored, c = c0.
-    pub fn initial(q: u8, sensor: &Sensor) -> Self {
+    pub fn initial(q: Mode, sensor: &Sensor) -> Self {
         Self {
             q,
-            p: 0,
-            r: None,
+            stored: None,
             c: sensor.c0,
         }
     }
 
     /// The initial logic state of a vehicle at `x`: as [`Logic::initial`], except that with
     /// known obstacles the nearest one is stored from the start.
-    pub fn initial_at(q: u8, sensor: &Sensor, x: &Vec2, obstacles: &[Obstacle]) -> Self {
+    pub fn initial_at(q: Mode, sensor: &Sensor, x: &Vec2, obstacles: &[Obstacle]) -> Self {
         let mut l = Self::initial(q, sensor);
-        if let SensorMode::Known { .. } = sensor.mode {
-            if let Some(i) = nearest(x, obstacles) {
-                l.p = 1;
-                l.r = Some(i);
-            }
+        if sensor.mode == SensorMode::Known {
+            l.stored = nearest(x, obstacles);
         }
         l
+    }
+
+    /// p, the number of obstacles being handled: 0 or 1.
+    #[inline]
+    pub fn p(&self) -> u8 {
+        u8::from(self.stored.is_some())
     }
 }
 
 /// The obstacle with the smallest clearance from `x`, if any.
 #[inline]
-fn nearest(x: &Vec2, obstacles: &[Obstacle]) -> Option<usize> {
+fn nearest(x: &Vec2, obstacles: &[Obstacle]) -> Option<ObstacleId> {
     let mut best = f64::INFINITY;
     let mut idx = None;
     for (i, o) in obstacles.iter().enumerate() {
         let cl = o.clearance(x);
         if cl < best {
             best = cl;
-            idx = Some(i);
+            idx = Some(ObstacleId(i));
         }
     }
     idx
@@ -115,6 +208,7 @@ fn nearest(x: &Vec2, obstacles: &[Obstacle]) -> Option<usize> {
 
 /// Which part of the jump set D fired.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum JumpKind {
     /// One obstacle in range that is not the stored one: store it.
     D1a,
@@ -127,9 +221,6 @@ pub enum JumpKind {
 }
 
 impl JumpKind {
-    /// All kinds, in jump priority order.
-    pub const ALL: [JumpKind; 4] = [JumpKind::D1b, JumpKind::D1a, JumpKind::D3, JumpKind::D2];
-
     /// The name used in logs and tables.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -141,7 +232,7 @@ impl JumpKind {
     }
 }
 
-/// The detection set P(x, c) = { i : |x - r_i| <= c + b_i } [5.9], summarised without
+/// The detection set P(x, c) = { i : |x - r_i| <= c + b_i } (3.1), summarised without
 /// allocating: its size, its only member when there is one, and its member nearest to x (by
 /// distance to the surface).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -149,7 +240,7 @@ pub struct Detection {
     /// |P(x, c)|.
     pub count: usize,
     /// The member with the smallest clearance, if any.
-    pub nearest: Option<usize>,
+    pub nearest: Option<ObstacleId>,
 }
 
 impl Detection {
@@ -167,7 +258,7 @@ impl Detection {
                 let clearance = d2.sqrt() - o.radius;
                 if clearance < best {
                     best = clearance;
-                    nearest = Some(i);
+                    nearest = Some(ObstacleId(i));
                 }
             }
         }
@@ -175,7 +266,7 @@ impl Detection {
     }
 
     /// The only member, when |P| = 1.
-    pub fn single(&self) -> Option<usize> {
+    pub fn single(&self) -> Option<ObstacleId> {
         if self.count == 1 {
             self.nearest
         } else {
@@ -184,8 +275,8 @@ impl Detection {
     }
 }
 
-/// The sensing part of the jump set, D1b, D1a and D3 in jump priority order (MODEL.md section 3),
-/// or None. D2 depends on the localization function and is checked by the caller.
+/// The sensing part of the jump set, D1b, D1a and D3 in jump priority order (docs/model.md §3,
+/// (3.2)-(3.4)), or None. D2 depends on the localization function and is checked by the caller.
 #[inline]
 pub fn sensing_jump(
     x: &Vec2,
@@ -196,13 +287,12 @@ pub fn sensing_jump(
     if obstacles.is_empty() {
         return None;
     }
-    if let SensorMode::Known { margin } = sensor.mode {
+    if sensor.mode == SensorMode::Known {
         let i = nearest(x, obstacles)?;
-        return match logic.r {
+        let clearance = |id: ObstacleId| obstacles[id.0].clearance(x);
+        return match logic.stored {
             None => Some(JumpKind::D1a),
-            Some(r) if r != i && obstacles[i].clearance(x) < obstacles[r].clearance(x) - margin => {
-                Some(JumpKind::D1a)
-            }
+            Some(r) if r != i && clearance(i) < clearance(r) - sensor.margin => Some(JumpKind::D1a),
             _ => None,
         };
     }
@@ -211,21 +301,23 @@ pub fn sensing_jump(
         return Some(JumpKind::D1b);
     }
     if let Some(i) = det.single() {
-        if logic.p == 0 || logic.r != Some(i) {
+        if logic.stored != Some(i) {
             return Some(JumpKind::D1a);
         }
     }
-    if logic.p >= 1 && Detection::of(x, sensor.release * sensor.c0, obstacles).count == 0 {
+    if logic.stored.is_some() && Detection::of(x, sensor.release * sensor.c0, obstacles).count == 0
+    {
         return Some(JumpKind::D3);
     }
     None
 }
 
-/// The update of a sensing jump (continuous states never change at a jump).
+/// The update of a jump of `kind` on the logic state (continuous states never change at a
+/// jump; docs/model.md §3, (3.5)).
 ///
-/// D1b deviates from MODEL.md in one case: when the shrunk radius eta c sees no obstacle at all,
-/// MODEL.md keeps c (c+ = c), which leaves the state in D1b and jumps forever. hsim stores the
-/// nearest obstacle of P(x, c) and keeps the shrunk radius (docs/model.md).
+/// D1b deviates from the specification in one case: when the shrunk radius eta c sees no
+/// obstacle at all, keeping c (c+ = c) would leave the state in D1b and jump forever. hsim
+/// stores the nearest obstacle of P(x, c) and keeps the shrunk radius (docs/model.md §8, item 8).
 pub fn sensing_update(
     kind: JumpKind,
     x: &Vec2,
@@ -240,30 +332,22 @@ pub fn sensing_update(
             next.c = sensor.eta * logic.c;
             let after = Detection::of(x, next.c, obstacles);
             match after.count {
-                0 => {
-                    next.p = 1;
-                    next.r = before.nearest;
-                }
-                1 => {
-                    next.p = 1;
-                    next.r = after.nearest;
-                }
+                0 => next.stored = before.nearest,
+                1 => next.stored = after.nearest,
                 _ => {}
             }
         }
         JumpKind::D1a => {
-            next.p = 1;
-            next.r = match sensor.mode {
+            next.stored = match sensor.mode {
                 SensorMode::Range => Detection::of(x, logic.c, obstacles).single(),
-                SensorMode::Known { .. } => nearest(x, obstacles),
+                SensorMode::Known => nearest(x, obstacles),
             };
         }
         JumpKind::D3 => {
-            next.p = 0;
-            next.r = None;
+            next.stored = None;
             next.c = sensor.c0;
         }
-        JumpKind::D2 => next.q = 3 - logic.q,
+        JumpKind::D2 => next.q = logic.q.other(),
     }
     next
 }
@@ -290,12 +374,15 @@ mod tests {
         let obs = obstacles();
         // |x - r_0| = 0.2 = c + b: on the edge, detected.
         let d = Detection::of(&Vec2::new(-0.2, 0.0), 0.1, &obs);
-        assert_eq!((d.count, d.single()), (1, Some(0)));
+        assert_eq!((d.count, d.single()), (1, Some(ObstacleId(0))));
         let d = Detection::of(&Vec2::new(-0.2001, 0.0), 0.1, &obs);
         assert_eq!(d.count, 0);
         // Between the two: both within 0.25 + 0.1.
         let d = Detection::of(&Vec2::new(0.24, 0.0), 0.2, &obs);
-        assert_eq!((d.count, d.nearest, d.single()), (2, Some(0), None));
+        assert_eq!(
+            (d.count, d.nearest, d.single()),
+            (2, Some(ObstacleId(0)), None)
+        );
         // No obstacles at all.
         assert_eq!(Detection::of(&Vec2::zeros(), 1.0, &[]).count, 0);
     }
@@ -305,16 +392,22 @@ mod tests {
         let obs = obstacles();
         let s = Sensor::default();
         let x = Vec2::new(-0.15, 0.0);
-        let l0 = Logic::initial(1, &s);
+        let l0 = Logic::initial(Mode::Below, &s);
         assert_eq!(sensing_jump(&x, &l0, &s, &obs), Some(JumpKind::D1a));
         let l1 = sensing_update(JumpKind::D1a, &x, &l0, &s, &obs);
-        assert_eq!((l1.p, l1.r, l1.q, l1.c), (1, Some(0), 1, 0.1));
+        assert_eq!(
+            (l1.p(), l1.stored, l1.q, l1.c),
+            (1, Some(ObstacleId(0)), Mode::Below, 0.1)
+        );
         // Stored already: no jump.
         assert_eq!(sensing_jump(&x, &l1, &s, &obs), None);
         // A different obstacle in range: D1a again.
         let y = Vec2::new(0.68, 0.0);
         assert_eq!(sensing_jump(&y, &l1, &s, &obs), Some(JumpKind::D1a));
-        assert_eq!(sensing_update(JumpKind::D1a, &y, &l1, &s, &obs).r, Some(1));
+        assert_eq!(
+            sensing_update(JumpKind::D1a, &y, &l1, &s, &obs).stored,
+            Some(ObstacleId(1))
+        );
     }
 
     #[test]
@@ -325,7 +418,7 @@ mod tests {
         let x = Vec2::new(0.24, 0.0);
         let mut l = Logic {
             c: 0.2,
-            ..Logic::initial(1, &s)
+            ..Logic::initial(Mode::Below, &s)
         };
         // 0.2, 0.18 and 0.162 all see both; 0.1458 sees only the first.
         for want_c in [0.18, 0.162, 0.1458] {
@@ -333,7 +426,7 @@ mod tests {
             l = sensing_update(JumpKind::D1b, &x, &l, &s, &obs);
             assert!((l.c - want_c).abs() < 1e-12, "c = {}", l.c);
         }
-        assert_eq!((l.p, l.r), (1, Some(0)));
+        assert_eq!((l.p(), l.stored), (1, Some(ObstacleId(0))));
         assert_eq!(sensing_jump(&x, &l, &s, &obs), None);
     }
 
@@ -345,12 +438,12 @@ mod tests {
         let x = Vec2::new(0.25, 0.0);
         let l = Logic {
             c: 0.16,
-            ..Logic::initial(1, &s)
+            ..Logic::initial(Mode::Below, &s)
         };
         assert_eq!(sensing_jump(&x, &l, &s, &obs), Some(JumpKind::D1b));
         let l = sensing_update(JumpKind::D1b, &x, &l, &s, &obs);
         assert!((l.c - 0.144).abs() < 1e-15);
-        assert_eq!((l.p, l.r), (1, Some(0)));
+        assert_eq!((l.p(), l.stored), (1, Some(ObstacleId(0))));
         // Not in D1b any more: no endless jumping.
         assert_eq!(sensing_jump(&x, &l, &s, &obs), None);
     }
@@ -360,24 +453,22 @@ mod tests {
         let obs = obstacles();
         let s = Sensor::default();
         let l = Logic {
-            p: 1,
-            r: Some(0),
+            stored: Some(ObstacleId(0)),
             c: 0.09,
-            q: 2,
+            q: Mode::Above,
         };
         // 0.29 from the centre: inside release * c0 + b = 0.3, outside c + b.
         assert_eq!(sensing_jump(&Vec2::new(-0.29, 0.0), &l, &s, &obs), None);
         let x = Vec2::new(-0.31, 0.0);
         assert_eq!(sensing_jump(&x, &l, &s, &obs), Some(JumpKind::D3));
         let l = sensing_update(JumpKind::D3, &x, &l, &s, &obs);
-        assert_eq!((l.p, l.r, l.c, l.q), (0, None, 0.1, 2));
+        assert_eq!((l.p(), l.stored, l.c, l.q), (0, None, 0.1, Mode::Above));
         // With release = 1 the stored obstacle is forgotten right at the detection circle.
         let s1 = Sensor { release: 1.0, ..s };
         let l = Logic {
-            p: 1,
-            r: Some(0),
+            stored: Some(ObstacleId(0)),
             c: 0.1,
-            q: 1,
+            q: Mode::Below,
         };
         assert_eq!(
             sensing_jump(&Vec2::new(-0.21, 0.0), &l, &s1, &obs),
@@ -389,13 +480,14 @@ mod tests {
     fn known_obstacles_store_the_nearest_and_change_with_a_margin() {
         let obs = obstacles();
         let s = Sensor {
-            mode: SensorMode::Known { margin: 0.05 },
+            mode: SensorMode::Known,
+            margin: 0.05,
             ..Sensor::default()
         };
         // Far from both, the nearest (the first) is stored from the start.
         let x = Vec2::new(-2.0, 1.0);
-        let l = Logic::initial_at(1, &s, &x, &obs);
-        assert_eq!((l.p, l.r), (1, Some(0)));
+        let l = Logic::initial_at(Mode::Below, &s, &x, &obs);
+        assert_eq!((l.p(), l.stored), (1, Some(ObstacleId(0))));
         assert_eq!(sensing_jump(&x, &l, &s, &obs), None);
         // Slightly nearer the second: within the margin, no change.
         let y = Vec2::new(0.27, 0.0);
@@ -404,8 +496,49 @@ mod tests {
         let z = Vec2::new(0.4, 0.0);
         assert_eq!(sensing_jump(&z, &l, &s, &obs), Some(JumpKind::D1a));
         let l2 = sensing_update(JumpKind::D1a, &z, &l, &s, &obs);
-        assert_eq!((l2.p, l2.r, l2.c), (1, Some(1), l.c));
+        assert_eq!((l2.p(), l2.stored, l2.c), (1, Some(ObstacleId(1)), l.c));
         assert_eq!(sensing_jump(&z, &l2, &s, &obs), None);
+    }
+
+    #[test]
+    fn parameter_ranges() {
+        assert!(Sensor::default().validate().is_ok());
+        let bad = |s: Sensor| s.validate().unwrap_err().field;
+        assert_eq!(
+            bad(Sensor {
+                eta: 1.0,
+                ..Sensor::default()
+            }),
+            "eta"
+        );
+        assert_eq!(
+            bad(Sensor {
+                c0: 0.0,
+                ..Sensor::default()
+            }),
+            "c0"
+        );
+        assert_eq!(
+            bad(Sensor {
+                release: 0.5,
+                ..Sensor::default()
+            }),
+            "release"
+        );
+        assert!(Hysteresis::default().validate().is_ok());
+        let h = Hysteresis {
+            mu: 1.1,
+            lambda: 0.1,
+        };
+        assert_eq!(h.validate().unwrap_err().field, "lambda");
+        let h = Hysteresis {
+            mu: 1.0,
+            lambda: 0.1,
+        };
+        assert_eq!(h.validate().unwrap_err().field, "mu");
+        assert_eq!(Mode::from_number(2).unwrap(), Mode::Above);
+        assert!(Mode::from_number(3).is_err());
+        assert_eq!(Mode::Below.other().other(), Mode::Below);
     }
 
     #[test]
@@ -413,12 +546,17 @@ mod tests {
         let obs = obstacles();
         let s = Sensor::default();
         let l = Logic {
-            p: 1,
-            r: Some(0),
+            stored: Some(ObstacleId(0)),
             c: 0.1,
-            q: 1,
+            q: Mode::Below,
         };
         let n = sensing_update(JumpKind::D2, &Vec2::zeros(), &l, &s, &obs);
-        assert_eq!(n, Logic { q: 2, ..l });
+        assert_eq!(
+            n,
+            Logic {
+                q: Mode::Above,
+                ..l
+            }
+        );
     }
 }

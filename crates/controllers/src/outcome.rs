@@ -1,12 +1,18 @@
-//! The outcome of a run (MODEL.md section 7), computed by an observer that sees every
+//! The outcome of a run (docs/model.md §7), computed by an observer that sees every
 //! integration step.
 
 use crate::{FlowLaw, HybridController, JumpKind, Logic, Vec2};
+use hybrid_core::param::{positive, ParamError};
 use hybrid_core::{Observer, Sample, Solution, Termination};
-use serde::Serialize;
+use std::ops::ControlFlow;
 
 /// Parameters of the outcome.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct OutcomeParams {
     /// Converged means final_distance <= tolerance.
     pub tolerance: f64,
@@ -23,9 +29,21 @@ impl Default for OutcomeParams {
     }
 }
 
+impl OutcomeParams {
+    /// tolerance > 0 and window > 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("tolerance", self.tolerance)?;
+        positive("window", self.window)
+    }
+}
+
 /// The status of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum Status {
     /// Reached t_final within tolerance, no collision.
     Converged,
@@ -39,6 +57,8 @@ pub enum Status {
     Zeno,
     /// Ended early for another reason (j_max, outside C and D, step size underflow).
     Error,
+    /// Stopped from outside (an interrupt) before t_final.
+    Cancelled,
 }
 
 impl Status {
@@ -51,12 +71,14 @@ impl Status {
             Status::Diverged => "diverged",
             Status::Zeno => "zeno",
             Status::Error => "error",
+            Status::Cancelled => "cancelled",
         }
     }
 }
 
 /// Jumps by the part of D that fired.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct JumpCounts {
     /// New obstacle stored.
     pub d1a: u64,
@@ -84,13 +106,14 @@ impl JumpCounts {
     }
 }
 
-/// What a run reports besides its termination cause (MODEL.md section 7).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// What a run reports besides its termination cause (docs/model.md §7).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Outcome {
-    /// converged, not_converged, collided, diverged, zeno or error.
+    /// converged, not_converged, collided, diverged, zeno, error or cancelled.
     pub status: Status,
     /// Why the solution ended.
-    pub termination: &'static str,
+    pub termination: Termination,
     /// Distance from the source of the mean position over the last `window` seconds.
     pub final_distance: f64,
     /// final_distance <= tolerance at t_final.
@@ -190,6 +213,7 @@ impl<'a, L> OutcomeObserver<'a, L> {
         let status = match sol.termination {
             Termination::NonFinite => Status::Diverged,
             Termination::Zeno => Status::Zeno,
+            Termination::Cancelled => Status::Cancelled,
             _ if collided => Status::Collided,
             Termination::TFinal if converged => Status::Converged,
             Termination::TFinal => Status::NotConverged,
@@ -199,7 +223,7 @@ impl<'a, L> OutcomeObserver<'a, L> {
         };
         Outcome {
             status,
-            termination: sol.termination.as_str(),
+            termination: sol.termination,
             final_distance,
             converged: converged && !collided,
             collided,
@@ -217,8 +241,9 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObse
         self.visit(s.time.t, self.ctrl.law.position(s.x));
     }
     #[inline]
-    fn on_step(&mut self, s: Sample<'_, N, Logic>) {
+    fn on_step(&mut self, s: Sample<'_, N, Logic>) -> ControlFlow<()> {
         self.visit(s.time.t, self.ctrl.law.position(s.x));
+        ControlFlow::Continue(())
     }
     fn on_jump(&mut self, _b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, e: &JumpKind) {
         self.jumps.add(*e);

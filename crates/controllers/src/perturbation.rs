@@ -1,9 +1,15 @@
-//! The adversarial signal e = epsilon s(x) (MODEL.md section 5, thesis [5.12], [5.13]).
+//! The adversarial signal e = epsilon s(x) (docs/model.md §5, (5.1), (5.2)).
 
 use crate::Vec2;
+use hybrid_core::param::{finite, non_negative, ParamError};
 
 /// Which components of s are active where.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum Window {
     /// Each component looks only at its own coordinate (the thesis).
     PerAxis,
@@ -13,6 +19,11 @@ pub enum Window {
 
 /// Where the perturbation enters the closed loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum Entry {
     /// Subtracted from the vehicle's velocity (the thesis).
     Velocity,
@@ -22,6 +33,11 @@ pub enum Entry {
 
 /// e = epsilon s(x), with s_i(x) = x_i - centre_i inside the window and 0 outside.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct Perturbation {
     /// Size epsilon >= 0 (0 switches it off).
     pub epsilon: f64,
@@ -48,7 +64,22 @@ impl Default for Perturbation {
 }
 
 impl Perturbation {
-    /// s(x) (MODEL.md section 5, the window read as an absolute value).
+    /// epsilon >= 0, a finite centre and half-widths >= 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        non_negative("epsilon", self.epsilon)?;
+        finite("center", self.center.as_slice())?;
+        for h in self.half_width.iter() {
+            if !(h.is_finite() && *h >= 0.0) {
+                return Err(ParamError::new(
+                    "half_width",
+                    format!("must be >= 0 (got {:?})", self.half_width.as_slice()),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// s(x) (docs/model.md §5, (5.1), the window read as an absolute value).
     #[inline]
     pub fn s(&self, x: &Vec2) -> Vec2 {
         let dx = x - self.center;

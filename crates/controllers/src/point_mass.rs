@@ -1,7 +1,47 @@
-//! Point-mass hybrid extremum seeking H_pm (MODEL.md section 6.1, thesis [5.1]-[5.6]).
+//! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
 use crate::{Dither, FlowLaw, Logic, Setting, Vec2};
-use hybrid_core::State;
+use hybrid_core::param::{positive, ParamError};
+use hybrid_core::{Integrator, State};
+
+/// Gains of the point-mass law (Table A.1 by default).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+pub struct PointMassParams {
+    /// Dither frequency w (rad/s).
+    pub omega: f64,
+    /// Filter rate wbar (1/s).
+    pub omega_bar: f64,
+    /// Dither amplitude a (m).
+    pub a: f64,
+    /// Descent gain k.
+    pub k: f64,
+}
+
+impl Default for PointMassParams {
+    fn default() -> Self {
+        Self {
+            omega: 1000.0,
+            omega_bar: 1.0,
+            a: 0.01,
+            k: 0.002,
+        }
+    }
+}
+
+impl PointMassParams {
+    /// Every gain finite and > 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("omega", self.omega)?;
+        positive("omega_bar", self.omega_bar)?;
+        positive("a", self.a)?;
+        positive("k", self.k)
+    }
+}
 
 /// The point-mass hybrid ESC law. Continuous state (x1, x2, xi1, xi2): the (dithered) position
 /// and the gradient filter.
@@ -9,57 +49,45 @@ use hybrid_core::State;
 /// - dx/dt  = a w (cos wt, -sin wt) - k xi - epsilon s(x)
 /// - dxi/dt = -wbar (xi - (2/a) (sin wt, cos wt) J_q(x))
 ///
-/// Descent on J_q (the thesis prints "+ k x"; see docs/model.md).
+/// Descent on J_q (the thesis prints "+ k x"; docs/model.md §8, item 1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointMassEsc {
-    /// Filter rate wbar (1/s).
-    pub omega_bar: f64,
-    /// Dither amplitude a.
-    pub a: f64,
-    /// Descent gain k.
-    pub k: f64,
+    params: PointMassParams,
     dither: Dither,
 }
 
 impl PointMassEsc {
-    /// The law with dither frequency `omega` (rad/s), a table of `points` dither values per
-    /// period (2 per RK4 step; 0 for none) and the gains wbar, a, k.
-    pub fn new(omega: f64, points: usize, omega_bar: f64, a: f64, k: f64) -> Self {
-        Self {
-            omega_bar,
-            a,
-            k,
-            dither: Dither::new(omega, points),
-        }
+    /// The law with gains `params`, its dither tabulated for `integrator` where the RK4 stages
+    /// fall on a fixed grid of the dither period ([`Dither::for_integrator`]).
+    pub fn new(params: PointMassParams, integrator: &Integrator) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            dither: Dither::for_integrator(params.omega, integrator),
+        })
     }
 
-    /// Dither frequency w (rad/s).
-    pub fn omega(&self) -> f64 {
-        self.dither.omega()
-    }
-}
-
-impl Default for PointMassEsc {
-    /// Table A.1 of the thesis, dither table for RK4 at 32 steps per period.
-    fn default() -> Self {
-        Self::new(1000.0, 64, 1.0, 0.01, 0.002)
+    /// The gains.
+    pub fn params(&self) -> &PointMassParams {
+        &self.params
     }
 }
 
 impl FlowLaw<4> for PointMassEsc {
     #[inline]
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
+        let p = &self.params;
         let (s, c) = self.dither.sin_cos(t);
         let pos = Vec2::new(x[0], x[1]);
         let jq = setting.localization(&pos, logic.q, logic);
         let e = setting.perturbation.velocity(&pos);
-        let aw = self.a * self.dither.omega();
-        let g = 2.0 / self.a * jq;
+        let aw = p.a * p.omega;
+        let g = 2.0 / p.a * jq;
         State::<4>::new(
-            aw * c - self.k * x[2] - e[0],
-            -aw * s - self.k * x[3] - e[1],
-            -self.omega_bar * (x[2] - g * s),
-            -self.omega_bar * (x[3] - g * c),
+            aw * c - p.k * x[2] - e[0],
+            -aw * s - p.k * x[3] - e[1],
+            -p.omega_bar * (x[2] - g * s),
+            -p.omega_bar * (x[3] - g * c),
         )
     }
 
@@ -70,10 +98,28 @@ impl FlowLaw<4> for PointMassEsc {
 
     /// x(0) = x0 + a (0, 1) (the dither's value at t = 0), xi(0) = 0.
     fn initial_state(&self, start: &Vec2, _setting: &Setting) -> State<4> {
-        State::<4>::new(start[0], start[1] + self.a, 0.0, 0.0)
+        State::<4>::new(start[0], start[1] + self.params.a, 0.0, 0.0)
     }
 
     fn state_names(&self) -> Vec<&'static str> {
         vec!["x", "y", "xi_x", "xi_y"]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invalid_gains_are_typed_errors() {
+        let rk4 = Integrator::Rk4 { h: 1e-4 };
+        assert!(PointMassEsc::new(PointMassParams::default(), &rk4).is_ok());
+        let p = PointMassParams {
+            k: -1.0,
+            ..Default::default()
+        };
+        let e = PointMassEsc::new(p, &rk4).unwrap_err();
+        assert_eq!(e.field, "k");
+        assert!(e.reason.contains("> 0"), "{e}");
     }
 }

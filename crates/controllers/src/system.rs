@@ -1,21 +1,22 @@
-//! The hybrid controller: one shared jump logic (MODEL.md sections 3 to 5) joined to a
-//! controller-specific flow map.
+//! The hybrid controller: one shared jump logic (docs/model.md §3 to §5) joined to a
+//! controller-specific flow map (§6).
 
 use crate::logic::{sensing_jump, sensing_update};
 use crate::{
-    barrier, Barrier, Hysteresis, JumpKind, Logic, Obstacle, Outcome, OutcomeObserver,
-    OutcomeParams, Perturbation, Sensor, Signal, Vec2,
+    barrier, Barrier, Hysteresis, JumpKind, Logic, Mode, Obstacle, ObstacleId, Outcome,
+    OutcomeObserver, OutcomeParams, Perturbation, Sensor, Signal, Vec2,
 };
-use hybrid_core::{simulate, HybridSystem, Observer, SimConfig, Solution, State};
+use hybrid_core::param::ParamError;
+use hybrid_core::{simulate, HybridSystem, Observer, Sets, SimConfig, Solution, State};
 
 /// How the barrier enters the localization function.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Localization {
     /// J_q = J + B(d_q): the wedge distance of mode q, with hysteresis switching (the hybrid
-    /// controllers, MODEL.md section 4).
+    /// controllers, docs/model.md §4).
     Hybrid,
     /// J_s = J + B(|x - r| - b): a radial barrier around the stored obstacle and no switching
-    /// (the smooth baseline of MODEL.md section 6.4).
+    /// (the smooth baseline of docs/model.md §6.4).
     Smooth,
 }
 
@@ -40,17 +41,69 @@ pub struct Setting {
 }
 
 impl Setting {
-    /// The localization function J_q(x) = J(x) + [p >= 1] B(d_q(x; r)) (MODEL.md section 4,
-    /// [5.7]), measured at the vehicle's position x (moved by the perturbation when it enters the
-    /// measurement).
+    /// The default setting around `signal` and `obstacles`: Table A.1 sensing, barrier and
+    /// hysteresis, no perturbation, the hybrid localization.
+    pub fn new(signal: Signal, obstacles: Vec<Obstacle>) -> Self {
+        Self {
+            signal,
+            obstacles,
+            sensor: Sensor::default(),
+            hysteresis: Hysteresis::default(),
+            barrier: Barrier::default(),
+            perturbation: Perturbation::default(),
+            localization: Localization::Hybrid,
+        }
+    }
+
+    /// Every parameter in range, with fields named as in the scenario format (`sensor.eta`,
+    /// `obstacles[1].radius`), and delta >= sqrt(2) b for every obstacle, so that each disc lies
+    /// inside both wedges (docs/model.md §4).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.signal.validate().map_err(|e| e.within("signal"))?;
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate()
+                .map_err(|e| e.within(&format!("obstacles[{i}]")))?;
+        }
+        self.sensor.validate().map_err(|e| e.within("sensor"))?;
+        self.hysteresis
+            .validate()
+            .map_err(|e| e.within("hysteresis"))?;
+        self.barrier.validate().map_err(|e| e.within("barrier"))?;
+        self.perturbation
+            .validate()
+            .map_err(|e| e.within("perturbation"))?;
+        let b_max = self.obstacles.iter().map(|o| o.radius).fold(0.0, f64::max);
+        let needed = std::f64::consts::SQRT_2 * b_max;
+        if self.barrier.delta < needed {
+            return Err(ParamError::new(
+                "barrier.delta",
+                format!(
+                    "must be >= sqrt(2) times the largest obstacle radius ({needed}), so that the \
+                     disc lies inside both wedges (got {})",
+                    self.barrier.delta
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The stored obstacle of `logic`.
     #[inline]
-    pub fn localization(&self, x: &Vec2, q: u8, logic: &Logic) -> f64 {
+    pub fn stored(&self, logic: &Logic) -> Option<&Obstacle> {
+        logic.stored.map(|ObstacleId(i)| &self.obstacles[i])
+    }
+
+    /// The localization function J_q(x) = J(x) + [p >= 1] B(d_q(x; r)) (docs/model.md §4,
+    /// (4.1)), measured at the vehicle's position x (moved by the perturbation when it enters
+    /// the measurement).
+    #[inline]
+    pub fn localization(&self, x: &Vec2, q: Mode, logic: &Logic) -> f64 {
         self.localization_at(&self.perturbation.measured_at(x), q, logic)
     }
 
     /// J_q at the point `m` itself, with no perturbation (used for recorded data).
     #[inline]
-    pub fn localization_at(&self, m: &Vec2, q: u8, logic: &Logic) -> f64 {
+    pub fn localization_at(&self, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
         self.signal.value(m) + self.barrier_term(m, q, logic)
     }
 
@@ -58,16 +111,13 @@ impl Setting {
     /// mode q (hybrid) or the radial barrier (smooth). The controller builds it itself from the
     /// stored obstacle, so it is known exactly.
     #[inline]
-    pub fn barrier_term(&self, m: &Vec2, q: u8, logic: &Logic) -> f64 {
-        match (logic.p, logic.r) {
-            (1.., Some(i)) => {
-                let o = &self.obstacles[i];
-                match self.localization {
-                    Localization::Hybrid => self.barrier.value(m, &o.center, q),
-                    Localization::Smooth => barrier(o.clearance(m), self.barrier.rho),
-                }
-            }
-            _ => 0.0,
+    pub fn barrier_term(&self, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
+        match self.stored(logic) {
+            Some(o) => match self.localization {
+                Localization::Hybrid => self.barrier.value(m, &o.center, q),
+                Localization::Smooth => barrier(o.clearance(m), self.barrier.rho),
+            },
+            None => 0.0,
         }
     }
 
@@ -75,24 +125,24 @@ impl Setting {
     /// law).
     #[inline]
     fn both_modes(&self, x: &Vec2, logic: &Logic) -> Option<(f64, f64)> {
-        if logic.p == 0 || logic.r.is_none() || self.localization == Localization::Smooth {
+        if logic.stored.is_none() || self.localization == Localization::Smooth {
             return None;
         }
         Some((
             self.localization(x, logic.q, logic),
-            self.localization(x, 3 - logic.q, logic),
+            self.localization(x, logic.q.other(), logic),
         ))
     }
 
-    /// D2 on (J_q, J_{3-q}): J_q >= (mu - lambda) J_{3-q}. Where J_{3-q} is infinite as well
-    /// there is nothing to switch to, and no jump.
+    /// D2 on (J_q, J_{3-q}): J_q >= (mu - lambda) J_{3-q} (4.4). Where J_{3-q} is infinite as
+    /// well there is nothing to switch to, and no jump.
     #[inline]
     fn switch_due(&self, (jq, jo): (f64, f64)) -> bool {
         jo.is_finite() && jq >= (self.hysteresis.mu - self.hysteresis.lambda) * jo
     }
 
-    /// Which part of D the state is in, in jump priority order D1b, D1a, D3, D2 (MODEL.md
-    /// section 3), or None outside D.
+    /// Which part of D the state is in, in jump priority order D1b, D1a, D3, D2 (docs/model.md
+    /// §3), or None outside D.
     #[inline]
     pub fn jump_kind(&self, x: &Vec2, logic: &Logic) -> Option<JumpKind> {
         sensing_jump(x, logic, &self.sensor, &self.obstacles).or_else(|| {
@@ -102,23 +152,26 @@ impl Setting {
         })
     }
 
-    /// (in C, in D) at x. C: no sensing jump pending and, in mode q with an obstacle stored,
-    /// J_q <= mu J_{3-q} (MODEL.md section 4; the sensing conditions of thesis [5.10]).
+    /// Membership in C and D at x. C: no sensing jump pending and, in mode q with an obstacle
+    /// stored, J_q <= mu J_{3-q} (docs/model.md §4, (4.5)).
     #[inline]
-    pub fn sets(&self, x: &Vec2, logic: &Logic) -> (bool, bool) {
+    pub fn sets(&self, x: &Vec2, logic: &Logic) -> Sets {
         if sensing_jump(x, logic, &self.sensor, &self.obstacles).is_some() {
-            return (false, true);
+            return Sets {
+                flow: false,
+                jump: true,
+            };
         }
         match self.both_modes(x, logic) {
-            None => (true, false),
-            Some((jq, jo)) => (jq <= self.hysteresis.mu * jo, self.switch_due((jq, jo))),
+            None => Sets {
+                flow: true,
+                jump: false,
+            },
+            Some((jq, jo)) => Sets {
+                flow: jq <= self.hysteresis.mu * jo,
+                jump: self.switch_due((jq, jo)),
+            },
         }
-    }
-
-    /// Membership in the flow set C.
-    #[inline]
-    pub fn in_flow_set(&self, x: &Vec2, logic: &Logic) -> bool {
-        self.sets(x, logic).0
     }
 
     /// The jump map on the logic state for a jump of `kind` at x.
@@ -165,7 +218,7 @@ pub struct HybridController<L> {
     /// Start position x0.
     pub start: Vec2,
     /// Initial mode q(0).
-    pub q0: u8,
+    pub q0: Mode,
 }
 
 impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
@@ -178,17 +231,7 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
     }
 
     #[inline]
-    fn flow_set(&self, _t: f64, x: &State<N>, d: &Logic) -> bool {
-        self.setting.in_flow_set(&self.law.position(x), d)
-    }
-
-    #[inline]
-    fn jump_set(&self, _t: f64, x: &State<N>, d: &Logic) -> bool {
-        self.setting.jump_kind(&self.law.position(x), d).is_some()
-    }
-
-    #[inline]
-    fn sets(&self, _t: f64, x: &State<N>, d: &Logic) -> (bool, bool) {
+    fn sets(&self, _t: f64, x: &State<N>, d: &Logic) -> Sets {
         self.setting.sets(&self.law.position(x), d)
     }
 
@@ -201,6 +244,19 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
 }
 
 impl<L> HybridController<L> {
+    /// The controller of `law` in `setting` from `start`, checked: the setting's parameters and
+    /// a finite start (the law checked its own gains when it was built).
+    pub fn new(law: L, setting: Setting, start: Vec2, q0: Mode) -> Result<Self, ParamError> {
+        setting.validate()?;
+        hybrid_core::param::finite("vehicle.start", start.as_slice())?;
+        Ok(Self {
+            law,
+            setting,
+            start,
+            q0,
+        })
+    }
+
     /// The initial state (x(0), logic(0)).
     pub fn initial<const N: usize>(&self) -> (State<N>, Logic)
     where
@@ -215,19 +271,21 @@ impl<L> HybridController<L> {
 }
 
 /// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
-/// MODEL.md section 7 with the solution's end.
+/// docs/model.md §7 with the solution's end. Fails before anything runs if `sim` or `params` is
+/// invalid.
 pub fn run<const N: usize, L, O>(
     ctrl: &HybridController<L>,
     sim: &SimConfig,
     params: &OutcomeParams,
     obs: &mut O,
-) -> (Outcome, Solution<N, Logic>)
+) -> Result<(Outcome, Solution<N, Logic>), ParamError>
 where
     L: FlowLaw<N>,
     O: Observer<N, Logic, JumpKind>,
 {
+    params.validate().map_err(|e| e.within("outcome"))?;
     let (x0, d0) = ctrl.initial::<N>();
     let mut outcome = OutcomeObserver::new(ctrl, sim.t_final, *params);
-    let sol = simulate(ctrl, x0, d0, sim, &mut (&mut outcome, obs));
-    (outcome.finish(&sol), sol)
+    let sol = simulate(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
+    Ok((outcome.finish(&sol), sol))
 }

@@ -1,11 +1,59 @@
-//! Nonholonomic unicycle hybrid extremum seeking H_nh (MODEL.md section 6.2).
+//! Nonholonomic unicycle hybrid extremum seeking H_nh (docs/model.md §6.2, (6.3)).
 //!
 //! The thesis's printed unicycle flow map cannot be decoded; hsim uses forward-velocity source
 //! seeking with constant turning (Zhang, Arnold, Ghods, Siranosian and Krstic, Systems & Control
 //! Letters 2007), written for minimisation.
 
 use crate::{Dither, FlowLaw, Logic, Setting, Vec2};
-use hybrid_core::State;
+use hybrid_core::param::{finite, positive, ParamError};
+use hybrid_core::{Integrator, State};
+
+/// Gains of the unicycle law (docs/model.md §6.2: c_g = 0.8 gives the point mass's averaged
+/// rate with a = 0.01).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+pub struct UnicycleParams {
+    /// Dither frequency w (rad/s).
+    pub omega: f64,
+    /// Dither amplitude a.
+    pub a: f64,
+    /// Gradient gain c_g.
+    pub c_g: f64,
+    /// Washout rate h (1/s).
+    pub h: f64,
+    /// Frequency reduction factor k1: the turning rate is w / k1.
+    pub k1: f64,
+}
+
+impl Default for UnicycleParams {
+    fn default() -> Self {
+        Self {
+            omega: 1000.0,
+            a: 0.01,
+            c_g: 0.8,
+            h: 1.0,
+            k1: 8.0,
+        }
+    }
+}
+
+impl UnicycleParams {
+    /// Every gain finite and > 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("omega", self.omega)?;
+        positive("a", self.a)?;
+        positive("c_g", self.c_g)?;
+        positive("h", self.h)?;
+        positive("k1", self.k1)
+    }
+}
+
+/// The default initial heading theta(0) (rad).
+pub const DEFAULT_HEADING: f64 = 0.1;
 
 /// The unicycle hybrid ESC law. Continuous state (x1, x2, theta, nu): position, heading and the
 /// washout filter of the measurement.
@@ -16,61 +64,49 @@ use hybrid_core::State;
 /// - dnu/dt = h (J_q(x) - nu)
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnicycleEsc {
-    /// Dither amplitude a.
-    pub a: f64,
-    /// Gradient gain c_g.
-    pub c_g: f64,
-    /// Washout rate h (1/s).
-    pub h: f64,
-    /// Frequency reduction factor k1: the turning rate is w / k1.
-    pub k1: f64,
-    /// Initial heading theta(0) (rad).
-    pub theta0: f64,
+    params: UnicycleParams,
+    theta0: f64,
     dither: Dither,
 }
 
 impl UnicycleEsc {
-    /// The law with dither frequency `omega` (rad/s), a table of `points` dither values per
-    /// period (2 per RK4 step; 0 for none), and a, c_g, h, k1, theta0.
-    pub fn new(omega: f64, points: usize, a: f64, c_g: f64, h: f64, k1: f64, theta0: f64) -> Self {
-        Self {
-            a,
-            c_g,
-            h,
-            k1,
+    /// The law with gains `params` and initial heading `theta0`, its dither tabulated for
+    /// `integrator` ([`Dither::for_integrator`]).
+    pub fn new(
+        params: UnicycleParams,
+        theta0: f64,
+        integrator: &Integrator,
+    ) -> Result<Self, ParamError> {
+        params.validate()?;
+        finite("heading", &[theta0])?;
+        Ok(Self {
+            params,
             theta0,
-            dither: Dither::new(omega, points),
-        }
+            dither: Dither::for_integrator(params.omega, integrator),
+        })
     }
 
-    /// Dither frequency w (rad/s).
-    pub fn omega(&self) -> f64 {
-        self.dither.omega()
-    }
-}
-
-impl Default for UnicycleEsc {
-    /// MODEL.md 6.2: c_g = 0.8 gives the point mass's averaged rate with a = 0.01.
-    fn default() -> Self {
-        Self::new(1000.0, 64, 0.01, 0.8, 1.0, 8.0, 0.1)
+    /// The gains.
+    pub fn params(&self) -> &UnicycleParams {
+        &self.params
     }
 }
 
 impl FlowLaw<4> for UnicycleEsc {
     #[inline]
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
+        let p = &self.params;
         let (s, c) = self.dither.sin_cos(t);
         let pos = Vec2::new(x[0], x[1]);
         let jq = setting.localization(&pos, logic.q, logic);
         let e = setting.perturbation.velocity(&pos);
-        let w = self.dither.omega();
-        let u = -self.c_g * (jq - x[3]) * s + self.a * w * c;
+        let u = -p.c_g * (jq - x[3]) * s + p.a * p.omega * c;
         let (sh, ch) = x[2].sin_cos();
         State::<4>::new(
             u * ch - e[0],
             u * sh - e[1],
-            w / self.k1,
-            self.h * (jq - x[3]),
+            p.omega / p.k1,
+            p.h * (jq - x[3]),
         )
     }
 

@@ -1,9 +1,9 @@
-//! Behaviour of the hybrid DES controller (MODEL.md section 6.3) with its defaults.
+//! Behaviour of the hybrid DES controller (docs/model.md §6.3) with its defaults.
 
 mod common;
 
 use controllers::{
-    run, DesLaw, DesParams, FlowLaw, HybridController, JumpKind, Logic, Obstacle, Outcome,
+    run, DesLaw, DesParams, FlowLaw, HybridController, JumpKind, Logic, Mode, Obstacle, Outcome,
     OutcomeParams, Status, Vec2,
 };
 use hybrid_core::{Dopri5Options, Integrator, Recorder, SimConfig};
@@ -20,13 +20,8 @@ fn simulate<const N: usize>(order: usize, obstacles: Vec<Obstacle>, t_final: f64
         ..Default::default()
     };
     let setting = common::setting(obstacles);
-    let law = DesLaw::<N>::new(params, DesLaw::<N>::default_grid(&params), &setting).unwrap();
-    let ctrl = HybridController {
-        law,
-        setting,
-        start: Vec2::new(-0.5, 0.5),
-        q0: 1,
-    };
+    let law = DesLaw::<N>::new(params, params.default_grid(), &setting).unwrap();
+    let ctrl = HybridController::new(law, setting, Vec2::new(-0.5, 0.5), Mode::Below).unwrap();
     let sim = SimConfig::new(
         t_final,
         Integrator::Dopri5(Dopri5Options {
@@ -35,7 +30,7 @@ fn simulate<const N: usize>(order: usize, obstacles: Vec<Obstacle>, t_final: f64
         }),
     );
     let mut rec = Recorder::default();
-    let (outcome, _) = run::<N, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut rec);
+    let (outcome, _) = run::<N, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut rec).unwrap();
     eprintln!("order {order}: {outcome:?}");
     Run { outcome, ctrl, rec }
 }
@@ -103,4 +98,30 @@ fn higher_orders_converge() {
     for o in [o4, o6, o8] {
         assert_eq!(o.status, Status::Converged, "{o:?}");
     }
+}
+
+#[test]
+fn the_order_picks_the_state_dimension_at_run_time() {
+    struct Dimension;
+    impl controllers::WithDesLaw for Dimension {
+        type Output = (usize, usize);
+        fn call<const N: usize>(self, law: DesLaw<N>) -> (usize, usize) {
+            (N, law.weights())
+        }
+    }
+    for (order, n) in [(1, 3), (2, 6), (5, 21), (8, 45)] {
+        let p = DesParams {
+            order,
+            ..Default::default()
+        };
+        let setting = common::setting(vec![]);
+        let got = controllers::with_des_law(p, p.default_grid(), &setting, Dimension).unwrap();
+        assert_eq!(got, (n + 2, n));
+    }
+    let p = DesParams {
+        order: 9,
+        ..Default::default()
+    };
+    let e = controllers::with_des_law(p, vec![], &common::setting(vec![]), Dimension);
+    assert!(e.is_err());
 }

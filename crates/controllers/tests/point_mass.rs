@@ -1,30 +1,26 @@
-//! Behaviour of the point-mass hybrid ESC with the Table A.1 gains (MODEL.md section 6.1).
+//! Behaviour of the point-mass hybrid ESC with the Table A.1 gains (docs/model.md §6.1).
 //! Long simulations (10^7 RK4 steps): run with `cargo test --release`.
 
 use controllers::{
-    run, HybridController, Obstacle, Outcome, OutcomeParams, PointMassEsc, Sensor, Status, Vec2,
+    run, HybridController, Mode, Obstacle, Outcome, OutcomeParams, PointMassEsc, Sensor, Status,
+    Vec2,
 };
-use hybrid_core::{Integrator, SimConfig};
 
 mod common;
 use common::two_obstacles;
 
 fn controller(obstacles: Vec<Obstacle>, sensor: Sensor) -> HybridController<PointMassEsc> {
-    HybridController {
-        law: PointMassEsc::default(),
-        setting: controllers::Setting {
-            sensor,
-            ..common::setting(obstacles)
-        },
-        start: Vec2::new(-0.5, 0.5),
-        q0: 1,
-    }
+    let setting = controllers::Setting {
+        sensor,
+        ..common::setting(obstacles)
+    };
+    let law = PointMassEsc::new(Default::default(), &common::rk4(1.0).integrator).unwrap();
+    HybridController::new(law, setting, Vec2::new(-0.5, 0.5), Mode::Below).unwrap()
 }
 
 fn simulate(ctrl: &HybridController<PointMassEsc>, t_final: f64) -> Outcome {
-    let h = std::f64::consts::TAU / ctrl.law.omega() / 32.0;
-    let sim = SimConfig::new(t_final, Integrator::Rk4 { h });
-    let (outcome, _) = run::<4, _, _>(ctrl, &sim, &OutcomeParams::default(), &mut ());
+    let sim = common::rk4(t_final);
+    let (outcome, _) = run::<4, _, _>(ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
     eprintln!("{outcome:?}");
     outcome
 }
@@ -72,4 +68,25 @@ fn release_radius_one_chatters() {
     );
     assert!(!o.collided);
     assert!(o.jumps.d1a > 500 && o.jumps.d3 > 500, "jumps {:?}", o.jumps);
+}
+
+#[test]
+fn the_library_checks_what_the_command_line_checks() {
+    let sensor = Sensor {
+        eta: 1.0,
+        ..Sensor::default()
+    };
+    let setting = controllers::Setting {
+        sensor,
+        ..common::setting(two_obstacles())
+    };
+    let law = PointMassEsc::new(Default::default(), &common::rk4(1.0).integrator).unwrap();
+    let e =
+        HybridController::new(law.clone(), setting, Vec2::new(-0.5, 0.5), Mode::Below).unwrap_err();
+    assert_eq!(e.field, "sensor.eta");
+    assert!(e.reason.contains("(0, 1)"), "{e}");
+    let mut setting = common::setting(two_obstacles());
+    setting.barrier.delta = 0.1;
+    let e = HybridController::new(law, setting, Vec2::new(-0.5, 0.5), Mode::Below).unwrap_err();
+    assert_eq!(e.field, "barrier.delta");
 }

@@ -1,14 +1,13 @@
 //! The smooth barrier controller is held at the saddle point in front of an obstacle by a small
 //! adversarial signal; the hybrid controller, with the same signal, reaches the source
-//! (MODEL.md sections 5 and 6.4). Long simulations: run with `cargo test --release`.
+//! (docs/model.md §5 and §6.4). Long simulations: run with `cargo test --release`.
 
 mod common;
 
 use controllers::{
-    run, HybridController, Localization, Obstacle, Outcome, OutcomeParams, Perturbation,
+    run, HybridController, Localization, Mode, Obstacle, Outcome, OutcomeParams, Perturbation,
     PointMassEsc, Sensor, SensorMode, Status, Vec2,
 };
-use hybrid_core::{Integrator, SimConfig};
 
 fn simulate(smooth: bool, epsilon: f64, t_final: f64) -> Outcome {
     let mut setting = common::setting(vec![Obstacle {
@@ -22,19 +21,15 @@ fn simulate(smooth: bool, epsilon: f64, t_final: f64) -> Outcome {
     if smooth {
         setting.localization = Localization::Smooth;
         setting.sensor = Sensor {
-            mode: SensorMode::Known { margin: 0.05 },
+            mode: SensorMode::Known,
+            margin: 0.05,
             ..Sensor::default()
         };
     }
-    let ctrl = HybridController {
-        law: PointMassEsc::default(),
-        setting,
-        start: Vec2::new(-0.5, 0.0),
-        q0: 1,
-    };
-    let h = std::f64::consts::TAU / ctrl.law.omega() / 32.0;
-    let sim = SimConfig::new(t_final, Integrator::Rk4 { h });
-    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ());
+    let sim = common::rk4(t_final);
+    let law = PointMassEsc::new(Default::default(), &sim.integrator).unwrap();
+    let ctrl = HybridController::new(law, setting, Vec2::new(-0.5, 0.0), Mode::Below).unwrap();
+    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
     eprintln!("smooth={smooth} epsilon={epsilon}: {o:?}");
     o
 }

@@ -1,21 +1,18 @@
-//! Behaviour of the unicycle hybrid ESC (MODEL.md section 6.2) with its defaults.
+//! Behaviour of the unicycle hybrid ESC (docs/model.md §6.2) with its defaults.
 //! Long simulations: run with `cargo test --release`.
 
 mod common;
 
-use controllers::{run, HybridController, Outcome, OutcomeParams, Status, UnicycleEsc, Vec2};
-use hybrid_core::{Integrator, SimConfig};
+use controllers::{
+    run, HybridController, Mode, Outcome, OutcomeParams, Status, UnicycleEsc, Vec2, DEFAULT_HEADING,
+};
 
 fn simulate(obstacles: Vec<controllers::Obstacle>, t_final: f64) -> Outcome {
-    let ctrl = HybridController {
-        law: UnicycleEsc::default(),
-        setting: common::setting(obstacles),
-        start: Vec2::new(-0.5, 0.5),
-        q0: 1,
-    };
-    let h = std::f64::consts::TAU / ctrl.law.omega() / 32.0;
-    let sim = SimConfig::new(t_final, Integrator::Rk4 { h });
-    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ());
+    let sim = common::rk4(t_final);
+    let law = UnicycleEsc::new(Default::default(), DEFAULT_HEADING, &sim.integrator).unwrap();
+    let setting = common::setting(obstacles);
+    let ctrl = HybridController::new(law, setting, Vec2::new(-0.5, 0.5), Mode::Below).unwrap();
+    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
     eprintln!("{o:?}");
     o
 }

@@ -1,42 +1,12 @@
-//! `hsim`: batch simulator of hybrid extremum-seeking controllers.
-//!
-//! A thin binary over the `hybrid-core` and `controllers` crates: it reads TOML scenarios, runs
-//! them in parallel, writes MCAP logs and prints each run's outcome.
+//! `hsim`: batch simulator of hybrid extremum-seeking controllers. Argument parsing and
+//! dispatch only; the work is in the `hsim` library (one module per subcommand under
+//! `commands/`).
 
-/// println! that ends the process quietly (exit 141, as after SIGPIPE) when stdout is a closed
-/// pipe, e.g. under `hsim sweep ... | head`, and with exit 2 on any other write error: never a
-/// panic.
-macro_rules! outln {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
-        if let Err(e) = writeln!(out, $($arg)*) {
-            if e.kind() == std::io::ErrorKind::BrokenPipe {
-                std::process::exit(141);
-            }
-            eprintln!("error: cannot write to stdout: {e}");
-            std::process::exit(2);
-        }
-    }};
-}
-
-mod bench;
-mod error;
-mod mcap_log;
-mod plot;
-mod runlog;
-mod runner;
-mod scenario;
-mod sweep;
+mod commands;
 
 use clap::{Parser, Subcommand};
-use error::HsimError;
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser)]
 #[command(
@@ -147,240 +117,53 @@ enum Command {
     },
 }
 
-fn report(r: Result<(), HsimError>) -> ExitCode {
-    match r {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
-    }
-}
-
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match cli.command {
+    let out = &mut std::io::stdout().lock();
+    let result = match Cli::parse().command {
+        Command::Run {
+            scenarios,
+            out: dir,
+            no_log,
+            threads,
+            json,
+        } => commands::run(&scenarios, (!no_log).then_some(dir), threads, json, out),
         Command::Sweep {
             sweep,
-            out,
+            out: dir,
             dry_run,
             resume,
             shard,
             threads,
         } => {
-            let shard = match shard.as_deref().map(sweep::parse_shard).transpose() {
-                Ok(s) => s,
-                Err(m) => {
-                    eprintln!("error: --shard: {m}");
-                    return ExitCode::from(2);
-                }
-            };
-            // Ctrl-C (or SIGTERM from a batch system) stops starting new runs; the rows of the
-            // runs already done stay on disk and --resume continues.
-            static STOP: AtomicBool = AtomicBool::new(false);
-            if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
-                eprintln!("warning: no interrupt handler: {e}");
-            }
-            let pool = match rayon::ThreadPoolBuilder::new()
-                .num_threads(threads.unwrap_or(0))
-                .build()
-            {
-                Ok(p) => p,
-                Err(e) => return report(Err(HsimError::output("thread pool", e))),
-            };
-            let opts = sweep::SweepOptions {
-                out,
+            let opts = commands::SweepArgs {
+                dir,
                 dry_run,
                 resume,
                 shard,
+                threads,
             };
-            match pool.install(|| sweep::sweep(&sweep, &opts, &STOP)) {
-                Ok(true) => ExitCode::SUCCESS,
-                Ok(false) => {
-                    eprintln!(
-                        "interrupted: the completed runs are in the summary; rerun with --resume"
-                    );
-                    ExitCode::from(130)
-                }
-                Err(e) => report(Err(e)),
-            }
+            commands::sweep(&sweep, opts, out)
         }
-        Command::Merge { sweep, dirs, out } => report(sweep::merge(&sweep, &dirs, &out)),
+        Command::Merge {
+            sweep,
+            dirs,
+            out: dir,
+        } => commands::merge(&sweep, &dirs, &dir, out),
         Command::Plot {
             inputs,
             output,
             wedges,
             title,
-            out,
-        } => report(plot::plot(
-            &inputs,
-            &output,
-            &plot::PlotOptions { wedges, title },
-            &out,
-        )),
-        Command::Inspect { log, json } => report(runlog::inspect(&log, json).map(|text| {
-            outln!("{}", text.trim_end());
-        })),
+            out: dir,
+        } => commands::plot(&inputs, &output, wedges, title, &dir),
+        Command::Inspect { log, json } => commands::inspect(&log, json, out),
         Command::Bench {
             reps,
             quick,
-            out,
+            out: dir,
             probe,
             t_scale,
-        } => {
-            let r = match probe {
-                Some(case) => bench::probe(&case, t_scale, &out),
-                None => bench::bench(&bench::BenchOptions {
-                    reps: reps.max(1),
-                    quick,
-                    out,
-                }),
-            };
-            match r {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
-                }
-            }
-        }
-        Command::Run {
-            scenarios,
-            out,
-            no_log,
-            threads,
-            json,
-        } => match run(&scenarios, (!no_log).then_some(out), threads, json) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(errors) => {
-                for e in errors {
-                    eprintln!("error: {e}");
-                }
-                ExitCode::from(2)
-            }
-        },
-    }
-}
-
-fn run(
-    files: &[PathBuf],
-    out: Option<PathBuf>,
-    threads: Option<usize>,
-    json: bool,
-) -> Result<(), Vec<HsimError>> {
-    // Every scenario is validated before anything runs or is written.
-    let mut scenarios = Vec::new();
-    let mut errors = Vec::new();
-    for f in files {
-        match scenario::load(f) {
-            Ok(s) => scenarios.push(s),
-            Err(e) => errors.push(e),
-        }
-    }
-    for (i, s) in scenarios.iter().enumerate() {
-        if let Some(first) = scenarios[..i].iter().find(|o| o.name == s.name) {
-            errors.push(HsimError::scenario(
-                &s.path,
-                0,
-                "name",
-                format!(
-                    "run name {:?} is also the name of {}; each run needs its own output file",
-                    s.name,
-                    first.path.display()
-                ),
-            ));
-        }
-    }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
-    if let Some(dir) = &out {
-        std::fs::create_dir_all(dir).map_err(|e| vec![HsimError::output(dir, e)])?;
-    }
-
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| vec![HsimError::output("thread pool", e)])?;
-
-    let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    });
-    let style = ProgressStyle::with_template(
-        "{prefix:>24} [{bar:40}] {pos}/{len} s simulated  {elapsed_precise} (eta {eta})",
-    )
-    .expect("static template")
-    .progress_chars("=> ");
-    let bars: Vec<ProgressBar> = scenarios
-        .iter()
-        .map(|s| {
-            let b = multi.add(ProgressBar::new(s.sim.t_final.ceil() as u64));
-            b.set_style(style.clone());
-            b.set_prefix(s.name.clone());
-            b
-        })
-        .collect();
-
-    let results: Vec<Result<runner::RunReport, HsimError>> = pool.install(|| {
-        scenarios
-            .par_iter()
-            .zip(bars.into_par_iter())
-            .map(|(s, bar)| runner::run_scenario(s, out.as_deref(), bar))
-            .collect()
-    });
-
-    let mut errors = Vec::new();
-    for r in results {
-        match r {
-            Ok(report) => print_report(&report, json),
-            Err(e) => errors.push(e),
-        }
-    }
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(errors)
-    }
-}
-
-fn print_report(r: &runner::RunReport, json: bool) {
-    let o = &r.outcome;
-    if json {
-        let v = serde_json::json!({
-            "name": r.name,
-            "outcome": o,
-            "log": r.log.as_ref().map(|p| p.display().to_string()),
-            "wall_seconds": r.wall_seconds,
-        });
-        outln!("{v}");
-        return;
-    }
-    let clearance = o
-        .min_clearance
-        .map_or("none".to_string(), |c| format!("{c:.4}"));
-    let arrival = o
-        .first_arrival
-        .map_or("never".to_string(), |t| format!("{t:.1} s"));
-    outln!(
-        "{}: {}  final_distance={:.6}  min_clearance={}  collided={}  jumps: D1a={} D1b={} D2={} D3={}  first_arrival={}  t_end={} ({})  steps={}  wall={:.2} s{}",
-        r.name,
-        o.status.as_str(),
-        o.final_distance,
-        clearance,
-        o.collided,
-        o.jumps.d1a,
-        o.jumps.d1b,
-        o.jumps.d2,
-        o.jumps.d3,
-        arrival,
-        o.t_end,
-        o.termination,
-        o.steps,
-        r.wall_seconds,
-        r.log
-            .as_ref()
-            .map_or(String::new(), |p| format!("  log={}", p.display())),
-    );
+        } => commands::bench(reps, quick, dir, probe, t_scale, out),
+    };
+    commands::exit(result)
 }

@@ -1,16 +1,21 @@
 //! Runs a validated scenario: builds the controller, streams the solution to the outcome, the
 //! MCAP log and the progress bar, and puts the log in place only once it is complete.
 
-use crate::error::HsimError;
-use crate::mcap_log::{with_background_log, Decimator, McapLogger, HSIM_VERSION};
-use crate::scenario::{ControllerSpec, Scenario};
-use controllers::{run, DesLaw, FlowLaw, HybridController, JumpKind, Logic, Outcome};
+use crate::log::{with_background_log, Header, McapLog, HSIM_VERSION};
+use crate::scenario::{Controller, Scenario};
+use crate::Error;
+use controllers::{
+    run, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, Logic, Outcome, Snapshotter,
+    WithDesLaw,
+};
 use hybrid_core::{Observer, Sample};
 use indicatif::ProgressBar;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// What one run produced.
@@ -18,7 +23,7 @@ use std::time::Instant;
 pub struct RunReport {
     /// Scenario name.
     pub name: String,
-    /// The outcome of MODEL.md section 7.
+    /// The outcome of docs/model.md §7.
     pub outcome: Outcome,
     /// The log, when one was written.
     pub log: Option<PathBuf>,
@@ -26,73 +31,100 @@ pub struct RunReport {
     pub wall_seconds: f64,
 }
 
-/// Advances a progress bar in simulated seconds, once per simulated second.
-struct Progress {
-    bar: ProgressBar,
+/// How to run: where the log goes, what shows progress, what stops the run.
+#[derive(Clone, Copy)]
+pub struct RunOptions<'a> {
+    /// Folder of the log (`<name>.mcap`); None: no log.
+    pub out_dir: Option<&'a Path>,
+    /// Advanced in simulated seconds.
+    pub bar: Option<&'a ProgressBar>,
+    /// Set (by a signal handler) to stop the run within a simulated second.
+    pub stop: Option<&'a AtomicBool>,
+}
+
+impl<'a> RunOptions<'a> {
+    /// No log, no progress bar, no stop flag.
+    pub const QUIET: RunOptions<'static> = RunOptions {
+        out_dir: None,
+        bar: None,
+        stop: None,
+    };
+
+    /// With the log written into `dir`.
+    pub fn logged(dir: &'a Path) -> Self {
+        Self {
+            out_dir: Some(dir),
+            ..RunOptions::QUIET
+        }
+    }
+}
+
+/// Once per simulated second: advances the bar and looks at the stop flag.
+struct Progress<'a> {
+    bar: Option<&'a ProgressBar>,
+    stop: Option<&'a AtomicBool>,
     next: f64,
 }
 
-impl<const N: usize> Observer<N, Logic, JumpKind> for Progress {
+impl<const N: usize> Observer<N, Logic, JumpKind> for Progress<'_> {
     #[inline]
-    fn on_step(&mut self, s: Sample<'_, N, Logic>) {
-        if s.time.t >= self.next {
-            self.bar.set_position(s.time.t as u64);
-            self.next = s.time.t.floor() + 1.0;
+    fn on_step(&mut self, s: Sample<'_, N, Logic>) -> ControlFlow<()> {
+        if s.time.t < self.next {
+            return ControlFlow::Continue(());
+        }
+        self.next = s.time.t.floor() + 1.0;
+        if let Some(bar) = self.bar {
+            bar.set_position(s.time.t as u64);
+        }
+        match self.stop {
+            Some(stop) if stop.load(Ordering::Relaxed) => ControlFlow::Break(()),
+            _ => ControlFlow::Continue(()),
         }
     }
     fn on_jump(&mut self, _b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, _e: &JumpKind) {}
 }
 
-fn git_revision() -> Option<&'static str> {
-    option_env!("HSIM_GIT_REVISION").filter(|s| !s.is_empty())
+fn metadata(sc: &Scenario) -> Result<BTreeMap<String, String>, Error> {
+    let revision = option_env!("HSIM_GIT_REVISION").filter(|s| !s.is_empty());
+    let parameters = serde_json::to_string(&sc.resolved).map_err(|e| {
+        Error::invalid(
+            &sc.path,
+            0,
+            "",
+            format!("cannot record the parameters: {e}"),
+        )
+    })?;
+    Ok(BTreeMap::from([
+        ("hsim_version".into(), HSIM_VERSION.into()),
+        ("git_revision".into(), revision.unwrap_or("unknown").into()),
+        ("name".into(), sc.name.clone()),
+        ("scenario_file".into(), file_name(&sc.path)),
+        ("parameters".into(), parameters),
+    ]))
 }
 
-fn metadata(sc: &Scenario) -> BTreeMap<String, String> {
-    let mut m = BTreeMap::new();
-    m.insert("hsim_version".into(), HSIM_VERSION.into());
-    m.insert(
-        "git_revision".into(),
-        git_revision().unwrap_or("unknown").into(),
-    );
-    m.insert("name".into(), sc.name.clone());
-    m.insert(
-        "scenario_file".into(),
-        sc.path
-            .file_name()
-            .map(|f| f.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-    );
-    m.insert("parameters".into(), sc.resolved.clone());
-    m
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
-/// Runs `sc`; with `out_dir`, writes `<out_dir>/<name>.mcap` (through a temporary file renamed
-/// into place when complete, removed on failure).
-pub fn run_scenario(
-    sc: &Scenario,
-    out_dir: Option<&Path>,
-    bar: ProgressBar,
-) -> Result<RunReport, HsimError> {
+/// Runs `sc` as `opts` says; a log is written to a temporary file, renamed into place when
+/// complete, and removed on failure.
+pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Error> {
     match &sc.controller {
-        ControllerSpec::PointMass(law) => run_law::<4, _>(sc, law.clone(), out_dir, bar),
-        ControllerSpec::Unicycle(law) => run_law::<4, _>(sc, law.clone(), out_dir, bar),
-        ControllerSpec::Des(params, data) => {
-            // One monomorphised engine per polynomial order: N = 2 + (m + 1)(m + 2) / 2.
-            macro_rules! des {
-                ($($m:literal => $n:literal),*) => {
-                    match params.order {
-                        $($m => run_law::<$n, _>(
-                            sc,
-                            DesLaw::<$n>::new(*params, data.clone(), &sc.setting)
-                                .map_err(|e| HsimError::scenario(&sc.path, 0, "controller", format!("{e:?}")))?,
-                            out_dir,
-                            bar,
-                        ),)*
-                        m => Err(HsimError::scenario(&sc.path, 0, "controller.order", format!("unsupported order {m}"))),
-                    }
-                };
+        Controller::PointMass(law) => run_law::<4, _>(sc, law.clone(), opts),
+        Controller::Unicycle(law) => run_law::<4, _>(sc, law.clone(), opts),
+        Controller::Des(params, data) => {
+            struct Des<'a>(&'a Scenario, RunOptions<'a>);
+            impl WithDesLaw for Des<'_> {
+                type Output = Result<RunReport, Error>;
+                fn call<const N: usize>(self, law: DesLaw<N>) -> Self::Output {
+                    run_law::<N, _>(self.0, law, self.1)
+                }
             }
-            des!(1 => 5, 2 => 8, 3 => 12, 4 => 17, 5 => 23, 6 => 30, 7 => 38, 8 => 47)
+            with_des_law(*params, data.clone(), &sc.setting, Des(sc, opts))
+                .map_err(|e| Error::invalid(&sc.path, 0, "controller", e.to_string()))?
         }
     }
 }
@@ -100,45 +132,35 @@ pub fn run_scenario(
 fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
     sc: &Scenario,
     law: L,
-    out_dir: Option<&Path>,
-    bar: ProgressBar,
-) -> Result<RunReport, HsimError> {
-    let ctrl = HybridController {
-        law,
-        setting: sc.setting.clone(),
-        start: sc.start,
-        q0: sc.q0,
-    };
+    opts: RunOptions<'_>,
+) -> Result<RunReport, Error> {
+    let ctrl = HybridController::new(law, sc.setting.clone(), sc.start, sc.q0)
+        .map_err(|e| Error::invalid(&sc.path, 0, e.field, e.reason))?;
     let started = Instant::now();
     let mut progress = Progress {
-        bar: bar.clone(),
+        bar: opts.bar,
+        stop: opts.stop,
         next: 0.0,
     };
-    let (outcome, log) = match out_dir {
-        None => {
-            let (o, _) = run::<N, _, _>(&ctrl, &sc.sim, &sc.outcome, &mut progress);
-            (o, None)
-        }
+    let (outcome, log) = match opts.out_dir {
+        None => (simulate(sc, &ctrl, &mut progress)?, None),
         Some(dir) => {
             let final_path = dir.join(format!("{}.mcap", sc.name));
             let tmp_path = dir.join(format!(".{}.mcap.tmp", sc.name));
-            let result = write_log(sc, &ctrl, &tmp_path, &mut progress);
-            match result {
-                Ok(o) => {
-                    std::fs::rename(&tmp_path, &final_path).map_err(|e| {
-                        let _ = std::fs::remove_file(&tmp_path);
-                        HsimError::output(&final_path, e)
-                    })?;
-                    (o, Some(final_path))
-                }
-                Err(e) => {
-                    let _ = std::fs::remove_file(&tmp_path);
-                    return Err(e);
-                }
+            let result = write_log(sc, &ctrl, &tmp_path, &mut progress).and_then(|o| {
+                std::fs::rename(&tmp_path, &final_path)
+                    .map_err(|e| Error::write(&final_path, e))
+                    .map(|()| o)
+            });
+            if result.is_err() {
+                let _ = std::fs::remove_file(&tmp_path);
             }
+            (result?, Some(final_path))
         }
     };
-    bar.finish_and_clear();
+    if let Some(bar) = opts.bar {
+        bar.finish_and_clear();
+    }
     Ok(RunReport {
         name: sc.name.clone(),
         outcome,
@@ -147,39 +169,47 @@ fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
     })
 }
 
+fn simulate<const N: usize, L: FlowLaw<N>, O: Observer<N, Logic, JumpKind>>(
+    sc: &Scenario,
+    ctrl: &HybridController<L>,
+    obs: &mut O,
+) -> Result<Outcome, Error> {
+    run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, obs)
+        .map(|(o, _)| o)
+        .map_err(|e| Error::invalid(&sc.path, 0, e.field, e.reason))
+}
+
 fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
     sc: &Scenario,
     ctrl: &HybridController<L>,
     tmp_path: &Path,
-    progress: &mut Progress,
-) -> Result<Outcome, HsimError> {
-    let file = File::create(tmp_path).map_err(|e| HsimError::output(tmp_path, e))?;
-    let source_file = sc
-        .path
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let logger = McapLogger::<_, L, N>::new(
-        BufWriter::with_capacity(1 << 20, file),
-        ctrl,
-        &source_file,
-        &sc.source,
-        metadata(sc),
-    )
-    .map_err(|e| HsimError::output(tmp_path, e))?;
-    // Serialising and compressing the log runs on its own thread, fed in batches.
-    let (outcome, sink) = with_background_log(logger, |channel| {
-        let mut front = Decimator::new(channel, sc.log.rate);
-        let (outcome, _) = run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, &mut (&mut front, progress));
-        front.into_inner().close(&outcome);
-        outcome
+    progress: &mut Progress<'_>,
+) -> Result<Outcome, Error> {
+    let mcap_err = |source| Error::Mcap {
+        path: tmp_path.to_path_buf(),
+        source,
+    };
+    let file = File::create(tmp_path).map_err(|e| Error::write(tmp_path, e))?;
+    let snap = Snapshotter::new::<N>(ctrl);
+    let header = Header {
+        extra_names: snap.extra_names().to_vec(),
+        obstacles: &sc.setting.obstacles,
+        target: sc.setting.signal.target(),
+        source_file: file_name(&sc.path),
+        scenario_text: sc.source.text(),
+        metadata: metadata(sc)?,
+    };
+    let log = McapLog::new(BufWriter::with_capacity(1 << 20, file), header).map_err(mcap_err)?;
+    let (outcome, sink) = with_background_log(log, snap, sc.log.rate, |mut front| {
+        let outcome = simulate(sc, ctrl, &mut (&mut front, &mut *progress))?;
+        front.close(&outcome);
+        Ok::<_, Error>(outcome)
     });
-    let sink = sink.map_err(|e| HsimError::output(tmp_path, e))?;
+    let outcome = outcome?;
     // Flushed and closed before the rename: a crash or an interrupt never leaves a partial file
     // under the final name. (No fsync: it would cost more than the whole log at 100 samples/s.)
-    let file = sink
+    sink.map_err(mcap_err)?
         .into_inner()
-        .map_err(|e| HsimError::output(tmp_path, e.error().to_string()))?;
-    drop(file);
+        .map_err(|e| Error::write(tmp_path, e.into_error()))?;
     Ok(outcome)
 }

@@ -1,67 +1,26 @@
 //! The simulation loop: flows, jumps, event location, priority and termination
-//! (MODEL.md section 1).
+//! (docs/model.md §1.3).
 
 use crate::integrator::{Dopri5, Rk4, Stepper};
-use crate::{HybridSystem, HybridTime, Integrator, Observer, Sample, SplitMix64, State};
-
-/// What to do where the state is in both C and D (HyEQ's rule).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Priority {
-    /// Jump whenever the state is in D (HyEQ rule 1; the default).
-    Jump,
-    /// Flow whenever the state is in C; jump only from D \ C (HyEQ rule 2).
-    Flow,
-    /// In C ∩ D, toss a coin from a generator seeded with `seed` (HyEQ rule 3): the same seed
-    /// gives the same solution.
-    Random {
-        /// Seed of the generator.
-        seed: u64,
-    },
-}
-
-/// Settings of one simulation.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SimConfig {
-    /// Initial ordinary time.
-    pub t0: f64,
-    /// Stop when t reaches this (s).
-    pub t_final: f64,
-    /// Stop when j reaches this.
-    pub j_max: u64,
-    /// Rule for C ∩ D.
-    pub priority: Priority,
-    /// Integrator for flows.
-    pub integrator: Integrator,
-    /// Zeno guard: more consecutive jumps than this without flow in between end the run.
-    pub max_jumps_per_instant: u64,
-    /// Event location stops bisecting when the bracket is shorter than this (s).
-    pub event_tol: f64,
-}
-
-impl SimConfig {
-    /// Defaults: jump priority, j_max = 10^6, at most 100 jumps at one instant, events located to
-    /// 1e-12 s.
-    pub fn new(t_final: f64, integrator: Integrator) -> Self {
-        Self {
-            t0: 0.0,
-            t_final,
-            j_max: 1_000_000,
-            priority: Priority::Jump,
-            integrator,
-            max_jumps_per_instant: 100,
-            event_tol: 1e-12,
-        }
-    }
-}
+use crate::{
+    HybridSystem, HybridTime, Integrator, Observer, ParamError, Priority, Sample, SimConfig,
+    SplitMix64, State,
+};
 
 /// Why a solution ended. Always reported, never swallowed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum Termination {
     /// t reached t_final.
     TFinal,
     /// j reached j_max.
     JMax,
     /// The state is in neither C nor D.
+    #[cfg_attr(feature = "serde", serde(rename = "outside_c_and_d"))]
     OutsideSets,
     /// A component of the state is not finite.
     NonFinite,
@@ -69,6 +28,8 @@ pub enum Termination {
     Zeno,
     /// The adaptive integrator needed a step below its minimum.
     StepSizeUnderflow,
+    /// An observer stopped the run.
+    Cancelled,
 }
 
 impl Termination {
@@ -81,6 +42,7 @@ impl Termination {
             Termination::NonFinite => "non_finite",
             Termination::Zeno => "zeno",
             Termination::StepSizeUnderflow => "step_size_underflow",
+            Termination::Cancelled => "cancelled",
         }
     }
 }
@@ -98,15 +60,14 @@ pub struct Solution<const N: usize, D> {
     pub termination: Termination,
     /// Accepted integrator steps.
     pub steps: u64,
-    /// Steps cut short at a located event.
-    pub located_events: u64,
 }
 
 fn is_finite<const N: usize>(x: &State<N>) -> bool {
     x.iter().all(|v| v.is_finite())
 }
 
-/// Computes one solution of `sys` from (x0, d0) and streams it to `obs`.
+/// Computes one solution of `sys` from (x0, d0) with the integrator `cfg.integrator` and streams
+/// it to `obs`. Fails, before anything runs, if `cfg` is invalid.
 ///
 /// Each iteration either jumps (the state is in D and the priority rule says so) or takes one
 /// integrator step. When the end of a step would be in D (jump priority), outside C, or not
@@ -119,168 +80,215 @@ pub fn simulate<const N: usize, S, O>(
     d0: S::Discrete,
     cfg: &SimConfig,
     obs: &mut O,
-) -> Solution<N, S::Discrete>
+) -> Result<Solution<N, S::Discrete>, ParamError>
 where
     S: HybridSystem<N>,
     O: Observer<N, S::Discrete, S::Event>,
 {
     match cfg.integrator {
-        Integrator::Rk4 { h } => run(sys, Rk4::new(h), x0, d0, cfg, obs),
-        Integrator::Dopri5(opts) => run(sys, Dopri5::<N>::new(opts), x0, d0, cfg, obs),
+        Integrator::Rk4 { h } => simulate_with(sys, Rk4::new(h), x0, d0, cfg, obs),
+        Integrator::Dopri5(opts) => simulate_with(sys, Dopri5::<N>::new(opts), x0, d0, cfg, obs),
     }
 }
 
-fn run<const N: usize, S, I, O>(
+/// As [`simulate`], with an integrator of the caller's own ([`Stepper`]); `cfg.integrator` is
+/// checked but not used.
+pub fn simulate_with<const N: usize, S, I, O>(
     sys: &S,
-    mut stepper: I,
+    stepper: I,
     x0: State<N>,
     d0: S::Discrete,
     cfg: &SimConfig,
     obs: &mut O,
-) -> Solution<N, S::Discrete>
+) -> Result<Solution<N, S::Discrete>, ParamError>
 where
     S: HybridSystem<N>,
     I: Stepper<N>,
     O: Observer<N, S::Discrete, S::Event>,
 {
-    let mut t = cfg.t0;
-    let mut j: u64 = 0;
-    let mut x = x0;
-    let mut d = d0;
-    let mut rng = match cfg.priority {
-        Priority::Random { seed } => SplitMix64::new(seed),
-        _ => SplitMix64::new(0),
-    };
-    let mut steps: u64 = 0;
-    let mut located: u64 = 0;
-    let mut jumps_here: u64 = 0;
-    // (C, D) membership of the current point, when the last step already computed it.
-    let mut known_sets: Option<(bool, bool)> = None;
-    stepper.reset(t);
-    obs.on_start(Sample {
-        time: HybridTime::new(t, j),
-        x: &x,
-        d: &d,
-    });
+    cfg.validate()?;
+    Ok(Run::new(sys, stepper, x0, d0, cfg).solve(obs))
+}
 
-    let termination = loop {
+/// The state of one solution while it is computed.
+struct Run<'a, const N: usize, S: HybridSystem<N>, I> {
+    sys: &'a S,
+    stepper: I,
+    cfg: &'a SimConfig,
+    t: f64,
+    j: u64,
+    x: State<N>,
+    d: S::Discrete,
+    rng: SplitMix64,
+    steps: u64,
+    jumps_here: u64,
+    /// (C, D) membership of the current point, when the last step already computed it.
+    known_sets: Option<crate::Sets>,
+}
+
+/// What one iteration of the loop did.
+enum Next {
+    Continue,
+    End(crate::Termination),
+}
+
+impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
+    fn new(sys: &'a S, mut stepper: I, x0: State<N>, d0: S::Discrete, cfg: &'a SimConfig) -> Self {
+        stepper.reset(cfg.t0);
+        let seed = match cfg.priority {
+            Priority::Random { seed } => seed,
+            _ => 0,
+        };
+        Self {
+            sys,
+            stepper,
+            cfg,
+            t: cfg.t0,
+            j: 0,
+            x: x0,
+            d: d0,
+            rng: SplitMix64::new(seed),
+            steps: 0,
+            jumps_here: 0,
+            known_sets: None,
+        }
+    }
+
+    fn sample(&self) -> Sample<'_, N, S::Discrete> {
+        Sample {
+            time: HybridTime::new(self.t, self.j),
+            x: &self.x,
+            d: &self.d,
+        }
+    }
+
+    fn solve<O: Observer<N, S::Discrete, S::Event>>(
+        mut self,
+        obs: &mut O,
+    ) -> Solution<N, S::Discrete> {
+        obs.on_start(self.sample());
+        let termination = loop {
+            if let Next::End(t) = self.iterate(obs) {
+                break t;
+            }
+        };
+        obs.on_end(self.sample(), termination);
+        Solution {
+            time: HybridTime::new(self.t, self.j),
+            x: self.x,
+            d: self.d,
+            termination,
+            steps: self.steps,
+        }
+    }
+
+    /// One jump or one flow step, or the reason to stop.
+    #[inline]
+    fn iterate<O: Observer<N, S::Discrete, S::Event>>(&mut self, obs: &mut O) -> Next {
+        use crate::Termination as T;
         // A point whose sets the last step computed is known to be finite.
-        if known_sets.is_none() && !is_finite(&x) {
-            break Termination::NonFinite;
+        if self.known_sets.is_none() && !is_finite(&self.x) {
+            return Next::End(T::NonFinite);
         }
-        if t >= cfg.t_final {
-            break Termination::TFinal;
+        if self.t >= self.cfg.t_final {
+            return Next::End(T::TFinal);
         }
-        if j >= cfg.j_max {
-            break Termination::JMax;
+        if self.j >= self.cfg.j_max {
+            return Next::End(T::JMax);
         }
-        let (in_c, in_d) = known_sets.take().unwrap_or_else(|| sys.sets(t, &x, &d));
-        if !in_c && !in_d {
-            break Termination::OutsideSets;
+        let sets = match self.known_sets.take() {
+            Some(s) => s,
+            None => self.sys.sets(self.t, &self.x, &self.d),
+        };
+        if !sets.flow && !sets.jump {
+            return Next::End(T::OutsideSets);
         }
-        let jump = in_d
-            && match cfg.priority {
+        let jump = sets.jump
+            && match self.cfg.priority {
                 Priority::Jump => true,
-                Priority::Flow => !in_c,
-                Priority::Random { .. } => !in_c || rng.next_bool(),
+                Priority::Flow => !sets.flow,
+                Priority::Random { .. } => !sets.flow || self.rng.next_bool(),
             };
         if jump {
-            if jumps_here >= cfg.max_jumps_per_instant {
-                break Termination::Zeno;
-            }
-            let (x_new, d_new, event) = sys.jump_map(t, &x, &d);
-            obs.on_jump(
-                Sample {
-                    time: HybridTime::new(t, j),
-                    x: &x,
-                    d: &d,
-                },
-                Sample {
-                    time: HybridTime::new(t, j + 1),
-                    x: &x_new,
-                    d: &d_new,
-                },
-                &event,
-            );
-            x = x_new;
-            d = d_new;
-            j += 1;
-            jumps_here += 1;
-            stepper.reset(t);
-            continue;
+            return self.jump(obs);
         }
-
         // Flow. Entering D ends a step under jump priority; under random priority only a step
         // that started outside D; under flow priority only leaving C (or D \ C) does.
-        let stop_on_d = match cfg.priority {
+        let stop_on_d = match self.cfg.priority {
             Priority::Jump => true,
             Priority::Flow => false,
-            Priority::Random { .. } => !in_d,
+            Priority::Random { .. } => !sets.jump,
         };
-        let fires = |c: bool, dd: bool| !c || (stop_on_d && dd);
-        let trigger = |tt: f64, xx: &State<N>| {
-            if !is_finite(xx) {
-                return true;
-            }
-            let (c, dd) = sys.sets(tt, xx, &d);
-            fires(c, dd)
-        };
-        let (mut t_new, mut x_new) = match stepper.step(sys, t, &x, &d, cfg.t_final) {
-            Ok(p) => p,
-            Err(_) => break Termination::StepSizeUnderflow,
-        };
-        let end_sets = is_finite(&x_new).then(|| sys.sets(t_new, &x_new, &d));
-        if end_sets.is_none_or(|(c, dd)| fires(c, dd)) {
-            let (mut lo, mut hi) = (0.0, t_new - t);
-            let h = hi;
-            while hi - lo > cfg.event_tol {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
-                }
-                let xm = stepper.interpolate(sys, t, &x, &d, mid);
-                if trigger(t + mid, &xm) {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            if hi < h {
-                x_new = stepper.interpolate(sys, t, &x, &d, hi);
-                t_new = t + hi;
-                stepper.reset(t_new);
-                located += 1;
-            } else {
-                known_sets = end_sets;
-            }
-        } else {
-            known_sets = end_sets;
+        match self.flow_step(stop_on_d) {
+            Err(()) => Next::End(T::StepSizeUnderflow),
+            Ok(()) if obs.on_step(self.sample()).is_break() => Next::End(T::Cancelled),
+            Ok(()) => Next::Continue,
         }
-        t = t_new;
-        x = x_new;
-        steps += 1;
-        jumps_here = 0;
-        obs.on_step(Sample {
-            time: HybridTime::new(t, j),
-            x: &x,
-            d: &d,
-        });
-    };
+    }
 
-    obs.on_end(
-        Sample {
-            time: HybridTime::new(t, j),
-            x: &x,
-            d: &d,
-        },
-        termination,
-    );
-    Solution {
-        time: HybridTime::new(t, j),
-        x,
-        d,
-        termination,
-        steps,
-        located_events: located,
+    fn jump<O: Observer<N, S::Discrete, S::Event>>(&mut self, obs: &mut O) -> Next {
+        if self.jumps_here >= self.cfg.max_jumps_per_instant {
+            return Next::End(crate::Termination::Zeno);
+        }
+        let (x_new, d_new, event) = self.sys.jump_map(self.t, &self.x, &self.d);
+        let after = Sample {
+            time: HybridTime::new(self.t, self.j + 1),
+            x: &x_new,
+            d: &d_new,
+        };
+        obs.on_jump(self.sample(), after, &event);
+        self.x = x_new;
+        self.d = d_new;
+        self.j += 1;
+        self.jumps_here += 1;
+        self.stepper.reset(self.t);
+        Next::Continue
+    }
+
+    /// One integrator step, cut at the first event inside it.
+    #[inline]
+    fn flow_step(&mut self, stop_on_d: bool) -> Result<(), ()> {
+        let (t, x) = (self.t, self.x);
+        let (mut t_new, mut x_new) = self
+            .stepper
+            .step(self.sys, t, &x, &self.d, self.cfg.t_final)
+            .map_err(|_| ())?;
+        let fires = |s: crate::Sets| !s.flow || (stop_on_d && s.jump);
+        let end_sets = is_finite(&x_new).then(|| self.sys.sets(t_new, &x_new, &self.d));
+        self.known_sets = end_sets;
+        if end_sets.is_none_or(fires) {
+            if let Some(tau) = self.locate(t_new - t, fires) {
+                x_new = self.stepper.interpolate(self.sys, t, &x, &self.d, tau);
+                t_new = t + tau;
+                self.stepper.reset(t_new);
+                self.known_sets = None;
+            }
+        }
+        self.t = t_new;
+        self.x = x_new;
+        self.steps += 1;
+        self.jumps_here = 0;
+        Ok(())
+    }
+
+    /// Bisection inside the step of length `h` just taken from (self.t, self.x) for the first
+    /// instant where `fires` (or the state is not finite), on the integrator's interpolant to
+    /// `event_tol`. None when the event is at the end of the step itself.
+    fn locate(&self, h: f64, fires: impl Fn(crate::Sets) -> bool) -> Option<f64> {
+        let (t, x, d) = (self.t, &self.x, &self.d);
+        let (mut lo, mut hi) = (0.0, h);
+        while hi - lo > self.cfg.event_tol {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            let xm = self.stepper.interpolate(self.sys, t, x, d, mid);
+            if !is_finite(&xm) || fires(self.sys.sets(t + mid, &xm, d)) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        (hi < h).then_some(hi)
     }
 }

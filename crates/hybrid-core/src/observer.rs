@@ -1,5 +1,6 @@
 use crate::engine::Termination;
 use crate::{HybridTime, State};
+use std::ops::ControlFlow;
 
 /// One point of a solution as an observer sees it: hybrid time and the full state.
 #[derive(Debug)]
@@ -19,14 +20,17 @@ impl<const N: usize, D> Clone for Sample<'_, N, D> {
 }
 impl<const N: usize, D> Copy for Sample<'_, N, D> {}
 
-/// Streaming output of a simulation (MODEL.md section 1): the engine calls it at the start, after
+/// Streaming output of a simulation (docs/model.md §1.3): the engine calls it at the start, after
 /// every accepted integrator step, at every jump (with the state before and after, at the same t,
 /// with j and j + 1) and at the end. Whatever is recorded is the observer's business.
+///
+/// [`Observer::on_step`] may stop the run by returning [`ControlFlow::Break`]: the solution then
+/// ends with [`Termination::Cancelled`] (an interrupt, a wall-clock budget, a condition met).
 pub trait Observer<const N: usize, D, E> {
     /// The initial point.
     fn on_start(&mut self, _start: Sample<'_, N, D>) {}
-    /// An accepted integrator step ending at `end`.
-    fn on_step(&mut self, end: Sample<'_, N, D>);
+    /// An accepted integrator step ending at `end`. `Break` ends the run (cancelled).
+    fn on_step(&mut self, end: Sample<'_, N, D>) -> ControlFlow<()>;
     /// A jump from `before` (j) to `after` (j + 1), both at the same t.
     fn on_jump(&mut self, before: Sample<'_, N, D>, after: Sample<'_, N, D>, event: &E);
     /// The last point and why the solution ended.
@@ -35,7 +39,9 @@ pub trait Observer<const N: usize, D, E> {
 
 /// Observes nothing.
 impl<const N: usize, D, E> Observer<N, D, E> for () {
-    fn on_step(&mut self, _end: Sample<'_, N, D>) {}
+    fn on_step(&mut self, _end: Sample<'_, N, D>) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
     fn on_jump(&mut self, _b: Sample<'_, N, D>, _a: Sample<'_, N, D>, _e: &E) {}
 }
 
@@ -43,7 +49,7 @@ impl<const N: usize, D, E, O: Observer<N, D, E> + ?Sized> Observer<N, D, E> for 
     fn on_start(&mut self, s: Sample<'_, N, D>) {
         (**self).on_start(s)
     }
-    fn on_step(&mut self, s: Sample<'_, N, D>) {
+    fn on_step(&mut self, s: Sample<'_, N, D>) -> ControlFlow<()> {
         (**self).on_step(s)
     }
     fn on_jump(&mut self, b: Sample<'_, N, D>, a: Sample<'_, N, D>, e: &E) {
@@ -51,6 +57,16 @@ impl<const N: usize, D, E, O: Observer<N, D, E> + ?Sized> Observer<N, D, E> for 
     }
     fn on_end(&mut self, s: Sample<'_, N, D>, t: Termination) {
         (**self).on_end(s, t)
+    }
+}
+
+/// Every observer is called; the run stops if any of them says so.
+#[inline]
+fn both(a: ControlFlow<()>, b: ControlFlow<()>) -> ControlFlow<()> {
+    if a.is_break() || b.is_break() {
+        ControlFlow::Break(())
+    } else {
+        ControlFlow::Continue(())
     }
 }
 
@@ -62,9 +78,8 @@ impl<const N: usize, D, E, A: Observer<N, D, E>, B: Observer<N, D, E>> Observer<
         self.0.on_start(s);
         self.1.on_start(s);
     }
-    fn on_step(&mut self, s: Sample<'_, N, D>) {
-        self.0.on_step(s);
-        self.1.on_step(s);
+    fn on_step(&mut self, s: Sample<'_, N, D>) -> ControlFlow<()> {
+        both(self.0.on_step(s), self.1.on_step(s))
     }
     fn on_jump(&mut self, b: Sample<'_, N, D>, a: Sample<'_, N, D>, e: &E) {
         self.0.on_jump(b, a, e);
@@ -88,10 +103,11 @@ where
         self.1.on_start(s);
         self.2.on_start(s);
     }
-    fn on_step(&mut self, s: Sample<'_, N, D>) {
-        self.0.on_step(s);
-        self.1.on_step(s);
-        self.2.on_step(s);
+    fn on_step(&mut self, s: Sample<'_, N, D>) -> ControlFlow<()> {
+        both(
+            both(self.0.on_step(s), self.1.on_step(s)),
+            self.2.on_step(s),
+        )
     }
     fn on_jump(&mut self, b: Sample<'_, N, D>, a: Sample<'_, N, D>, e: &E) {
         self.0.on_jump(b, a, e);
@@ -146,8 +162,9 @@ impl<const N: usize, D: Clone, E: Clone> Observer<N, D, E> for Recorder<N, D, E>
     fn on_start(&mut self, s: Sample<'_, N, D>) {
         self.push(s);
     }
-    fn on_step(&mut self, s: Sample<'_, N, D>) {
+    fn on_step(&mut self, s: Sample<'_, N, D>) -> ControlFlow<()> {
         self.push(s);
+        ControlFlow::Continue(())
     }
     fn on_jump(&mut self, b: Sample<'_, N, D>, a: Sample<'_, N, D>, e: &E) {
         self.jumps.push((b.time, e.clone()));

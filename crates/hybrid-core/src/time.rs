@@ -1,7 +1,7 @@
 /// A point of hybrid time: ordinary time `t` and jump counter `j`.
 ///
 /// Along a solution, t and j never decrease; a flow advances t with j fixed, a jump advances j by
-/// one with t fixed (MODEL.md section 1).
+/// one with t fixed (docs/model.md §1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HybridTime {
     /// Ordinary (continuous) time in seconds.

@@ -1,9 +1,11 @@
-//! Engine behaviour: the bouncing ball of MODEL.md section 1, hybrid-time invariants, the three
+//! Engine behaviour: the bouncing ball of docs/model.md §1, hybrid-time invariants, the three
 //! jump priority rules and every termination cause.
 
+use std::ops::ControlFlow;
+
 use hybrid_core::{
-    simulate, Dopri5Options, HybridSystem, HybridTime, Integrator, Priority, Recorder, SimConfig,
-    State, Termination,
+    simulate, simulate_with, Dopri5Options, HybridSystem, HybridTime, Integrator, Priority,
+    Recorder, Sets, SimConfig, State, Stepper, Termination,
 };
 
 /// Bouncing ball: x1 height, x2 velocity; C = {x1 > 0 or (x1 = 0 and x2 >= 0)},
@@ -19,11 +21,11 @@ impl HybridSystem<2> for Ball {
     fn flow_map(&self, _t: f64, x: &State<2>, _d: &()) -> State<2> {
         State::<2>::new(x[1], -self.gamma)
     }
-    fn flow_set(&self, _t: f64, x: &State<2>, _d: &()) -> bool {
-        x[0] > 0.0 || (x[0] == 0.0 && x[1] >= 0.0)
-    }
-    fn jump_set(&self, _t: f64, x: &State<2>, _d: &()) -> bool {
-        x[0] <= 0.0 && x[1] < 0.0
+    fn sets(&self, _t: f64, x: &State<2>, _d: &()) -> Sets {
+        Sets {
+            flow: x[0] > 0.0 || (x[0] == 0.0 && x[1] >= 0.0),
+            jump: x[0] <= 0.0 && x[1] < 0.0,
+        }
     }
     fn jump_map(&self, _t: f64, x: &State<2>, _d: &()) -> (State<2>, (), ()) {
         (State::<2>::new(0.0, -self.lambda * x[1]), (), ())
@@ -84,7 +86,7 @@ fn bouncing_ball_impact_times_match_closed_form_with_dopri5() {
         )
     };
     let mut rec = Recorder::<2, (), ()>::default();
-    let sol = simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut rec);
+    let sol = simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut rec).unwrap();
     assert_eq!(sol.termination, Termination::JMax);
     let expected = ball_impacts_closed_form(10);
     assert_eq!(rec.jumps.len(), 10);
@@ -105,7 +107,7 @@ fn bouncing_ball_with_rk4_locates_impacts_inside_steps() {
         ..SimConfig::new(20.0, Integrator::Rk4 { h: 0.01 })
     };
     let mut rec = Recorder::<2, (), ()>::default();
-    simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut rec);
+    simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut rec).unwrap();
     let expected = ball_impacts_closed_form(5);
     for ((ht, _), want) in rec.jumps.iter().zip(&expected) {
         // RK4 is exact on this polynomial flow up to rounding; the bracket is 1e-12 s.
@@ -118,7 +120,9 @@ fn bouncing_ball_with_rk4_locates_impacts_inside_steps() {
 fn jump_records_state_before_and_after_at_the_same_time() {
     struct Probe(Vec<(HybridTime, HybridTime, f64, f64)>);
     impl hybrid_core::Observer<2, (), ()> for Probe {
-        fn on_step(&mut self, _s: hybrid_core::Sample<'_, 2, ()>) {}
+        fn on_step(&mut self, _s: hybrid_core::Sample<'_, 2, ()>) -> ControlFlow<()> {
+            ControlFlow::Continue(())
+        }
         fn on_jump(
             &mut self,
             b: hybrid_core::Sample<'_, 2, ()>,
@@ -133,7 +137,7 @@ fn jump_records_state_before_and_after_at_the_same_time() {
         ..SimConfig::new(20.0, Integrator::Rk4 { h: 0.01 })
     };
     let mut p = Probe(Vec::new());
-    simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut p);
+    simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut p).unwrap();
     assert_eq!(p.0.len(), 3);
     for (k, (b, a, vb, va)) in p.0.iter().enumerate() {
         assert_eq!(b.t, a.t);
@@ -151,11 +155,11 @@ impl HybridSystem<1> for Overlap {
     fn flow_map(&self, _t: f64, _x: &State<1>, _d: &()) -> State<1> {
         State::<1>::new(1.0)
     }
-    fn flow_set(&self, _t: f64, x: &State<1>, _d: &()) -> bool {
-        x[0] <= 2.0
-    }
-    fn jump_set(&self, _t: f64, x: &State<1>, _d: &()) -> bool {
-        x[0] >= 1.0
+    fn sets(&self, _t: f64, x: &State<1>, _d: &()) -> Sets {
+        Sets {
+            flow: x[0] <= 2.0,
+            jump: x[0] >= 1.0,
+        }
     }
     fn jump_map(&self, _t: f64, x: &State<1>, _d: &()) -> (State<1>, (), ()) {
         (State::<1>::new(x[0] - 0.5), (), ())
@@ -165,7 +169,9 @@ impl HybridSystem<1> for Overlap {
 fn overlap_jump_points(priority: Priority) -> (Vec<f64>, Vec<HybridTime>) {
     struct JumpAt(Vec<f64>);
     impl hybrid_core::Observer<1, (), ()> for JumpAt {
-        fn on_step(&mut self, _s: hybrid_core::Sample<'_, 1, ()>) {}
+        fn on_step(&mut self, _s: hybrid_core::Sample<'_, 1, ()>) -> ControlFlow<()> {
+            ControlFlow::Continue(())
+        }
         fn on_jump(
             &mut self,
             b: hybrid_core::Sample<'_, 1, ()>,
@@ -180,7 +186,7 @@ fn overlap_jump_points(priority: Priority) -> (Vec<f64>, Vec<HybridTime>) {
         ..SimConfig::new(10.0, Integrator::Rk4 { h: 0.01 })
     };
     let mut rec = (JumpAt(Vec::new()), Recorder::<1, (), ()>::default());
-    let sol = simulate(&Overlap, State::<1>::new(0.0), (), &cfg, &mut rec);
+    let sol = simulate(&Overlap, State::<1>::new(0.0), (), &cfg, &mut rec).unwrap();
     assert_eq!(sol.termination, Termination::TFinal);
     check_hybrid_time_invariants(&rec.1.times);
     (rec.0 .0, rec.1.times)
@@ -226,7 +232,7 @@ fn random_priority_is_reproducible_and_mixes_both_rules() {
 #[test]
 fn terminates_at_t_final() {
     let cfg = SimConfig::new(1.0, Integrator::Rk4 { h: 0.003 });
-    let sol = simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut ());
+    let sol = simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut ()).unwrap();
     assert_eq!(sol.termination, Termination::TFinal);
     assert_eq!(sol.time.t, 1.0);
     assert_eq!(sol.time.j, 0);
@@ -238,7 +244,7 @@ fn terminates_at_j_max() {
         j_max: 2,
         ..SimConfig::new(100.0, Integrator::Rk4 { h: 0.01 })
     };
-    let sol = simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut ());
+    let sol = simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut ()).unwrap();
     assert_eq!(sol.termination, Termination::JMax);
     assert_eq!(sol.time.j, 2);
 }
@@ -251,11 +257,11 @@ impl HybridSystem<1> for Leaves {
     fn flow_map(&self, _t: f64, _x: &State<1>, _d: &()) -> State<1> {
         State::<1>::new(1.0)
     }
-    fn flow_set(&self, _t: f64, x: &State<1>, _d: &()) -> bool {
-        x[0] <= 1.0
-    }
-    fn jump_set(&self, _t: f64, _x: &State<1>, _d: &()) -> bool {
-        false
+    fn sets(&self, _t: f64, x: &State<1>, _d: &()) -> Sets {
+        Sets {
+            flow: x[0] <= 1.0,
+            jump: false,
+        }
     }
     fn jump_map(&self, _t: f64, x: &State<1>, _d: &()) -> (State<1>, (), ()) {
         (*x, (), ())
@@ -265,7 +271,7 @@ impl HybridSystem<1> for Leaves {
 #[test]
 fn terminates_outside_c_and_d_at_the_located_exit() {
     let cfg = SimConfig::new(10.0, Integrator::Rk4 { h: 0.3 });
-    let sol = simulate(&Leaves, State::<1>::new(0.0), (), &cfg, &mut ());
+    let sol = simulate(&Leaves, State::<1>::new(0.0), (), &cfg, &mut ()).unwrap();
     assert_eq!(sol.termination, Termination::OutsideSets);
     assert!((sol.time.t - 1.0).abs() < 1e-9, "left C at {}", sol.time.t);
 }
@@ -278,11 +284,11 @@ impl HybridSystem<1> for BlowUp {
     fn flow_map(&self, _t: f64, x: &State<1>, _d: &()) -> State<1> {
         State::<1>::new(x[0] * x[0])
     }
-    fn flow_set(&self, _t: f64, _x: &State<1>, _d: &()) -> bool {
-        true
-    }
-    fn jump_set(&self, _t: f64, _x: &State<1>, _d: &()) -> bool {
-        false
+    fn sets(&self, _t: f64, _x: &State<1>, _d: &()) -> Sets {
+        Sets {
+            flow: true,
+            jump: false,
+        }
     }
     fn jump_map(&self, _t: f64, x: &State<1>, _d: &()) -> (State<1>, (), ()) {
         (*x, (), ())
@@ -292,7 +298,7 @@ impl HybridSystem<1> for BlowUp {
 #[test]
 fn terminates_on_a_non_finite_state() {
     let cfg = SimConfig::new(10.0, Integrator::Rk4 { h: 0.05 });
-    let sol = simulate(&BlowUp, State::<1>::new(1.0), (), &cfg, &mut ());
+    let sol = simulate(&BlowUp, State::<1>::new(1.0), (), &cfg, &mut ()).unwrap();
     assert_eq!(sol.termination, Termination::NonFinite);
     assert!(sol.time.t > 0.9 && sol.time.t < 2.0, "t = {}", sol.time.t);
 }
@@ -300,7 +306,7 @@ fn terminates_on_a_non_finite_state() {
 #[test]
 fn adaptive_integrator_reports_step_size_underflow_at_a_blow_up() {
     let cfg = SimConfig::new(10.0, Integrator::Dopri5(Dopri5Options::default()));
-    let sol = simulate(&BlowUp, State::<1>::new(1.0), (), &cfg, &mut ());
+    let sol = simulate(&BlowUp, State::<1>::new(1.0), (), &cfg, &mut ()).unwrap();
     assert!(
         matches!(
             sol.termination,
@@ -320,11 +326,11 @@ impl HybridSystem<1> for AlwaysJump {
     fn flow_map(&self, _t: f64, _x: &State<1>, _d: &u32) -> State<1> {
         State::<1>::new(0.0)
     }
-    fn flow_set(&self, _t: f64, _x: &State<1>, _d: &u32) -> bool {
-        true
-    }
-    fn jump_set(&self, _t: f64, _x: &State<1>, _d: &u32) -> bool {
-        true
+    fn sets(&self, _t: f64, _x: &State<1>, _d: &u32) -> Sets {
+        Sets {
+            flow: true,
+            jump: true,
+        }
     }
     fn jump_map(&self, _t: f64, x: &State<1>, d: &u32) -> (State<1>, u32, ()) {
         (*x, d + 1, ())
@@ -337,7 +343,7 @@ fn zeno_guard_ends_endless_jumping_at_one_instant() {
         max_jumps_per_instant: 50,
         ..SimConfig::new(10.0, Integrator::Rk4 { h: 0.1 })
     };
-    let sol = simulate(&AlwaysJump, State::<1>::new(0.0), 0, &cfg, &mut ());
+    let sol = simulate(&AlwaysJump, State::<1>::new(0.0), 0, &cfg, &mut ()).unwrap();
     assert_eq!(sol.termination, Termination::Zeno);
     assert_eq!(sol.time.j, 50);
     assert_eq!(sol.d, 50);
@@ -351,7 +357,7 @@ fn rk4_returns_to_its_grid_after_a_located_event() {
     let h = 0.03;
     let cfg = SimConfig::new(5.0, Integrator::Rk4 { h });
     let mut rec = Recorder::<1, (), ()>::default();
-    simulate(&Overlap, State::<1>::new(0.0), (), &cfg, &mut rec);
+    simulate(&Overlap, State::<1>::new(0.0), (), &cfg, &mut rec).unwrap();
     let jump_times: Vec<f64> = rec.jumps.iter().map(|(t, _)| t.t).collect();
     let mut off_grid = 0;
     for w in rec.times.windows(2) {
@@ -366,4 +372,119 @@ fn rk4_returns_to_its_grid_after_a_located_event() {
     }
     assert!(jump_times.len() > 5);
     assert_eq!(off_grid, 0, "steps off the grid");
+}
+
+#[test]
+fn an_observer_can_cancel_a_run() {
+    struct StopAt(f64);
+    impl hybrid_core::Observer<2, (), ()> for StopAt {
+        fn on_step(&mut self, s: hybrid_core::Sample<'_, 2, ()>) -> ControlFlow<()> {
+            if s.time.t >= self.0 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        }
+        fn on_jump(
+            &mut self,
+            _: hybrid_core::Sample<'_, 2, ()>,
+            _: hybrid_core::Sample<'_, 2, ()>,
+            _: &(),
+        ) {
+        }
+    }
+    let cfg = SimConfig::new(20.0, Integrator::Rk4 { h: 0.01 });
+    let sol = simulate(
+        &BALL,
+        State::<2>::new(15.0, 0.0),
+        (),
+        &cfg,
+        &mut StopAt(0.5),
+    )
+    .unwrap();
+    assert_eq!(sol.termination, Termination::Cancelled);
+    assert!(
+        (sol.time.t - 0.5).abs() < 0.011,
+        "stopped at {}",
+        sol.time.t
+    );
+}
+
+#[test]
+fn an_invalid_configuration_is_an_error_not_an_endless_loop() {
+    for (cfg, field) in [
+        (SimConfig::new(1.0, Integrator::Rk4 { h: 0.0 }), "step"),
+        (SimConfig::new(1.0, Integrator::Rk4 { h: f64::NAN }), "step"),
+        (
+            SimConfig::new(f64::INFINITY, Integrator::Rk4 { h: 0.1 }),
+            "t_final",
+        ),
+        (
+            SimConfig::new(1.0, Integrator::Rk4 { h: 0.1 }).with_max_jumps_per_instant(0),
+            "max_jumps_per_instant",
+        ),
+        (
+            SimConfig::new(
+                1.0,
+                Integrator::Dopri5(Dopri5Options {
+                    rtol: -1.0,
+                    ..Default::default()
+                }),
+            ),
+            "rtol",
+        ),
+    ] {
+        let e = simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut ()).unwrap_err();
+        assert_eq!(e.field, field, "{e}");
+    }
+}
+
+#[test]
+fn a_user_integrator_drives_the_engine() {
+    /// Explicit Euler with a fixed step: a method the crate does not ship.
+    struct Euler(f64);
+    impl Stepper<2> for Euler {
+        fn reset(&mut self, _t: f64) {}
+        fn step<S: HybridSystem<2>>(
+            &mut self,
+            sys: &S,
+            t: f64,
+            x: &State<2>,
+            d: &S::Discrete,
+            t_end: f64,
+        ) -> Result<(f64, State<2>), hybrid_core::StepUnderflow> {
+            let h = self.0.min(t_end - t);
+            Ok((t + h, x + sys.flow_map(t, x, d) * h))
+        }
+        fn interpolate<S: HybridSystem<2>>(
+            &self,
+            sys: &S,
+            t: f64,
+            x: &State<2>,
+            d: &S::Discrete,
+            tau: f64,
+        ) -> State<2> {
+            x + sys.flow_map(t, x, d) * tau
+        }
+    }
+    let cfg = SimConfig::new(1.5, Integrator::Rk4 { h: 1e-4 });
+    let mut rec = Recorder::default();
+    let sol = simulate_with(
+        &BALL,
+        Euler(1e-4),
+        State::<2>::new(15.0, 0.0),
+        (),
+        &cfg,
+        &mut rec,
+    )
+    .unwrap();
+    assert_eq!(sol.termination, Termination::TFinal);
+    // Euler is first order: after 1.5 s of free fall (before the first impact at 1.75 s) the
+    // height is within h g t / 2 of the exact one.
+    let exact = 15.0 - 0.5 * 9.81 * 1.5f64.powi(2);
+    assert!(
+        rec.jumps.is_empty() && (sol.x[0] - exact).abs() < 2e-3,
+        "{}",
+        sol.x[0]
+    );
 }

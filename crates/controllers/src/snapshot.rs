@@ -1,0 +1,120 @@
+//! Flat samples of a run for logs and live views: what a controller supplies to be recorded
+//! (docs/log-format.md, topic /state). Nothing here knows about any file format.
+
+use crate::{FlowLaw, HybridController, Logic, Mode, ObstacleId, Vec2};
+use hybrid_core::{HybridTime, State};
+
+/// Most controller states a snapshot carries besides position and heading (DES of order 8 has
+/// 45 weights).
+pub const MAX_EXTRA: usize = 45;
+
+/// One sample of a run as a log records it: plain data, `Copy`, no allocation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Snapshot {
+    /// Hybrid time.
+    pub time: HybridTime,
+    /// Vehicle position.
+    pub position: Vec2,
+    /// Vehicle heading (rad; 0 without one).
+    pub heading: f64,
+    /// Mode q.
+    pub q: Mode,
+    /// Stored obstacle r (p = 1 when there is one).
+    pub stored: Option<ObstacleId>,
+    /// Sensor radius c.
+    pub c: f64,
+    /// J at the vehicle (where it is measured).
+    pub signal: f64,
+    /// J_q at the vehicle.
+    pub localization: f64,
+    /// Distance to the source.
+    pub distance: f64,
+    extra: [f64; MAX_EXTRA],
+    n_extra: usize,
+}
+
+impl Snapshot {
+    /// The controller's own states, in the order of [`Snapshotter::extra_names`].
+    pub fn extra(&self) -> &[f64] {
+        &self.extra[..self.n_extra]
+    }
+
+    /// Every number is finite (a log format without NaN cannot record the others).
+    pub fn is_finite(&self) -> bool {
+        [
+            self.position[0],
+            self.position[1],
+            self.heading,
+            self.signal,
+            self.localization,
+            self.distance,
+            self.c,
+        ]
+        .iter()
+        .chain(self.extra())
+        .all(|v| v.is_finite())
+    }
+}
+
+/// Takes snapshots of one controller's run; which states are "extra" is worked out once.
+#[derive(Debug, Clone)]
+pub struct Snapshotter<'a, L> {
+    ctrl: &'a HybridController<L>,
+    extra_idx: Vec<usize>,
+    extra_names: Vec<&'static str>,
+}
+
+impl<'a, L> Snapshotter<'a, L> {
+    /// The snapshotter of `ctrl`, whose law has state dimension N.
+    pub fn new<const N: usize>(ctrl: &'a HybridController<L>) -> Self
+    where
+        L: FlowLaw<N>,
+    {
+        let (extra_idx, extra_names) = ctrl
+            .law
+            .state_names()
+            .into_iter()
+            .enumerate()
+            .filter(|(_, n)| !matches!(*n, "x" | "y" | "heading"))
+            .take(MAX_EXTRA)
+            .unzip();
+        Self {
+            ctrl,
+            extra_idx,
+            extra_names,
+        }
+    }
+
+    /// Names of the extra states (the controller's own, besides x, y and heading).
+    pub fn extra_names(&self) -> &[&'static str] {
+        &self.extra_names
+    }
+
+    /// The snapshot of (x, d) at `time`.
+    pub fn take<const N: usize>(&self, time: HybridTime, x: &State<N>, d: &Logic) -> Snapshot
+    where
+        L: FlowLaw<N>,
+    {
+        let setting = &self.ctrl.setting;
+        let pos = self.ctrl.law.position(x);
+        let mut extra = [0.0; MAX_EXTRA];
+        for (slot, &i) in extra.iter_mut().zip(&self.extra_idx) {
+            *slot = x[i];
+        }
+        Snapshot {
+            time,
+            position: pos,
+            heading: self.ctrl.law.heading(x),
+            q: d.q,
+            stored: d.stored,
+            c: d.c,
+            signal: setting
+                .signal
+                .value(&setting.perturbation.measured_at(&pos)),
+            localization: setting.localization(&pos, d.q, d),
+            distance: (pos - setting.signal.target()).norm(),
+            extra,
+            n_extra: self.extra_idx.len(),
+        }
+    }
+}

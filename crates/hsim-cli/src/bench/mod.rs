@@ -1,0 +1,360 @@
+//! `hsim bench`: speed and memory figures of the engine, printed, never asserted (the machines
+//! are shared and noisy). Every case runs `reps` times, interleaved with its reference, and the
+//! medians are printed; peak memory is read from a child process per case.
+
+mod reference;
+
+pub use reference::reference_point_mass;
+
+use crate::runner::{run_scenario, RunOptions, RunReport};
+use crate::scenario::{self, Scenario};
+use crate::{keys, outln, Error};
+use rayon::prelude::*;
+use std::hint::black_box;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const PM_NO_OBSTACLE: &str = include_str!("../../../../scenarios/pm_no_obstacle.toml");
+const PM_TWO_OBSTACLES: &str = include_str!("../../../../scenarios/pm_two_obstacles.toml");
+const NH_TWO_OBSTACLES: &str = include_str!("../../../../scenarios/nh_two_obstacles.toml");
+const DES_TWO_OBSTACLES: &str =
+    include_str!("../../../../scenarios/des_quadratic_two_obstacles.toml");
+
+/// Settings of a benchmark run.
+pub struct BenchOptions {
+    /// Repetitions per case (the median is reported).
+    pub reps: usize,
+    /// Horizons divided by 10, for a quick look.
+    pub quick: bool,
+    /// Folder for the logs of the logging cases.
+    pub out: PathBuf,
+}
+
+/// A shipped scenario named `name`, its horizon scaled by `t_scale` and `edits` (dotted key,
+/// value) applied.
+fn scenario(
+    name: &str,
+    text: &str,
+    t_scale: f64,
+    edits: &[(&str, toml::Value)],
+) -> Result<Scenario, Error> {
+    let origin = PathBuf::from(format!("{name}.toml"));
+    let invalid = |key: &str, m: String| Error::invalid(&origin, 0, key, m);
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| invalid("", e.to_string()))?;
+    let t_final = table
+        .get("t_final")
+        .and_then(toml::Value::as_float)
+        .unwrap_or(1.0);
+    let mut set = |k: &str, v: toml::Value| keys::set(&mut table, k, v).map_err(|m| invalid(k, m));
+    set("name", toml::Value::String(name.into()))?;
+    set("t_final", toml::Value::Float(t_final * t_scale))?;
+    for (k, v) in edits {
+        set(k, v.clone())?;
+    }
+    scenario::from_table(table, &origin).map_err(|e| invalid(&e.field, e.reason))
+}
+
+/// Every engine case: (label, scenario, write a log).
+fn cases(t_scale: f64) -> Result<Vec<(&'static str, Scenario, bool)>, Error> {
+    use toml::Value::{Float, Integer};
+    let rate = |r: f64| [("log.rate", Float(r))];
+    let m8 = [
+        ("controller.order", Integer(8)),
+        ("controller.grid_size", Integer(9)),
+    ];
+    Ok(vec![
+        (
+            "pm_no_obstacle",
+            scenario("pm_no_obstacle", PM_NO_OBSTACLE, t_scale, &[])?,
+            false,
+        ),
+        (
+            "pm_two_obstacles",
+            scenario("pm_two_obstacles", PM_TWO_OBSTACLES, t_scale, &[])?,
+            false,
+        ),
+        (
+            "nh_two_obstacles",
+            scenario("nh_two_obstacles", NH_TWO_OBSTACLES, t_scale, &[])?,
+            false,
+        ),
+        (
+            "des_m2_two_obstacles",
+            scenario("des_m2_two_obstacles", DES_TWO_OBSTACLES, 1.0, &[])?,
+            false,
+        ),
+        (
+            "des_m8_two_obstacles",
+            scenario("des_m8_two_obstacles", DES_TWO_OBSTACLES, 1.0, &m8)?,
+            false,
+        ),
+        (
+            "pm_two_obstacles_log100",
+            scenario(
+                "pm_two_obstacles_log100",
+                PM_TWO_OBSTACLES,
+                t_scale,
+                &rate(100.0),
+            )?,
+            true,
+        ),
+        (
+            "pm_two_obstacles_log1000",
+            scenario(
+                "pm_two_obstacles_log1000",
+                PM_TWO_OBSTACLES,
+                t_scale,
+                &rate(1000.0),
+            )?,
+            true,
+        ),
+    ])
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn run_once(sc: &Scenario, log: bool, out: &Path) -> Result<RunReport, Error> {
+    let opts = if log {
+        RunOptions::logged(out)
+    } else {
+        RunOptions::QUIET
+    };
+    run_scenario(sc, opts)
+}
+
+/// Peak resident memory of this process (VmHWM), in KiB.
+pub fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    status
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))?
+        .split_whitespace()
+        .nth(1)?
+        .parse()
+        .ok()
+}
+
+/// The child side of a memory probe: runs one case once and prints its peak memory.
+pub fn probe(case: &str, t_scale: f64, out_dir: &Path, out: &mut dyn Write) -> Result<(), Error> {
+    let Some((_, sc, log)) = cases(t_scale)?.into_iter().find(|(l, _, _)| *l == case) else {
+        return Err(Error::Usage {
+            option: "--probe",
+            reason: format!("no benchmark case {case:?}"),
+        });
+    };
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::write(out_dir, e))?;
+    run_once(&sc, log, out_dir)?;
+    outln!(out, "peak_rss_kib {}", peak_rss_kib().unwrap_or(0))
+}
+
+fn probe_child(case: &str, t_scale: f64, out: &Path) -> Option<u64> {
+    let exe = std::env::current_exe().ok()?;
+    let o = std::process::Command::new(exe)
+        .args([
+            "bench",
+            "--probe",
+            case,
+            "--t-scale",
+            &t_scale.to_string(),
+            "--out",
+        ])
+        .arg(out)
+        .output()
+        .ok()?;
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .find_map(|l| l.strip_prefix("peak_rss_kib ")?.trim().parse().ok())
+}
+
+/// Runs every case and prints its figures.
+pub fn bench(opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
+    let t_scale = if opts.quick { 0.1 } else { 1.0 };
+    std::fs::create_dir_all(&opts.out).map_err(|e| Error::write(&opts.out, e))?;
+    let cases = cases(t_scale)?;
+    outln!(
+        out,
+        "hsim bench: {} repetitions per case, medians; {} threads available; horizons x{t_scale}",
+        opts.reps,
+        rayon::current_num_threads()
+    )?;
+    let medians = engine_cases(&cases, opts, t_scale, out)?;
+    logging_figures(&medians, opts, out)?;
+    memory_figures(&cases, opts, t_scale, out)?;
+    sweep_figures(opts, t_scale, out)
+}
+
+/// Median wall times and step counts of every case, with the reference interleaved.
+fn engine_cases(
+    cases: &[(&'static str, Scenario, bool)],
+    opts: &BenchOptions,
+    t_scale: f64,
+    out: &mut dyn Write,
+) -> Result<Vec<f64>, Error> {
+    let header = [
+        "case",
+        "t_final s",
+        "steps",
+        "ns/step",
+        "Msteps/s",
+        "wall s",
+        "peak MiB",
+    ];
+    outln!(
+        out,
+        "{:<28} {:>10} {:>12} {:>14} {:>10} {:>12} {:>10}",
+        header[0],
+        header[1],
+        header[2],
+        header[3],
+        header[4],
+        header[5],
+        header[6]
+    )?;
+    let mut walls: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
+    let mut steps = vec![0u64; cases.len()];
+    let (mut ref_walls, mut ref_steps) = (Vec::new(), 0);
+    for _ in 0..opts.reps {
+        let t0 = Instant::now();
+        ref_steps = reference_point_mass(black_box(cases[0].1.sim.t_final), 32).1;
+        ref_walls.push(t0.elapsed().as_secs_f64());
+        for (i, (_, sc, log)) in cases.iter().enumerate() {
+            let r = run_once(sc, *log, &opts.out)?;
+            walls[i].push(r.wall_seconds);
+            steps[i] = r.outcome.steps;
+        }
+    }
+    let row = |out: &mut dyn Write, label: &str, t: f64, n: u64, w: f64, mem: String| {
+        outln!(
+            out,
+            "{:<28} {:>10} {:>12} {:>14.1} {:>10.2} {:>12.3} {:>10}",
+            label,
+            t,
+            n,
+            w / n as f64 * 1e9,
+            n as f64 / w / 1e6,
+            w,
+            mem
+        )
+    };
+    let mut medians = Vec::new();
+    for (i, (label, sc, _)) in cases.iter().enumerate() {
+        let w = median(&mut walls[i]);
+        medians.push(w);
+        let mem = probe_child(label, t_scale, &opts.out)
+            .map_or("?".to_string(), |k| format!("{:.1}", k as f64 / 1024.0));
+        row(out, label, sc.sim.t_final, steps[i], w, mem)?;
+    }
+    let ref_wall = median(&mut ref_walls);
+    row(
+        out,
+        "reference (hand-fused)",
+        cases[0].1.sim.t_final,
+        ref_steps,
+        ref_wall,
+        "-".into(),
+    )?;
+    let ns = |w: f64, n: u64| w / n as f64 * 1e9;
+    let ref_ns = ns(ref_wall, ref_steps);
+    outln!(out)?;
+    outln!(
+        out,
+        "engine / reference, pm_no_obstacle (ns per step): {:.3}",
+        ns(medians[0], steps[0]) / ref_ns
+    )?;
+    outln!(
+        out,
+        "engine with two obstacles / reference without (cost of the hybrid logic): {:.3}",
+        ns(medians[1], steps[1]) / ref_ns
+    )?;
+    Ok(medians)
+}
+
+/// What logging adds, and the log sizes.
+fn logging_figures(medians: &[f64], opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
+    outln!(
+        out,
+        "logging at 100 /s adds {:+.1} %, at 1000 /s {:+.1} % (against pm_two_obstacles unlogged)",
+        (medians[5] / medians[1] - 1.0) * 100.0,
+        (medians[6] / medians[1] - 1.0) * 100.0
+    )?;
+    for label in ["pm_two_obstacles_log100", "pm_two_obstacles_log1000"] {
+        if let Ok(m) = std::fs::metadata(opts.out.join(format!("{label}.mcap"))) {
+            outln!(
+                out,
+                "log size {label}: {:.1} MiB",
+                m.len() as f64 / (1024.0 * 1024.0)
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Memory against the horizon: the logged two-obstacle run at 1/10 and at the full horizon.
+fn memory_figures(
+    cases: &[(&'static str, Scenario, bool)],
+    opts: &BenchOptions,
+    t_scale: f64,
+    out: &mut dyn Write,
+) -> Result<(), Error> {
+    let case = "pm_two_obstacles_log100";
+    let short = probe_child(case, t_scale * 0.1, &opts.out);
+    let long = probe_child(case, t_scale, &opts.out);
+    // The probe's horizon is the case's own (already scaled by t_scale).
+    let t_long = cases
+        .iter()
+        .find(|(l, _, _)| *l == case)
+        .map_or(f64::NAN, |(_, sc, _)| sc.sim.t_final);
+    if let (Some(s), Some(l)) = (short, long) {
+        let mib = |k: u64| k as f64 / 1024.0;
+        outln!(out, "peak memory, {case} at t_final {} s: {:.1} MiB; at {t_long} s: {:.1} MiB (ratio {:.3})", t_long * 0.1, mib(s), mib(l), l as f64 / s as f64)?;
+    }
+    Ok(())
+}
+
+/// A sweep of 16 point-mass runs (starts moved along y), on 1 thread and on all threads.
+fn sweep_figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Result<(), Error> {
+    let sweep: Vec<Scenario> = (0..16)
+        .map(|i| {
+            let start = toml::Value::try_from([-0.5, 0.3 + 0.025 * i as f64])
+                .unwrap_or(toml::Value::Float(0.0));
+            scenario(
+                &format!("sweep_{i}"),
+                PM_TWO_OBSTACLES,
+                t_scale,
+                &[("vehicle.start", start)],
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    let all_runs = || {
+        sweep
+            .par_iter()
+            .map(|s| run_once(s, false, &opts.out).map(|_| ()))
+            .collect::<Result<Vec<_>, _>>()
+    };
+    let pool1 = crate::progress::pool(Some(1))?;
+    let (mut one, mut all) = (Vec::new(), Vec::new());
+    for _ in 0..opts.reps {
+        let t0 = Instant::now();
+        pool1.install(all_runs)?;
+        one.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        all_runs()?;
+        all.push(t0.elapsed().as_secs_f64());
+    }
+    let (m1, ma) = (median(&mut one), median(&mut all));
+    outln!(
+        out,
+        "sweep of 16 point-mass runs: 1 thread {m1:.3} s, {} threads {ma:.3} s, speed-up {:.2}",
+        rayon::current_num_threads(),
+        m1 / ma
+    )
+}

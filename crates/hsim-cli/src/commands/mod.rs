@@ -1,0 +1,76 @@
+//! One module per subcommand: each reads its arguments, calls the library and reports.
+
+mod bench;
+mod inspect;
+mod merge;
+mod plot;
+mod run;
+mod sweep;
+
+pub use bench::bench;
+pub use inspect::inspect;
+pub use merge::merge;
+pub use plot::plot;
+pub use run::run;
+pub use sweep::{sweep, SweepArgs};
+
+use hsim::Error;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::OnceLock;
+
+/// How a command ended, when it did not fail.
+pub enum Done {
+    /// Everything it was asked.
+    Complete,
+    /// Stopped by SIGINT or SIGTERM; the message says what is left.
+    Interrupted(String),
+}
+
+/// What a command returns: how it ended, or every error it met.
+pub type Outcome = Result<Done, Vec<Error>>;
+
+/// One error as a command's result.
+pub fn fail(e: Error) -> Vec<Error> {
+    vec![e]
+}
+
+/// The flag SIGINT and SIGTERM set (the handler is installed on first use): runs look at it
+/// once per simulated second and stop.
+pub fn stop_flag() -> &'static AtomicBool {
+    static STOP: AtomicBool = AtomicBool::new(false);
+    static HANDLER: OnceLock<()> = OnceLock::new();
+    HANDLER.get_or_init(|| {
+        if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
+            eprintln!("warning: no interrupt handler: {e}");
+        }
+    });
+    &STOP
+}
+
+/// The exit code of a command: 0, 130 when interrupted, 141 (quietly) when standard output was
+/// closed, 2 for any other error, each printed with its causes.
+pub fn exit(r: Outcome) -> ExitCode {
+    match r {
+        Ok(Done::Complete) => ExitCode::SUCCESS,
+        Ok(Done::Interrupted(what)) => {
+            eprintln!("interrupted: {what}");
+            ExitCode::from(130)
+        }
+        Err(errors) if errors.iter().any(Error::is_broken_pipe) => ExitCode::from(141),
+        Err(errors) => {
+            for e in errors {
+                eprintln!("error: {e}");
+                let mut cause = std::error::Error::source(&e);
+                while let Some(c) = cause {
+                    // Errors that show their source in their own text are not repeated.
+                    if !e.to_string().contains(&c.to_string()) {
+                        eprintln!("  caused by: {c}");
+                    }
+                    cause = c.source();
+                }
+            }
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! `hsim run`: every scenario validated before anything runs, then all in parallel, one log
+//! each, outcomes printed as they were given.
+
+use super::{fail, stop_flag, Done, Outcome};
+use hsim::runner::{run_scenario, RunOptions, RunReport};
+use hsim::scenario::{self, Scenario};
+use hsim::{outln, progress, Error};
+use indicatif::{MultiProgress, ProgressBar};
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Loads every file; a repeated run name is an error (each run needs its own output file).
+fn load_all(files: &[PathBuf]) -> Result<Vec<Scenario>, Vec<Error>> {
+    let mut scenarios = Vec::new();
+    let mut errors = Vec::new();
+    for f in files {
+        match scenario::load(f) {
+            Ok(s) => scenarios.push(s),
+            Err(e) => errors.push(e),
+        }
+    }
+    for (i, s) in scenarios.iter().enumerate() {
+        if let Some(first) = scenarios[..i].iter().find(|o| o.name == s.name) {
+            let m = format!(
+                "run name {:?} is also the name of {}; each run needs its own output file",
+                s.name,
+                first.path.display()
+            );
+            errors.push(Error::invalid(&s.path, 0, "name", m));
+        }
+    }
+    if errors.is_empty() {
+        Ok(scenarios)
+    } else {
+        Err(errors)
+    }
+}
+
+/// `hsim run`.
+pub fn run(
+    files: &[PathBuf],
+    dir: Option<PathBuf>,
+    threads: Option<usize>,
+    json: bool,
+    out: &mut dyn Write,
+) -> Outcome {
+    let scenarios = load_all(files)?;
+    if let Some(d) = &dir {
+        std::fs::create_dir_all(d).map_err(|e| fail(Error::write(d, e)))?;
+    }
+    let pool = progress::pool(threads).map_err(fail)?;
+    let multi = MultiProgress::with_draw_target(progress::target());
+    let style = progress::style(
+        "{prefix:>24} [{bar:40}] {pos}/{len} s simulated  {elapsed_precise} (eta {eta})",
+    );
+    let bars: Vec<ProgressBar> = scenarios
+        .iter()
+        .map(|s| {
+            let b = multi.add(ProgressBar::new(s.sim.t_final.ceil() as u64));
+            b.set_style(style.clone());
+            b.set_prefix(s.name.clone());
+            b
+        })
+        .collect();
+    let stop = stop_flag();
+    let results: Vec<Result<RunReport, Error>> = pool.install(|| {
+        scenarios
+            .par_iter()
+            .zip(bars.par_iter())
+            .map(|(s, bar)| {
+                let opts = RunOptions {
+                    out_dir: dir.as_deref(),
+                    bar: Some(bar),
+                    stop: Some(stop),
+                };
+                run_scenario(s, opts)
+            })
+            .collect()
+    });
+    let mut errors = Vec::new();
+    let mut interrupted = Vec::new();
+    for r in results {
+        match r {
+            Ok(rep) if rep.outcome.status == controllers::Status::Cancelled => {
+                interrupted.push(rep.name)
+            }
+            Ok(rep) => print_report(&rep, json, out).map_err(fail)?,
+            Err(e) => errors.push(e),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    if interrupted.is_empty() {
+        Ok(Done::Complete)
+    } else {
+        Ok(Done::Interrupted(format!(
+            "runs {} stopped; no log was written for them",
+            interrupted.join(", ")
+        )))
+    }
+}
+
+fn print_report(r: &RunReport, json: bool, out: &mut dyn Write) -> Result<(), Error> {
+    let o = &r.outcome;
+    if json {
+        let v = serde_json::json!({
+            "name": r.name,
+            "outcome": o,
+            "log": r.log.as_ref().map(|p| p.display().to_string()),
+            "wall_seconds": r.wall_seconds,
+        });
+        return outln!(out, "{v}");
+    }
+    let clearance = o
+        .min_clearance
+        .map_or("none".to_string(), |c| format!("{c:.4}"));
+    let arrival = o
+        .first_arrival
+        .map_or("never".to_string(), |t| format!("{t:.1} s"));
+    let log = r
+        .log
+        .as_ref()
+        .map_or(String::new(), |p| format!("  log={}", p.display()));
+    outln!(
+        out,
+        "{}: {}  final_distance={:.6}  min_clearance={}  collided={}  jumps: D1a={} D1b={} D2={} D3={}  first_arrival={}  t_end={} ({})  steps={}  wall={:.2} s{}",
+        r.name,
+        o.status.as_str(),
+        o.final_distance,
+        clearance,
+        o.collided,
+        o.jumps.d1a,
+        o.jumps.d1b,
+        o.jumps.d2,
+        o.jumps.d3,
+        arrival,
+        o.t_end,
+        o.termination.as_str(),
+        o.steps,
+        r.wall_seconds,
+        log,
+    )
+}

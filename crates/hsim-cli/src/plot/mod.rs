@@ -1,0 +1,373 @@
+//! `hsim plot`: thesis-style figures from logs (or scenarios, run first) as deterministic SVG.
+
+use crate::log::state::StateSample;
+use crate::runlog::{self, RunLog};
+use crate::runner::{run_scenario, RunOptions};
+use crate::Error;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Colours of successive runs.
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
+/// What the figure needs of a run besides its samples, from its resolved parameters.
+struct Geometry {
+    obstacles: Vec<([f64; 2], f64)>,
+    target: [f64; 2],
+    start: [f64; 2],
+    c0: f64,
+    release: f64,
+    delta: f64,
+}
+
+fn geometry(log: &RunLog) -> Geometry {
+    let p = &log.parameters;
+    let xy = |v: &controllers::Vec2| [v[0], v[1]];
+    Geometry {
+        obstacles: p
+            .obstacles
+            .iter()
+            .map(|o| (xy(&o.center), o.radius))
+            .collect(),
+        target: xy(&p.signal.target()),
+        start: xy(&p.vehicle.start),
+        c0: p.sensor.c0,
+        release: p.sensor.release,
+        delta: p.barrier.delta,
+    }
+}
+
+fn circle(c: [f64; 2], r: f64) -> Vec<(f64, f64)> {
+    (0..=96)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 96.0;
+            (c[0] + r * a.cos(), c[1] + r * a.sin())
+        })
+        .collect()
+}
+
+fn draw_err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+/// Options of `hsim plot`.
+pub struct PlotOptions {
+    /// Draw the two wedges W_1 and W_2 around every obstacle.
+    pub wedges: bool,
+    /// Figure title.
+    pub title: Option<String>,
+}
+
+/// Reads each input (a log, or a scenario that is run first into `scratch`) and draws them into
+/// one SVG at `out`.
+pub fn plot(
+    inputs: &[PathBuf],
+    out: &Path,
+    opts: &PlotOptions,
+    scratch: &Path,
+) -> Result<(), Error> {
+    let mut logs = Vec::new();
+    for input in inputs {
+        let path = if input.extension().is_some_and(|e| e == "toml") {
+            let sc = crate::scenario::load(input)?;
+            std::fs::create_dir_all(scratch).map_err(|e| Error::write(scratch, e))?;
+            let r = run_scenario(&sc, RunOptions::logged(scratch))?;
+            r.log
+                .unwrap_or_else(|| scratch.join(format!("{}.mcap", sc.name)))
+        } else {
+            input.clone()
+        };
+        let mut log = runlog::read(&path)?;
+        log.states = decimate(&log.states, 1500);
+        logs.push(log);
+    }
+    if logs.is_empty() {
+        return Err(Error::Plot {
+            path: out.to_path_buf(),
+            reason: "nothing to plot".into(),
+        });
+    }
+    draw(&logs, out, opts).map_err(|reason| Error::Plot {
+        path: out.to_path_buf(),
+        reason,
+    })
+}
+
+/// At most about `max` samples: every k-th, plus every sample where q, p or c changes (so that the
+/// step plots keep their edges) and the last one.
+fn decimate(states: &[StateSample], max: usize) -> Vec<StateSample> {
+    let stride = states.len().div_ceil(max.max(1)).max(1);
+    let mut out = Vec::with_capacity(max + 64);
+    for (i, s) in states.iter().enumerate() {
+        let changed = i > 0 && {
+            let p = &states[i - 1];
+            p.q != s.q || p.p != s.p || p.c != s.c
+        };
+        if i % stride == 0 || changed || i + 1 == states.len() {
+            if changed && i > 0 && (i - 1) % stride != 0 {
+                out.push(states[i - 1]);
+            }
+            out.push(*s);
+        }
+    }
+    out
+}
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+type Plane<'a> = ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+fn draw(logs: &[RunLog], out: &Path, opts: &PlotOptions) -> Result<(), String> {
+    let root = SVGBackend::new(out, (1280, 760)).into_drawing_area();
+    root.fill(&WHITE).map_err(draw_err)?;
+    let title = opts
+        .title
+        .clone()
+        .unwrap_or_else(|| logs.iter().map(RunLog::name).collect::<Vec<_>>().join(", "));
+    let root = root.titled(&title, ("sans-serif", 22)).map_err(draw_err)?;
+    let (left, right) = root.split_horizontally(700);
+    let geos: Vec<Geometry> = logs.iter().map(geometry).collect();
+    draw_plane(&left, logs, &geos, opts)?;
+    draw_panels(&right, logs)?;
+    root.present().map_err(draw_err)
+}
+
+/// The plane's bounds over every path, obstacle (with its sensor range), target and start, with
+/// a margin: (x range, y range, half-width).
+fn plane_bounds(
+    logs: &[RunLog],
+    geos: &[Geometry],
+) -> (std::ops::Range<f64>, std::ops::Range<f64>, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let mut grow = |x: f64, y: f64| {
+        if x.is_finite() && y.is_finite() {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    };
+    for (log, g) in logs.iter().zip(geos) {
+        for s in &log.states {
+            grow(s.x, s.y);
+        }
+        for (c, b) in &g.obstacles {
+            grow(c[0] - b - g.c0, c[1] - b - g.c0);
+            grow(c[0] + b + g.c0, c[1] + b + g.c0);
+        }
+        grow(g.target[0], g.target[1]);
+        grow(g.start[0], g.start[1]);
+    }
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let half = (0.5 * (x1 - x0))
+        .max(0.5 * (y1 - y0) * 640.0 / 600.0)
+        .max(0.1)
+        * 1.08;
+    let hy = half * 600.0 / 640.0;
+    ((cx - half)..(cx + half), (cy - hy)..(cy + hy), half)
+}
+
+/// The path panel: obstacles with their sensing and release circles, wedges if asked, the
+/// source, and every run's path and start.
+fn draw_plane(
+    area: &Area<'_>,
+    logs: &[RunLog],
+    geos: &[Geometry],
+    opts: &PlotOptions,
+) -> Result<(), String> {
+    let (xr, yr, half) = plane_bounds(logs, geos);
+    let mut plane = ChartBuilder::on(area)
+        .margin(12)
+        .caption("path in the plane", ("sans-serif", 16))
+        .x_label_area_size(32)
+        .y_label_area_size(44)
+        .build_cartesian_2d(xr, yr)
+        .map_err(draw_err)?;
+    plane
+        .configure_mesh()
+        .x_desc("x")
+        .y_desc("y")
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(draw_err)?;
+    // Every run's obstacles (runs may differ, as in the thesis's figures with 0 to 7 obstacles),
+    // each distinct one drawn once, with the sensing radii of the first run that has it.
+    let mut drawn: Vec<([f64; 2], f64, f64, f64)> = Vec::new();
+    for g in geos {
+        for &(c, b) in &g.obstacles {
+            if !drawn.iter().any(|(dc, db, _, _)| *dc == c && *db == b) {
+                drawn.push((c, b, g.c0, g.release));
+            }
+        }
+    }
+    for &(c, b, c0, release) in &drawn {
+        draw_obstacle(&mut plane, c, b, c0, release)?;
+        if opts.wedges {
+            draw_wedges(&mut plane, c, geos[0].delta, 4.0 * half)?;
+        }
+    }
+    draw_paths(&mut plane, logs, geos)
+}
+
+fn draw_obstacle(
+    plane: &mut Plane<'_>,
+    c: [f64; 2],
+    b: f64,
+    c0: f64,
+    release: f64,
+) -> Result<(), String> {
+    let disc = Polygon::new(circle(c, b), RGBColor(200, 60, 60).mix(0.7).filled());
+    plane.draw_series(std::iter::once(disc)).map_err(draw_err)?;
+    // Where the sensor first sees it, and where it is forgotten.
+    for (r, grey) in [(b + c0, 120), (b + release * c0, 190)] {
+        let style = RGBColor(grey, grey, grey).stroke_width(1);
+        plane
+            .draw_series(LineSeries::new(circle(c, r), style))
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+/// W_1 (upward, vertex below the centre) and W_2 (downward, vertex above), reaching `far`.
+fn draw_wedges(plane: &mut Plane<'_>, c: [f64; 2], delta: f64, far: f64) -> Result<(), String> {
+    for (vy, dir, color) in [
+        (c[1] - delta, 1.0, RGBColor(230, 160, 40)),
+        (c[1] + delta, -1.0, RGBColor(60, 160, 200)),
+    ] {
+        let pts = vec![
+            (c[0] - far, vy + dir * far),
+            (c[0], vy),
+            (c[0] + far, vy + dir * far),
+        ];
+        let fill = Polygon::new(pts.clone(), color.mix(0.12).filled());
+        plane.draw_series(std::iter::once(fill)).map_err(draw_err)?;
+        plane
+            .draw_series(LineSeries::new(pts, color.stroke_width(1)))
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+fn draw_paths(plane: &mut Plane<'_>, logs: &[RunLog], geos: &[Geometry]) -> Result<(), String> {
+    let target = geos[0].target;
+    plane
+        .draw_series(std::iter::once(Cross::new(
+            (target[0], target[1]),
+            8,
+            BLACK.stroke_width(2),
+        )))
+        .map_err(draw_err)?
+        .label("source")
+        .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
+    for (i, (log, g)) in logs.iter().zip(geos).enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        plane
+            .draw_series(LineSeries::new(
+                log.states.iter().map(|s| (s.x, s.y)),
+                color.stroke_width(1),
+            ))
+            .map_err(draw_err)?
+            .label(log.name())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        let start = Circle::new((g.start[0], g.start[1]), 4, color.filled());
+        plane
+            .draw_series(std::iter::once(start))
+            .map_err(draw_err)?;
+    }
+    plane
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(draw_err)
+}
+
+type Get = fn(&StateSample) -> f64;
+
+/// The panels against time: q and p, c, and the distance to the source.
+fn draw_panels(area: &Area<'_>, logs: &[RunLog]) -> Result<(), String> {
+    let t_max = logs
+        .iter()
+        .filter_map(|l| l.states.last().map(|s| s.t))
+        .fold(0.0f64, f64::max)
+        .max(1e-9);
+    let specs: [(&str, Get, Option<Get>); 3] = [
+        (
+            "mode q (solid) and memory p (dashed)",
+            |s| s.q as f64,
+            Some(|s| s.p as f64),
+        ),
+        ("sensor radius c", |s| s.c, None),
+        ("distance to the source", |s| s.distance, None),
+    ];
+    for (panel, (caption, a, b)) in area.split_evenly((3, 1)).iter().zip(specs) {
+        draw_panel(panel, logs, caption, t_max, a, b)?;
+    }
+    Ok(())
+}
+
+fn draw_panel(
+    area: &Area<'_>,
+    logs: &[RunLog],
+    caption: &str,
+    t_max: f64,
+    a: Get,
+    b: Option<Get>,
+) -> Result<(), String> {
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+    for s in logs.iter().flat_map(|l| &l.states) {
+        for v in [Some(a(s)), b.map(|b| b(s))]
+            .into_iter()
+            .flatten()
+            .filter(|v| v.is_finite())
+        {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if lo > hi {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-3);
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .caption(caption, ("sans-serif", 14))
+        .x_label_area_size(26)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..t_max, (lo - pad)..(hi + pad))
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(draw_err)?;
+    for (i, log) in logs.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        let series = LineSeries::new(
+            log.states.iter().map(|s| (s.t, a(s))),
+            color.stroke_width(1),
+        );
+        chart.draw_series(series).map_err(draw_err)?;
+        if let Some(b) = b {
+            let dashed = DashedLineSeries::new(
+                log.states.iter().map(|s| (s.t, b(s))),
+                4,
+                3,
+                color.mix(0.6).stroke_width(1),
+            );
+            chart.draw_series(dashed).map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,226 @@
+//! The `[controller]` table: which law, its initial mode and its gains, checked against the
+//! law's own parameter type, so that the keys a law accepts are exactly its parameters' fields.
+
+use super::file::{ControllerKind, ControllerTable, VehicleKind};
+use controllers::{
+    check_richness, grid, DesParams, Localization, Mode, ParamError, PointMassEsc, PointMassParams,
+    UnicycleEsc, UnicycleParams, Vec2,
+};
+use hybrid_core::param::{finite, positive};
+use hybrid_core::Integrator;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+/// The law a scenario runs, built and checked.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Controller {
+    /// The point-mass ESC of docs/model.md §6.1 (hybrid, or smooth with
+    /// [`Localization::Smooth`]).
+    PointMass(PointMassEsc),
+    /// The unicycle ESC of docs/model.md §6.2.
+    Unicycle(UnicycleEsc),
+    /// The DES law of docs/model.md §6.3 with its recorded points.
+    Des(DesParams, Vec<Vec2>),
+}
+
+/// The keys of the DES recorded data, beside the law's gains.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct DesData {
+    grid_size: Option<usize>,
+    grid_half_width: Option<f64>,
+    data_points: Option<Vec<Vec2>>,
+}
+
+/// The gains of a law, parsed and with every default filled in.
+pub(super) struct Gains {
+    pub q0: Mode,
+    pub localization: Localization,
+    /// The law's parameters: `PointMass`, `Unicycle` or `Des` (built by [`Gains::law`]).
+    params: Params,
+    /// The resolved table, every key with its value.
+    pub resolved: ControllerTable,
+}
+
+enum Params {
+    PointMass(PointMassParams),
+    Unicycle(UnicycleParams),
+    Des(DesParams, DesData),
+}
+
+fn within(e: ParamError) -> ParamError {
+    e.within("controller")
+}
+
+/// The field names of a parameter type, from its serialised defaults (optional fields
+/// included).
+fn fields_of<P: Serialize>(defaults: &P) -> Vec<String> {
+    match serde_json::to_value(defaults) {
+        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// `defaults` with every key of `given` replaced; a key whose value has the wrong type is
+/// named.
+fn overlay<P: Serialize + DeserializeOwned>(
+    defaults: &P,
+    given: &toml::Table,
+) -> Result<P, ParamError> {
+    let base = toml::Table::try_from(defaults)
+        .map_err(|e| ParamError::new("", format!("cannot record the defaults: {e}")))?;
+    let with = |keys: &mut dyn Iterator<Item = (&String, &toml::Value)>| {
+        let mut t = base.clone();
+        for (k, v) in keys {
+            t.insert(k.clone(), v.clone());
+        }
+        toml::Value::Table(t).try_into::<P>()
+    };
+    with(&mut given.iter()).map_err(|_| {
+        // Find the key that does not fit, one at a time.
+        let bad = given
+            .iter()
+            .find_map(|(k, v)| with(&mut std::iter::once((k, v))).err().map(|e| (k, e)));
+        match bad {
+            Some((k, e)) => ParamError::new(k.clone(), e.message().trim().to_string()),
+            None => ParamError::new("", "the gains do not fit together"),
+        }
+    })
+}
+
+impl Gains {
+    /// Reads the table for `vehicle`; keys of another law are errors.
+    pub fn parse(vehicle: VehicleKind, table: &ControllerTable) -> Result<Self, ParamError> {
+        let kind = table.kind.unwrap_or_default();
+        let q0 = Mode::from_number(table.q0.unwrap_or(1)).map_err(within)?;
+        let allowed = match (vehicle, kind) {
+            (VehicleKind::Unicycle, ControllerKind::Des) => {
+                return Err(ParamError::new(
+                    "controller.kind",
+                    "the DES law steers a point mass; use vehicle.kind = \"point_mass\"",
+                ))
+            }
+            (VehicleKind::PointMass, ControllerKind::Des) => {
+                let mut f = fields_of(&DesParams::default());
+                f.extend(fields_of(&DesData::default()));
+                f
+            }
+            (VehicleKind::PointMass, _) => fields_of(&PointMassParams::default()),
+            (VehicleKind::Unicycle, _) => fields_of(&UnicycleParams::default()),
+        };
+        if let Some(k) = table.gains.keys().find(|k| !allowed.contains(k)) {
+            let any_law = [
+                fields_of(&PointMassParams::default()),
+                fields_of(&UnicycleParams::default()),
+                fields_of(&DesParams::default()),
+                fields_of(&DesData::default()),
+            ];
+            let reason = if any_law.iter().any(|f| f.contains(k)) {
+                format!("does not apply to vehicle {vehicle:?} with controller {kind:?}")
+            } else {
+                format!(
+                    "unknown field `{k}`, expected one of `{}`",
+                    allowed.join("`, `")
+                )
+            };
+            return Err(ParamError::new(format!("controller.{k}"), reason));
+        }
+        let params = match (vehicle, kind) {
+            (_, ControllerKind::Des) => {
+                let (data, gains): (toml::Table, toml::Table) = table
+                    .gains
+                    .clone()
+                    .into_iter()
+                    .partition(|(k, _)| k.starts_with("grid_") || k == "data_points");
+                let params = overlay(&DesParams::default(), &gains).map_err(within)?;
+                let data = overlay(&DesData::default(), &data).map_err(within)?;
+                Params::Des(params, data)
+            }
+            (VehicleKind::PointMass, _) => Params::PointMass(
+                overlay(&PointMassParams::default(), &table.gains).map_err(within)?,
+            ),
+            (VehicleKind::Unicycle, _) => {
+                Params::Unicycle(overlay(&UnicycleParams::default(), &table.gains).map_err(within)?)
+            }
+        };
+        match &params {
+            Params::PointMass(p) => p.validate(),
+            Params::Unicycle(p) => p.validate(),
+            Params::Des(p, _) => p.validate(),
+        }
+        .map_err(within)?;
+        let localization = match kind {
+            ControllerKind::SmoothEsc => Localization::Smooth,
+            _ => Localization::Hybrid,
+        };
+        let mut resolved = ControllerTable {
+            kind: Some(kind),
+            q0: Some(q0.number()),
+            gains: match &params {
+                Params::PointMass(p) => toml::Table::try_from(p),
+                Params::Unicycle(p) => toml::Table::try_from(p),
+                Params::Des(p, _) => toml::Table::try_from(p),
+            }
+            .unwrap_or_default(),
+        };
+        if let Params::Des(_, data) = &params {
+            resolved
+                .gains
+                .extend(toml::Table::try_from(data).unwrap_or_default());
+        }
+        Ok(Self {
+            q0,
+            localization,
+            params,
+            resolved,
+        })
+    }
+
+    /// The dither frequency of a dithered law (None for DES).
+    pub fn omega(&self) -> Option<f64> {
+        match &self.params {
+            Params::PointMass(p) => Some(p.omega),
+            Params::Unicycle(p) => Some(p.omega),
+            Params::Des(..) => None,
+        }
+    }
+
+    /// The law, its dither tabulated for `integrator`; a unicycle starts with `heading`.
+    pub fn law(&self, integrator: &Integrator, heading: f64) -> Result<Controller, ParamError> {
+        match &self.params {
+            Params::PointMass(p) => Ok(Controller::PointMass(
+                PointMassEsc::new(*p, integrator).map_err(within)?,
+            )),
+            Params::Unicycle(p) => UnicycleEsc::new(*p, heading, integrator)
+                .map(Controller::Unicycle)
+                .map_err(|e| match e.field.as_str() {
+                    "heading" => e.within("vehicle"),
+                    _ => within(e),
+                }),
+            Params::Des(p, data) => {
+                p.validate().map_err(within)?;
+                let (points, key) = des_data(p, data)?;
+                check_richness(p, &points)
+                    .map_err(|e| ParamError::new(format!("controller.{key}"), e.to_string()))?;
+                Ok(Controller::Des(*p, points))
+            }
+        }
+    }
+}
+
+/// The recorded points and the key they came from.
+fn des_data(p: &DesParams, d: &DesData) -> Result<(Vec<Vec2>, &'static str), ParamError> {
+    if let Some(points) = &d.data_points {
+        for z in points {
+            finite("controller.data_points", z.as_slice())?;
+        }
+        return Ok((points.clone(), "data_points"));
+    }
+    let size = d.grid_size.unwrap_or(p.order + 1);
+    if size < 2 {
+        return Err(ParamError::new("controller.grid_size", "must be >= 2"));
+    }
+    let half = d.grid_half_width.unwrap_or(p.default_grid_half_width());
+    positive("controller.grid_half_width", half)?;
+    Ok((grid(p.nav_center, half, size), "grid_size"))
+}

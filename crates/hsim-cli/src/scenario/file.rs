@@ -1,0 +1,199 @@
+//! The scenario file's tables as typed values (docs/scenario-format.md). Tables whose keys are
+//! exactly a library parameter type's fields use that type; defaults come from the library's
+//! `Default`s. The same type, with every default filled in, is recorded in the log's metadata
+//! and read back by `hsim plot`.
+
+use controllers::{
+    Barrier, Hysteresis, Obstacle, OutcomeParams, Perturbation, Sensor, Signal, Vec2,
+    DEFAULT_HEADING,
+};
+use hybrid_core::{Dopri5Options, SimConfig};
+use serde::{Deserialize, Serialize};
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Run name (default: the file's stem).
+    pub name: Option<String>,
+    /// Horizon (s).
+    pub t_final: f64,
+    /// `[vehicle]`.
+    #[serde(default)]
+    pub vehicle: VehicleTable,
+    /// `[controller]`.
+    #[serde(default)]
+    pub controller: ControllerTable,
+    /// `[signal]`.
+    #[serde(default)]
+    pub signal: Signal,
+    /// `[[obstacles]]`.
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+    /// `[sensor]`.
+    #[serde(default)]
+    pub sensor: Sensor,
+    /// `[hysteresis]`.
+    #[serde(default)]
+    pub hysteresis: Hysteresis,
+    /// `[barrier]`.
+    #[serde(default)]
+    pub barrier: Barrier,
+    /// `[perturbation]`.
+    #[serde(default)]
+    pub perturbation: Perturbation,
+    /// `[integrator]`.
+    #[serde(default)]
+    pub integrator: IntegratorTable,
+    /// `[outcome]`.
+    #[serde(default)]
+    pub outcome: OutcomeParams,
+    /// `[log]`.
+    #[serde(default)]
+    pub log: LogSpec,
+}
+
+/// Which vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum VehicleKind {
+    /// The point mass of docs/model.md §6.1.
+    #[default]
+    PointMass,
+    /// The unicycle of docs/model.md §6.2.
+    Unicycle,
+}
+
+/// `[vehicle]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VehicleTable {
+    /// Point mass or unicycle.
+    pub kind: VehicleKind,
+    /// Start x0 (m).
+    pub start: Vec2,
+    /// Initial heading of a unicycle (rad).
+    pub heading: f64,
+}
+
+impl Default for VehicleTable {
+    fn default() -> Self {
+        Self {
+            kind: VehicleKind::PointMass,
+            start: Vec2::new(-0.5, 0.5),
+            heading: DEFAULT_HEADING,
+        }
+    }
+}
+
+/// Which law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// Hybrid extremum seeking (point mass or unicycle).
+    #[default]
+    HybridEsc,
+    /// The smooth baseline (docs/model.md §6.4).
+    SmoothEsc,
+    /// Data-enabled extremum seeking (docs/model.md §6.3).
+    Des,
+}
+
+/// `[controller]`: the law, the initial mode and the law's gains. Which gains apply depends on
+/// the vehicle and the law; they are checked against the law's own parameter type
+/// (`super::controller`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct ControllerTable {
+    /// The law (default hybrid_esc).
+    pub kind: Option<ControllerKind>,
+    /// Initial mode q(0), 1 or 2 (default 1).
+    pub q0: Option<u8>,
+    /// Every other key: the gains.
+    #[serde(flatten)]
+    pub gains: toml::Table,
+}
+
+/// The integration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Fixed-step RK4.
+    Rk4,
+    /// Adaptive Dormand-Prince 5(4).
+    Dopri5,
+}
+
+/// The jump priority rule by name (`random` takes `seed` beside it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PriorityRule {
+    /// Jump wherever D holds.
+    #[default]
+    Jump,
+    /// Flow wherever C holds.
+    Flow,
+    /// A seeded coin in C ∩ D.
+    Random,
+}
+
+/// `[integrator]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IntegratorTable {
+    /// Default: RK4 for dithered laws, dopri5 for DES.
+    pub method: Option<Method>,
+    /// RK4 steps per dither period, when `step` is not given.
+    pub steps_per_period: f64,
+    /// RK4 step (s).
+    pub step: Option<f64>,
+    /// dopri5 relative tolerance.
+    pub rtol: f64,
+    /// dopri5 absolute tolerance.
+    pub atol: f64,
+    /// dopri5 largest step (s).
+    pub max_step: Option<f64>,
+    /// Jump priority.
+    pub priority: PriorityRule,
+    /// Seed of the `random` priority.
+    pub seed: u64,
+    /// Most jumps.
+    pub j_max: u64,
+    /// Zeno guard.
+    pub max_jumps_per_instant: u64,
+    /// Event location tolerance (s).
+    pub event_tolerance: f64,
+}
+
+impl Default for IntegratorTable {
+    fn default() -> Self {
+        let o = Dopri5Options::default();
+        let s = SimConfig::new(1.0, hybrid_core::Integrator::Rk4 { h: 1.0 });
+        Self {
+            method: None,
+            steps_per_period: 32.0,
+            step: None,
+            rtol: o.rtol,
+            atol: o.atol,
+            max_step: None,
+            priority: PriorityRule::Jump,
+            seed: 0,
+            j_max: s.j_max,
+            max_jumps_per_instant: s.max_jumps_per_instant,
+            event_tolerance: s.event_tol,
+        }
+    }
+}
+
+/// `[log]`: logging settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LogSpec {
+    /// Samples per simulated second (every jump is logged besides).
+    pub rate: f64,
+}
+
+impl Default for LogSpec {
+    fn default() -> Self {
+        Self { rate: 100.0 }
+    }
+}

@@ -1,0 +1,173 @@
+//! Scenario files: TOML in, a validated [`Scenario`] out (docs/scenario-format.md lists every
+//! key, its unit, default and range). The parameters are checked by the library types
+//! themselves; this module adds the file, line and key to their errors.
+
+mod controller;
+mod file;
+mod integrator;
+mod locate;
+
+pub use controller::Controller;
+pub use file::{
+    ControllerKind, ControllerTable, IntegratorTable, LogSpec, Method, PriorityRule, ScenarioFile,
+    VehicleKind, VehicleTable,
+};
+pub use locate::{toml_error, Locator};
+
+use crate::Error;
+use controllers::{Mode, OutcomeParams, ParamError, Setting, Vec2};
+use hybrid_core::SimConfig;
+use std::path::{Path, PathBuf};
+
+/// A validated scenario, ready to run.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Run name: the output is `<name>.mcap`.
+    pub name: String,
+    /// The file it came from (for a sweep's run: the base scenario).
+    pub path: PathBuf,
+    /// The scenario as given, attached to the log.
+    pub source: Source,
+    /// The controller and its gains.
+    pub controller: Controller,
+    /// Environment, sensing, barrier, hysteresis and perturbation.
+    pub setting: Setting,
+    /// Start position x0.
+    pub start: Vec2,
+    /// Initial mode.
+    pub q0: Mode,
+    /// Engine settings.
+    pub sim: SimConfig,
+    /// Outcome settings.
+    pub outcome: OutcomeParams,
+    /// Log settings.
+    pub log: LogSpec,
+    /// Every parameter with its default filled in: recorded in the log's metadata.
+    pub resolved: ScenarioFile,
+}
+
+/// The text of a scenario as it was given.
+#[derive(Debug, Clone)]
+pub enum Source {
+    /// A file's own text.
+    Text(String),
+    /// A table built by a sweep (written out as TOML only when a log needs it).
+    Table(toml::Table),
+}
+
+impl Source {
+    /// The scenario as TOML text.
+    pub fn text(&self) -> String {
+        match self {
+            Source::Text(t) => t.clone(),
+            Source::Table(t) => toml::to_string(t).unwrap_or_default(),
+        }
+    }
+}
+
+/// Largest scenario file read (bytes): a scenario is a few kilobytes.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// Reads a file of at most [`MAX_FILE_BYTES`] as text.
+pub fn read_text(path: &Path) -> Result<String, Error> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
+    if !meta.is_file() {
+        return Err(Error::invalid(path, 0, "", "not a regular file"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(Error::invalid(
+            path,
+            0,
+            "",
+            format!(
+                "{} bytes is more than a scenario or sweep file may have ({MAX_FILE_BYTES})",
+                meta.len()
+            ),
+        ));
+    }
+    std::fs::read_to_string(path).map_err(|e| Error::read(path, e))
+}
+
+/// Reads, parses and validates a scenario file.
+pub fn load(path: &Path) -> Result<Scenario, Error> {
+    let text = read_text(path)?;
+    parse(path, &text)
+}
+
+/// Parses and validates scenario text; `path` names it in errors and gives the default name.
+pub fn parse(path: &Path, text: &str) -> Result<Scenario, Error> {
+    let file: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    let loc = Locator::new(path, text);
+    build(file, path, Source::Text(text.to_string())).map_err(|e| loc.error(&e.field, e.reason))
+}
+
+/// Validates a scenario given as a TOML table (a sweep's run): errors name the key only.
+pub fn from_table(table: toml::Table, origin: &Path) -> Result<Scenario, ParamError> {
+    let file: ScenarioFile = toml::Value::Table(table.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| ParamError::new("", e.message().trim().to_string()))?;
+    build(file, origin, Source::Table(table))
+}
+
+/// The run name: given, or the file's stem; a plain file name.
+fn run_name(file: &ScenarioFile, path: &Path) -> Result<String, ParamError> {
+    let name = match &file.name {
+        Some(n) => n.clone(),
+        None => path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into()),
+    };
+    let plain = name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if name.is_empty() || !plain || name.starts_with('.') {
+        return Err(ParamError::new(
+            "name",
+            format!("must be a file name of letters, digits, '_', '-' or '.' (got {name:?})"),
+        ));
+    }
+    Ok(name)
+}
+
+/// Checks every table of `file` and builds the scenario.
+fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario, ParamError> {
+    let name = run_name(&file, path)?;
+    hybrid_core::param::positive("t_final", file.t_final)?;
+    let v = &file.vehicle;
+    hybrid_core::param::finite("vehicle.start", v.start.as_slice())?;
+    let gains = controller::Gains::parse(v.kind, &file.controller)?;
+    let sim = integrator::build(&file.integrator, file.t_final, gains.omega())?;
+    let controller = gains.law(&sim.integrator, v.heading)?;
+    let setting = Setting {
+        signal: file.signal,
+        obstacles: file.obstacles.clone(),
+        sensor: file.sensor,
+        hysteresis: file.hysteresis,
+        barrier: file.barrier,
+        perturbation: file.perturbation,
+        localization: gains.localization,
+    };
+    setting.validate()?;
+    file.outcome.validate().map_err(|e| e.within("outcome"))?;
+    hybrid_core::param::positive("log.rate", file.log.rate)?;
+    let (start, q0) = (v.start, gains.q0);
+    file.name = Some(name.clone());
+    file.controller = gains.resolved;
+    Ok(Scenario {
+        name,
+        path: path.to_path_buf(),
+        source,
+        controller,
+        setting,
+        start,
+        q0,
+        sim,
+        outcome: file.outcome,
+        log: file.log,
+        resolved: file,
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,85 @@
+//! `hsim sweep` and `hsim merge`: parameter grids and perturbation-limit searches over a base
+//! scenario, in parallel on one machine or sharded over a cluster (docs/sweeps.md). The plan
+//! (what runs) is apart from the execution (running them) and the summary (what they gave).
+
+mod exec;
+mod merge;
+mod plan;
+mod summary;
+
+pub use exec::{sweep, SweepEnd};
+pub use merge::merge;
+pub use plan::{canonical, value_text, Axis, LimitSpec, Point, Run, RunSpec, Sweep};
+pub use summary::{csv_header, csv_line, read_rows, LimitResult, LimitRow, Row};
+
+use serde::Deserialize;
+use std::path::PathBuf;
+
+/// Which runs of a sweep write an MCAP log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum McapMode {
+    /// No logs (the default for sweeps).
+    None,
+    /// Every run.
+    All,
+    /// Runs that did not converge without collision (rerun with a log: runs are deterministic).
+    Failed,
+}
+
+/// Options of `hsim sweep`.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Print the number of runs and a few points, run nothing.
+    pub dry_run: bool,
+    /// Skip runs already in the summary.
+    pub resume: bool,
+    /// This shard (i, N) of the runs.
+    pub shard: Option<(usize, usize)>,
+    /// Worker threads (None: one per core).
+    pub threads: Option<usize>,
+}
+
+/// Parses `i/N` or `auto`: SLURM_ARRAY_TASK_ID less SLURM_ARRAY_TASK_MIN (when set) of
+/// SLURM_ARRAY_TASK_COUNT, so that `--array=0-3` and `--array=1-4` both give shards 0 to 3.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (i, n) = if s == "auto" {
+        let get = |k: &str| {
+            std::env::var(k)
+                .map_err(|_| format!("--shard auto needs {k} in the environment"))?
+                .parse::<usize>()
+                .map_err(|e| format!("{k}: {e}"))
+        };
+        let min = match std::env::var_os("SLURM_ARRAY_TASK_MIN") {
+            Some(_) => get("SLURM_ARRAY_TASK_MIN")?,
+            None => 0,
+        };
+        let id = get("SLURM_ARRAY_TASK_ID")?;
+        let i = id.checked_sub(min).ok_or_else(|| {
+            format!("SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}")
+        })?;
+        (i, get("SLURM_ARRAY_TASK_COUNT")?)
+    } else {
+        let (a, b) = s.split_once('/').ok_or("expected i/N or auto")?;
+        let num = |x: &str| x.trim().parse::<usize>().map_err(|e| e.to_string());
+        (num(a)?, num(b)?)
+    };
+    if n == 0 || i >= n {
+        return Err(format!("shard {i}/{n}: need 0 <= i < N"));
+    }
+    Ok((i, n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards() {
+        assert_eq!(parse_shard("1/4").unwrap(), (1, 4));
+        assert!(parse_shard("4/4").is_err());
+        assert!(parse_shard("x").is_err());
+    }
+}

@@ -1,0 +1,426 @@
+//! The sweep file: a base scenario, fixed settings, axes and an optional limit search, read
+//! once and validated before anything runs; every run's scenario is built from the parsed base
+//! with its assignments applied (docs/sweeps.md).
+
+use super::McapMode;
+use crate::keys::{self, Seg};
+use crate::scenario::{self, Scenario};
+use crate::Error;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    name: Option<String>,
+    base: String,
+    #[serde(default)]
+    mcap: Option<McapMode>,
+    #[serde(default)]
+    set: BTreeMap<String, toml::Value>,
+    #[serde(default)]
+    axis: Vec<RawAxis>,
+    limit: Option<RawLimit>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxis {
+    key: Option<String>,
+    zip: Option<Vec<String>>,
+    values: Option<Vec<toml::Value>>,
+    linspace: Option<(f64, f64, usize)>,
+    logspace: Option<(f64, f64, usize)>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimit {
+    key: String,
+    low: f64,
+    high: f64,
+    tolerance: f64,
+    #[serde(default)]
+    scan: usize,
+}
+
+/// One axis: one or several keys (a zip) and the values they take together.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    /// Dotted keys.
+    pub keys: Vec<String>,
+    /// Each point gives one value per key.
+    pub points: Vec<Vec<toml::Value>>,
+}
+
+/// A search for the largest value of the limit key whose run converges without collision.
+#[derive(Debug, Clone, Copy)]
+pub struct LimitSpec {
+    /// Lower end of the search.
+    pub low: f64,
+    /// Upper end of the search.
+    pub high: f64,
+    /// Bisection stops when the bracket is this narrow.
+    pub tolerance: f64,
+    /// Points of a coarse scan over [low, high] before bisecting (0: none).
+    pub scan: usize,
+}
+
+/// A validated sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The sweep file.
+    pub path: PathBuf,
+    text: String,
+    /// Sweep name (prefix of run names).
+    pub name: String,
+    base_path: PathBuf,
+    base: toml::Table,
+    /// The axes, first varying slowest.
+    pub axes: Vec<Axis>,
+    /// The limit key and search, if any.
+    pub limit: Option<(String, LimitSpec)>,
+    /// Which runs write logs.
+    pub mcap: McapMode,
+}
+
+/// One point of the product of the axes.
+#[derive(Debug, Clone)]
+pub struct Point {
+    /// Position in the product (first axis slowest).
+    pub index: usize,
+    /// (key, value) for every axis key.
+    pub assignments: Vec<(String, toml::Value)>,
+}
+
+/// A run: its point, its assignments and its id.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    /// Derived from the parameters only (FNV-1a of the assignments).
+    pub id: String,
+    /// The grid point.
+    pub point: usize,
+    /// All assignments, the limit key's last.
+    pub assignments: Vec<(String, toml::Value)>,
+}
+
+/// A run with its validated scenario.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Which run.
+    pub spec: RunSpec,
+    /// Its scenario.
+    pub scenario: Scenario,
+}
+
+fn fnv1a(s: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in s.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// `key=value;...`, the text the run id is the hash of.
+pub fn canonical(assignments: &[(String, toml::Value)]) -> String {
+    assignments
+        .iter()
+        .map(|(k, v)| format!("{k}={}", value_text(v)))
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+/// A value as TOML text (inline), as it appears in summaries.
+pub fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(f) => {
+            let s = format!("{f}");
+            if s.contains(['.', 'e', 'E', 'i', 'N']) {
+                s
+            } else {
+                format!("{s}.0")
+            }
+        }
+        toml::Value::Array(a) => format!(
+            "[{}]",
+            a.iter().map(value_text).collect::<Vec<_>>().join(", ")
+        ),
+        other => other.to_string(),
+    }
+}
+
+/// `n` values from a to b, evenly or (log) geometrically spaced.
+fn spaced(
+    path: &Path,
+    akey: &str,
+    (a, b, n): (f64, f64, usize),
+    log: bool,
+) -> Result<Vec<toml::Value>, Error> {
+    if n < 1 || !a.is_finite() || !b.is_finite() || (log && (a <= 0.0 || b <= 0.0)) {
+        return Err(Error::invalid(
+            path,
+            0,
+            akey,
+            "a range needs finite ends (positive for logspace) and a count >= 1",
+        ));
+    }
+    let at = |k: usize| {
+        if n == 1 {
+            0.0
+        } else {
+            k as f64 / (n - 1) as f64
+        }
+    };
+    Ok((0..n)
+        .map(|k| {
+            let f = at(k);
+            toml::Value::Float(if log {
+                (a.ln() + f * (b.ln() - a.ln())).exp()
+            } else {
+                a + f * (b - a)
+            })
+        })
+        .collect())
+}
+
+/// One `[[axis]]` table, checked.
+fn axis(path: &Path, i: usize, a: &RawAxis) -> Result<Axis, Error> {
+    let akey = format!("axis[{i}]");
+    let keys = match (&a.key, &a.zip) {
+        (Some(k), None) => vec![k.clone()],
+        (None, Some(z)) if !z.is_empty() => z.clone(),
+        _ => {
+            return Err(Error::invalid(
+                path,
+                0,
+                &akey,
+                "give exactly one of `key` or `zip`",
+            ))
+        }
+    };
+    let values = match (&a.values, a.linspace, a.logspace) {
+        (Some(v), None, None) => v.clone(),
+        (None, Some(r), None) => spaced(path, &akey, r, false)?,
+        (None, None, Some(r)) => spaced(path, &akey, r, true)?,
+        _ => {
+            let m = "give exactly one of `values`, `linspace` or `logspace`";
+            return Err(Error::invalid(path, 0, &akey, m));
+        }
+    };
+    if values.is_empty() {
+        return Err(Error::invalid(path, 0, &akey, "no values"));
+    }
+    let points = values
+        .into_iter()
+        .map(|v| match v {
+            v if keys.len() == 1 => Ok(vec![v]),
+            toml::Value::Array(a) if a.len() == keys.len() => Ok(a),
+            other => Err(Error::invalid(
+                path,
+                0,
+                &akey,
+                format!(
+                    "a zip of {n} keys needs each value to be a list of {n} (got {})",
+                    value_text(&other),
+                    n = keys.len()
+                ),
+            )),
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(Axis { keys, points })
+}
+
+/// The `[limit]` table, checked against the axes.
+fn limit(path: &Path, l: RawLimit, axes: &[Axis]) -> Result<(String, LimitSpec), Error> {
+    let err = |key: &str, m: &str| Error::invalid(path, 0, key, m);
+    if !(l.low.is_finite() && l.high.is_finite() && l.low < l.high) {
+        return Err(err("limit", "needs finite low < high"));
+    }
+    if !(l.tolerance > 0.0 && l.tolerance.is_finite()) {
+        return Err(err("limit.tolerance", "must be > 0"));
+    }
+    if l.scan == 1 {
+        return Err(err("limit.scan", "a scan needs 0 or at least 2 points"));
+    }
+    if axes.iter().any(|a| a.keys.contains(&l.key)) {
+        return Err(err("limit.key", "the limit key cannot also be an axis"));
+    }
+    let spec = LimitSpec {
+        low: l.low,
+        high: l.high,
+        tolerance: l.tolerance,
+        scan: l.scan,
+    };
+    Ok((l.key, spec))
+}
+
+impl Sweep {
+    /// Reads and validates a sweep file and its base scenario, and checks every grid point
+    /// (both ends of a limit search) before anything runs.
+    pub fn load(path: &Path) -> Result<Self, Error> {
+        let text = scenario::read_text(path)?;
+        let raw: RawSweep =
+            toml::from_str(&text).map_err(|e| scenario::toml_error(path, &text, &e))?;
+        let base_path = path.parent().unwrap_or(Path::new(".")).join(&raw.base);
+        let base_text = scenario::read_text(&base_path)?;
+        // The base must itself be a valid scenario.
+        scenario::parse(&base_path, &base_text)?;
+        let mut base: toml::Table = toml::from_str(&base_text)
+            .map_err(|e| scenario::toml_error(&base_path, &base_text, &e))?;
+        for (k, v) in &raw.set {
+            keys::set(&mut base, k, v.clone())
+                .map_err(|m| Error::invalid(path, 0, format!("set.{k}"), m))?;
+        }
+        let name = raw.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned())
+        });
+        let axes = raw
+            .axis
+            .iter()
+            .enumerate()
+            .map(|(i, a)| axis(path, i, a))
+            .collect::<Result<Vec<_>, _>>()?;
+        let limit = raw.limit.map(|l| limit(path, l, &axes)).transpose()?;
+        let sweep = Sweep {
+            path: path.to_path_buf(),
+            text,
+            name,
+            base_path,
+            base,
+            axes,
+            limit,
+            mcap: raw.mcap.unwrap_or(McapMode::None),
+        };
+        for p in sweep.points() {
+            match &sweep.limit {
+                None => drop(sweep.run(&p, None)?),
+                Some((_, l)) => {
+                    sweep.run(&p, Some(l.low))?;
+                    sweep.run(&p, Some(l.high))?;
+                }
+            }
+        }
+        Ok(sweep)
+    }
+
+    /// The product of the axes, first axis slowest.
+    pub fn points(&self) -> Vec<Point> {
+        let mut out = vec![Vec::new()];
+        for axis in &self.axes {
+            out = out
+                .iter()
+                .flat_map(|prefix: &Vec<(String, toml::Value)>| {
+                    axis.points.iter().map(move |vals| {
+                        let mut a = prefix.clone();
+                        a.extend(axis.keys.iter().cloned().zip(vals.iter().cloned()));
+                        a
+                    })
+                })
+                .collect();
+        }
+        out.into_iter()
+            .enumerate()
+            .map(|(index, assignments)| Point { index, assignments })
+            .collect()
+    }
+
+    /// The swept keys, in column order (the limit key last).
+    pub fn keys(&self) -> Vec<String> {
+        let mut k: Vec<String> = self.axes.iter().flat_map(|a| a.keys.clone()).collect();
+        if let Some((key, _)) = &self.limit {
+            k.push(key.clone());
+        }
+        k
+    }
+
+    /// The id and assignments of point `p`'s run (with the limit key at `limit_value` when
+    /// searching), without building its scenario.
+    pub fn spec(&self, p: &Point, limit_value: Option<f64>) -> RunSpec {
+        let mut assignments = p.assignments.clone();
+        if let (Some((key, _)), Some(v)) = (&self.limit, limit_value) {
+            assignments.push((key.clone(), toml::Value::Float(v)));
+        }
+        RunSpec {
+            id: format!("{:016x}", fnv1a(&canonical(&assignments))),
+            point: p.index,
+            assignments,
+        }
+    }
+
+    /// The run of point `p`, its scenario built from the base table and validated.
+    pub fn run(&self, p: &Point, limit_value: Option<f64>) -> Result<Run, Error> {
+        let spec = self.spec(p, limit_value);
+        let wrap = |source: Error| Error::SweepRun {
+            sweep: self.path.clone(),
+            run_id: spec.id.clone(),
+            assignments: canonical(&spec.assignments),
+            source: Box::new(source),
+        };
+        let mut table = self.base.clone();
+        for (k, v) in &spec.assignments {
+            keys::set(&mut table, k, v.clone()).map_err(|m| wrap(self.at_key(k, m)))?;
+        }
+        table.insert(
+            "name".into(),
+            toml::Value::String(format!("{}-{}", self.name, spec.id)),
+        );
+        // Seeds derive from the parameters, never from thread or shard order.
+        if !spec.assignments.iter().any(|(k, _)| k == "integrator.seed") {
+            let seed = (fnv1a(&spec.id) >> 1) as i64;
+            let ig = table
+                .entry("integrator")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let Some(t) = ig.as_table_mut() {
+                t.entry("seed").or_insert(toml::Value::Integer(seed));
+            }
+        }
+        let scenario = scenario::from_table(table, &self.base_path).map_err(|e| {
+            // A key this run sets is the sweep's; any other is the base scenario's.
+            let swept = spec.assignments.iter().find(|(k, _)| {
+                e.field == *k
+                    || e.field.starts_with(&format!("{k}."))
+                    || e.field.starts_with(&format!("{k}["))
+            });
+            wrap(match swept {
+                Some((k, _)) => self.at_key(k, e.reason),
+                None => Error::invalid(&self.base_path, 0, e.field, e.reason),
+            })
+        })?;
+        Ok(Run { spec, scenario })
+    }
+
+    /// An error at swept key `key`: the line of the axis, the limit or the `set` entry that
+    /// gives it in the sweep file.
+    fn at_key(&self, key: &str, message: impl Into<String>) -> Error {
+        let loc = scenario::Locator::new(&self.path, &self.text);
+        let path: Vec<Seg> = match self
+            .axes
+            .iter()
+            .position(|a| a.keys.iter().any(|k| k == key))
+        {
+            Some(i) => vec![Seg::Key("axis".into()), Seg::Idx(i)],
+            None if self.limit.as_ref().is_some_and(|(k, _)| k == key) => {
+                vec![Seg::Key("limit".into()), Seg::Key("key".into())]
+            }
+            None => vec![Seg::Key("set".into()), Seg::Key(key.into())],
+        };
+        Error::invalid(&self.path, loc.line_at(&path), key, message)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_ids_depend_on_the_parameters_only() {
+        let a = vec![("k".to_string(), toml::Value::Float(0.1))];
+        let b = vec![("k".to_string(), toml::Value::Float(0.2))];
+        assert_eq!(fnv1a(&canonical(&a)), fnv1a(&canonical(&a.clone())));
+        assert_ne!(fnv1a(&canonical(&a)), fnv1a(&canonical(&b)));
+        assert_eq!(value_text(&toml::Value::Float(1.0)), "1.0");
+    }
+}

@@ -1,0 +1,101 @@
+//! Settings of one simulation: horizon, jump limits, jump priority and integrator
+//! (docs/model.md §1.2, §1.3).
+
+use crate::param::{positive, ParamError};
+use crate::Integrator;
+
+/// What to do where the state is in both C and D (HyEQ's rule; docs/model.md §1.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Priority {
+    /// Jump whenever the state is in D (HyEQ rule 1; the default).
+    Jump,
+    /// Flow whenever the state is in C; jump only from D \ C (HyEQ rule 2).
+    Flow,
+    /// In C ∩ D, toss a coin from a generator seeded with `seed` (HyEQ rule 3): the same seed
+    /// gives the same solution.
+    Random {
+        /// Seed of the generator.
+        seed: u64,
+    },
+}
+
+/// Settings of one simulation. Build it with [`SimConfig::new`] and the `with_*` methods;
+/// [`crate::simulate`] checks it with [`SimConfig::validate`] before it runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Initial ordinary time.
+    pub t0: f64,
+    /// Stop when t reaches this (s).
+    pub t_final: f64,
+    /// Stop when j reaches this.
+    pub j_max: u64,
+    /// Rule for C ∩ D.
+    pub priority: Priority,
+    /// Integrator for flows.
+    pub integrator: Integrator,
+    /// Zeno guard: more consecutive jumps than this without flow in between end the run.
+    pub max_jumps_per_instant: u64,
+    /// Event location stops bisecting when the bracket is shorter than this (s).
+    pub event_tol: f64,
+}
+
+impl SimConfig {
+    /// Defaults: t0 = 0, jump priority, j_max = 10^6, at most 100 jumps at one instant, events
+    /// located to 1e-12 s.
+    pub fn new(t_final: f64, integrator: Integrator) -> Self {
+        Self {
+            t0: 0.0,
+            t_final,
+            j_max: 1_000_000,
+            priority: Priority::Jump,
+            integrator,
+            max_jumps_per_instant: 100,
+            event_tol: 1e-12,
+        }
+    }
+
+    /// With the jump priority rule `priority`.
+    pub fn with_priority(mut self, priority: Priority) -> Self {
+        self.priority = priority;
+        self
+    }
+
+    /// With at most `j_max` jumps.
+    pub fn with_j_max(mut self, j_max: u64) -> Self {
+        self.j_max = j_max;
+        self
+    }
+
+    /// With the Zeno guard at `n` consecutive jumps.
+    pub fn with_max_jumps_per_instant(mut self, n: u64) -> Self {
+        self.max_jumps_per_instant = n;
+        self
+    }
+
+    /// With events located to `tol` seconds.
+    pub fn with_event_tolerance(mut self, tol: f64) -> Self {
+        self.event_tol = tol;
+        self
+    }
+
+    /// Checks every setting: a finite horizon after t0, a valid integrator, a Zeno guard of at
+    /// least one jump and a positive event tolerance. Field names are those of the scenario
+    /// format's `[integrator]` table where one exists.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        crate::param::finite("t0", &[self.t0])?;
+        if !(self.t_final.is_finite() && self.t_final > self.t0) {
+            return Err(ParamError::new(
+                "t_final",
+                format!(
+                    "must be finite and after t0 = {} (got {})",
+                    self.t0, self.t_final
+                ),
+            ));
+        }
+        self.integrator.validate()?;
+        if self.max_jumps_per_instant == 0 {
+            return Err(ParamError::new("max_jumps_per_instant", "must be >= 1"));
+        }
+        positive("event_tolerance", self.event_tol)
+    }
+}

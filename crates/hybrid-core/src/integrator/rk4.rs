@@ -1,0 +1,89 @@
+//! Classical fourth-order Runge-Kutta on a fixed grid (docs/model.md §1.2).
+
+use super::{StepUnderflow, Stepper};
+use crate::{HybridSystem, State};
+
+/// One classical RK4 step of size h from (t, x) with d fixed.
+#[inline(always)]
+pub fn rk4_step<const N: usize, S: HybridSystem<N>>(
+    sys: &S,
+    t: f64,
+    x: &State<N>,
+    d: &S::Discrete,
+    h: f64,
+) -> State<N> {
+    let half = 0.5 * h;
+    let k1 = sys.flow_map(t, x, d);
+    let k2 = sys.flow_map(t + half, &(x + k1 * half), d);
+    let k3 = sys.flow_map(t + half, &(x + k2 * half), d);
+    let k4 = sys.flow_map(t + h, &(x + k3 * h), d);
+    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+}
+
+/// Fixed-step RK4 on the grid t0 + n h anchored at the first reset.
+#[derive(Debug, Clone)]
+pub struct Rk4 {
+    h: f64,
+    anchor: Option<f64>,
+    /// Index of the last grid point at or before the current time.
+    n: u64,
+}
+
+impl Rk4 {
+    /// RK4 with step `h` (s), anchored at the first reset.
+    pub fn new(h: f64) -> Self {
+        Self {
+            h,
+            anchor: None,
+            n: 0,
+        }
+    }
+}
+
+impl<const N: usize> Stepper<N> for Rk4 {
+    fn reset(&mut self, t: f64) {
+        match self.anchor {
+            None => {
+                self.anchor = Some(t);
+                self.n = 0;
+            }
+            Some(a) => self.n = ((t - a) / self.h).floor().max(0.0) as u64,
+        }
+    }
+
+    #[inline]
+    fn step<S: HybridSystem<N>>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &State<N>,
+        d: &S::Discrete,
+        t_end: f64,
+    ) -> Result<(f64, State<N>), StepUnderflow> {
+        let anchor = self.anchor.unwrap_or(t);
+        self.n += 1;
+        let mut t_next = anchor + self.n as f64 * self.h;
+        // Back onto the grid after an event: skip a grid point closer than a sliver.
+        if t_next <= t + 1e-9 * self.h {
+            self.n += 1;
+            t_next = anchor + self.n as f64 * self.h;
+        }
+        // Do not leave a sliver of a step before t_end.
+        if t_next >= t_end - 1e-9 * self.h {
+            t_next = t_end;
+        }
+        Ok((t_next, rk4_step(sys, t, x, d, t_next - t)))
+    }
+
+    /// A fresh RK4 step of size tau: a fourth-order accurate state inside the step.
+    fn interpolate<S: HybridSystem<N>>(
+        &self,
+        sys: &S,
+        t: f64,
+        x: &State<N>,
+        d: &S::Discrete,
+        tau: f64,
+    ) -> State<N> {
+        rk4_step(sys, t, x, d, tau)
+    }
+}
