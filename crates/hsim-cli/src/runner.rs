@@ -6,7 +6,7 @@ use crate::scenario::{Controller, Scenario};
 use crate::Error;
 use controllers::{
     run, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, Logic, Outcome, Snapshotter,
-    WithDesLaw,
+    Status, WithDesLaw,
 };
 use hybrid_core::{Observer, Sample};
 use indicatif::ProgressBar;
@@ -147,15 +147,22 @@ fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
         Some(dir) => {
             let final_path = dir.join(format!("{}.mcap", sc.name));
             let tmp_path = dir.join(format!(".{}.mcap.tmp", sc.name));
-            let result = write_log(sc, &ctrl, &tmp_path, &mut progress).and_then(|o| {
-                std::fs::rename(&tmp_path, &final_path)
-                    .map_err(|e| Error::write(&final_path, e))
-                    .map(|()| o)
-            });
-            if result.is_err() {
-                let _ = std::fs::remove_file(&tmp_path);
+            let result = write_log(sc, &ctrl, &tmp_path, &mut progress);
+            match result {
+                // A run stopped by a signal is not a result: its log is not kept.
+                Ok(o) if o.status != Status::Cancelled => {
+                    let kept = std::fs::rename(&tmp_path, &final_path);
+                    if let Err(e) = kept {
+                        let _ = std::fs::remove_file(&tmp_path);
+                        return Err(Error::write(&final_path, e));
+                    }
+                    (o, Some(final_path))
+                }
+                other => {
+                    let _ = std::fs::remove_file(&tmp_path);
+                    (other?, None)
+                }
             }
-            (result?, Some(final_path))
         }
     };
     if let Some(bar) = opts.bar {

@@ -192,14 +192,42 @@ pub fn bench(opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     sweep_figures(opts, t_scale, out)
 }
 
-/// Median wall times and step counts of every case, with the reference interleaved.
+/// Median wall times and step counts of every case, the reference's last.
+struct Timings {
+    walls: Vec<f64>,
+    steps: Vec<u64>,
+}
+
+/// Every case `reps` times, the reference interleaved in the same repetitions.
+fn time_cases(
+    cases: &[(&'static str, Scenario, bool)],
+    opts: &BenchOptions,
+) -> Result<Timings, Error> {
+    let n = cases.len() + 1;
+    let mut walls: Vec<Vec<f64>> = vec![Vec::new(); n];
+    let mut steps = vec![0u64; n];
+    for _ in 0..opts.reps {
+        let t0 = Instant::now();
+        steps[n - 1] = reference_point_mass(black_box(cases[0].1.sim.t_final), 32).1;
+        walls[n - 1].push(t0.elapsed().as_secs_f64());
+        for (i, (_, sc, log)) in cases.iter().enumerate() {
+            let r = run_once(sc, *log, &opts.out)?;
+            walls[i].push(r.wall_seconds);
+            steps[i] = r.outcome.steps;
+        }
+    }
+    let walls = walls.iter_mut().map(|w| median(w)).collect();
+    Ok(Timings { walls, steps })
+}
+
+/// The table of engine cases and the reference, and the ratios; returns the median walls.
 fn engine_cases(
     cases: &[(&'static str, Scenario, bool)],
     opts: &BenchOptions,
     t_scale: f64,
     out: &mut dyn Write,
 ) -> Result<Vec<f64>, Error> {
-    let header = [
+    let h = [
         "case",
         "t_final s",
         "steps",
@@ -211,71 +239,55 @@ fn engine_cases(
     outln!(
         out,
         "{:<28} {:>10} {:>12} {:>14} {:>10} {:>12} {:>10}",
-        header[0],
-        header[1],
-        header[2],
-        header[3],
-        header[4],
-        header[5],
-        header[6]
+        h[0],
+        h[1],
+        h[2],
+        h[3],
+        h[4],
+        h[5],
+        h[6]
     )?;
-    let mut walls: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
-    let mut steps = vec![0u64; cases.len()];
-    let (mut ref_walls, mut ref_steps) = (Vec::new(), 0);
-    for _ in 0..opts.reps {
-        let t0 = Instant::now();
-        ref_steps = reference_point_mass(black_box(cases[0].1.sim.t_final), 32).1;
-        ref_walls.push(t0.elapsed().as_secs_f64());
-        for (i, (_, sc, log)) in cases.iter().enumerate() {
-            let r = run_once(sc, *log, &opts.out)?;
-            walls[i].push(r.wall_seconds);
-            steps[i] = r.outcome.steps;
-        }
-    }
-    let row = |out: &mut dyn Write, label: &str, t: f64, n: u64, w: f64, mem: String| {
+    let t = time_cases(cases, opts)?;
+    let ns = |i: usize| t.walls[i] / t.steps[i] as f64 * 1e9;
+    let reference = cases.len();
+    for i in 0..=reference {
+        let (label, t_final, mem) = match cases.get(i) {
+            Some((label, sc, _)) => {
+                let mem = probe_child(label, t_scale, &opts.out)
+                    .map_or("?".to_string(), |k| format!("{:.1}", k as f64 / 1024.0));
+                (*label, sc.sim.t_final, mem)
+            }
+            None => (
+                "reference (hand-fused)",
+                cases[0].1.sim.t_final,
+                "-".to_string(),
+            ),
+        };
+        let msteps = t.steps[i] as f64 / t.walls[i] / 1e6;
         outln!(
             out,
             "{:<28} {:>10} {:>12} {:>14.1} {:>10.2} {:>12.3} {:>10}",
             label,
-            t,
-            n,
-            w / n as f64 * 1e9,
-            n as f64 / w / 1e6,
-            w,
+            t_final,
+            t.steps[i],
+            ns(i),
+            msteps,
+            t.walls[i],
             mem
-        )
-    };
-    let mut medians = Vec::new();
-    for (i, (label, sc, _)) in cases.iter().enumerate() {
-        let w = median(&mut walls[i]);
-        medians.push(w);
-        let mem = probe_child(label, t_scale, &opts.out)
-            .map_or("?".to_string(), |k| format!("{:.1}", k as f64 / 1024.0));
-        row(out, label, sc.sim.t_final, steps[i], w, mem)?;
+        )?;
     }
-    let ref_wall = median(&mut ref_walls);
-    row(
-        out,
-        "reference (hand-fused)",
-        cases[0].1.sim.t_final,
-        ref_steps,
-        ref_wall,
-        "-".into(),
-    )?;
-    let ns = |w: f64, n: u64| w / n as f64 * 1e9;
-    let ref_ns = ns(ref_wall, ref_steps);
     outln!(out)?;
     outln!(
         out,
         "engine / reference, pm_no_obstacle (ns per step): {:.3}",
-        ns(medians[0], steps[0]) / ref_ns
+        ns(0) / ns(reference)
     )?;
     outln!(
         out,
         "engine with two obstacles / reference without (cost of the hybrid logic): {:.3}",
-        ns(medians[1], steps[1]) / ref_ns
+        ns(1) / ns(reference)
     )?;
-    Ok(medians)
+    Ok(t.walls)
 }
 
 /// What logging adds, and the log sizes.

@@ -48,6 +48,102 @@ enum Params {
     Des(DesParams, DesData),
 }
 
+/// The keys a law accepts: its parameters' fields (and for DES its data keys).
+fn allowed_keys(vehicle: VehicleKind, kind: ControllerKind) -> Result<Vec<String>, ParamError> {
+    Ok(match (vehicle, kind) {
+        (VehicleKind::Unicycle, ControllerKind::Des) => {
+            return Err(ParamError::new(
+                "controller.kind",
+                "the DES law steers a point mass; use vehicle.kind = \"point_mass\"",
+            ))
+        }
+        (VehicleKind::PointMass, ControllerKind::Des) => {
+            let mut f = fields_of(&DesParams::default());
+            f.extend(fields_of(&DesData::default()));
+            f
+        }
+        (VehicleKind::PointMass, _) => fields_of(&PointMassParams::default()),
+        (VehicleKind::Unicycle, _) => fields_of(&UnicycleParams::default()),
+    })
+}
+
+/// Every key of `gains` is one the law accepts: a key of another law "does not apply", any
+/// other key is unknown.
+fn check_keys(
+    vehicle: VehicleKind,
+    kind: ControllerKind,
+    gains: &toml::Table,
+) -> Result<(), ParamError> {
+    let allowed = allowed_keys(vehicle, kind)?;
+    let Some(k) = gains.keys().find(|k| !allowed.contains(k)) else {
+        return Ok(());
+    };
+    let of_some_law = [
+        fields_of(&PointMassParams::default()),
+        fields_of(&UnicycleParams::default()),
+        fields_of(&DesParams::default()),
+        fields_of(&DesData::default()),
+    ]
+    .iter()
+    .any(|f| f.contains(k));
+    let reason = if of_some_law {
+        format!("does not apply to vehicle {vehicle:?} with controller {kind:?}")
+    } else {
+        format!(
+            "unknown field `{k}`, expected one of `{}`",
+            allowed.join("`, `")
+        )
+    };
+    Err(ParamError::new(format!("controller.{k}"), reason))
+}
+
+impl Params {
+    /// The law's parameters: its defaults with the given keys replaced.
+    fn parse(
+        vehicle: VehicleKind,
+        kind: ControllerKind,
+        gains: &toml::Table,
+    ) -> Result<Self, ParamError> {
+        Ok(match (vehicle, kind) {
+            (_, ControllerKind::Des) => {
+                let (data, gains): (toml::Table, toml::Table) = gains
+                    .clone()
+                    .into_iter()
+                    .partition(|(k, _)| k.starts_with("grid_") || k == "data_points");
+                let params = overlay(&DesParams::default(), &gains).map_err(within)?;
+                Params::Des(params, overlay(&DesData::default(), &data).map_err(within)?)
+            }
+            (VehicleKind::PointMass, _) => {
+                Params::PointMass(overlay(&PointMassParams::default(), gains).map_err(within)?)
+            }
+            (VehicleKind::Unicycle, _) => {
+                Params::Unicycle(overlay(&UnicycleParams::default(), gains).map_err(within)?)
+            }
+        })
+    }
+
+    fn validate(&self) -> Result<(), ParamError> {
+        match self {
+            Params::PointMass(p) => p.validate(),
+            Params::Unicycle(p) => p.validate(),
+            Params::Des(p, _) => p.validate(),
+        }
+    }
+
+    /// Every key with its value, for the log's record of the parameters.
+    fn table(&self) -> toml::Table {
+        let t = match self {
+            Params::PointMass(p) => toml::Table::try_from(p),
+            Params::Unicycle(p) => toml::Table::try_from(p),
+            Params::Des(p, data) => toml::Table::try_from(p).map(|mut t| {
+                t.extend(toml::Table::try_from(data).unwrap_or_default());
+                t
+            }),
+        };
+        t.unwrap_or_default()
+    }
+}
+
 fn within(e: ParamError) -> ParamError {
     e.within("controller")
 }
@@ -93,81 +189,18 @@ impl Gains {
     pub fn parse(vehicle: VehicleKind, table: &ControllerTable) -> Result<Self, ParamError> {
         let kind = table.kind.unwrap_or_default();
         let q0 = Mode::from_number(table.q0.unwrap_or(1)).map_err(within)?;
-        let allowed = match (vehicle, kind) {
-            (VehicleKind::Unicycle, ControllerKind::Des) => {
-                return Err(ParamError::new(
-                    "controller.kind",
-                    "the DES law steers a point mass; use vehicle.kind = \"point_mass\"",
-                ))
-            }
-            (VehicleKind::PointMass, ControllerKind::Des) => {
-                let mut f = fields_of(&DesParams::default());
-                f.extend(fields_of(&DesData::default()));
-                f
-            }
-            (VehicleKind::PointMass, _) => fields_of(&PointMassParams::default()),
-            (VehicleKind::Unicycle, _) => fields_of(&UnicycleParams::default()),
-        };
-        if let Some(k) = table.gains.keys().find(|k| !allowed.contains(k)) {
-            let any_law = [
-                fields_of(&PointMassParams::default()),
-                fields_of(&UnicycleParams::default()),
-                fields_of(&DesParams::default()),
-                fields_of(&DesData::default()),
-            ];
-            let reason = if any_law.iter().any(|f| f.contains(k)) {
-                format!("does not apply to vehicle {vehicle:?} with controller {kind:?}")
-            } else {
-                format!(
-                    "unknown field `{k}`, expected one of `{}`",
-                    allowed.join("`, `")
-                )
-            };
-            return Err(ParamError::new(format!("controller.{k}"), reason));
-        }
-        let params = match (vehicle, kind) {
-            (_, ControllerKind::Des) => {
-                let (data, gains): (toml::Table, toml::Table) = table
-                    .gains
-                    .clone()
-                    .into_iter()
-                    .partition(|(k, _)| k.starts_with("grid_") || k == "data_points");
-                let params = overlay(&DesParams::default(), &gains).map_err(within)?;
-                let data = overlay(&DesData::default(), &data).map_err(within)?;
-                Params::Des(params, data)
-            }
-            (VehicleKind::PointMass, _) => Params::PointMass(
-                overlay(&PointMassParams::default(), &table.gains).map_err(within)?,
-            ),
-            (VehicleKind::Unicycle, _) => {
-                Params::Unicycle(overlay(&UnicycleParams::default(), &table.gains).map_err(within)?)
-            }
-        };
-        match &params {
-            Params::PointMass(p) => p.validate(),
-            Params::Unicycle(p) => p.validate(),
-            Params::Des(p, _) => p.validate(),
-        }
-        .map_err(within)?;
+        check_keys(vehicle, kind, &table.gains)?;
+        let params = Params::parse(vehicle, kind, &table.gains)?;
+        params.validate().map_err(within)?;
         let localization = match kind {
             ControllerKind::SmoothEsc => Localization::Smooth,
             _ => Localization::Hybrid,
         };
-        let mut resolved = ControllerTable {
+        let resolved = ControllerTable {
             kind: Some(kind),
             q0: Some(q0.number()),
-            gains: match &params {
-                Params::PointMass(p) => toml::Table::try_from(p),
-                Params::Unicycle(p) => toml::Table::try_from(p),
-                Params::Des(p, _) => toml::Table::try_from(p),
-            }
-            .unwrap_or_default(),
+            gains: params.table(),
         };
-        if let Params::Des(_, data) = &params {
-            resolved
-                .gains
-                .extend(toml::Table::try_from(data).unwrap_or_default());
-        }
         Ok(Self {
             q0,
             localization,

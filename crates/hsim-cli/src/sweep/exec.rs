@@ -101,7 +101,7 @@ impl Ctx<'_> {
     }
 
     /// The limit search at one grid point: a coarse scan (in parallel) or the two ends, then
-    /// bisection.
+    /// bisection. None once stopped.
     fn limit(&self, p: &Point, spec: &super::LimitSpec) -> Result<Option<LimitRow>, Error> {
         let values = p
             .assignments
@@ -117,60 +117,12 @@ impl Ctx<'_> {
             monotone: None,
             runs: 0,
         };
-        let (mut lo, mut hi) = if spec.scan >= 2 {
-            let vs: Vec<f64> = (0..spec.scan)
-                .map(|k| spec.low + (spec.high - spec.low) * k as f64 / (spec.scan - 1) as f64)
-                .collect();
-            let scanned: Vec<Option<bool>> = vs
-                .par_iter()
-                .map(|&v| self.succeeds(p, v))
-                .collect::<Result<_, _>>()?;
-            row.runs = vs.len();
-            let Some(ok) = scanned.into_iter().collect::<Option<Vec<bool>>>() else {
-                return Ok(None);
-            };
-            let first_fail = ok.iter().position(|s| !s);
-            row.monotone = Some(first_fail.is_none_or(|k| ok[k..].iter().all(|s| !s)));
-            match first_fail {
-                None => {
-                    return Ok(Some(LimitRow {
-                        result: LimitResult::AboveHigh,
-                        lower: Some(spec.high),
-                        ..row
-                    }))
-                }
-                Some(0) => {
-                    return Ok(Some(LimitRow {
-                        result: LimitResult::BelowLow,
-                        upper: Some(spec.low),
-                        ..row
-                    }))
-                }
-                Some(k) => (vs[k - 1], vs[k]),
-            }
-        } else {
-            let (Some(low_ok), Some(high_ok)) =
-                (self.succeeds(p, spec.low)?, self.succeeds(p, spec.high)?)
-            else {
-                return Ok(None);
-            };
-            row.runs = 2;
-            if !low_ok {
-                return Ok(Some(LimitRow {
-                    result: LimitResult::BelowLow,
-                    upper: Some(spec.low),
-                    ..row
-                }));
-            }
-            if high_ok {
-                return Ok(Some(LimitRow {
-                    result: LimitResult::AboveHigh,
-                    lower: Some(spec.high),
-                    ..row
-                }));
-            }
-            (spec.low, spec.high)
+        let Some((mut lo, mut hi)) = self.bracket(p, spec, &mut row)? else {
+            return Ok(None);
         };
+        if row.result != LimitResult::Bracketed {
+            return Ok(Some(row));
+        }
         while hi - lo > spec.tolerance {
             let mid = 0.5 * (lo + hi);
             row.runs += 1;
@@ -180,10 +132,52 @@ impl Ctx<'_> {
                 None => return Ok(None),
             }
         }
-        Ok(Some(LimitRow {
-            lower: Some(lo),
-            upper: Some(hi),
-            ..row
+        (row.lower, row.upper) = (Some(lo), Some(hi));
+        Ok(Some(row))
+    }
+
+    /// The first bracket [success, failure]: from a coarse scan over [low, high] (its runs in
+    /// parallel) or from the two ends. Where the limit lies outside, `row` says so. None once
+    /// stopped.
+    fn bracket(
+        &self,
+        p: &Point,
+        spec: &super::LimitSpec,
+        row: &mut LimitRow,
+    ) -> Result<Option<(f64, f64)>, Error> {
+        let vs: Vec<f64> = if spec.scan >= 2 {
+            let step = (spec.high - spec.low) / (spec.scan - 1) as f64;
+            (0..spec.scan).map(|k| spec.low + step * k as f64).collect()
+        } else {
+            vec![spec.low, spec.high]
+        };
+        let found: Vec<Option<bool>> = if spec.scan >= 2 {
+            vs.par_iter()
+                .map(|&v| self.succeeds(p, v))
+                .collect::<Result<_, _>>()?
+        } else {
+            vs.iter()
+                .map(|&v| self.succeeds(p, v))
+                .collect::<Result<_, _>>()?
+        };
+        row.runs = vs.len();
+        let Some(ok) = found.into_iter().collect::<Option<Vec<bool>>>() else {
+            return Ok(None);
+        };
+        let first_fail = ok.iter().position(|s| !s);
+        if spec.scan >= 2 {
+            row.monotone = Some(first_fail.is_none_or(|k| ok[k..].iter().all(|s| !s)));
+        }
+        Ok(Some(match first_fail {
+            None => {
+                (row.result, row.lower) = (LimitResult::AboveHigh, Some(spec.high));
+                (spec.high, spec.high)
+            }
+            Some(0) => {
+                (row.result, row.upper) = (LimitResult::BelowLow, Some(spec.low));
+                (spec.low, spec.low)
+            }
+            Some(k) => (vs[k - 1], vs[k]),
         }))
     }
 }
@@ -225,6 +219,77 @@ fn dry_run(
     Ok(())
 }
 
+/// The output folders of a sweep, and the rows of an earlier run to resume from (complete rows
+/// only: a line torn by an interrupt is dropped).
+fn prepare(sweep: &Sweep, opts: &SweepOptions, stem: &str) -> Result<Vec<Row>, Error> {
+    let dir = &opts.out;
+    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
+    if sweep.mcap != McapMode::None {
+        let runs = dir.join("runs");
+        std::fs::create_dir_all(&runs).map_err(|e| Error::write(&runs, e))?;
+    }
+    let mut previous = match opts.resume {
+        true => summary::read_rows(&dir.join(format!("{stem}.jsonl")))?,
+        false => Vec::new(),
+    };
+    summary::write_summary(dir, stem, &sweep.keys(), &mut previous)?;
+    Ok(previous)
+}
+
+/// Runs this shard's points on the worker threads: whether every one is done, and the limit
+/// rows of a limit search.
+fn run_points(
+    ctx: &Ctx<'_>,
+    mine: &[&Point],
+    threads: Option<usize>,
+) -> Result<(bool, Vec<LimitRow>), Error> {
+    let sweep = ctx.sweep;
+    progress::pool(threads)?.install(|| match &sweep.limit {
+        None => {
+            let runs: Vec<Run> = mine
+                .iter()
+                .map(|p| sweep.run(p, None))
+                .collect::<Result<_, _>>()?;
+            let rows: Vec<Option<Row>> = runs.par_iter().map(|r| ctx.execute(r)).collect();
+            Ok((rows.iter().all(Option::is_some), Vec::new()))
+        }
+        Some((_, spec)) => {
+            let found: Vec<Option<LimitRow>> = mine
+                .par_iter()
+                .map(|p| ctx.limit(p, spec))
+                .collect::<Result<_, _>>()?;
+            let limits: Vec<LimitRow> = found.into_iter().flatten().collect();
+            Ok((limits.len() == mine.len() && !ctx.stopped(), limits))
+        }
+    })
+}
+
+/// Writes the limits file and prints one line per grid point.
+fn report_limits(
+    sweep: &Sweep,
+    opts: &SweepOptions,
+    limits: &mut [LimitRow],
+    out: &mut dyn Write,
+) -> Result<(), Error> {
+    let axis_keys: Vec<String> = sweep.axes.iter().flat_map(|a| a.keys.clone()).collect();
+    let (_, stem) = summary::file_names(opts.shard);
+    summary::write_limits(&opts.out, &stem, &axis_keys, limits)?;
+    for l in limits.iter() {
+        let monotone = l.monotone.map_or("-".to_string(), |m| m.to_string());
+        outln!(
+            out,
+            "limit at point {} ({}): {} lower={} upper={} monotone={monotone} runs={}",
+            l.point,
+            l.values.join(", "),
+            l.result.as_str(),
+            summary::opt(l.lower),
+            summary::opt(l.upper),
+            l.runs
+        )?;
+    }
+    Ok(())
+}
+
 /// `hsim sweep`: runs the sweep at `path` as `opts` says, printing a summary line (and the
 /// limits) to `out`.
 pub fn sweep(
@@ -243,99 +308,47 @@ pub fn sweep(
         dry_run(&sweep, &points, &mine, out)?;
         return Ok(SweepEnd::Complete);
     }
-    let dir = &opts.out;
-    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
-    if sweep.mcap != McapMode::None {
-        let runs = dir.join("runs");
-        std::fs::create_dir_all(&runs).map_err(|e| Error::write(&runs, e))?;
-    }
-    let (stem, limits_stem) = summary::file_names(opts.shard);
-    let keys = sweep.keys();
-    let mut previous = if opts.resume {
-        summary::read_rows(&dir.join(format!("{stem}.jsonl")))?
-    } else {
-        Vec::new()
-    };
-    // Start from the complete rows only (drops a line torn by an interrupt).
-    summary::write_summary(dir, &stem, &keys, &mut previous)?;
+    let (stem, _) = summary::file_names(opts.shard);
+    let previous = prepare(&sweep, opts, &stem)?;
     let total = if sweep.limit.is_none() {
         mine.len() as u64
     } else {
         0
     };
+    let template = "{prefix} [{bar:40}] {pos}/{len} runs  {elapsed_precise} (eta {eta})";
     let ctx = Ctx {
         sweep: &sweep,
-        out: dir,
+        out: &opts.out,
         done: previous
             .iter()
             .map(|r| (r.run_id.clone(), r.clone()))
             .collect(),
-        log: Mutex::new(RowLog::open(dir, &stem)?),
+        log: Mutex::new(RowLog::open(&opts.out, &stem)?),
         new_rows: Mutex::new(Vec::new()),
         fatal: Mutex::new(None),
         stop,
-        bar: progress::bar(
-            total,
-            "{prefix} [{bar:40}] {pos}/{len} runs  {elapsed_precise} (eta {eta})",
-            "sweep",
-        ),
+        bar: progress::bar(total, template, "sweep"),
     };
-    // Only the runs go to the worker threads; the output is written from this one.
-    let pool = progress::pool(opts.threads)?;
-    let (complete, mut limits) = pool.install(|| -> Result<(bool, Vec<LimitRow>), Error> {
-        match &sweep.limit {
-            None => {
-                let runs: Vec<Run> = mine
-                    .iter()
-                    .map(|p| sweep.run(p, None))
-                    .collect::<Result<_, _>>()?;
-                let rows: Vec<Option<Row>> = runs.par_iter().map(|r| ctx.execute(r)).collect();
-                Ok((rows.iter().all(Option::is_some), Vec::new()))
-            }
-            Some((_, spec)) => {
-                let found: Vec<Option<LimitRow>> = mine
-                    .par_iter()
-                    .map(|p| ctx.limit(p, spec))
-                    .collect::<Result<_, _>>()?;
-                let limits: Vec<LimitRow> = found.into_iter().flatten().collect();
-                Ok((limits.len() == mine.len() && !ctx.stopped(), limits))
-            }
-        }
-    })?;
-    if complete && sweep.limit.is_some() {
-        let axis_keys: Vec<String> = sweep.axes.iter().flat_map(|a| a.keys.clone()).collect();
-        summary::write_limits(dir, &limits_stem, &axis_keys, &mut limits)?;
-        for l in &limits {
-            outln!(
-                out,
-                "limit at point {} ({}): {} lower={} upper={} monotone={} runs={}",
-                l.point,
-                l.values.join(", "),
-                l.result.as_str(),
-                summary::opt(l.lower),
-                summary::opt(l.upper),
-                l.monotone.map_or("-".to_string(), |m| m.to_string()),
-                l.runs
-            )?;
-        }
-    }
+    let (complete, mut limits) = run_points(&ctx, &mine, opts.threads)?;
     ctx.bar.finish_and_clear();
     if let Some(e) = ctx.fatal.into_inner().ok().flatten() {
         return Err(e);
     }
+    if complete && sweep.limit.is_some() {
+        report_limits(&sweep, opts, &mut limits, out)?;
+    }
     let mut rows = previous;
     rows.extend(ctx.new_rows.into_inner().unwrap_or_default());
     if complete {
-        summary::write_summary(dir, &stem, &keys, &mut rows)?;
+        summary::write_summary(&opts.out, &stem, &sweep.keys(), &mut rows)?;
     }
     let ok = rows.iter().filter(|r| r.success).count();
-    let csv = dir.join(format!("{stem}.csv"));
+    let csv = opts.out.join(format!("{stem}.csv"));
+    let n = rows.len();
     outln!(
         out,
-        "{}: {} runs in the summary, {} converged without collision -> {}",
+        "{}: {n} runs in the summary, {ok} converged without collision -> {}",
         sweep.name,
-        rows.len(),
-        ok,
         csv.display()
     )?;
     Ok(if complete {
