@@ -101,6 +101,17 @@ impl Setting {
         self.localization_at(&self.perturbation.measured_at(x), q, logic)
     }
 
+    /// What an extremum-seeking law sees at the vehicle's position `x`: J_q(x) (measured where
+    /// the perturbation says) and the perturbation e subtracted from its velocity (docs/model.md
+    /// §5).
+    #[inline]
+    pub fn measure(&self, x: &Vec2, logic: &Logic) -> (f64, Vec2) {
+        (
+            self.localization(x, logic.q, logic),
+            self.perturbation.velocity(x),
+        )
+    }
+
     /// J_q at the point `m` itself, with no perturbation (used for recorded data).
     #[inline]
     pub fn localization_at(&self, m: &Vec2, q: Mode, logic: &Logic) -> f64 {

@@ -97,9 +97,7 @@ impl FlowLaw<4> for UnicycleEsc {
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
         let p = &self.params;
         let (s, c) = self.dither.sin_cos(t);
-        let pos = Vec2::new(x[0], x[1]);
-        let jq = setting.localization(&pos, logic.q, logic);
-        let e = setting.perturbation.velocity(&pos);
+        let (jq, e) = setting.measure(&Vec2::new(x[0], x[1]), logic);
         let u = -p.c_g * (jq - x[3]) * s + p.a * p.omega * c;
         let (sh, ch) = x[2].sin_cos();
         State::<4>::new(
