@@ -1,9 +1,13 @@
-//! End-to-end behaviour of the `hsim` binary: outputs, user errors and determinism.
+//! The `hsim` binary end to end, as a user meets it: outputs, exit codes, messages on standard
+//! error, signals and determinism. What the library does is tested in-process (library.rs).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 mod common;
+
+use common::{files_in, grid, rows_without_wall, write, SHORT};
 
 fn hsim(args: &[&str]) -> Output {
     common::hsim(args)
@@ -11,38 +15,6 @@ fn hsim(args: &[&str]) -> Output {
 
 fn tmpdir(tag: &str) -> PathBuf {
     common::tmpdir("cli", tag)
-}
-
-/// A short two-obstacle run: the vehicle starts just before the first obstacle so jumps happen
-/// within the horizon.
-const SHORT: &str = r#"
-name = "short"
-t_final = 30.0
-[vehicle]
-start = [-0.3, 0.46]
-[[obstacles]]
-center = [0.0, 0.428571]
-[[obstacles]]
-center = [1.75, 0.178571]
-[controller]
-k = 0.02
-"#;
-
-fn write(dir: &Path, file: &str, text: &str) -> PathBuf {
-    let p = dir.join(file);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .map(|r| {
-            r.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
 }
 
 #[test]
@@ -110,62 +82,22 @@ fn same_scenarios_same_bytes_whatever_the_thread_count() {
     assert!(outputs[0].0 != outputs[0].1);
 }
 
-fn expect_user_error(text: &str, line: usize, key: &str) {
-    let d = tmpdir(&format!("err-{line}-{}", key.replace(['.', '[', ']'], "_")));
-    let sc = write(&d, "bad.toml", text);
+#[test]
+fn a_user_error_names_file_line_and_key_exits_2_and_writes_nothing() {
+    let d = tmpdir("err");
+    let sc = write(&d, "bad.toml", "t_final = 10.0\n[sensor]\neta = 1.5\n");
     let out = d.join("out");
     let o = hsim(&["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "exit code for:\n{text}");
+    assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains(&format!("bad.toml:{line}")),
-        "line {line} not in: {err}"
+        err.starts_with("error: ")
+            && err.contains("bad.toml:3: key `sensor.eta`: must lie in (0, 1) (got 1.5)"),
+        "{err}"
     );
-    assert!(err.contains(&format!("`{key}`")), "key {key} not in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
     assert!(
         files_in(&out).is_empty(),
         "output written for a bad scenario"
-    );
-}
-
-#[test]
-fn user_errors_name_file_line_and_key_and_write_nothing() {
-    expect_user_error(
-        "t_final = 10.0\n[controller]\nomega = 0.0\n",
-        3,
-        "controller.omega",
-    );
-    expect_user_error(
-        "t_final = 10.0\n[[obstacles]]\ncenter = [1.0, 0.0]\nradius = -0.1\n",
-        4,
-        "obstacles[0].radius",
-    );
-    expect_user_error("t_final = 10.0\n[sensor]\neta = 1.5\n", 3, "sensor.eta");
-    expect_user_error(
-        "t_final = 10.0\n[hysteresis]\nmu = 0.9\n",
-        3,
-        "hysteresis.mu",
-    );
-    expect_user_error(
-        "t_final = 10.0\n[hysteresis]\nmu = 1.05\nlambda = 0.09\n",
-        4,
-        "hysteresis.lambda",
-    );
-    expect_user_error(
-        "t_final = 10.0\n[integrator]\nstep = 0.0\n",
-        3,
-        "integrator.step",
-    );
-    expect_user_error(
-        "t_final = 10.0\n[signal]\ntraget = [3.0, 0.0]\n",
-        3,
-        "signal.traget",
-    );
-    expect_user_error(
-        "t_final = 10.0\n[signal]\ntarget = \"far\"\n",
-        3,
-        "signal.target",
     );
 }
 
@@ -241,49 +173,14 @@ fn duplicate_run_names_are_rejected() {
 }
 
 #[test]
-fn shipped_scenarios_are_valid() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
-    let mut n = 0;
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "toml") {
-            // Validate only: --no-log with t_final cut short by a copy with a tiny horizon.
-            let text = std::fs::read_to_string(&p).unwrap();
-            let short: String = text
-                .lines()
-                .map(|l| {
-                    if l.starts_with("t_final") {
-                        "t_final = 0.5".to_string()
-                    } else {
-                        l.to_string()
-                    }
-                })
-                .collect::<Vec<_>>()
-                .join("\n");
-            let d = tmpdir(&format!("shipped-{n}"));
-            let f = write(&d, p.file_name().unwrap().to_str().unwrap(), &short);
-            let o = hsim(&["run", f.to_str().unwrap(), "--no-log"]);
-            assert!(
-                o.status.success(),
-                "{}: {}",
-                p.display(),
-                String::from_utf8_lossy(&o.stderr)
-            );
-            n += 1;
-        }
-    }
-    assert!(n >= 3, "found {n} scenarios");
-}
-
-#[test]
 fn a_closed_stdout_pipe_is_not_a_panic() {
     use std::io::Read;
     let d = tmpdir("pipe");
     let sc = write(&d, "short.toml", SHORT);
     let mut child = Command::new(env!("CARGO_BIN_EXE_hsim"))
         .args(["run", sc.to_str().unwrap(), "--no-log"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     // Close the reading end before hsim prints its outcome.
@@ -297,7 +194,9 @@ fn a_closed_stdout_pipe_is_not_a_panic() {
         .unwrap();
     let status = child.wait().unwrap();
     assert!(!err.contains("panicked"), "{err}");
-    assert!(matches!(status.code(), Some(0) | Some(141)), "{status:?}");
+    // The outcome is printed after the run, into the closed pipe: exit quietly, as after SIGPIPE.
+    assert_eq!(status.code(), Some(141), "{status:?}");
+    assert!(err.is_empty(), "{err}");
 }
 
 #[test]
@@ -330,9 +229,11 @@ fn inspect_reads_back_the_outcome_and_the_jumps() {
     assert_eq!(v["scenario"]["name"], "short");
     let text = hsim(&["inspect", log.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&text.stdout).contains("D1a at t ="));
-    // Not a log: a user error.
+    // Not a log: a user error that says so.
     let o = hsim(&["inspect", sc.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("short.toml: not an hsim log"), "{err}");
 }
 
 #[test]
@@ -387,4 +288,121 @@ fn plot_draws_a_deterministic_svg_from_logs_and_scenarios() {
         f1.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// Sends `signal` to `child` once `ready` holds (or after two minutes).
+fn signal_when(child: &std::process::Child, signal: &str, ready: impl Fn() -> bool) {
+    let start = Instant::now();
+    while !ready() && start.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+}
+
+#[test]
+fn an_interrupted_run_exits_130_and_leaves_no_file() {
+    for signal in ["-INT", "-TERM"] {
+        let d = tmpdir(&format!("stop{signal}"));
+        let sc = write(
+            &d,
+            "long.toml",
+            &SHORT.replace("t_final = 30.0", "t_final = 5000.0"),
+        );
+        let out = d.join("out");
+        let child = Command::new(env!("CARGO_BIN_EXE_hsim"))
+            .args(["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Interrupt once the run has started writing its temporary log.
+        signal_when(&child, signal, || !files_in(&out).is_empty());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(130), "{signal}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("interrupted: runs short stopped"), "{err}");
+        assert!(
+            files_in(&out).is_empty(),
+            "{signal}: {:?} left",
+            files_in(&out)
+        );
+    }
+}
+
+#[test]
+fn an_interrupted_sweep_keeps_its_rows_and_resumes() {
+    let d = tmpdir("resume");
+    // Runs of about a second each, so that the interrupt lands in the middle.
+    let g = grid(&d, 1500.0, 0.004, 3);
+    let out = d.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_hsim"))
+        .args([
+            "sweep",
+            g.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let jsonl = out.join("summary.jsonl");
+    let rows = || {
+        std::fs::read_to_string(&jsonl)
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    signal_when(&child, "-INT", || rows() >= 2);
+    let status = { child }.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "interrupted sweep exit code");
+    let done = rows_without_wall(&out.join("summary.csv"));
+    assert!(
+        done.len() >= 2 && done.len() < 12,
+        "{} rows after the interrupt",
+        done.len()
+    );
+    // Every row on disk is complete and valid.
+    for line in std::fs::read_to_string(&jsonl).unwrap().lines() {
+        serde_json::from_str::<serde_json::Value>(line).expect("a complete row");
+    }
+    let o = hsim(&[
+        "sweep",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let resumed = rows_without_wall(&out.join("summary.csv"));
+    assert_eq!(resumed.len(), 12);
+    for r in &done {
+        assert!(
+            resumed.contains(r),
+            "a row done before the interrupt was not kept: {r}"
+        );
+    }
+    let fresh = d.join("fresh");
+    assert!(hsim(&[
+        "sweep",
+        g.to_str().unwrap(),
+        "--out",
+        fresh.to_str().unwrap()
+    ])
+    .status
+    .success());
+    assert_eq!(resumed, rows_without_wall(&fresh.join("summary.csv")));
+}
+
+#[test]
+fn a_bad_shard_is_a_usage_error() {
+    let o = hsim(&["sweep", "x.toml", "--shard", "3/3"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--shard: shard 3/3: need 0 <= i < N"), "{err}");
 }

@@ -1,9 +1,11 @@
 //! Regression guard for the thesis reproduction: every study of scenarios/thesis/ against the
 //! expectations committed beside them (written by scripts/reproduce.sh from the same run as
-//! docs/reproduction.md). Release mode: about 30 runs of 10^7 steps.
+//! docs/reproduction.md), run in-process through the library. Release mode: about 30 runs of
+//! 10^7 steps.
 
-use std::path::Path;
-use std::process::Command;
+use hsim::runner::{run_scenario, RunOptions};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
 
 #[test]
 fn every_thesis_study_keeps_its_outcome() {
@@ -12,11 +14,10 @@ fn every_thesis_study_keeps_its_outcome() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("expectations.json")).unwrap())
             .unwrap();
     let expectations = expectations.as_object().unwrap();
-    let mut files: Vec<String> = std::fs::read_dir(&dir)
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .map(|p| p.to_string_lossy().into_owned())
         .collect();
     files.sort();
     assert_eq!(
@@ -24,39 +25,35 @@ fn every_thesis_study_keeps_its_outcome() {
         expectations.len(),
         "every study has expectations, and only they"
     );
-    let mut args = vec!["run".to_string(), "--no-log".into(), "--json".into()];
-    args.extend(files);
-    let o = Command::new(env!("CARGO_BIN_EXE_hsim"))
-        .args(&args)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let mut failures = Vec::new();
-    let mut seen = 0;
-    for line in String::from_utf8(o.stdout).unwrap().lines() {
-        let v: serde_json::Value = serde_json::from_str(line).unwrap();
-        let name = v["name"].as_str().unwrap();
-        let e = &expectations[name];
-        seen += 1;
-        let out = &v["outcome"];
-        if out["status"] != e["status"] {
-            failures.push(format!(
-                "{name}: status {} expected {}",
-                out["status"], e["status"]
-            ));
-        }
-        let fd = out["final_distance"].as_f64().unwrap();
-        let want = e["final_distance"].as_f64().unwrap();
-        if (fd - want).abs() > e["final_distance_tolerance"].as_f64().unwrap() {
-            failures.push(format!("{name}: final distance {fd} expected {want}"));
-        }
-        match (out["min_clearance"].as_f64(), e["min_clearance"].as_f64()) {
-            (Some(a), Some(b))
-                if (a - b).abs() <= e["min_clearance_tolerance"].as_f64().unwrap() => {}
-            (None, None) => {}
-            (a, b) => failures.push(format!("{name}: min clearance {a:?} expected {b:?}")),
-        }
-    }
-    assert_eq!(seen, expectations.len());
+    let failures: Vec<String> = files
+        .par_iter()
+        .flat_map(|f| {
+            let sc = hsim::scenario::load(f).unwrap_or_else(|e| panic!("{e}"));
+            let o = run_scenario(&sc, RunOptions::QUIET).unwrap().outcome;
+            let e = &expectations[&sc.name];
+            let num = |k: &str| e[k].as_f64().unwrap();
+            let mut bad = Vec::new();
+            if o.status.as_str() != e["status"] {
+                bad.push(format!(
+                    "{}: status {} expected {}",
+                    sc.name,
+                    o.status.as_str(),
+                    e["status"]
+                ));
+            }
+            if (o.final_distance - num("final_distance")).abs() > num("final_distance_tolerance") {
+                bad.push(format!(
+                    "{}: final distance {} expected {}",
+                    sc.name, o.final_distance, e["final_distance"]
+                ));
+            }
+            match (o.min_clearance, e["min_clearance"].as_f64()) {
+                (Some(a), Some(b)) if (a - b).abs() <= num("min_clearance_tolerance") => {}
+                (None, None) => {}
+                (a, b) => bad.push(format!("{}: min clearance {a:?} expected {b:?}", sc.name)),
+            }
+            bad
+        })
+        .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

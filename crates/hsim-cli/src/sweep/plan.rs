@@ -76,7 +76,10 @@ pub struct Sweep {
     /// Sweep name (prefix of run names).
     pub name: String,
     base_path: PathBuf,
+    base_text: String,
     base: toml::Table,
+    /// The keys `[set]` fixes.
+    set: Vec<String>,
     /// The axes, first varying slowest.
     pub axes: Vec<Axis>,
     /// The limit key and search, if any.
@@ -289,7 +292,9 @@ impl Sweep {
             text,
             name,
             base_path,
+            base_text,
             base,
+            set: raw.set.keys().cloned().collect(),
             axes,
             limit,
             mcap: raw.mcap.unwrap_or(McapMode::None),
@@ -378,15 +383,18 @@ impl Sweep {
             }
         }
         let scenario = scenario::from_table(table, &self.base_path).map_err(|e| {
-            // A key this run sets is the sweep's; any other is the base scenario's.
-            let swept = spec.assignments.iter().find(|(k, _)| {
-                e.field == *k
+            // A key the sweep sets (an axis, the limit, [set]) is the sweep's; any other is the
+            // base scenario's.
+            let covers = |k: &str| {
+                e.field == k
                     || e.field.starts_with(&format!("{k}."))
                     || e.field.starts_with(&format!("{k}["))
-            });
-            wrap(match swept {
-                Some((k, _)) => self.at_key(k, e.reason),
-                None => Error::invalid(&self.base_path, 0, e.field, e.reason),
+            };
+            let mut swept = spec.assignments.iter().map(|(k, _)| k).chain(&self.set);
+            wrap(match swept.find(|k| covers(k)) {
+                Some(k) => self.at_key(k, e.reason),
+                None => scenario::Locator::new(&self.base_path, &self.base_text)
+                    .error(&e.field, e.reason),
             })
         })?;
         Ok(Run { spec, scenario })

@@ -1,0 +1,371 @@
+//! The scenario format, the log and sweeps, tested in-process through the `hsim` library.
+
+mod common;
+
+use common::{files_in, grid, rows_without_wall, scenarios, tmpdir, write, SHORT};
+use hsim::runner::{run_scenario, RunOptions};
+use hsim::sweep::{self, LimitResult, SweepEnd, SweepOptions};
+use hsim::{runlog, scenario, Error};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+fn dir(tag: &str) -> PathBuf {
+    tmpdir("lib", tag)
+}
+
+/// The (line, key, message) of a scenario that must be rejected.
+fn rejected(text: &str) -> (usize, String, String) {
+    match scenario::parse(Path::new("bad.toml"), text) {
+        Err(Error::Invalid { at, message }) => {
+            assert_eq!(at.file, Path::new("bad.toml"));
+            (at.line, at.key, message)
+        }
+        Err(e) => panic!("not a scenario error: {e}"),
+        Ok(_) => panic!("accepted:\n{text}"),
+    }
+}
+
+#[test]
+fn every_invalid_value_names_its_line_and_key() {
+    let cases: &[(&str, usize, &str, &str)] = &[
+        (
+            "t_final = 10.0\n[controller]\nomega = 0.0\n",
+            3,
+            "controller.omega",
+            "> 0",
+        ),
+        (
+            "t_final = 10.0\n[[obstacles]]\ncenter = [1.0, 0.0]\nradius = -0.1\n",
+            4,
+            "obstacles[0].radius",
+            "> 0",
+        ),
+        (
+            "t_final = 10.0\n[sensor]\neta = 1.5\n",
+            3,
+            "sensor.eta",
+            "(0, 1)",
+        ),
+        (
+            "t_final = 10.0\n[hysteresis]\nmu = 0.9\n",
+            3,
+            "hysteresis.mu",
+            ">= 1",
+        ),
+        (
+            "t_final = 10.0\n[hysteresis]\nmu = 1.05\nlambda = 0.09\n",
+            4,
+            "hysteresis.lambda",
+            "mu - lambda",
+        ),
+        (
+            "t_final = 10.0\n[integrator]\nstep = 0.0\n",
+            3,
+            "integrator.step",
+            "> 0",
+        ),
+        (
+            "t_final = 10.0\n[signal]\ntraget = [3.0, 0.0]\n",
+            3,
+            "signal.traget",
+            "unknown field",
+        ),
+        (
+            "t_final = 10.0\n[signal]\ntarget = \"far\"\n",
+            3,
+            "signal.target",
+            "invalid type",
+        ),
+        (
+            "t_final = 10.0\n[controller]\nomgea = 1.0\n",
+            3,
+            "controller.omgea",
+            "unknown field `omgea`",
+        ),
+        (
+            "t_final = 10.0\n[controller]\nc_g = 0.8\n",
+            3,
+            "controller.c_g",
+            "does not apply",
+        ),
+        (
+            "t_final = 10.0\n[controller]\nk = \"fast\"\n",
+            3,
+            "controller.k",
+            "invalid type",
+        ),
+        (
+            "t_final = 10.0\n[controller]\nq0 = 3\n",
+            3,
+            "controller.q0",
+            "1 or 2",
+        ),
+        ("t_final = 10.0\nname = \"a/b\"\n", 2, "name", "file name"),
+        (
+            "t_final = 10.0\n[barrier]\ndelta = 0.1\n[[obstacles]]\ncenter = [1.0, 0.0]\n",
+            3,
+            "barrier.delta",
+            "sqrt(2)",
+        ),
+    ];
+    for (text, line, key, needle) in cases {
+        let (l, k, m) = rejected(text);
+        assert_eq!((l, k.as_str()), (*line, *key), "{text}: {m}");
+        assert!(m.contains(needle), "{needle:?} not in {m:?}");
+    }
+}
+
+#[test]
+fn every_shipped_scenario_is_valid_and_named_after_its_file() {
+    for folder in [scenarios(), scenarios().join("thesis")] {
+        let files: Vec<PathBuf> = files_in(&folder)
+            .into_iter()
+            .filter(|f| f.ends_with(".toml"))
+            .map(|f| folder.join(f))
+            .collect();
+        let want = if folder.ends_with("thesis") { 40 } else { 12 };
+        assert_eq!(files.len(), want, "{}", folder.display());
+        for f in files {
+            let sc = scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
+            let stem = f.file_stem().unwrap().to_string_lossy();
+            assert_eq!(sc.name, stem, "{}", f.display());
+            // The resolved parameters round-trip through the log's JSON record.
+            let json = serde_json::to_string(&sc.resolved).unwrap();
+            let back: scenario::ScenarioFile = serde_json::from_str(&json).unwrap();
+            assert_eq!(back.obstacles, sc.setting.obstacles);
+            assert_eq!(back.signal, sc.setting.signal);
+        }
+    }
+}
+
+#[test]
+fn a_log_reads_back_what_the_run_did() {
+    let d = dir("log");
+    let sc = scenario::parse(&d.join("short.toml"), SHORT).unwrap();
+    let rep = run_scenario(&sc, RunOptions::logged(&d)).unwrap();
+    assert_eq!(files_in(&d), vec!["short.mcap".to_string()]);
+    let log = runlog::read(rep.log.as_ref().unwrap()).unwrap();
+    let o = &rep.outcome;
+    assert_eq!(log.events.len() as u64, o.jumps.total());
+    assert!(o.jumps.d1a >= 1, "{o:?}");
+    assert_eq!(log.outcome["status"], o.status.as_str());
+    assert_eq!(log.outcome["steps"], o.steps.to_string());
+    assert_eq!(log.parameters.obstacles, sc.setting.obstacles);
+    assert_eq!(log.name(), "short");
+    let topics: Vec<&str> = log.topics.keys().map(String::as_str).collect();
+    assert_eq!(
+        topics,
+        [
+            "/events",
+            "/state",
+            "/tf",
+            "/trajectory",
+            "/vehicle",
+            "/world"
+        ]
+    );
+    // 100 samples per simulated second, plus the two samples of every jump, plus the ends.
+    let states = log.topics["/state"];
+    assert!(
+        (3001..=3001 + 2 * o.jumps.total() + 1).contains(&states),
+        "{states}"
+    );
+    assert_eq!(log.topics["/tf"], states);
+    let first = log.states.first().unwrap();
+    let last = log.states.last().unwrap();
+    assert_eq!((first.t, first.j), (0.0, 0));
+    assert_eq!((last.t, last.j), (30.0, o.jumps.total()));
+    // Repeated times at jumps, hybrid time never decreasing.
+    assert!(log
+        .states
+        .windows(2)
+        .all(|w| w[1].t >= w[0].t && w[1].j >= w[0].j));
+    // A file that is not a log is refused, not read as an empty one.
+    let not = runlog::read(&write(&d, "x.mcap", "not an mcap file")).unwrap_err();
+    assert!(matches!(not, Error::NotALog { .. }), "{not}");
+}
+
+fn opts(out: &Path, threads: usize) -> SweepOptions {
+    SweepOptions {
+        out: out.to_path_buf(),
+        dry_run: false,
+        resume: false,
+        shard: None,
+        threads: Some(threads),
+    }
+}
+
+fn run_sweep(path: &Path, o: &SweepOptions) -> Result<String, Error> {
+    let mut out = Vec::new();
+    let end = sweep::sweep(path, o, &AtomicBool::new(false), &mut out)?;
+    assert_eq!(end, SweepEnd::Complete);
+    Ok(String::from_utf8(out).unwrap())
+}
+
+#[test]
+fn a_grid_runs_every_point_once_whatever_the_thread_count() {
+    let d = dir("grid");
+    let g = grid(&d, 80.0, 0.05, 2);
+    let plan = run_sweep(
+        &g,
+        &SweepOptions {
+            dry_run: true,
+            ..opts(&d, 1)
+        },
+    )
+    .unwrap();
+    assert!(plan.starts_with("grid: 8 runs (8 in this shard)"), "{plan}");
+    let mut outs = Vec::new();
+    for t in [1, 2] {
+        let out = d.join(format!("out{t}"));
+        run_sweep(&g, &opts(&out, t)).unwrap();
+        outs.push(rows_without_wall(&out.join("summary.csv")));
+    }
+    assert_eq!(outs[0].len(), 8);
+    assert_eq!(outs[0], outs[1], "summary depends on the thread count");
+    assert!(
+        outs[0].iter().all(|r| r.contains(",converged,true,")),
+        "{:?}",
+        outs[0]
+    );
+    let mut ids: Vec<&str> = outs[0]
+        .iter()
+        .map(|r| r.split(',').next().unwrap())
+        .collect();
+    ids.sort();
+    ids.dedup();
+    assert_eq!(ids.len(), 8);
+}
+
+#[test]
+fn shards_merge_into_the_single_machine_summary() {
+    let d = dir("shards");
+    let g = grid(&d, 80.0, 0.05, 3);
+    let single = d.join("single");
+    run_sweep(&g, &opts(&single, 2)).unwrap();
+    let dirs: Vec<PathBuf> = (0..3)
+        .map(|i| {
+            let out = d.join(format!("shard{i}"));
+            run_sweep(
+                &g,
+                &SweepOptions {
+                    shard: Some((i, 3)),
+                    ..opts(&out, 2)
+                },
+            )
+            .unwrap();
+            out
+        })
+        .collect();
+    let merged = d.join("merged");
+    let merge = |dirs: &[PathBuf]| sweep::merge(&g, dirs, &merged, &mut Vec::new());
+    let missing = merge(&dirs[..2]).unwrap_err();
+    assert!(
+        matches!(&missing, Error::Merge { reason, .. } if reason.contains("4 of 12 runs are missing")),
+        "{missing}"
+    );
+    let twice = merge(&[
+        dirs[0].clone(),
+        dirs[0].clone(),
+        dirs[1].clone(),
+        dirs[2].clone(),
+    ])
+    .unwrap_err();
+    assert!(
+        matches!(&twice, Error::Merge { reason, .. } if reason.contains("more than once")),
+        "{twice}"
+    );
+    merge(&dirs).unwrap();
+    assert_eq!(
+        rows_without_wall(&merged.join("summary.csv")),
+        rows_without_wall(&single.join("summary.csv"))
+    );
+}
+
+#[test]
+fn a_limit_search_brackets_the_largest_converging_value() {
+    let d = dir("limit");
+    let text = format!(
+        "base = \"{}\"\n[set]\nt_final = 60.0\n\"controller.k\" = 0.05\n[limit]\nkey = \"perturbation.epsilon\"\nlow = 0.0\nhigh = 2.0\ntolerance = 0.05\nscan = 4\n",
+        scenarios().join("pm_one_obstacle.toml").display()
+    );
+    let p = write(&d, "limit.toml", &text);
+    let out = d.join("out");
+    let printed = run_sweep(&p, &opts(&out, 2)).unwrap();
+    assert!(
+        printed.contains("limit at point 0 (): bracketed"),
+        "{printed}"
+    );
+    let limits = std::fs::read_to_string(out.join("limits.jsonl")).unwrap();
+    let v: sweep::LimitRow = serde_json::from_str(limits.lines().next().unwrap()).unwrap();
+    assert_eq!(v.result, LimitResult::Bracketed, "{v:?}");
+    let (lo, hi) = (v.lower.unwrap(), v.upper.unwrap());
+    assert!(lo < hi && hi - lo <= 0.05 + 1e-12, "{v:?}");
+    assert_eq!(v.monotone, Some(true));
+    // The summary holds every run of the search, and the bracket agrees with it: the lower end
+    // converged, the upper end did not.
+    let rows = sweep::read_rows(&out.join("summary.jsonl")).unwrap();
+    assert_eq!(rows.len(), v.runs);
+    let at = |x: f64| {
+        rows.iter()
+            .find(|r| r.values[0].parse::<f64>().unwrap() == x)
+            .unwrap()
+            .success
+    };
+    assert!(at(lo) && !at(hi));
+}
+
+/// The sweep error of `text`: its file, line and key, and its message.
+fn sweep_error(d: &Path, text: &str) -> (PathBuf, usize, String, String) {
+    let p = write(d, "bad.toml", text);
+    let e = run_sweep(&p, &opts(&d.join("out"), 1)).unwrap_err();
+    let at = e
+        .location()
+        .unwrap_or_else(|| panic!("no location: {e}"))
+        .clone();
+    (at.file, at.line, at.key, e.to_string())
+}
+
+#[test]
+fn sweep_errors_name_the_sweep_file_the_axis_and_the_value() {
+    let d = dir("sweep-errors");
+    let base = scenarios().join("pm_two_obstacles.toml");
+    let b = base.display();
+    // An axis value out of range: the axis's line in the sweep file, and the value.
+    let (file, line, key, msg) = sweep_error(
+        &d,
+        &format!("base = \"{b}\"\n\n[[axis]]\nkey = \"sensor.eta\"\nvalues = [0.5, 1.5]\n"),
+    );
+    assert_eq!(
+        (file, line, key.as_str()),
+        (d.join("bad.toml"), 3, "sensor.eta"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("sensor.eta=1.5") && msg.contains("(0, 1)"),
+        "{msg}"
+    );
+    // A fixed setting out of range: the line of its [set] entry.
+    let (_, line, key, msg) = sweep_error(
+        &d,
+        &format!("base = \"{b}\"\n[set]\n\"sensor.eta\" = 2.0\n"),
+    );
+    assert_eq!((line, key.as_str()), (3, "sensor.eta"), "{msg}");
+    // An axis without values, an index out of range, a missing base.
+    let (_, _, key, _) = sweep_error(
+        &d,
+        &format!("base = \"{b}\"\n[[axis]]\nkey = \"controller.k\"\n"),
+    );
+    assert_eq!(key, "axis[0]");
+    let (_, _, _, msg) = sweep_error(
+        &d,
+        &format!("base = \"{b}\"\n[[axis]]\nkey = \"obstacles[7].radius\"\nvalues = [0.1]\n"),
+    );
+    assert!(msg.contains("index 7 out of range"), "{msg}");
+    let p = write(&d, "bad.toml", "base = \"nope.toml\"\n");
+    let e = run_sweep(&p, &opts(&d.join("out"), 1)).unwrap_err();
+    assert!(
+        matches!(&e, Error::Read { path, .. } if path.ends_with("nope.toml")),
+        "{e}"
+    );
+}
