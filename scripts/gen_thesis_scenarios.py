@@ -12,7 +12,7 @@ HERE = "scenarios/thesis"
 def on_path(x):
     return (x, round(0.5 - (x + 0.5) / 7.0, 6))
 
-TWO = [(0.0, 0.428571), (1.75, 0.178571)]            # MODEL.md section 2
+TWO = [(0.0, 0.428571), (1.75, 0.178571)]            # docs/model.md §2
 OBSTACLE_SETS = {
     0: [],
     1: [on_path(0.8)],
@@ -31,7 +31,7 @@ kind = "hybrid_esc"             # Table A.1 gains: w = 1000, wbar = 1, a = 0.01,
 """
 
 ESC_NH = """[vehicle]
-kind = "unicycle"               # MODEL.md 6.2 (the printed law cannot be decoded)
+kind = "unicycle"               # docs/model.md §6.2 (the printed law cannot be decoded)
 start = {start}
 heading = 0.1
 

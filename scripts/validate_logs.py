@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Validate hsim logs with tools that are not hsim's (LOGS.md, "Independent checks").
+"""Validate hsim logs with tools that are not hsim's (docs/log-format.md, "What checks it").
 
 usage: validate_logs.py SCHEMA_DIR FILE.mcap...
 
@@ -26,7 +26,7 @@ from mcap.reader import make_reader
 
 
 def lint_state_schema(schema, where="hsim.State"):
-    """The rules of LOGS.md for hsim's own schema."""
+    """The rules of docs/log-format.md for hsim's own schema."""
     problems = []
 
     def walk(node, path):
