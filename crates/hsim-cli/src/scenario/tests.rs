@@ -30,9 +30,9 @@ fn defaults_fill_a_minimal_file() {
 
 #[test]
 fn toml_syntax_error_names_the_line() {
-    let (line, _, msg) = err_of("t_final = 10.0\n[controller\nomega = 1.0\n");
-    assert_eq!(line, 2);
-    assert!(!msg.is_empty());
+    let (line, key, msg) = err_of("t_final = 10.0\n[controller\nomega = 1.0\n");
+    assert_eq!((line, key.as_str()), (2, "controller"));
+    assert!(msg.contains("unclosed table"), "{msg}");
 }
 
 #[test]
