@@ -50,6 +50,7 @@ pub struct DesParams {
     /// alpha2: weight of the recorded-data term.
     pub alpha2: f64,
     /// Centre z_c of the navigation set F.
+    #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
     pub nav_center: Vec2,
     /// Radius r_ns of the navigation set F.
     pub nav_radius: f64,

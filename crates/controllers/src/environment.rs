@@ -52,7 +52,10 @@ pub struct SignalTable {
     /// The shape.
     pub kind: SignalKind,
     /// The source (default (3, 0)).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        with = "crate::point_serde::option"
+    )]
     pub target: Option<Vec2>,
     /// A, Gaussian only (default 1).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -165,6 +168,7 @@ fn default_radius() -> f64 {
 )]
 pub struct Obstacle {
     /// Centre r_i.
+    #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
     pub center: Vec2,
     /// Radius b_i > 0.
     #[cfg_attr(feature = "serde", serde(default = "default_radius"))]

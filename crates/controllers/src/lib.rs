@@ -39,6 +39,8 @@ mod logic;
 mod outcome;
 mod perturbation;
 mod point_mass;
+#[cfg(feature = "serde")]
+pub mod point_serde;
 mod snapshot;
 mod system;
 mod unicycle;

@@ -55,7 +55,8 @@ pub enum Status {
     Diverged,
     /// Jumped without end at one instant.
     Zeno,
-    /// Ended early for another reason (j_max, outside C and D, step size underflow).
+    /// Ended early for another reason (j_max, outside C and D, step size underflow, step
+    /// limit).
     Error,
     /// Stopped from outside (an interrupt) before t_final.
     Cancelled,
@@ -217,9 +218,10 @@ impl<'a, L> OutcomeObserver<'a, L> {
             _ if collided => Status::Collided,
             Termination::TFinal if converged => Status::Converged,
             Termination::TFinal => Status::NotConverged,
-            Termination::JMax | Termination::OutsideSets | Termination::StepSizeUnderflow => {
-                Status::Error
-            }
+            Termination::JMax
+            | Termination::OutsideSets
+            | Termination::StepSizeUnderflow
+            | Termination::StepLimit => Status::Error,
         };
         Outcome {
             status,

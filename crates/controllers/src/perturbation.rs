@@ -42,8 +42,10 @@ pub struct Perturbation {
     /// Size epsilon >= 0 (0 switches it off).
     pub epsilon: f64,
     /// Centre of the window and point the perturbation pulls towards.
+    #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
     pub center: Vec2,
     /// Half-widths of the window.
+    #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
     pub half_width: Vec2,
     /// Window shape.
     pub window: Window,

@@ -4,7 +4,7 @@
 use crate::logic::{sensing_jump, sensing_update};
 use crate::{
     barrier, Barrier, Hysteresis, JumpKind, Logic, Mode, Obstacle, ObstacleId, Outcome,
-    OutcomeObserver, OutcomeParams, Perturbation, Sensor, Signal, Vec2,
+    OutcomeObserver, OutcomeParams, Perturbation, Sensor, SensorMode, Signal, Vec2,
 };
 use hybrid_core::param::ParamError;
 use hybrid_core::{simulate, HybridSystem, Observer, Sets, SimConfig, Solution, State};
@@ -72,17 +72,90 @@ impl Setting {
         self.perturbation
             .validate()
             .map_err(|e| e.within("perturbation"))?;
+        self.validate_delta()?;
+        self.validate_obstacles()
+    }
+
+    /// sqrt(2) b_max <= delta < c0 + b_min (docs/model.md §4): each disc lies inside both wedges,
+    /// and the box around an obstacle lies inside its detection circle, so that the obstacle is
+    /// stored before the vehicle can enter the box, where both J_q are infinite.
+    fn validate_delta(&self) -> Result<(), ParamError> {
+        let delta = self.barrier.delta;
         let b_max = self.obstacles.iter().map(|o| o.radius).fold(0.0, f64::max);
-        let needed = std::f64::consts::SQRT_2 * b_max;
-        if self.barrier.delta < needed {
-            return Err(ParamError::new(
-                "barrier.delta",
-                format!(
-                    "must be >= sqrt(2) times the largest obstacle radius ({needed}), so that the \
-                     disc lies inside both wedges (got {})",
-                    self.barrier.delta
-                ),
-            ));
+        let b_min = self
+            .obstacles
+            .iter()
+            .map(|o| o.radius)
+            .fold(f64::INFINITY, f64::min);
+        let low = std::f64::consts::SQRT_2 * b_max;
+        let high = self.sensor.c0 + b_min;
+        let reason = if delta < low {
+            format!(
+                "must be >= sqrt(2) times the largest obstacle radius ({low}), so that the disc \
+                 lies inside both wedges (got {delta})"
+            )
+        } else if self.sensor.mode == SensorMode::Range && delta >= high {
+            format!(
+                "must be < c0 + the smallest obstacle radius ({high}), so that an obstacle is \
+                 detected before the vehicle reaches the box where both J_q are infinite (got \
+                 {delta})"
+            )
+        } else {
+            return Ok(());
+        };
+        Err(ParamError::new("barrier.delta", reason))
+    }
+
+    /// No two obstacles are the same disc (overlapping discs are allowed: docs/scenario-format.md).
+    fn validate_obstacles(&self) -> Result<(), ParamError> {
+        for (i, o) in self.obstacles.iter().enumerate() {
+            if let Some(j) = self.obstacles[..i].iter().position(|p| p == o) {
+                return Err(ParamError::new(
+                    format!("obstacles[{i}]"),
+                    format!("is the same disc as obstacles[{j}]"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Where a run may start: outside every obstacle and farther than c0 from its surface (the
+    /// sensor first sees an obstacle from outside, docs/model.md §3); and a source outside every
+    /// obstacle.
+    pub fn validate_start(&self, start: &Vec2) -> Result<(), ParamError> {
+        hybrid_core::param::finite("vehicle.start", start.as_slice())?;
+        let target = self.signal.target();
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let at = |what: &str, p: &Vec2, margin: f64, key: &str| {
+                let cl = o.clearance(p);
+                (cl <= margin).then(|| {
+                    ParamError::new(
+                        key,
+                        format!(
+                            "{what} obstacles[{i}] (centre [{}, {}], radius {}): distance to its \
+                             surface {cl:.6}",
+                            o.center[0], o.center[1], o.radius
+                        ),
+                    )
+                })
+            };
+            let sensed = self.sensor.mode == SensorMode::Range;
+            let start_margin = if sensed { self.sensor.c0 } else { 0.0 };
+            let inside = "lies inside or on";
+            if let Some(e) = at(inside, start, 0.0, "vehicle.start") {
+                return Err(e);
+            }
+            if let Some(e) = at(
+                "is within the sensor radius c0 of",
+                start,
+                start_margin,
+                "vehicle.start",
+            ) {
+                return Err(e);
+            }
+            if let Some(e) = at(inside, &target, 0.0, "signal.target") {
+                return Err(e);
+            }
         }
         Ok(())
     }
@@ -256,10 +329,11 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
 
 impl<L> HybridController<L> {
     /// The controller of `law` in `setting` from `start`, checked: the setting's parameters and
-    /// a finite start (the law checked its own gains when it was built).
+    /// the start and source against the obstacles (the law checked its own gains when it was
+    /// built).
     pub fn new(law: L, setting: Setting, start: Vec2, q0: Mode) -> Result<Self, ParamError> {
         setting.validate()?;
-        hybrid_core::param::finite("vehicle.start", start.as_slice())?;
+        setting.validate_start(&start)?;
         Ok(Self {
             law,
             setting,

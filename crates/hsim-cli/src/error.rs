@@ -106,6 +106,9 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// Stopped by SIGINT or SIGTERM before anything ran.
+    #[error("interrupted")]
+    Interrupted,
     /// The worker threads could not be started.
     #[error("cannot start worker threads: {0}")]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),

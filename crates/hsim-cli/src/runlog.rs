@@ -53,73 +53,235 @@ impl RunLog {
     }
 }
 
-/// Reads `path`; a file that is not a complete hsim log is [`Error::NotALog`].
-pub fn read(path: &Path) -> Result<RunLog, Error> {
-    let not = |reason: String| Error::NotALog {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
-    let summary = mcap::Summary::read(&bytes)
-        .map_err(|e| not(format!("not a readable MCAP file: {e}")))?
-        .ok_or_else(|| not("the MCAP file has no summary section".into()))?;
-    let mut metadata = BTreeMap::new();
-    for idx in &summary.metadata_indexes {
-        let m = mcap::read::metadata(&bytes, idx).map_err(|e| not(format!("metadata: {e}")))?;
-        metadata.insert(m.name, m.metadata);
+/// Which /state samples a read keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Samples {
+    /// None (`hsim inspect`): memory does not grow with the log.
+    None,
+    /// About this many, evenly spaced, plus every sample where q, p or c changes and the one
+    /// before it (so that step plots keep their edges), plus the last (`hsim plot`).
+    Decimated(usize),
+    /// Every one.
+    All,
+}
+
+/// /state samples kept while the file streams past: when the buffer is full, every other
+/// evenly spaced sample is dropped and the stride doubles; samples at edges stay.
+struct Kept {
+    policy: Samples,
+    kept: Vec<(StateSample, bool)>,
+    last: Option<StateSample>,
+    stride: u64,
+    seen: u64,
+}
+
+impl Kept {
+    fn new(policy: Samples) -> Self {
+        Self {
+            policy,
+            kept: Vec::new(),
+            last: None,
+            stride: 1,
+            seen: 0,
+        }
     }
-    let scenario = metadata
-        .remove("scenario")
-        .ok_or_else(|| not("no `scenario` metadata".into()))?;
-    let parameters = scenario
-        .get("parameters")
-        .and_then(|p| serde_json::from_str(p).ok())
-        .ok_or_else(|| not("the `scenario` metadata has no readable `parameters`".into()))?;
-    let mut scenario_toml = String::new();
-    for idx in summary
-        .attachment_indexes
-        .iter()
-        .filter(|i| i.name == "scenario.toml")
-    {
-        let a = mcap::read::attachment(&bytes, idx).map_err(|e| not(format!("attachment: {e}")))?;
-        scenario_toml = String::from_utf8_lossy(&a.data).into_owned();
+
+    fn push(&mut self, s: StateSample) {
+        let max = match self.policy {
+            Samples::None => return,
+            Samples::All => usize::MAX,
+            Samples::Decimated(max) => max.max(2),
+        };
+        let changed = self
+            .last
+            .is_some_and(|p| p.q != s.q || p.p != s.p || p.c != s.c);
+        if changed {
+            let same = |a: &StateSample, b: &StateSample| a.t == b.t && a.j == b.j;
+            if let Some(p) = self.last {
+                if self.kept.last().is_none_or(|(k, _)| !same(k, &p)) {
+                    self.kept.push((p, true));
+                }
+            }
+        }
+        if changed || self.seen % self.stride == 0 {
+            self.kept.push((s, changed));
+        }
+        self.seen += 1;
+        self.last = Some(s);
+        if self.kept.iter().filter(|(_, edge)| !edge).count() > 2 * max {
+            let mut k = 0;
+            self.kept.retain(|(_, edge)| {
+                k += usize::from(!edge);
+                *edge || k % 2 == 1
+            });
+            self.stride *= 2;
+        }
     }
-    let mut log = RunLog {
-        file: path.display().to_string(),
-        scenario,
-        parameters,
-        scenario_toml,
-        outcome: metadata.remove("outcome").unwrap_or_default(),
-        events: Vec::new(),
-        states: Vec::new(),
-        topics: BTreeMap::new(),
-    };
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| not(e.to_string()))?;
-    for m in stream {
-        let m = m.map_err(|e| not(format!("reading messages: {e}")))?;
-        *log.topics.entry(m.channel.topic.clone()).or_insert(0) += 1;
-        match m.channel.topic.as_str() {
+
+    fn finish(mut self) -> Vec<StateSample> {
+        if let Some(l) = self.last.filter(|_| self.policy != Samples::None) {
+            if self
+                .kept
+                .last()
+                .is_none_or(|(k, _)| k.t != l.t || k.j != l.j)
+            {
+                self.kept.push((l, false));
+            }
+        }
+        self.kept.into_iter().map(|(s, _)| s).collect()
+    }
+}
+
+/// What a linear read of the file has collected so far.
+struct Collected {
+    topics_by_channel: BTreeMap<u16, String>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+    scenario_toml: Option<String>,
+    events: Vec<Event>,
+    states: Kept,
+    topics: BTreeMap<String, u64>,
+    messages: u64,
+}
+
+impl Collected {
+    /// Takes one record of the file.
+    fn record(&mut self, r: mcap::records::Record<'_>) -> Result<(), String> {
+        use mcap::records::Record;
+        match r {
+            Record::Channel(c) => {
+                self.topics_by_channel.insert(c.id, c.topic);
+            }
+            Record::Metadata(m) => {
+                self.metadata.insert(m.name, m.metadata);
+            }
+            Record::Attachment { header, data, .. } if header.name == "scenario.toml" => {
+                self.scenario_toml = Some(String::from_utf8_lossy(&data).into_owned());
+            }
+            Record::Message { header, data } => {
+                let topic = self
+                    .topics_by_channel
+                    .get(&header.channel_id)
+                    .cloned()
+                    .unwrap_or_default();
+                self.message(&topic, header.log_time, &data)?;
+                *self.topics.entry(topic).or_insert(0) += 1;
+                self.messages += 1;
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn message(&mut self, topic: &str, log_time: u64, data: &[u8]) -> Result<(), String> {
+        match topic {
             "/events" => {
                 let e: foxglove::Log =
-                    serde_json::from_slice(&m.data).map_err(|e| not(format!("/events: {e}")))?;
-                log.events.push(Event {
-                    t: m.log_time as f64 * 1e-9,
+                    serde_json::from_slice(data).map_err(|e| format!("/events: {e}"))?;
+                self.events.push(Event {
+                    t: log_time as f64 * 1e-9,
                     kind: e.name,
                     message: e.message,
                 });
             }
-            "/state" => log
+            "/state" if self.states.policy != Samples::None => self
                 .states
-                .push(serde_json::from_slice(&m.data).map_err(|e| not(format!("/state: {e}")))?),
+                .push(serde_json::from_slice(data).map_err(|e| format!("/state: {e}"))?),
             _ => {}
         }
+        Ok(())
     }
-    Ok(log)
+}
+
+/// Reads `path` with every /state sample ([`read_with`]).
+pub fn read(path: &Path) -> Result<RunLog, Error> {
+    read_with(path, Samples::All)
+}
+
+/// Reads `path` in one pass, keeping the /state samples `samples` says: memory is bounded by a
+/// chunk and the samples kept, not by the file. A file that is not a complete hsim log is
+/// [`Error::NotALog`], saying what is missing and how far it could be read.
+pub fn read_with(path: &Path, samples: Samples) -> Result<RunLog, Error> {
+    use std::io::Read;
+    let not = |reason: String| Error::NotALog {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
+    if !meta.is_file() {
+        return Err(not("not a regular file".into()));
+    }
+    let mut file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut reader = mcap::sans_io::LinearReader::new();
+    let mut got = Collected {
+        topics_by_channel: BTreeMap::new(),
+        metadata: BTreeMap::new(),
+        scenario_toml: None,
+        events: Vec::new(),
+        states: Kept::new(samples),
+        topics: BTreeMap::new(),
+        messages: 0,
+    };
+    let mut offset = 0u64;
+    while let Some(event) = reader.next_event() {
+        let so_far = |got: &Collected, offset: u64| {
+            format!("after {} messages and {offset} bytes", got.messages)
+        };
+        match event.map_err(|e| {
+            not(format!(
+                "not a readable MCAP file ({e}), {}",
+                so_far(&got, offset)
+            ))
+        })? {
+            mcap::sans_io::LinearReadEvent::ReadRequest(need) => {
+                let n = file
+                    .read(reader.insert(need))
+                    .map_err(|e| Error::read(path, e))?;
+                reader.notify_read(n);
+                offset += n as u64;
+            }
+            mcap::sans_io::LinearReadEvent::Record { data, opcode } => {
+                let r = mcap::parse_record(opcode, data)
+                    .map_err(|e| not(format!("{e}, {}", so_far(&got, offset))))?;
+                got.record(r)
+                    .map_err(|e| not(format!("{e}, {}", so_far(&got, offset))))?;
+            }
+        }
+    }
+    finish(path, got)
+}
+
+fn finish(path: &Path, mut got: Collected) -> Result<RunLog, Error> {
+    let not = |reason: &str| Error::NotALog {
+        path: path.to_path_buf(),
+        reason: reason.to_string(),
+    };
+    let scenario = got
+        .metadata
+        .remove("scenario")
+        .ok_or_else(|| not("no `scenario` metadata"))?;
+    let parameters = scenario
+        .get("parameters")
+        .and_then(|p| serde_json::from_str(p).ok())
+        .ok_or_else(|| not("the `scenario` metadata has no readable `parameters`"))?;
+    let outcome = got
+        .metadata
+        .remove("outcome")
+        .ok_or_else(|| not("no `outcome` metadata: the run did not finish writing it"))?;
+    Ok(RunLog {
+        file: path.display().to_string(),
+        scenario,
+        parameters,
+        scenario_toml: got.scenario_toml.unwrap_or_default(),
+        outcome,
+        events: got.events,
+        states: got.states.finish(),
+        topics: got.topics,
+    })
 }
 
 /// `hsim inspect`: the scenario, the outcome and the jumps of a log, as text or JSON.
 pub fn inspect(path: &Path, json: bool, out: &mut dyn Write) -> Result<(), Error> {
-    let log = read(path)?;
+    let log = read_with(path, Samples::None)?;
     if json {
         let text = serde_json::to_string_pretty(&log).map_err(|e| Error::Stdout(e.into()))?;
         return outln!(out, "{text}");

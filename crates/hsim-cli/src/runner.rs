@@ -59,27 +59,39 @@ impl<'a> RunOptions<'a> {
     }
 }
 
-/// Once per simulated second: advances the bar and looks at the stop flag.
+/// Once per simulated second: advances the bar; every 4096 steps and once per simulated
+/// second: looks at the stop flag, so that a run stops within a fraction of a second.
 struct Progress<'a> {
     bar: Option<&'a ProgressBar>,
     stop: Option<&'a AtomicBool>,
     next: f64,
+    steps: u32,
+}
+
+impl Progress<'_> {
+    fn stopped(&self) -> ControlFlow<()> {
+        match self.stop {
+            Some(stop) if stop.load(Ordering::Relaxed) => ControlFlow::Break(()),
+            _ => ControlFlow::Continue(()),
+        }
+    }
 }
 
 impl<const N: usize> Observer<N, Logic, JumpKind> for Progress<'_> {
     #[inline]
     fn on_step(&mut self, s: Sample<'_, N, Logic>) -> ControlFlow<()> {
+        self.steps = self.steps.wrapping_add(1);
         if s.time.t < self.next {
-            return ControlFlow::Continue(());
+            return match self.steps % 4096 {
+                0 => self.stopped(),
+                _ => ControlFlow::Continue(()),
+            };
         }
         self.next = s.time.t.floor() + 1.0;
         if let Some(bar) = self.bar {
             bar.set_position(s.time.t as u64);
         }
-        match self.stop {
-            Some(stop) if stop.load(Ordering::Relaxed) => ControlFlow::Break(()),
-            _ => ControlFlow::Continue(()),
-        }
+        self.stopped()
     }
     fn on_jump(&mut self, _b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, _e: &JumpKind) {}
 }
@@ -141,6 +153,7 @@ fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
         bar: opts.bar,
         stop: opts.stop,
         next: 0.0,
+        steps: 0,
     };
     let (outcome, log) = match opts.out_dir {
         None => (simulate(sc, &ctrl, &mut progress)?, None),

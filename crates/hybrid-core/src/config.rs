@@ -37,7 +37,14 @@ pub struct SimConfig {
     pub max_jumps_per_instant: u64,
     /// Event location stops bisecting when the bracket is shorter than this (s).
     pub event_tol: f64,
+    /// Most integrator steps: a run that needs more ends with [`crate::Termination::StepLimit`]
+    /// (a stiff system whose adaptive step collapses, a horizon far longer than intended).
+    pub max_steps: u64,
 }
+
+/// The default step limit: 10^9 steps, about a minute of a point-mass run and 80 times the
+/// longest shipped scenario.
+pub const DEFAULT_MAX_STEPS: u64 = 1_000_000_000;
 
 impl SimConfig {
     /// Defaults: t0 = 0, jump priority, j_max = 10^6, at most 100 jumps at one instant, events
@@ -51,7 +58,14 @@ impl SimConfig {
             integrator,
             max_jumps_per_instant: 100,
             event_tol: 1e-12,
+            max_steps: DEFAULT_MAX_STEPS,
         }
+    }
+
+    /// With at most `n` integrator steps.
+    pub fn with_max_steps(mut self, n: u64) -> Self {
+        self.max_steps = n;
+        self
     }
 
     /// With the jump priority rule `priority`.

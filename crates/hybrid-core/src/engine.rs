@@ -30,6 +30,8 @@ pub enum Termination {
     StepSizeUnderflow,
     /// An observer stopped the run.
     Cancelled,
+    /// The run took `max_steps` integrator steps before t_final.
+    StepLimit,
 }
 
 impl Termination {
@@ -43,6 +45,7 @@ impl Termination {
             Termination::Zeno => "zeno",
             Termination::StepSizeUnderflow => "step_size_underflow",
             Termination::Cancelled => "cancelled",
+            Termination::StepLimit => "step_limit",
         }
     }
 }
@@ -195,6 +198,9 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         }
         if self.j >= self.cfg.j_max {
             return Next::End(T::JMax);
+        }
+        if self.steps >= self.cfg.max_steps {
+            return Next::End(T::StepLimit);
         }
         let sets = match self.known_sets.take() {
             Some(s) => s,

@@ -52,7 +52,7 @@ mod rng;
 mod system;
 mod time;
 
-pub use config::{Priority, SimConfig};
+pub use config::{Priority, SimConfig, DEFAULT_MAX_STEPS};
 pub use engine::{simulate, simulate_with, Solution, Termination};
 pub use integrator::{rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepUnderflow, Stepper};
 pub use observer::{Observer, Recorder, Sample};

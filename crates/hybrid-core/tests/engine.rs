@@ -488,3 +488,12 @@ fn a_user_integrator_drives_the_engine() {
         sol.x[0]
     );
 }
+
+#[test]
+fn a_run_that_needs_more_steps_than_allowed_ends_with_step_limit() {
+    let cfg = SimConfig::new(20.0, Integrator::Rk4 { h: 0.01 }).with_max_steps(50);
+    let sol = simulate(&BALL, State::<2>::new(15.0, 0.0), (), &cfg, &mut ()).unwrap();
+    assert_eq!(sol.termination, Termination::StepLimit);
+    assert_eq!(sol.steps, 50);
+    assert!((sol.time.t - 0.5).abs() < 1e-9, "{}", sol.time.t);
+}

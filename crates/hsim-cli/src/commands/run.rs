@@ -37,6 +37,23 @@ fn load_all(files: &[PathBuf]) -> Result<Vec<Scenario>, Vec<Error>> {
     }
 }
 
+/// Removes the temporary logs of these runs that an earlier hsim killed outright (SIGKILL,
+/// power loss) left in `dir`, and says so.
+fn remove_stale(dir: &std::path::Path, scenarios: &[Scenario]) -> Result<(), Error> {
+    for s in scenarios {
+        let tmp = dir.join(format!(".{}.mcap.tmp", s.name));
+        if tmp.exists() {
+            std::fs::remove_file(&tmp).map_err(|e| Error::write(&tmp, e))?;
+            eprintln!(
+                "removed {}, left by an earlier run of {} that was killed",
+                tmp.display(),
+                s.name
+            );
+        }
+    }
+    Ok(())
+}
+
 /// `hsim run`.
 pub fn run(
     files: &[PathBuf],
@@ -48,6 +65,7 @@ pub fn run(
     let scenarios = load_all(files)?;
     if let Some(d) = &dir {
         std::fs::create_dir_all(d).map_err(|e| fail(Error::write(d, e)))?;
+        remove_stale(d, &scenarios).map_err(fail)?;
     }
     let pool = progress::pool(threads).map_err(fail)?;
     let multi = MultiProgress::with_draw_target(progress::target());

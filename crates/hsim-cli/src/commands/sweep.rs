@@ -40,7 +40,11 @@ pub fn sweep(path: &Path, a: SweepArgs, out: &mut dyn Write) -> Outcome {
         shard,
         threads: a.threads,
     };
-    match sweep::sweep(path, &opts, stop_flag(), out).map_err(fail)? {
+    let end = match sweep::sweep(path, &opts, stop_flag(), out) {
+        Err(Error::Interrupted) => return Ok(Done::Interrupted("nothing had run yet".into())),
+        other => other.map_err(fail)?,
+    };
+    match end {
         SweepEnd::Complete => Ok(Done::Complete),
         SweepEnd::Interrupted => Ok(Done::Interrupted(
             "the completed runs are in the summary; rerun with --resume".into(),

@@ -85,8 +85,11 @@ pub fn plot(
         } else {
             input.clone()
         };
-        let mut log = runlog::read(&path)?;
-        log.states = decimate(&log.states, 1500);
+        let mut log = runlog::read_with(&path, runlog::Samples::Decimated(1500))?;
+        let dropped = drawable(&mut log.states);
+        if dropped > 0 {
+            eprintln!("warning: {}: {dropped} samples beyond +-{MAX_PLOTTED:e} or not finite are not drawn", path.display());
+        }
         logs.push(log);
     }
     if logs.is_empty() {
@@ -95,30 +98,34 @@ pub fn plot(
             reason: "nothing to plot".into(),
         });
     }
+    draw_logs(&logs, out, opts)
+}
+
+/// Draws logs already read (their samples drawable) into one SVG at `out`.
+pub fn draw_logs(logs: &[RunLog], out: &Path, opts: &PlotOptions) -> Result<(), Error> {
+    let mut logs = logs.to_vec();
+    for l in &mut logs {
+        drawable(&mut l.states);
+    }
     draw(&logs, out, opts).map_err(|reason| Error::Plot {
         path: out.to_path_buf(),
         reason,
     })
 }
 
-/// At most about `max` samples: every k-th, plus every sample where q, p or c changes (so that the
-/// step plots keep their edges) and the last one.
-fn decimate(states: &[StateSample], max: usize) -> Vec<StateSample> {
-    let stride = states.len().div_ceil(max.max(1)).max(1);
-    let mut out = Vec::with_capacity(max + 64);
-    for (i, s) in states.iter().enumerate() {
-        let changed = i > 0 && {
-            let p = &states[i - 1];
-            p.q != s.q || p.p != s.p || p.c != s.c
-        };
-        if i % stride == 0 || changed || i + 1 == states.len() {
-            if changed && i > 0 && (i - 1) % stride != 0 {
-                out.push(states[i - 1]);
-            }
-            out.push(*s);
-        }
-    }
-    out
+/// Largest |coordinate| drawn (m): far beyond any scenario's plane, small enough that the
+/// axes stay finite. Samples beyond it (a run on its way to diverging) are left out, and said so.
+pub const MAX_PLOTTED: f64 = 1e6;
+
+/// Keeps the samples whose values can be drawn; returns how many were left out.
+fn drawable(states: &mut Vec<StateSample>) -> usize {
+    let before = states.len();
+    states.retain(|s| {
+        [s.t, s.x, s.y, s.c, s.distance]
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= MAX_PLOTTED)
+    });
+    before - states.len()
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;

@@ -29,6 +29,7 @@ pub enum Controller {
 struct DesData {
     grid_size: Option<usize>,
     grid_half_width: Option<f64>,
+    #[serde(with = "controllers::point_serde::option_list")]
     data_points: Option<Vec<Vec2>>,
 }
 
@@ -241,9 +242,21 @@ impl Gains {
     }
 }
 
+/// Most recorded DES points (the recorded-data term costs O(points n^2) to build).
+pub const MAX_DATA_POINTS: usize = 100_000;
+
 /// The recorded points and the key they came from.
 fn des_data(p: &DesParams, d: &DesData) -> Result<(Vec<Vec2>, &'static str), ParamError> {
+    let too_many = |key: &str, n: f64| {
+        ParamError::new(
+            format!("controller.{key}"),
+            format!("gives {n} recorded points; at most {MAX_DATA_POINTS}"),
+        )
+    };
     if let Some(points) = &d.data_points {
+        if points.len() > MAX_DATA_POINTS {
+            return Err(too_many("data_points", points.len() as f64));
+        }
         for z in points {
             finite("controller.data_points", z.as_slice())?;
         }
@@ -252,6 +265,9 @@ fn des_data(p: &DesParams, d: &DesData) -> Result<(Vec<Vec2>, &'static str), Par
     let size = d.grid_size.unwrap_or(p.order + 1);
     if size < 2 {
         return Err(ParamError::new("controller.grid_size", "must be >= 2"));
+    }
+    if (size as f64).powi(2) > MAX_DATA_POINTS as f64 {
+        return Err(too_many("grid_size", (size as f64).powi(2)));
     }
     let half = d.grid_half_width.unwrap_or(p.default_grid_half_width());
     positive("controller.grid_half_width", half)?;

@@ -71,6 +71,7 @@ pub struct VehicleTable {
     /// Point mass or unicycle.
     pub kind: VehicleKind,
     /// Start x0 (m).
+    #[serde(with = "controllers::point_serde")]
     pub start: Vec2,
     /// Initial heading of a unicycle (rad).
     pub heading: f64,
@@ -162,6 +163,9 @@ pub struct IntegratorTable {
     pub max_jumps_per_instant: u64,
     /// Event location tolerance (s).
     pub event_tolerance: f64,
+    /// Most integrator steps (default 10^9): a run estimated to need more is refused at load
+    /// time, and a run that takes more ends with `step_limit`.
+    pub max_steps: u64,
 }
 
 impl Default for IntegratorTable {
@@ -180,6 +184,7 @@ impl Default for IntegratorTable {
             j_max: s.j_max,
             max_jumps_per_instant: s.max_jumps_per_instant,
             event_tolerance: s.event_tol,
+            max_steps: s.max_steps,
         }
     }
 }

@@ -12,6 +12,7 @@ pub fn build(
     ig: &IntegratorTable,
     t_final: f64,
     omega: Option<f64>,
+    log_rate: f64,
 ) -> Result<SimConfig, ParamError> {
     let key = |e: ParamError| match e.field.as_str() {
         "t_final" => e,
@@ -61,7 +62,54 @@ pub fn build(
         .with_priority(priority)
         .with_j_max(ig.j_max)
         .with_max_jumps_per_instant(ig.max_jumps_per_instant)
-        .with_event_tolerance(ig.event_tolerance);
+        .with_event_tolerance(ig.event_tolerance)
+        .with_max_steps(ig.max_steps);
     sim.validate().map_err(key)?;
+    check_step(&sim, period, log_rate)?;
     Ok(sim)
+}
+
+/// Fewest RK4 steps per dither period: below this the dither is not resolved at all.
+pub const MIN_STEPS_PER_PERIOD: f64 = 4.0;
+
+/// An RK4 step that makes the integration meaningless is an error: longer than the horizon,
+/// or resolving the dither with fewer than [`MIN_STEPS_PER_PERIOD`] steps. So is a run that
+/// needs more steps than `integrator.max_steps`.
+fn check_step(sim: &SimConfig, period: Option<f64>, log_rate: f64) -> Result<(), ParamError> {
+    let (h, bound) = match sim.integrator {
+        Integrator::Rk4 { h } => (h, "t_final / step"),
+        // The largest step bounds the count from below; a stiff run takes more, and then ends
+        // with `step_limit` when it reaches max_steps.
+        Integrator::Dopri5(o) => (o.h_max, "at least t_final / max_step"),
+    };
+    if let (Integrator::Rk4 { .. }, true) = (sim.integrator, h > sim.t_final) {
+        let m = format!(
+            "{h} s is longer than the horizon t_final = {} s",
+            sim.t_final
+        );
+        return Err(ParamError::new("integrator.step", m));
+    }
+    if let (Integrator::Rk4 { .. }, Some(p)) = (sim.integrator, period) {
+        if p / h < MIN_STEPS_PER_PERIOD {
+            let m = format!(
+                "{h} s gives {:.3} steps per dither period (2 pi / omega = {p} s); at least \
+                 {MIN_STEPS_PER_PERIOD} are needed (32 is the default)",
+                p / h
+            );
+            return Err(ParamError::new("integrator.step", m));
+        }
+    }
+    let steps = sim.t_final / h;
+    if steps > sim.max_steps as f64 {
+        // A logged sample costs about 125 bytes (/state and /tf, compressed).
+        let log_mb = steps.min(sim.t_final * log_rate) * 125e-6;
+        let m = format!(
+            "the run needs {bound} = {steps:.3e} integrator steps (and a log of about \
+             {log_mb:.3e} MB at log.rate = {log_rate}), more than integrator.max_steps = {}; \
+             if that is intended, raise integrator.max_steps",
+            sim.max_steps
+        );
+        return Err(ParamError::new("t_final", m));
+    }
+    Ok(())
 }

@@ -66,12 +66,20 @@ fn key_at(text: &str, offset: usize) -> String {
     if line.starts_with('[') {
         return header(line);
     }
-    let table = text[..line_start]
+    let headers: Vec<&str> = text[..line_start]
         .lines()
         .map(str::trim)
-        .rfind(|l| l.starts_with('['))
-        .map(header)
-        .unwrap_or_default();
+        .filter(|l| l.starts_with('['))
+        .collect();
+    let table = match headers.last() {
+        // The i-th [[name]] table is name[i].
+        Some(h) if h.starts_with("[[") => {
+            let i = headers.iter().filter(|l| *l == h).count() - 1;
+            format!("{}[{i}]", header(h))
+        }
+        Some(h) => header(h),
+        None => String::new(),
+    };
     match line.split_once('=') {
         Some((k, _)) => {
             let k = k.trim().trim_matches('"');

@@ -65,6 +65,12 @@ impl Source {
     }
 }
 
+/// Longest run name: the log's temporary name `.<name>.mcap.tmp` must fit a file name.
+pub const MAX_NAME_LEN: usize = 200;
+
+/// Most obstacles in one scenario.
+pub const MAX_OBSTACLES: usize = 10_000;
+
 /// Largest scenario file read (bytes): a scenario is a few kilobytes.
 pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
@@ -127,6 +133,12 @@ fn run_name(file: &ScenarioFile, path: &Path) -> Result<String, ParamError> {
             format!("must be a file name of letters, digits, '_', '-' or '.' (got {name:?})"),
         ));
     }
+    if name.len() > MAX_NAME_LEN {
+        return Err(ParamError::new(
+            "name",
+            format!("is {} characters long; at most {MAX_NAME_LEN}", name.len()),
+        ));
+    }
     Ok(name)
 }
 
@@ -136,8 +148,15 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
     hybrid_core::param::positive("t_final", file.t_final)?;
     let v = &file.vehicle;
     hybrid_core::param::finite("vehicle.start", v.start.as_slice())?;
+    if file.obstacles.len() > MAX_OBSTACLES {
+        let m = format!(
+            "{} obstacles; at most {MAX_OBSTACLES}",
+            file.obstacles.len()
+        );
+        return Err(ParamError::new("obstacles", m));
+    }
     let gains = controller::Gains::parse(v.kind, &file.controller)?;
-    let sim = integrator::build(&file.integrator, file.t_final, gains.omega())?;
+    let sim = integrator::build(&file.integrator, file.t_final, gains.omega(), file.log.rate)?;
     let controller = gains.law(&sim.integrator, v.heading)?;
     let setting = Setting {
         signal: file.signal,
@@ -149,6 +168,7 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
         localization: gains.localization,
     };
     setting.validate()?;
+    setting.validate_start(&v.start)?;
     file.outcome.validate().map_err(|e| e.within("outcome"))?;
     hybrid_core::param::positive("log.rate", file.log.rate)?;
     let (start, q0) = (v.start, gains.q0);

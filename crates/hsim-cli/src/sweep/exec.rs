@@ -298,7 +298,7 @@ pub fn sweep(
     stop: &AtomicBool,
     out: &mut dyn Write,
 ) -> Result<SweepEnd, Error> {
-    let sweep = Sweep::load(path)?;
+    let sweep = Sweep::load_until(path, stop)?;
     let points = sweep.points();
     let mine: Vec<&Point> = points
         .iter()

@@ -22,6 +22,15 @@ struct RawSweep {
     #[serde(default)]
     axis: Vec<RawAxis>,
     limit: Option<RawLimit>,
+    #[serde(default = "default_max_runs")]
+    max_runs: usize,
+}
+
+/// The default bound on a sweep's grid points (`max_runs` in the sweep file raises it).
+pub const DEFAULT_MAX_RUNS: usize = 100_000;
+
+fn default_max_runs() -> usize {
+    DEFAULT_MAX_RUNS
 }
 
 #[derive(Debug, Deserialize)]
@@ -154,13 +163,18 @@ pub fn value_text(v: &toml::Value) -> String {
     }
 }
 
-/// `n` values from a to b, evenly or (log) geometrically spaced.
+/// `n` values from a to b, evenly or (log) geometrically spaced; at most `max` of them.
 fn spaced(
     path: &Path,
     akey: &str,
     (a, b, n): (f64, f64, usize),
     log: bool,
+    max: usize,
 ) -> Result<Vec<toml::Value>, Error> {
+    if n > max {
+        let m = format!("{n} values; a sweep has at most max_runs = {max} points");
+        return Err(Error::invalid(path, 0, akey, m));
+    }
     if n < 1 || !a.is_finite() || !b.is_finite() || (log && (a <= 0.0 || b <= 0.0)) {
         return Err(Error::invalid(
             path,
@@ -189,7 +203,7 @@ fn spaced(
 }
 
 /// One `[[axis]]` table, checked.
-fn axis(path: &Path, i: usize, a: &RawAxis) -> Result<Axis, Error> {
+fn axis(path: &Path, i: usize, a: &RawAxis, max: usize) -> Result<Axis, Error> {
     let akey = format!("axis[{i}]");
     let keys = match (&a.key, &a.zip) {
         (Some(k), None) => vec![k.clone()],
@@ -205,8 +219,8 @@ fn axis(path: &Path, i: usize, a: &RawAxis) -> Result<Axis, Error> {
     };
     let values = match (&a.values, a.linspace, a.logspace) {
         (Some(v), None, None) => v.clone(),
-        (None, Some(r), None) => spaced(path, &akey, r, false)?,
-        (None, None, Some(r)) => spaced(path, &akey, r, true)?,
+        (None, Some(r), None) => spaced(path, &akey, r, false, max)?,
+        (None, None, Some(r)) => spaced(path, &akey, r, true, max)?,
         _ => {
             let m = "give exactly one of `values`, `linspace` or `logspace`";
             return Err(Error::invalid(path, 0, &akey, m));
@@ -263,7 +277,28 @@ impl Sweep {
     /// Reads and validates a sweep file and its base scenario, and checks every grid point
     /// (both ends of a limit search) before anything runs.
     pub fn load(path: &Path) -> Result<Self, Error> {
+        Self::load_until(path, &std::sync::atomic::AtomicBool::new(false))
+    }
+
+    /// As [`Sweep::load`], stopping with [`Error::Interrupted`] once `stop` is set.
+    pub fn load_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Result<Self, Error> {
         let text = scenario::read_text(path)?;
+        // Errors of the sweep file's own keys get the key's line.
+        let loc = scenario::Locator::new(path, &text);
+        let located = |e: Error| match e {
+            Error::Invalid { at, message } if at.line == 0 && at.file == path => {
+                loc.error(&at.key, message)
+            }
+            e => e,
+        };
+        Self::parse(path, text.clone(), stop).map_err(located)
+    }
+
+    fn parse(
+        path: &Path,
+        text: String,
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> Result<Self, Error> {
         let raw: RawSweep =
             toml::from_str(&text).map_err(|e| scenario::toml_error(path, &text, &e))?;
         let base_path = path.parent().unwrap_or(Path::new(".")).join(&raw.base);
@@ -284,8 +319,20 @@ impl Sweep {
             .axis
             .iter()
             .enumerate()
-            .map(|(i, a)| axis(path, i, a))
+            .map(|(i, a)| axis(path, i, a, raw.max_runs))
             .collect::<Result<Vec<_>, _>>()?;
+        // The product is counted before anything is expanded.
+        let points = axes
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.points.len()));
+        if points.is_none_or(|n| n > raw.max_runs) {
+            let n = axes.iter().map(|a| a.points.len() as f64).product::<f64>();
+            let m = format!(
+                "{n:.0} grid points, more than max_runs = {}; raise max_runs if that is intended",
+                raw.max_runs
+            );
+            return Err(Error::invalid(path, 0, "axis", m));
+        }
         let limit = raw.limit.map(|l| limit(path, l, &axes)).transpose()?;
         let sweep = Sweep {
             path: path.to_path_buf(),
@@ -300,6 +347,9 @@ impl Sweep {
             mcap: raw.mcap.unwrap_or(McapMode::None),
         };
         for p in sweep.points() {
+            if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(Error::Interrupted);
+            }
             match &sweep.limit {
                 None => drop(sweep.run(&p, None)?),
                 Some((_, l)) => {
