@@ -176,3 +176,13 @@ macro_rules! outln {
         writeln!($out, $($arg)*).map_err($crate::Error::Stdout)
     };
 }
+
+/// A line on standard error that never panics (eprintln! does when standard error cannot be
+/// written, for example on a full disk).
+#[macro_export]
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}

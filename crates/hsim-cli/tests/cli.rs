@@ -406,3 +406,67 @@ fn a_bad_shard_is_a_usage_error() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--shard: shard 3/3: need 0 <= i < N"), "{err}");
 }
+
+#[test]
+fn a_sweep_stops_a_run_in_progress_on_sigterm() {
+    let d = tmpdir("sweep-term");
+    // One grid point of about 2 s of computing: the signal lands inside the run.
+    let g = grid(&d, 5000.0, 0.004, 1);
+    let out = d.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_hsim"))
+        .args([
+            "sweep",
+            g.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = out.join("summary.csv");
+    signal_when(&child, "-TERM", || csv.exists());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("rerun with --resume"), "{err}");
+    // The stopped run left no row; the summary is whole (its header).
+    let rows = rows_without_wall(&csv);
+    assert!(rows.len() < 4, "{rows:?}");
+}
+
+#[test]
+fn a_stale_temporary_log_of_a_killed_run_is_removed_and_reported() {
+    let d = tmpdir("stale");
+    let sc = write(&d, "short.toml", SHORT);
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    write(&out, ".short.mcap.tmp", "left by a run killed with SIGKILL");
+    let o = hsim(&["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(".short.mcap.tmp, left by an earlier run of short that was killed"),
+        "{err}"
+    );
+    assert_eq!(files_in(&out), vec!["short.mcap".to_string()]);
+}
+
+#[test]
+fn an_unwritable_standard_error_is_not_a_panic() {
+    let d = tmpdir("stderr-full");
+    let sc = write(&d, "bad.toml", "t_final = -1.0\n");
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let status = Command::new(env!("CARGO_BIN_EXE_hsim"))
+        .args(["run", sc.to_str().unwrap()])
+        .stderr(Stdio::from(full))
+        .status()
+        .unwrap();
+    // The error cannot be printed, but the exit code still says what happened (a panic is 101).
+    assert_eq!(status.code(), Some(2));
+}

@@ -42,7 +42,7 @@ pub fn stop_flag() -> &'static AtomicBool {
     static HANDLER: OnceLock<()> = OnceLock::new();
     HANDLER.get_or_init(|| {
         if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
-            eprintln!("warning: no interrupt handler: {e}");
+            hsim::errln!("warning: no interrupt handler: {e}");
         }
     });
     &STOP
@@ -54,18 +54,18 @@ pub fn exit(r: Outcome) -> ExitCode {
     match r {
         Ok(Done::Complete) => ExitCode::SUCCESS,
         Ok(Done::Interrupted(what)) => {
-            eprintln!("interrupted: {what}");
+            hsim::errln!("interrupted: {what}");
             ExitCode::from(130)
         }
         Err(errors) if errors.iter().any(Error::is_broken_pipe) => ExitCode::from(141),
         Err(errors) => {
             for e in errors {
-                eprintln!("error: {e}");
+                hsim::errln!("error: {e}");
                 let mut cause = std::error::Error::source(&e);
                 while let Some(c) = cause {
                     // Errors that show their source in their own text are not repeated.
                     if !e.to_string().contains(&c.to_string()) {
-                        eprintln!("  caused by: {c}");
+                        hsim::errln!("  caused by: {c}");
                     }
                     cause = c.source();
                 }

@@ -44,7 +44,7 @@ fn remove_stale(dir: &std::path::Path, scenarios: &[Scenario]) -> Result<(), Err
         let tmp = dir.join(format!(".{}.mcap.tmp", s.name));
         if tmp.exists() {
             std::fs::remove_file(&tmp).map_err(|e| Error::write(&tmp, e))?;
-            eprintln!(
+            hsim::errln!(
                 "removed {}, left by an earlier run of {} that was killed",
                 tmp.display(),
                 s.name

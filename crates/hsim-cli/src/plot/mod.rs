@@ -88,7 +88,7 @@ pub fn plot(
         let mut log = runlog::read_with(&path, runlog::Samples::Decimated(1500))?;
         let dropped = drawable(&mut log.states);
         if dropped > 0 {
-            eprintln!("warning: {}: {dropped} samples beyond +-{MAX_PLOTTED:e} or not finite are not drawn", path.display());
+            crate::errln!("warning: {}: {dropped} samples beyond +-{MAX_PLOTTED:e} or not finite are not drawn", path.display());
         }
         logs.push(log);
     }

@@ -65,7 +65,11 @@ pub fn build(
         .with_event_tolerance(ig.event_tolerance)
         .with_max_steps(ig.max_steps);
     sim.validate().map_err(key)?;
-    check_step(&sim, period, log_rate)?;
+    let step_key = match ig.step {
+        Some(_) => "integrator.step",
+        None => "integrator.steps_per_period",
+    };
+    check_step(&sim, period, log_rate, step_key)?;
     Ok(sim)
 }
 
@@ -75,7 +79,12 @@ pub const MIN_STEPS_PER_PERIOD: f64 = 4.0;
 /// An RK4 step that makes the integration meaningless is an error: longer than the horizon,
 /// or resolving the dither with fewer than [`MIN_STEPS_PER_PERIOD`] steps. So is a run that
 /// needs more steps than `integrator.max_steps`.
-fn check_step(sim: &SimConfig, period: Option<f64>, log_rate: f64) -> Result<(), ParamError> {
+fn check_step(
+    sim: &SimConfig,
+    period: Option<f64>,
+    log_rate: f64,
+    step_key: &str,
+) -> Result<(), ParamError> {
     let (h, bound) = match sim.integrator {
         Integrator::Rk4 { h } => (h, "t_final / step"),
         // The largest step bounds the count from below; a stiff run takes more, and then ends
@@ -96,7 +105,7 @@ fn check_step(sim: &SimConfig, period: Option<f64>, log_rate: f64) -> Result<(),
                  {MIN_STEPS_PER_PERIOD} are needed (32 is the default)",
                 p / h
             );
-            return Err(ParamError::new("integrator.step", m));
+            return Err(ParamError::new(step_key, m));
         }
     }
     let steps = sim.t_final / h;
