@@ -432,9 +432,14 @@ fn a_sweep_stops_a_run_in_progress_on_sigterm() {
     assert_eq!(o.status.code(), Some(130));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("rerun with --resume"), "{err}");
-    // The stopped run left no row; the summary is whole (its header).
+    // The stopped run left no row; the summary is whole (its header), nothing temporary left.
     let rows = rows_without_wall(&csv);
     assert!(rows.len() < 4, "{rows:?}");
+    assert!(
+        files_in(&out).iter().all(|f| !f.ends_with(".tmp")),
+        "{:?}",
+        files_in(&out)
+    );
 }
 
 #[test]

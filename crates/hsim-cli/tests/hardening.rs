@@ -188,10 +188,16 @@ fn work_without_bounds_is_refused_with_an_estimate() {
         "obstacles",
         "at most 10000",
     );
+    expect(
+        "t_final = 25000.0\n[log]\nrate = 1e9\n",
+        3,
+        "log.rate",
+        "GB",
+    );
     // Raising the limit is the user's choice.
     scenario::parse(
         Path::new("ok.toml"),
-        "t_final = 1e12\n[integrator]\nmax_steps = 10000000000000000000\n",
+        "t_final = 1e12\n[integrator]\nmax_steps = 10000000000000000000\n[log]\nrate = 1e-6\n",
     )
     .unwrap();
 }
@@ -215,6 +221,15 @@ fn sweeps_are_bounded_before_they_are_expanded() {
     let huge = format!(
         "base = \"{}\"\n[[axis]]\nkey = \"perturbation.epsilon\"\nlinspace = [0, 1, 100000000]\n",
         base.display()
+    );
+    let four = format!(
+        "base = \"{}\"\n[[axis]]\nkey = \"perturbation.epsilon\"\nlinspace = [0, 1, 3, 7]\n",
+        base.display()
+    );
+    let e = load(four).unwrap_err();
+    assert!(
+        e.to_string().contains("a range is [start, stop, count]"),
+        "{e}"
     );
     let e = load(huge).unwrap_err();
     assert!(

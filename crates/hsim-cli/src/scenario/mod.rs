@@ -142,6 +142,29 @@ fn run_name(file: &ScenarioFile, path: &Path) -> Result<String, ParamError> {
     Ok(name)
 }
 
+/// Most samples a log may hold: about 12.5 GB.
+pub const MAX_LOG_SAMPLES: f64 = 1e8;
+
+/// A positive rate, and a log of at most [`MAX_LOG_SAMPLES`] samples (at most one per step).
+fn check_log(log: &LogSpec, sim: &SimConfig) -> Result<(), ParamError> {
+    hybrid_core::param::positive("log.rate", log.rate)?;
+    let h = match sim.integrator {
+        hybrid_core::Integrator::Rk4 { h } => h,
+        hybrid_core::Integrator::Dopri5(o) => o.h_max,
+    };
+    let samples = (sim.t_final * log.rate).min(sim.t_final / h);
+    if samples > MAX_LOG_SAMPLES {
+        let m = format!(
+            "gives a log of about {samples:.3e} samples ({:.3e} GB) over t_final = {} s; at most \
+             {MAX_LOG_SAMPLES:e}: lower log.rate",
+            samples * 125e-9,
+            sim.t_final
+        );
+        return Err(ParamError::new("log.rate", m));
+    }
+    Ok(())
+}
+
 /// Checks every table of `file` and builds the scenario.
 fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario, ParamError> {
     let name = run_name(&file, path)?;
@@ -170,7 +193,7 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
     setting.validate()?;
     setting.validate_start(&v.start)?;
     file.outcome.validate().map_err(|e| e.within("outcome"))?;
-    hybrid_core::param::positive("log.rate", file.log.rate)?;
+    check_log(&file.log, &sim)?;
     let (start, q0) = (v.start, gains.q0);
     file.name = Some(name.clone());
     file.controller = gains.resolved;

@@ -39,8 +39,8 @@ struct RawAxis {
     key: Option<String>,
     zip: Option<Vec<String>>,
     values: Option<Vec<toml::Value>>,
-    linspace: Option<(f64, f64, usize)>,
-    logspace: Option<(f64, f64, usize)>,
+    linspace: Option<Vec<f64>>,
+    logspace: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -202,6 +202,21 @@ fn spaced(
         .collect())
 }
 
+/// `[start, stop, count]`: exactly three numbers, the count a whole number.
+fn range(path: &Path, akey: &str, r: &[f64]) -> Result<(f64, f64, usize), Error> {
+    match *r {
+        [a, b, n] if n >= 0.0 && n.fract() == 0.0 && n <= usize::MAX as f64 => {
+            Ok((a, b, n as usize))
+        }
+        _ => Err(Error::invalid(
+            path,
+            0,
+            akey,
+            format!("a range is [start, stop, count] with a whole count (got {r:?})"),
+        )),
+    }
+}
+
 /// One `[[axis]]` table, checked.
 fn axis(path: &Path, i: usize, a: &RawAxis, max: usize) -> Result<Axis, Error> {
     let akey = format!("axis[{i}]");
@@ -217,10 +232,10 @@ fn axis(path: &Path, i: usize, a: &RawAxis, max: usize) -> Result<Axis, Error> {
             ))
         }
     };
-    let values = match (&a.values, a.linspace, a.logspace) {
+    let values = match (&a.values, &a.linspace, &a.logspace) {
         (Some(v), None, None) => v.clone(),
-        (None, Some(r), None) => spaced(path, &akey, r, false, max)?,
-        (None, None, Some(r)) => spaced(path, &akey, r, true, max)?,
+        (None, Some(r), None) => spaced(path, &akey, range(path, &akey, r)?, false, max)?,
+        (None, None, Some(r)) => spaced(path, &akey, range(path, &akey, r)?, true, max)?,
         _ => {
             let m = "give exactly one of `values`, `linspace` or `logspace`";
             return Err(Error::invalid(path, 0, &akey, m));
