@@ -290,6 +290,16 @@ fn plot_draws_a_deterministic_svg_from_logs_and_scenarios() {
     assert_eq!(o.status.code(), Some(2));
 }
 
+/// Starts `hsim` with `args`, its standard output discarded and its standard error piped.
+fn spawn(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_hsim"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 /// Sends `signal` to `child` once `ready` holds (or after two minutes).
 fn signal_when(child: &std::process::Child, signal: &str, ready: impl Fn() -> bool) {
     let start = Instant::now();
@@ -313,12 +323,7 @@ fn an_interrupted_run_exits_130_and_leaves_no_file() {
             &SHORT.replace("t_final = 30.0", "t_final = 5000.0"),
         );
         let out = d.join("out");
-        let child = Command::new(env!("CARGO_BIN_EXE_hsim"))
-            .args(["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()])
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let child = spawn(&["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
         // Interrupt once the run has started writing its temporary log.
         signal_when(&child, signal, || !files_in(&out).is_empty());
         let o = child.wait_with_output().unwrap();
@@ -339,19 +344,14 @@ fn an_interrupted_sweep_keeps_its_rows_and_resumes() {
     // Runs of about a second each, so that the interrupt lands in the middle.
     let g = grid(&d, 1500.0, 0.004, 3);
     let out = d.join("out");
-    let child = Command::new(env!("CARGO_BIN_EXE_hsim"))
-        .args([
-            "sweep",
-            g.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--threads",
-            "1",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let child = spawn(&[
+        "sweep",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
     let jsonl = out.join("summary.jsonl");
     let rows = || {
         std::fs::read_to_string(&jsonl)
@@ -413,19 +413,14 @@ fn a_sweep_stops_a_run_in_progress_on_sigterm() {
     // One grid point of about 2 s of computing: the signal lands inside the run.
     let g = grid(&d, 5000.0, 0.004, 1);
     let out = d.join("out");
-    let child = Command::new(env!("CARGO_BIN_EXE_hsim"))
-        .args([
-            "sweep",
-            g.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--threads",
-            "1",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn(&[
+        "sweep",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
     let csv = out.join("summary.csv");
     signal_when(&child, "-TERM", || csv.exists());
     let o = child.wait_with_output().unwrap();
