@@ -177,7 +177,7 @@ impl Setting {
     /// What an extremum-seeking law sees at the vehicle's position `x`: J_q(x) (measured where
     /// the perturbation says) and the perturbation e subtracted from its velocity (docs/model.md
     /// §5).
-    #[inline]
+    #[inline(always)]
     pub fn measure(&self, x: &Vec2, logic: &Logic) -> (f64, Vec2) {
         (
             self.localization(x, logic.q, logic),

@@ -186,7 +186,7 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
     }
 
     /// One jump or one flow step, or the reason to stop.
-    #[inline]
+    #[inline(always)]
     fn iterate<O: Observer<N, S::Discrete, S::Event>>(&mut self, obs: &mut O) -> Next {
         use crate::Termination as T;
         // A point whose sets the last step computed is known to be finite.
@@ -252,7 +252,7 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
     }
 
     /// One integrator step, cut at the first event inside it.
-    #[inline]
+    #[inline(always)]
     fn flow_step(&mut self, stop_on_d: bool) -> Result<(), ()> {
         let (t, x) = (self.t, self.x);
         let (mut t_new, mut x_new) = self
