@@ -5,7 +5,7 @@
 //! - [`runner`]: one scenario run, with its MCAP log written through [`log`].
 //! - [`sweep`]: parameter grids and perturbation-limit searches, sharded and resumable.
 //! - [`runlog`]: logs read back, for [`plot`] and `hsim inspect`.
-//! - [`bench`]: speed and memory figures.
+//! - [`bench`](mod@bench): speed and memory figures.
 //!
 //! The numerics live in the `hybrid-core` (engine) and `controllers` (laws and obstacle logic)
 //! crates; this crate adds files, logs, sweeps and figures.
