@@ -369,3 +369,48 @@ fn sweep_errors_name_the_sweep_file_the_axis_and_the_value() {
         "{e}"
     );
 }
+
+#[test]
+fn the_map_has_one_scale_on_both_axes() {
+    let d = dir("scale");
+    // A large disc, so that a pixel is well under 1 % of its size.
+    let text = "name = \"disc\"\nt_final = 1.0\n[vehicle]\nstart = [-1.5, 0.0]\n[[obstacles]]\ncenter = [1.5, 0.0]\nradius = 1.0\n[sensor]\nc0 = 0.5\n[barrier]\ndelta = 1.45\n";
+    let sc = scenario::parse(&d.join("disc.toml"), text).unwrap();
+    let log = run_scenario(&sc, RunOptions::logged(&d))
+        .unwrap()
+        .log
+        .unwrap();
+    let svg = d.join("disc.svg");
+    let opts = hsim::plot::PlotOptions {
+        wedges: false,
+        title: None,
+    };
+    hsim::plot::plot(&[log], &svg, &opts, &d).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    // The obstacle is the filled polygon of 97 points (a circle); its width and height in pixels
+    // are the pixels per metre on x and on y times its diameter.
+    let disc = text
+        .split("<polygon")
+        .skip(1)
+        .filter_map(|p| {
+            let pts = p.split("points=\"").nth(1)?.split('"').next()?;
+            let xy: Vec<(f64, f64)> = pts
+                .split_whitespace()
+                .filter_map(|q| q.split_once(','))
+                .map(|(x, y)| (x.parse().unwrap(), y.parse().unwrap()))
+                .collect();
+            (xy.len() == 97).then_some(xy)
+        })
+        .next()
+        .expect("the obstacle's disc");
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        let v: Vec<f64> = disc.iter().map(f).collect();
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    let (w, h) = (span(|p| p.0), span(|p| p.1));
+    assert!(w > 100.0, "disc only {w} px wide");
+    assert!(
+        (w / h - 1.0).abs() <= 0.01,
+        "pixels per metre: x {w} / 2 m, y {h} / 2 m"
+    );
+}

@@ -147,10 +147,12 @@ fn draw(logs: &[RunLog], out: &Path, opts: &PlotOptions) -> Result<(), String> {
 }
 
 /// The plane's bounds over every path, obstacle (with its sensor range), target and start, with
-/// a margin: (x range, y range, half-width).
+/// a margin, for a plotting area `aspect` = width / height pixels: one scale on both axes.
+/// Returns (x range, y range, half-width).
 fn plane_bounds(
     logs: &[RunLog],
     geos: &[Geometry],
+    aspect: f64,
 ) -> (std::ops::Range<f64>, std::ops::Range<f64>, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     let mut grow = |x: f64, y: f64| {
@@ -173,11 +175,8 @@ fn plane_bounds(
         grow(g.start[0], g.start[1]);
     }
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-    let half = (0.5 * (x1 - x0))
-        .max(0.5 * (y1 - y0) * 640.0 / 600.0)
-        .max(0.1)
-        * 1.08;
-    let hy = half * 600.0 / 640.0;
+    let half = (0.5 * (x1 - x0)).max(0.5 * (y1 - y0) * aspect).max(0.1) * 1.08;
+    let hy = half / aspect;
     ((cx - half)..(cx + half), (cy - hy)..(cy + hy), half)
 }
 
@@ -189,14 +188,22 @@ fn draw_plane(
     geos: &[Geometry],
     opts: &PlotOptions,
 ) -> Result<(), String> {
-    let (xr, yr, half) = plane_bounds(logs, geos);
-    let mut plane = ChartBuilder::on(area)
-        .margin(12)
-        .caption("path in the plane", ("sans-serif", 16))
-        .x_label_area_size(32)
-        .y_label_area_size(44)
-        .build_cartesian_2d(xr, yr)
+    let area = area
+        .titled("path in the plane", ("sans-serif", 16))
         .map_err(draw_err)?;
+    let chart = || {
+        let mut b = ChartBuilder::on(&area);
+        b.margin(12).x_label_area_size(32).y_label_area_size(44);
+        b
+    };
+    // The plotting area's pixels, measured on a chart that draws nothing, give the aspect that
+    // makes a metre as long on x as on y.
+    let probe = chart()
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+        .map_err(draw_err)?;
+    let (w, h) = probe.plotting_area().dim_in_pixel();
+    let (xr, yr, half) = plane_bounds(logs, geos, w as f64 / h.max(1) as f64);
+    let mut plane = chart().build_cartesian_2d(xr, yr).map_err(draw_err)?;
     plane
         .configure_mesh()
         .x_desc("x")
