@@ -300,6 +300,19 @@ fn spawn(args: &[&str]) -> std::process::Child {
         .unwrap()
 }
 
+/// Starts `hsim sweep` of `g` into `out` on one thread.
+fn spawn_sweep(g: &std::path::Path, out: &std::path::Path) -> std::process::Child {
+    let args = [
+        "sweep",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+    ];
+    spawn(&args)
+}
+
 /// Sends `signal` to `child` once `ready` holds (or after two minutes).
 fn signal_when(child: &std::process::Child, signal: &str, ready: impl Fn() -> bool) {
     let start = Instant::now();
@@ -344,14 +357,7 @@ fn an_interrupted_sweep_keeps_its_rows_and_resumes() {
     // Runs of about a second each, so that the interrupt lands in the middle.
     let g = grid(&d, 1500.0, 0.004, 3);
     let out = d.join("out");
-    let child = spawn(&[
-        "sweep",
-        g.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--threads",
-        "1",
-    ]);
+    let child = spawn_sweep(&g, &out);
     let jsonl = out.join("summary.jsonl");
     let rows = || {
         std::fs::read_to_string(&jsonl)
@@ -413,14 +419,7 @@ fn a_sweep_stops_a_run_in_progress_on_sigterm() {
     // One grid point of about 2 s of computing: the signal lands inside the run.
     let g = grid(&d, 5000.0, 0.004, 1);
     let out = d.join("out");
-    let child = spawn(&[
-        "sweep",
-        g.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--threads",
-        "1",
-    ]);
+    let child = spawn_sweep(&g, &out);
     let csv = out.join("summary.csv");
     signal_when(&child, "-TERM", || csv.exists());
     let o = child.wait_with_output().unwrap();
