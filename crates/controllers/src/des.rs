@@ -465,7 +465,7 @@ const WEIGHT_NAMES: [&str; MAX_WEIGHTS] = [
 
 impl<const N: usize> FlowLaw<N> for DesLaw<N> {
     #[inline]
-    fn flow_map(&self, _t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N> {
+    fn flow_map(&self, t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N> {
         let n = N - 2;
         let p = &self.params;
         let z = Vec2::new(x[0], x[1]);
@@ -475,9 +475,9 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
         let psi_scale = psi_factor(&b[..n]);
         let known = self.params.barrier == BarrierModel::Known;
         let y = if known {
-            setting.signal.value(&setting.perturbation.measured_at(&z))
+            setting.signal_measured(t, &z)
         } else {
-            setting.localization(&z, logic.q, logic)
+            setting.localization(t, &z, logic.q, logic)
         };
         let err: f64 = b[..n].iter().zip(w).map(|(bi, wi)| bi * wi).sum::<f64>() - y;
         let term = self.term_for(logic);
@@ -490,10 +490,10 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
         }
         let mut grad = self.gradient(&z, w);
         if known {
-            grad += self.barrier_gradient(&setting.perturbation.measured_at(&z), logic, setting);
+            grad += self.barrier_gradient(&setting.perturbation.measured_at(t, &z), logic, setting);
         }
         let target = self.project(&(z - grad));
-        let e = setting.perturbation.velocity(&z);
+        let e = setting.perturbation.velocity(t, &z);
         let dz = (target - z - e) * p.kappa;
         dx[0] = dz[0];
         dx[1] = dz[1];

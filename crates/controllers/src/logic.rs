@@ -76,6 +76,9 @@ pub struct Hysteresis {
     pub mu: f64,
     /// lambda > 0 with mu - lambda > 1.
     pub lambda: f64,
+    /// Absolute margin beta >= 0 added to both thresholds (docs/model.md §4, (4.6)): a switch
+    /// needs J_q >= (mu - lambda) J_{3-q} + beta. 0 (the default) is the thesis's rule.
+    pub band: f64,
 }
 
 impl Default for Hysteresis {
@@ -83,13 +86,15 @@ impl Default for Hysteresis {
         Self {
             mu: 1.1,
             lambda: 0.09,
+            band: 0.0,
         }
     }
 }
 
 impl Hysteresis {
-    /// mu > 1, lambda > 0 and mu - lambda > 1.
+    /// mu > 1, lambda > 0, mu - lambda > 1 and beta >= 0.
     pub fn validate(&self) -> Result<(), ParamError> {
+        non_negative("band", self.band)?;
         at_least("mu", self.mu, 1.0)?;
         if self.mu == 1.0 {
             return Err(ParamError::new("mu", "must be > 1 (got 1)"));
@@ -529,13 +534,20 @@ mod tests {
         let h = Hysteresis {
             mu: 1.1,
             lambda: 0.1,
+            ..Hysteresis::default()
         };
         assert_eq!(h.validate().unwrap_err().field, "lambda");
         let h = Hysteresis {
             mu: 1.0,
             lambda: 0.1,
+            ..Hysteresis::default()
         };
         assert_eq!(h.validate().unwrap_err().field, "mu");
+        let h = Hysteresis {
+            band: -0.1,
+            ..Hysteresis::default()
+        };
+        assert_eq!(h.validate().unwrap_err().field, "band");
         assert_eq!(Mode::from_number(2).unwrap(), Mode::Above);
         assert!(Mode::from_number(3).is_err());
         assert_eq!(Mode::Below.other().other(), Mode::Below);

@@ -1,23 +1,31 @@
-//! The adversarial signal e = epsilon s(x) (docs/model.md §5, (5.1), (5.2)).
+//! The adversarial signal e = epsilon s(x, t) and where it enters the loop (docs/model.md §5,
+//! (5.1) to (5.5)).
 
-use crate::Vec2;
+use crate::{Expr, Vec2};
 use hybrid_core::param::{finite, non_negative, ParamError};
 
-/// Which components of s are active where.
+/// The shape s of the signal: which reading of the thesis's (5.12)-(5.13) (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
-pub enum Window {
-    /// Each component looks only at its own coordinate (the thesis).
+pub enum Shape {
+    /// The printed band (5.1): each component looks only at its own coordinate,
+    /// s_i = x_i - c_i where |x_i - c_i| <= h_i.
+    #[cfg_attr(feature = "serde", serde(alias = "band"))]
     PerAxis,
-    /// Both components active only inside the rectangle.
+    /// (5.2): both components of x - c, active only inside the rectangle.
     Box,
+    /// The line-holding signal (5.3): s = (0, x2 - c2) where |x2 - c2| <= h2; it holds a path
+    /// on the line x2 = c2 through the obstacle.
+    Line,
+    /// s1 and s2 given as expressions of x1, x2 and t (5.4).
+    Expression,
 }
 
-/// Where the perturbation enters the closed loop.
+/// Where the perturbation enters the closed loop (docs/model.md §5, (5.5)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(
     feature = "serde",
@@ -27,12 +35,17 @@ pub enum Window {
 pub enum Entry {
     /// Subtracted from the vehicle's velocity (the thesis).
     Velocity,
-    /// J is measured at x + e.
+    /// J (the whole J_q) is measured at x + e.
+    #[cfg_attr(feature = "serde", serde(alias = "measurement_plus"))]
     Measurement,
+    /// J is measured at x - e.
+    MeasurementMinus,
+    /// The output is perturbed: y = J_q(x) + epsilon (s1 + s2).
+    Output,
 }
 
-/// e = epsilon s(x), with s_i(x) = x_i - centre_i inside the window and 0 outside.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// e = epsilon s(x, t) (docs/model.md §5).
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -41,16 +54,23 @@ pub enum Entry {
 pub struct Perturbation {
     /// Size epsilon >= 0 (0 switches it off).
     pub epsilon: f64,
-    /// Centre of the window and point the perturbation pulls towards.
+    /// Centre c of the window and point the perturbation pulls towards.
     #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
     pub center: Vec2,
-    /// Half-widths of the window.
+    /// Half-widths h of the window.
     #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
     pub half_width: Vec2,
-    /// Window shape.
-    pub window: Window,
+    /// The reading of s.
+    #[cfg_attr(feature = "serde", serde(alias = "window"))]
+    pub shape: Shape,
     /// Where it enters.
     pub enters: Entry,
+    /// s1 for [`Shape::Expression`].
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub s1: Option<Expr>,
+    /// s2 for [`Shape::Expression`].
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub s2: Option<Expr>,
 }
 
 impl Default for Perturbation {
@@ -59,14 +79,17 @@ impl Default for Perturbation {
             epsilon: 0.0,
             center: Vec2::new(0.6, 0.0),
             half_width: Vec2::new(0.15, 0.05),
-            window: Window::PerAxis,
+            shape: Shape::PerAxis,
             enters: Entry::Velocity,
+            s1: None,
+            s2: None,
         }
     }
 }
 
 impl Perturbation {
-    /// epsilon >= 0, a finite centre and half-widths >= 0.
+    /// epsilon >= 0, a finite centre, half-widths >= 0, and s1 and s2 given exactly when the
+    /// shape is an expression.
     pub fn validate(&self) -> Result<(), ParamError> {
         non_negative("epsilon", self.epsilon)?;
         finite("center", self.center.as_slice())?;
@@ -78,54 +101,86 @@ impl Perturbation {
                 ));
             }
         }
+        let expression = self.shape == Shape::Expression;
+        for (name, e) in [("s1", &self.s1), ("s2", &self.s2)] {
+            match (expression, e) {
+                (true, None) => {
+                    return Err(ParamError::new(
+                        name,
+                        "is required with shape = \"expression\" (use \"0\" for none)",
+                    ))
+                }
+                (false, Some(_)) => {
+                    return Err(ParamError::new(
+                        name,
+                        "is used only with shape = \"expression\"",
+                    ))
+                }
+                _ => {}
+            }
+        }
         Ok(())
     }
 
-    /// s(x) (docs/model.md §5, (5.1), the window read as an absolute value).
+    /// s(x, t) (docs/model.md §5, (5.1) to (5.4)).
     #[inline]
-    pub fn s(&self, x: &Vec2) -> Vec2 {
+    pub fn s(&self, t: f64, x: &Vec2) -> Vec2 {
         let dx = x - self.center;
         let in0 = dx[0].abs() <= self.half_width[0];
         let in1 = dx[1].abs() <= self.half_width[1];
-        match self.window {
-            Window::PerAxis => {
-                Vec2::new(if in0 { dx[0] } else { 0.0 }, if in1 { dx[1] } else { 0.0 })
-            }
-            Window::Box => {
+        let pick = |inside: bool, v: f64| if inside { v } else { 0.0 };
+        match self.shape {
+            Shape::PerAxis => Vec2::new(pick(in0, dx[0]), pick(in1, dx[1])),
+            Shape::Box => {
                 if in0 && in1 {
                     dx
                 } else {
                     Vec2::zeros()
                 }
             }
+            Shape::Line => Vec2::new(0.0, pick(in1, dx[1])),
+            Shape::Expression => {
+                let f = |e: &Option<Expr>| e.as_ref().map_or(0.0, |e| e.eval(x[0], x[1], t));
+                Vec2::new(f(&self.s1), f(&self.s2))
+            }
         }
     }
 
-    /// e(x) = epsilon s(x).
-    #[inline]
-    pub fn e(&self, x: &Vec2) -> Vec2 {
+    /// e(x, t) = epsilon s(x, t).
+    #[inline(always)]
+    pub fn e(&self, t: f64, x: &Vec2) -> Vec2 {
         if self.epsilon == 0.0 {
             Vec2::zeros()
         } else {
-            self.s(x) * self.epsilon
+            self.s(t, x) * self.epsilon
         }
     }
 
     /// The part subtracted from the velocity.
-    #[inline]
-    pub fn velocity(&self, x: &Vec2) -> Vec2 {
+    #[inline(always)]
+    pub fn velocity(&self, t: f64, x: &Vec2) -> Vec2 {
         match self.enters {
-            Entry::Velocity => self.e(x),
-            Entry::Measurement => Vec2::zeros(),
+            Entry::Velocity => self.e(t, x),
+            _ => Vec2::zeros(),
         }
     }
 
     /// The point at which J is measured.
-    #[inline]
-    pub fn measured_at(&self, x: &Vec2) -> Vec2 {
+    #[inline(always)]
+    pub fn measured_at(&self, t: f64, x: &Vec2) -> Vec2 {
         match self.enters {
-            Entry::Velocity => *x,
-            Entry::Measurement => x + self.e(x),
+            Entry::Measurement => x + self.e(t, x),
+            Entry::MeasurementMinus => x - self.e(t, x),
+            Entry::Velocity | Entry::Output => *x,
+        }
+    }
+
+    /// What is added to the measured output y.
+    #[inline(always)]
+    pub fn output(&self, t: f64, x: &Vec2) -> f64 {
+        match self.enters {
+            Entry::Output => self.e(t, x).sum(),
+            _ => 0.0,
         }
     }
 }
@@ -134,50 +189,93 @@ impl Perturbation {
 mod tests {
     use super::*;
 
+    fn with(shape: Shape, enters: Entry, epsilon: f64) -> Perturbation {
+        Perturbation {
+            epsilon,
+            shape,
+            enters,
+            ..Default::default()
+        }
+    }
+
     #[test]
     fn per_axis_window_is_an_absolute_value_per_component() {
-        let p = Perturbation {
-            epsilon: 0.5,
-            ..Default::default()
-        };
+        let p = with(Shape::PerAxis, Entry::Velocity, 0.5);
         // Both inside.
-        let s = p.s(&Vec2::new(0.7, 0.02));
+        let s = p.s(0.0, &Vec2::new(0.7, 0.02));
         assert!((s[0] - 0.1).abs() < 1e-15 && (s[1] - 0.02).abs() < 1e-15);
         // x1 inside, x2 outside: only the first component.
-        let s = p.s(&Vec2::new(0.5, 0.3));
+        let s = p.s(0.0, &Vec2::new(0.5, 0.3));
         assert!((s[0] + 0.1).abs() < 1e-15 && s[1] == 0.0);
         // Far away on both: nothing (the printed "or" would make this x - 0.6).
-        assert_eq!(p.s(&Vec2::new(2.0, 1.0)), Vec2::zeros());
-        assert!((p.e(&Vec2::new(0.7, 0.02))[0] - 0.05).abs() < 1e-15);
+        assert_eq!(p.s(0.0, &Vec2::new(2.0, 1.0)), Vec2::zeros());
+        assert!((p.e(0.0, &Vec2::new(0.7, 0.02))[0] - 0.05).abs() < 1e-15);
     }
 
     #[test]
     fn box_window_needs_both_coordinates_inside() {
-        let p = Perturbation {
-            epsilon: 1.0,
-            window: Window::Box,
-            ..Default::default()
-        };
-        assert_eq!(p.s(&Vec2::new(0.5, 0.3)), Vec2::zeros());
-        let s = p.s(&Vec2::new(0.5, 0.01));
+        let p = with(Shape::Box, Entry::Velocity, 1.0);
+        assert_eq!(p.s(0.0, &Vec2::new(0.5, 0.3)), Vec2::zeros());
+        let s = p.s(0.0, &Vec2::new(0.5, 0.01));
         assert!((s[0] + 0.1).abs() < 1e-15 && (s[1] - 0.01).abs() < 1e-15);
     }
 
     #[test]
-    fn entry_point_selects_velocity_or_measurement() {
+    fn line_shape_acts_on_x2_only_and_everywhere_along_the_line() {
+        let p = with(Shape::Line, Entry::Velocity, 1.0);
+        assert_eq!(p.s(0.0, &Vec2::new(-5.0, 0.03)), Vec2::new(0.0, 0.03));
+        assert_eq!(p.s(0.0, &Vec2::new(0.6, 0.06)), Vec2::zeros());
+    }
+
+    #[test]
+    fn expression_shape_matches_the_named_line_shape() {
+        let line = with(Shape::Line, Entry::Velocity, 0.4);
+        let expr = Perturbation {
+            shape: Shape::Expression,
+            s1: Some(Expr::parse("0").unwrap()),
+            s2: Some(Expr::parse("x2 * (abs(x2) <= 0.05)").unwrap()),
+            ..line.clone()
+        };
+        expr.validate().unwrap();
+        for (x1, x2) in [(-0.5, 0.0), (0.3, 0.049), (1.0, -0.02), (2.0, 0.051)] {
+            let x = Vec2::new(x1, x2);
+            assert_eq!(line.e(3.0, &x), expr.e(3.0, &x), "at {x:?}");
+        }
+        // Time enters through t.
+        let moving = Perturbation {
+            s1: Some(Expr::parse("t").unwrap()),
+            ..expr
+        };
+        assert_eq!(moving.s(2.5, &Vec2::zeros())[0], 2.5);
+    }
+
+    #[test]
+    fn expressions_are_required_exactly_with_the_expression_shape() {
+        let missing = with(Shape::Expression, Entry::Velocity, 1.0);
+        assert_eq!(missing.validate().unwrap_err().field, "s1");
+        let stray = Perturbation {
+            s2: Some(Expr::parse("1").unwrap()),
+            ..Default::default()
+        };
+        assert_eq!(stray.validate().unwrap_err().field, "s2");
+    }
+
+    #[test]
+    fn entry_point_selects_velocity_measurement_or_output() {
         let x = Vec2::new(0.7, 0.0);
-        let v = Perturbation {
-            epsilon: 1.0,
-            ..Default::default()
-        };
-        assert!((v.velocity(&x)[0] - 0.1).abs() < 1e-15);
-        assert_eq!(v.measured_at(&x), x);
-        let m = Perturbation {
-            epsilon: 1.0,
-            enters: Entry::Measurement,
-            ..Default::default()
-        };
-        assert_eq!(m.velocity(&x), Vec2::zeros());
-        assert!((m.measured_at(&x)[0] - 0.8).abs() < 1e-15);
+        let v = with(Shape::PerAxis, Entry::Velocity, 1.0);
+        assert!((v.velocity(0.0, &x)[0] - 0.1).abs() < 1e-15);
+        assert_eq!((v.measured_at(0.0, &x), v.output(0.0, &x)), (x, 0.0));
+        let m = with(Shape::PerAxis, Entry::Measurement, 1.0);
+        assert_eq!(m.velocity(0.0, &x), Vec2::zeros());
+        assert!((m.measured_at(0.0, &x)[0] - 0.8).abs() < 1e-15);
+        let minus = with(Shape::PerAxis, Entry::MeasurementMinus, 1.0);
+        assert!((minus.measured_at(0.0, &x)[0] - 0.6).abs() < 1e-15);
+        let out = with(Shape::PerAxis, Entry::Output, 2.0);
+        assert_eq!(
+            (out.velocity(0.0, &x), out.measured_at(0.0, &x)),
+            (Vec2::zeros(), x)
+        );
+        assert!((out.output(0.0, &x) - 0.2).abs() < 1e-15);
     }
 }

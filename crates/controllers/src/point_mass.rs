@@ -78,7 +78,7 @@ impl FlowLaw<4> for PointMassEsc {
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
         let p = &self.params;
         let (s, c) = self.dither.sin_cos(t);
-        let (jq, e) = setting.measure(&Vec2::new(x[0], x[1]), logic);
+        let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
         let aw = p.a * p.omega;
         let g = 2.0 / p.a * jq;
         State::<4>::new(

@@ -108,10 +108,8 @@ impl<'a, L> Snapshotter<'a, L> {
             q: d.q,
             stored: d.stored,
             c: d.c,
-            signal: setting
-                .signal
-                .value(&setting.perturbation.measured_at(&pos)),
-            localization: setting.localization(&pos, d.q, d),
+            signal: setting.signal_measured(time.t, &pos),
+            localization: setting.localization(time.t, &pos, d.q, d),
             distance: (pos - setting.signal.target()).norm(),
             extra,
             n_extra: self.extra_idx.len(),

@@ -3,7 +3,7 @@
 
 use crate::logic::{sensing_jump, sensing_update};
 use crate::{
-    barrier, Barrier, Hysteresis, JumpKind, Logic, Mode, Obstacle, ObstacleId, Outcome,
+    barrier, Barrier, Entry, Hysteresis, JumpKind, Logic, Mode, Obstacle, ObstacleId, Outcome,
     OutcomeObserver, OutcomeParams, Perturbation, Sensor, SensorMode, Signal, Vec2,
 };
 use hybrid_core::param::ParamError;
@@ -167,21 +167,40 @@ impl Setting {
     }
 
     /// The localization function J_q(x) = J(x) + [p >= 1] B(d_q(x; r)) (docs/model.md §4,
-    /// (4.1)), measured at the vehicle's position x (moved by the perturbation when it enters
-    /// the measurement).
-    #[inline]
-    pub fn localization(&self, x: &Vec2, q: Mode, logic: &Logic) -> f64 {
-        self.localization_at(&self.perturbation.measured_at(x), q, logic)
+    /// (4.1)), as the controller measures it at time t from the vehicle's position x: at the
+    /// point the perturbation moves x to, plus what it adds to the output (docs/model.md §5,
+    /// (5.5)).
+    #[inline(always)]
+    pub fn localization(&self, t: f64, x: &Vec2, q: Mode, logic: &Logic) -> f64 {
+        let p = &self.perturbation;
+        match p.enters {
+            Entry::Velocity => self.localization_at(x, q, logic),
+            Entry::Output => self.localization_at(x, q, logic) + p.output(t, x),
+            Entry::Measurement | Entry::MeasurementMinus => {
+                self.localization_at(&p.measured_at(t, x), q, logic)
+            }
+        }
+    }
+
+    /// The signal J alone as the controller measures it at time t from x (docs/model.md §5).
+    #[inline(always)]
+    pub fn signal_measured(&self, t: f64, x: &Vec2) -> f64 {
+        let p = &self.perturbation;
+        match p.enters {
+            Entry::Velocity => self.signal.value(x),
+            Entry::Output => self.signal.value(x) + p.output(t, x),
+            Entry::Measurement | Entry::MeasurementMinus => self.signal.value(&p.measured_at(t, x)),
+        }
     }
 
     /// What an extremum-seeking law sees at the vehicle's position `x`: J_q(x) (measured where
     /// the perturbation says) and the perturbation e subtracted from its velocity (docs/model.md
     /// §5).
     #[inline(always)]
-    pub fn measure(&self, x: &Vec2, logic: &Logic) -> (f64, Vec2) {
+    pub fn measure(&self, t: f64, x: &Vec2, logic: &Logic) -> (f64, Vec2) {
         (
-            self.localization(x, logic.q, logic),
-            self.perturbation.velocity(x),
+            self.localization(t, x, logic.q, logic),
+            self.perturbation.velocity(t, x),
         )
     }
 
@@ -208,29 +227,30 @@ impl Setting {
     /// (J_q, J_{3-q}) at x, or None where no switching applies (nothing stored, or the smooth
     /// law).
     #[inline]
-    fn both_modes(&self, x: &Vec2, logic: &Logic) -> Option<(f64, f64)> {
+    fn both_modes(&self, t: f64, x: &Vec2, logic: &Logic) -> Option<(f64, f64)> {
         if logic.stored.is_none() || self.localization == Localization::Smooth {
             return None;
         }
         Some((
-            self.localization(x, logic.q, logic),
-            self.localization(x, logic.q.other(), logic),
+            self.localization(t, x, logic.q, logic),
+            self.localization(t, x, logic.q.other(), logic),
         ))
     }
 
-    /// D2 on (J_q, J_{3-q}): J_q >= (mu - lambda) J_{3-q} (4.4). Where J_{3-q} is infinite as
-    /// well there is nothing to switch to, and no jump.
+    /// D2 on (J_q, J_{3-q}): J_q >= (mu - lambda) J_{3-q} + beta ((4.4), (4.6)). Where J_{3-q}
+    /// is infinite as well there is nothing to switch to, and no jump.
     #[inline]
     fn switch_due(&self, (jq, jo): (f64, f64)) -> bool {
-        jo.is_finite() && jq >= (self.hysteresis.mu - self.hysteresis.lambda) * jo
+        let h = &self.hysteresis;
+        jo.is_finite() && jq >= (h.mu - h.lambda) * jo + h.band
     }
 
     /// Which part of D the state is in, in jump priority order D1b, D1a, D3, D2 (docs/model.md
     /// §3), or None outside D.
     #[inline]
-    pub fn jump_kind(&self, x: &Vec2, logic: &Logic) -> Option<JumpKind> {
+    pub fn jump_kind(&self, t: f64, x: &Vec2, logic: &Logic) -> Option<JumpKind> {
         sensing_jump(x, logic, &self.sensor, &self.obstacles).or_else(|| {
-            self.both_modes(x, logic)
+            self.both_modes(t, x, logic)
                 .filter(|&j| self.switch_due(j))
                 .map(|_| JumpKind::D2)
         })
@@ -239,20 +259,20 @@ impl Setting {
     /// Membership in C and D at x. C: no sensing jump pending and, in mode q with an obstacle
     /// stored, J_q <= mu J_{3-q} (docs/model.md §4, (4.5)).
     #[inline]
-    pub fn sets(&self, x: &Vec2, logic: &Logic) -> Sets {
+    pub fn sets(&self, t: f64, x: &Vec2, logic: &Logic) -> Sets {
         if sensing_jump(x, logic, &self.sensor, &self.obstacles).is_some() {
             return Sets {
                 flow: false,
                 jump: true,
             };
         }
-        match self.both_modes(x, logic) {
+        match self.both_modes(t, x, logic) {
             None => Sets {
                 flow: true,
                 jump: false,
             },
             Some((jq, jo)) => Sets {
-                flow: jq <= self.hysteresis.mu * jo,
+                flow: jq <= self.hysteresis.mu * jo + self.hysteresis.band,
                 jump: self.switch_due((jq, jo)),
             },
         }
@@ -315,14 +335,14 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
     }
 
     #[inline]
-    fn sets(&self, _t: f64, x: &State<N>, d: &Logic) -> Sets {
-        self.setting.sets(&self.law.position(x), d)
+    fn sets(&self, t: f64, x: &State<N>, d: &Logic) -> Sets {
+        self.setting.sets(t, &self.law.position(x), d)
     }
 
-    fn jump_map(&self, _t: f64, x: &State<N>, d: &Logic) -> (State<N>, Logic, JumpKind) {
+    fn jump_map(&self, t: f64, x: &State<N>, d: &Logic) -> (State<N>, Logic, JumpKind) {
         let pos = self.law.position(x);
         // Called only on D, so a kind exists; D2 is the last resort of the priority order.
-        let kind = self.setting.jump_kind(&pos, d).unwrap_or(JumpKind::D2);
+        let kind = self.setting.jump_kind(t, &pos, d).unwrap_or(JumpKind::D2);
         (*x, self.setting.jump(kind, &pos, d), kind)
     }
 }
@@ -373,4 +393,46 @@ where
     let mut outcome = OutcomeObserver::new(ctrl, sim.t_final, *params);
     let sol = simulate(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
     Ok((outcome.finish(&sol), sol))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A point above the axis in front of the obstacle at (1, 0), mode 1 (below) with the
+    /// obstacle stored: J_1 is about 3 % above J_2, past the default band of (4.4).
+    fn above_the_axis(band: f64) -> (Setting, Vec2, Logic) {
+        let mut s = Setting::new(
+            Signal::default(),
+            vec![Obstacle {
+                center: Vec2::new(1.0, 0.0),
+                radius: 0.1,
+            }],
+        );
+        s.hysteresis.band = band;
+        let logic = Logic {
+            q: Mode::Below,
+            stored: Some(ObstacleId(0)),
+            c: 0.1,
+        };
+        (s, Vec2::new(0.75, 0.01), logic)
+    }
+
+    #[test]
+    fn an_absolute_band_widens_both_thresholds() {
+        let (s, x, logic) = above_the_axis(0.0);
+        let (j1, j2) = (
+            s.localization(0.0, &x, Mode::Below, &logic),
+            s.localization(0.0, &x, Mode::Above, &logic),
+        );
+        assert!(j1 > 1.01 * j2 && j1 < 1.1 * j2, "J_1 {j1}, J_2 {j2}");
+        let sets = s.sets(0.0, &x, &logic);
+        assert!(sets.jump && sets.flow);
+        assert_eq!(s.jump_kind(0.0, &x, &logic), Some(JumpKind::D2));
+        // (4.6): with beta = 1 the switch needs J_1 >= 1.01 J_2 + 1, which it is not.
+        let (s, x, logic) = above_the_axis(1.0);
+        let sets = s.sets(0.0, &x, &logic);
+        assert!(!sets.jump && sets.flow);
+        assert_eq!(s.jump_kind(0.0, &x, &logic), None);
+    }
 }

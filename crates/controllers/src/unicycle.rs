@@ -97,7 +97,7 @@ impl FlowLaw<4> for UnicycleEsc {
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
         let p = &self.params;
         let (s, c) = self.dither.sin_cos(t);
-        let (jq, e) = setting.measure(&Vec2::new(x[0], x[1]), logic);
+        let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
         let u = -p.c_g * (jq - x[3]) * s + p.a * p.omega * c;
         let (sh, ch) = x[2].sin_cos();
         State::<4>::new(
@@ -120,9 +120,7 @@ impl FlowLaw<4> for UnicycleEsc {
 
     /// x(0) = x0, theta(0) = theta0, nu(0) = J(x0).
     fn initial_state(&self, start: &Vec2, setting: &Setting) -> State<4> {
-        let j0 = setting
-            .signal
-            .value(&setting.perturbation.measured_at(start));
+        let j0 = setting.signal_measured(0.0, start);
         State::<4>::new(start[0], start[1], self.theta0, j0)
     }
 
