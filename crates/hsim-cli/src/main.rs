@@ -85,6 +85,10 @@ enum Command {
         /// Figure title (default: the run names).
         #[arg(long)]
         title: Option<String>,
+        /// Time shown by the panels: auto (until every run has settled, with a margin), full,
+        /// or T0:T1 in seconds.
+        #[arg(long, default_value = "auto")]
+        t_range: hsim::plot::TimeRange,
         /// Folder for the logs of scenarios given as input.
         #[arg(long, default_value = "out")]
         out: PathBuf,
@@ -154,8 +158,9 @@ fn main() -> ExitCode {
             output,
             wedges,
             title,
+            t_range,
             out: dir,
-        } => commands::plot(&inputs, &output, wedges, title, &dir),
+        } => commands::plot(&inputs, &output, wedges, title, t_range, &dir),
         Command::Inspect { log, json } => commands::inspect(&log, json, out),
         Command::Bench {
             reps,

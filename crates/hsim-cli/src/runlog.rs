@@ -69,6 +69,7 @@ pub enum Samples {
 /// evenly spaced sample is dropped and the stride doubles; samples at edges stay.
 struct Kept {
     policy: Samples,
+    window: Option<(f64, f64)>,
     kept: Vec<(StateSample, bool)>,
     last: Option<StateSample>,
     stride: u64,
@@ -76,9 +77,10 @@ struct Kept {
 }
 
 impl Kept {
-    fn new(policy: Samples) -> Self {
+    fn new(policy: Samples, window: Option<(f64, f64)>) -> Self {
         Self {
             policy,
+            window,
             kept: Vec::new(),
             last: None,
             stride: 1,
@@ -87,6 +89,9 @@ impl Kept {
     }
 
     fn push(&mut self, s: StateSample) {
+        if self.window.is_some_and(|(t0, t1)| s.t < t0 || s.t > t1) {
+            return;
+        }
         let max = match self.policy {
             Samples::None => return,
             Samples::All => usize::MAX,
@@ -201,6 +206,16 @@ pub fn read(path: &Path) -> Result<RunLog, Error> {
 /// chunk and the samples kept, not by the file. A file that is not a complete hsim log is
 /// [`Error::NotALog`], saying what is missing and how far it could be read.
 pub fn read_with(path: &Path, samples: Samples) -> Result<RunLog, Error> {
+    read_window(path, samples, None)
+}
+
+/// [`read_with`], keeping only the /state samples with t0 <= t <= t1 when `window` is
+/// (t0, t1): the policy's budget is spent on that stretch (`hsim plot --t-range`).
+pub fn read_window(
+    path: &Path,
+    samples: Samples,
+    window: Option<(f64, f64)>,
+) -> Result<RunLog, Error> {
     use std::io::Read;
     let not = |reason: String| Error::NotALog {
         path: path.to_path_buf(),
@@ -217,7 +232,7 @@ pub fn read_with(path: &Path, samples: Samples) -> Result<RunLog, Error> {
         metadata: BTreeMap::new(),
         scenario_toml: None,
         events: Vec::new(),
-        states: Kept::new(samples),
+        states: Kept::new(samples, window),
         topics: BTreeMap::new(),
         messages: 0,
     };

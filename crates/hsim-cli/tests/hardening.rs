@@ -331,9 +331,53 @@ fn huge_values_do_not_hang_a_plot() {
         &hsim::plot::PlotOptions {
             wedges: false,
             title: None,
+            t_range: hsim::plot::TimeRange::Auto,
         },
     )
     .unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("path in the plane") && !text.contains("1e306"));
+}
+
+#[test]
+fn perturbation_expressions_are_parsed_and_checked_at_load_time() {
+    let p = "t_final = 1.0\n[perturbation]\nepsilon = 0.1\nshape = \"expression\"\n";
+    // A syntax error names the line, the key and the character.
+    expect(
+        &format!("{p}s1 = \"0\"\ns2 = \"x2 * (abs(x2) <= 0.05\"\n"),
+        6,
+        "perturbation.s2",
+        "at character 22: expected ')'",
+    );
+    expect(
+        &format!("{p}s1 = \"x3\"\ns2 = \"0\"\n"),
+        5,
+        "perturbation.s1",
+        "unknown name 'x3'",
+    );
+    // Both are required with the expression shape, and only there.
+    // (An absent key is reported at the line of its table.)
+    expect(
+        &format!("{p}s1 = \"0\"\n"),
+        2,
+        "perturbation.s2",
+        "is required",
+    );
+    expect(
+        "t_final = 1.0\n[perturbation]\ns1 = \"x1\"\n",
+        3,
+        "perturbation.s1",
+        "only with shape",
+    );
+    // A well-formed one loads, and its value is the line shape's at every point.
+    let ok = scenario::parse(
+        Path::new("ok.toml"),
+        &format!("{p}s1 = \"0\"\ns2 = \"x2 * (abs(x2) <= 0.05)\"\n"),
+    )
+    .unwrap();
+    let e = ok
+        .setting
+        .perturbation
+        .e(0.0, &controllers::Vec2::new(0.3, 0.04));
+    assert!((e[1] - 0.004).abs() < 1e-15 && e[0] == 0.0, "{e:?}");
 }

@@ -384,6 +384,7 @@ fn the_map_has_one_scale_on_both_axes() {
     let opts = hsim::plot::PlotOptions {
         wedges: false,
         title: None,
+        t_range: hsim::plot::TimeRange::Auto,
     };
     hsim::plot::plot(&[log], &svg, &opts, &d).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
@@ -413,4 +414,42 @@ fn the_map_has_one_scale_on_both_axes() {
         (w / h - 1.0).abs() <= 0.01,
         "pixels per metre: x {w} / 2 m, y {h} / 2 m"
     );
+}
+
+#[test]
+fn time_panels_show_the_action_every_jump_and_constants_as_constants() {
+    let d = dir("panels");
+    // DES past two obstacles settles within a second or two of a 120 s horizon.
+    let sc = scenario::load(&scenarios().join("des_quadratic_two_obstacles.toml")).unwrap();
+    let path = run_scenario(&sc, RunOptions::logged(&d))
+        .unwrap()
+        .log
+        .unwrap();
+    let log = hsim::runlog::read(&path).unwrap();
+    let last_jump = log.events.iter().map(|e| e.t).fold(0.0, f64::max);
+    let (t0, t1) = hsim::plot::time_window(hsim::plot::TimeRange::Auto, std::slice::from_ref(&log));
+    assert_eq!(t0, 0.0);
+    assert!(
+        t1 > last_jump && t1 < 0.1 * sc.sim.t_final,
+        "window ends at {t1}"
+    );
+    let full = hsim::plot::time_window(hsim::plot::TimeRange::Full, std::slice::from_ref(&log));
+    assert_eq!(full.1, log.states.last().unwrap().t);
+    let svg = d.join("panels.svg");
+    let opts = hsim::plot::PlotOptions {
+        wedges: false,
+        title: None,
+        t_range: hsim::plot::TimeRange::Auto,
+    };
+    hsim::plot::plot(&[path], &svg, &opts, &d).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    // One legend entry per kind of jump, counting every jump of that kind.
+    for kind in ["D1a", "D3"] {
+        let n = log.events.iter().filter(|e| e.kind == kind).count();
+        assert!(n > 0);
+        assert!(text.contains(&format!("{kind} jump ({n})")), "{kind}: {n}");
+    }
+    // c never shrinks here: a constant panel, labelled as such, without decimal noise.
+    assert!(text.contains("sensor radius c (constant: 0.1)"));
+    assert!(!text.contains("0.0999") && !text.contains("0.1000"));
 }

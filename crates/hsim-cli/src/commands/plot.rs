@@ -1,7 +1,7 @@
 //! `hsim plot`: logs or scenarios drawn into one SVG.
 
 use super::{fail, Done, Outcome};
-use hsim::plot::PlotOptions;
+use hsim::plot::{PlotOptions, TimeRange};
 use std::path::{Path, PathBuf};
 
 /// `hsim plot`.
@@ -10,8 +10,14 @@ pub fn plot(
     output: &Path,
     wedges: bool,
     title: Option<String>,
+    t_range: TimeRange,
     scratch: &Path,
 ) -> Outcome {
-    hsim::plot::plot(inputs, output, &PlotOptions { wedges, title }, scratch).map_err(fail)?;
+    let opts = PlotOptions {
+        wedges,
+        title,
+        t_range,
+    };
+    hsim::plot::plot(inputs, output, &opts, scratch).map_err(fail)?;
     Ok(Done::Complete)
 }

@@ -8,6 +8,9 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+mod panels;
+pub use panels::{window as time_window, TimeRange};
+
 /// Colours of successive runs.
 const PALETTE: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
@@ -64,7 +67,12 @@ pub struct PlotOptions {
     pub wedges: bool,
     /// Figure title.
     pub title: Option<String>,
+    /// The stretch of time the panels show.
+    pub t_range: TimeRange,
 }
+
+/// Samples each run's panels draw at most (plus the edges of q, p and c).
+const PANEL_SAMPLES: usize = 1500;
 
 /// Reads each input (a log, or a scenario that is run first into `scratch`) and draws them into
 /// one SVG at `out`.
@@ -85,12 +93,12 @@ pub fn plot(
         } else {
             input.clone()
         };
-        let mut log = runlog::read_with(&path, runlog::Samples::Decimated(1500))?;
+        let mut log = runlog::read_with(&path, runlog::Samples::Decimated(PANEL_SAMPLES))?;
         let dropped = drawable(&mut log.states);
         if dropped > 0 {
             crate::errln!("warning: {}: {dropped} samples beyond +-{MAX_PLOTTED:e} or not finite are not drawn", path.display());
         }
-        logs.push(log);
+        logs.push((path, log));
     }
     if logs.is_empty() {
         return Err(Error::Plot {
@@ -98,7 +106,32 @@ pub fn plot(
             reason: "nothing to plot".into(),
         });
     }
-    draw_logs(&logs, out, opts)
+    let whole: Vec<RunLog> = logs.iter().map(|(_, l)| l.clone()).collect();
+    let win = panels::window(opts.t_range, &whole);
+    // A window shorter than the run is read again, so that its samples are spent on it.
+    let mut states = Vec::new();
+    for (path, log) in &logs {
+        let end = log.states.last().map_or(0.0, |s| s.t);
+        let mut s = if win.1 - win.0 < 0.6 * end {
+            runlog::read_window(path, runlog::Samples::Decimated(PANEL_SAMPLES), Some(win))?.states
+        } else {
+            in_window(&log.states, win)
+        };
+        drawable(&mut s);
+        states.push(s);
+    }
+    draw(&whole, &states, win, out, opts).map_err(|reason| Error::Plot {
+        path: out.to_path_buf(),
+        reason,
+    })
+}
+
+fn in_window(states: &[StateSample], (t0, t1): (f64, f64)) -> Vec<StateSample> {
+    states
+        .iter()
+        .filter(|s| s.t >= t0 && s.t <= t1)
+        .copied()
+        .collect()
 }
 
 /// Draws logs already read (their samples drawable) into one SVG at `out`.
@@ -107,7 +140,9 @@ pub fn draw_logs(logs: &[RunLog], out: &Path, opts: &PlotOptions) -> Result<(), 
     for l in &mut logs {
         drawable(&mut l.states);
     }
-    draw(&logs, out, opts).map_err(|reason| Error::Plot {
+    let win = panels::window(opts.t_range, &logs);
+    let states: Vec<_> = logs.iter().map(|l| in_window(&l.states, win)).collect();
+    draw(&logs, &states, win, out, opts).map_err(|reason| Error::Plot {
         path: out.to_path_buf(),
         reason,
     })
@@ -131,7 +166,13 @@ fn drawable(states: &mut Vec<StateSample>) -> usize {
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
 type Plane<'a> = ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-fn draw(logs: &[RunLog], out: &Path, opts: &PlotOptions) -> Result<(), String> {
+fn draw(
+    logs: &[RunLog],
+    states: &[Vec<StateSample>],
+    win: (f64, f64),
+    out: &Path,
+    opts: &PlotOptions,
+) -> Result<(), String> {
     let root = SVGBackend::new(out, (1280, 760)).into_drawing_area();
     root.fill(&WHITE).map_err(draw_err)?;
     let title = opts
@@ -142,7 +183,7 @@ fn draw(logs: &[RunLog], out: &Path, opts: &PlotOptions) -> Result<(), String> {
     let (left, right) = root.split_horizontally(700);
     let geos: Vec<Geometry> = logs.iter().map(geometry).collect();
     draw_plane(&left, logs, &geos, opts)?;
-    draw_panels(&right, logs)?;
+    panels::draw_panels(&right, logs, states, win)?;
     root.present().map_err(draw_err)
 }
 
@@ -304,84 +345,4 @@ fn draw_paths(plane: &mut Plane<'_>, logs: &[RunLog], geos: &[Geometry]) -> Resu
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(draw_err)
-}
-
-type Get = fn(&StateSample) -> f64;
-
-/// The panels against time: q and p, c, and the distance to the source.
-fn draw_panels(area: &Area<'_>, logs: &[RunLog]) -> Result<(), String> {
-    let t_max = logs
-        .iter()
-        .filter_map(|l| l.states.last().map(|s| s.t))
-        .fold(0.0f64, f64::max)
-        .max(1e-9);
-    let specs: [(&str, Get, Option<Get>); 3] = [
-        (
-            "mode q (solid) and memory p (dashed)",
-            |s| s.q as f64,
-            Some(|s| s.p as f64),
-        ),
-        ("sensor radius c", |s| s.c, None),
-        ("distance to the source", |s| s.distance, None),
-    ];
-    for (panel, (caption, a, b)) in area.split_evenly((3, 1)).iter().zip(specs) {
-        draw_panel(panel, logs, caption, t_max, a, b)?;
-    }
-    Ok(())
-}
-
-fn draw_panel(
-    area: &Area<'_>,
-    logs: &[RunLog],
-    caption: &str,
-    t_max: f64,
-    a: Get,
-    b: Option<Get>,
-) -> Result<(), String> {
-    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-    for s in logs.iter().flat_map(|l| &l.states) {
-        for v in [Some(a(s)), b.map(|b| b(s))]
-            .into_iter()
-            .flatten()
-            .filter(|v| v.is_finite())
-        {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
-    if lo > hi {
-        (lo, hi) = (0.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.08).max(1e-3);
-    let mut chart = ChartBuilder::on(area)
-        .margin(10)
-        .caption(caption, ("sans-serif", 14))
-        .x_label_area_size(26)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..t_max, (lo - pad)..(hi + pad))
-        .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(draw_err)?;
-    for (i, log) in logs.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
-        let series = LineSeries::new(
-            log.states.iter().map(|s| (s.t, a(s))),
-            color.stroke_width(1),
-        );
-        chart.draw_series(series).map_err(draw_err)?;
-        if let Some(b) = b {
-            let dashed = DashedLineSeries::new(
-                log.states.iter().map(|s| (s.t, b(s))),
-                4,
-                3,
-                color.mix(0.6).stroke_width(1),
-            );
-            chart.draw_series(dashed).map_err(draw_err)?;
-        }
-    }
-    Ok(())
 }

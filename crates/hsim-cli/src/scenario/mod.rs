@@ -187,7 +187,7 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
         sensor: file.sensor,
         hysteresis: file.hysteresis,
         barrier: file.barrier,
-        perturbation: file.perturbation,
+        perturbation: file.perturbation.clone(),
         localization: gains.localization,
     };
     setting.validate()?;
