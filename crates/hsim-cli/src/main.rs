@@ -4,14 +4,14 @@
 
 mod commands;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
     name = "hsim",
-    version,
+    version = env!("HSIM_LONG_VERSION"),
     about = "Batch simulator of hybrid extremum-seeking controllers"
 )]
 struct Cli {
@@ -101,6 +101,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Print a completion script for a shell (README.md says where to put it).
+    Completions {
+        /// bash, zsh, fish, elvish or powershell.
+        shell: clap_complete::Shell,
+    },
+    /// Print hsim's man page (roff): `hsim man > hsim.1; man ./hsim.1`.
+    Man,
     /// Print speed and memory figures of the engine against a hand-fused reference.
     Bench {
         /// Repetitions per case; medians are printed.
@@ -162,6 +169,8 @@ fn main() -> ExitCode {
             out: dir,
         } => commands::plot(&inputs, &output, wedges, title, t_range, &dir),
         Command::Inspect { log, json } => commands::inspect(&log, json, out),
+        Command::Completions { shell } => commands::completions(shell, Cli::command(), out),
+        Command::Man => commands::man(Cli::command(), out),
         Command::Bench {
             reps,
             quick,

@@ -469,3 +469,58 @@ fn an_unwritable_standard_error_is_not_a_panic() {
     // The error cannot be printed, but the exit code still says what happened (a panic is 101).
     assert_eq!(status.code(), Some(2));
 }
+
+#[test]
+fn version_names_the_git_revision_it_was_built_from() {
+    let o = hsim(&["--version"]);
+    assert_eq!(o.status.code(), Some(0));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let rev = env!("HSIM_GIT_REVISION");
+    let want = if rev.is_empty() {
+        format!(
+            "hsim {} (git revision unknown)\n",
+            env!("CARGO_PKG_VERSION")
+        )
+    } else {
+        format!("hsim {} (git {rev})\n", env!("CARGO_PKG_VERSION"))
+    };
+    assert_eq!(out, want);
+}
+
+#[test]
+fn completions_and_man_page_cover_every_subcommand() {
+    let subcommands = [
+        "run",
+        "sweep",
+        "merge",
+        "plot",
+        "inspect",
+        "bench",
+        "completions",
+        "man",
+    ];
+    for shell in ["bash", "zsh", "fish"] {
+        let o = hsim(&["completions", shell]);
+        assert_eq!(o.status.code(), Some(0), "{shell}");
+        let text = String::from_utf8_lossy(&o.stdout);
+        for sub in subcommands {
+            assert!(text.contains(sub), "{shell} completion lacks {sub}");
+        }
+        assert!(
+            text.contains("t-range"),
+            "{shell} completion lacks plot's options"
+        );
+    }
+    let o = hsim(&["man"]);
+    assert_eq!(o.status.code(), Some(0));
+    let page = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        page.starts_with(".ie") || page.contains(".TH hsim"),
+        "{page}"
+    );
+    for sub in subcommands {
+        assert!(page.contains(sub), "man page lacks {sub}");
+    }
+    // An unknown shell is a usage error.
+    assert_eq!(hsim(&["completions", "tcsh"]).status.code(), Some(2));
+}

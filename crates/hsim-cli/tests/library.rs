@@ -123,7 +123,7 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             .filter(|f| f.ends_with(".toml"))
             .map(|f| folder.join(f))
             .collect();
-        let want = if folder.ends_with("thesis") { 40 } else { 12 };
+        let want = if folder.ends_with("thesis") { 50 } else { 14 };
         assert_eq!(files.len(), want, "{}", folder.display());
         for f in files {
             let sc = scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
@@ -134,6 +134,7 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             let back: scenario::ScenarioFile = serde_json::from_str(&json).unwrap();
             assert_eq!(back.obstacles, sc.setting.obstacles);
             assert_eq!(back.signal, sc.setting.signal);
+            assert_eq!(back.perturbation, sc.setting.perturbation);
         }
     }
 }
@@ -235,6 +236,19 @@ fn a_grid_runs_every_point_once_whatever_the_thread_count() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), 8);
+    // `hsim plot` of the folder: two axes (epsilon, and the zip of start and q0), so two heat
+    // maps of 2 x 4 cells, one per run.
+    let svg = d.join("grid.svg");
+    let o = hsim::plot::PlotOptions {
+        wedges: false,
+        title: None,
+        t_range: hsim::plot::TimeRange::Auto,
+    };
+    hsim::plot::plot(&[d.join("out1")], &svg, &o, &d).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("status (green") && text.contains("vehicle.start, controller.q0"));
+    // The status map's cells are all green (every run converged).
+    assert_eq!(text.matches("fill=\"#2CA02C\"").count(), 8, "{text}");
 }
 
 #[test]
@@ -313,6 +327,16 @@ fn a_limit_search_brackets_the_largest_converging_value() {
             .success
     };
     assert!(at(lo) && !at(hi));
+    // `hsim plot` of the folder draws the limit with its bracket.
+    let svg = d.join("limit.svg");
+    let o = hsim::plot::PlotOptions {
+        wedges: false,
+        title: None,
+        t_range: hsim::plot::TimeRange::Auto,
+    };
+    hsim::plot::plot(std::slice::from_ref(&out), &svg, &o, &d).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("limit of perturbation.epsilon") && text.contains("bar: the bracket"));
 }
 
 /// The sweep error of `text`: its file, line and key, and its message.

@@ -5,6 +5,7 @@ mod inspect;
 mod merge;
 mod plot;
 mod run;
+mod shell;
 mod sweep;
 
 pub use bench::bench;
@@ -12,6 +13,7 @@ pub use inspect::inspect;
 pub use merge::merge;
 pub use plot::plot;
 pub use run::run;
+pub use shell::{completions, man};
 pub use sweep::{sweep, SweepArgs};
 
 use hsim::Error;

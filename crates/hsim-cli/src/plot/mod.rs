@@ -9,7 +9,9 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 mod panels;
+mod sweep;
 pub use panels::{window as time_window, TimeRange};
+pub use sweep::plot_sweep;
 
 /// Colours of successive runs.
 const PALETTE: [RGBColor; 6] = [
@@ -82,6 +84,11 @@ pub fn plot(
     opts: &PlotOptions,
     scratch: &Path,
 ) -> Result<(), Error> {
+    if let [dir] = inputs {
+        if dir.is_dir() {
+            return plot_sweep(dir, out, opts.title.as_deref());
+        }
+    }
     let mut logs = Vec::new();
     for input in inputs {
         let path = if input.extension().is_some_and(|e| e == "toml") {

@@ -10,7 +10,7 @@ mod summary;
 pub use exec::{sweep, SweepEnd};
 pub use merge::merge;
 pub use plan::{canonical, value_text, Axis, LimitSpec, Point, Run, RunSpec, Sweep};
-pub use summary::{csv_header, csv_line, read_rows, LimitResult, LimitRow, Row};
+pub use summary::{csv_header, csv_line, read_limits, read_rows, LimitResult, LimitRow, Row};
 
 use serde::Deserialize;
 use std::path::PathBuf;

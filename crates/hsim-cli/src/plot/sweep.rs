@@ -1,0 +1,385 @@
+//! `hsim plot` of a sweep's output folder: the limit against the outer axis for a limit search,
+//! the outcome against the one axis of a 1-D grid, heat maps of status and final distance for a
+//! 2-D grid (docs/sweeps.md, "Pictures of a sweep").
+
+use super::{draw_err, PALETTE};
+use crate::sweep::{read_limits, read_rows, LimitResult, LimitRow, Row};
+use crate::Error;
+use controllers::Status;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// A swept value: a number where the TOML text is one, else its text as a category.
+fn number(text: &str) -> Option<f64> {
+    text.trim().parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+/// The swept keys, in the order of the rows' values (the summary's CSV header).
+fn keys(dir: &Path) -> Result<Vec<String>, Error> {
+    let path = dir.join("summary.csv");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::read(&path, e))?;
+    let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
+    let end = header.iter().position(|h| *h == "status");
+    match (header.get(..2), end) {
+        (Some(["run_id", "point"]), Some(end)) => {
+            Ok(header[2..end].iter().map(|s| s.to_string()).collect())
+        }
+        _ => Err(Error::Plot {
+            path: path.clone(),
+            reason: "not the summary of an hsim sweep".into(),
+        }),
+    }
+}
+
+/// Draws the sweep in `dir` into the SVG `out`.
+pub fn plot_sweep(dir: &Path, out: &Path, title: Option<&str>) -> Result<(), Error> {
+    let keys = keys(dir)?;
+    let rows = read_rows(&dir.join("summary.jsonl"))?;
+    let limits_path = dir.join("limits.jsonl");
+    let fail = |reason: String| Error::Plot {
+        path: out.to_path_buf(),
+        reason,
+    };
+    if rows.is_empty() {
+        return Err(fail(format!(
+            "{}: the sweep has no runs yet",
+            dir.display()
+        )));
+    }
+    let name = dir
+        .file_name()
+        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    let title = title.unwrap_or(&name);
+    let root = SVGBackend::new(out, (1100, 560)).into_drawing_area();
+    let drawn = if limits_path.exists() {
+        let limits = read_limits(&limits_path)?;
+        let (outer, key) = keys.split_at(keys.len().saturating_sub(1));
+        draw_limits(&root, &limits, outer, &key.join(""), title)
+    } else {
+        let (names, rows) = grouped(&keys, &rows);
+        match names.len() {
+            1 => draw_line(&root, &rows, &names[0], title),
+            2 => draw_heat_maps(&root, &rows, &names, title),
+            n => Err(format!(
+                "a grid over {n} axes: hsim draws one or two (or the limits of a limit search)"
+            )),
+        }
+    };
+    drawn
+        .and_then(|()| root.present().map_err(draw_err))
+        .map_err(fail)
+}
+
+/// The grid's axes: keys of which one determines the other in every row (a zip) are one axis,
+/// named and valued by their keys and values joined. Returns the axis names and the rows with
+/// one value per axis.
+fn grouped(keys: &[String], rows: &[Row]) -> (Vec<String>, Vec<Row>) {
+    let same = |a: usize, b: usize| {
+        let pairs: std::collections::BTreeSet<(&str, &str)> = rows
+            .iter()
+            .map(|r| (r.values[a].as_str(), r.values[b].as_str()))
+            .collect();
+        let distinct = |i: usize| {
+            rows.iter()
+                .map(|r| r.values[i].as_str())
+                .collect::<std::collections::BTreeSet<_>>()
+                .len()
+        };
+        // One determines the other, as the keys of a zip do (independent axes give the product).
+        pairs.len() == distinct(a).max(distinct(b))
+    };
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for k in 0..keys.len() {
+        match groups.iter_mut().find(|g| same(g[0], k)) {
+            Some(g) => g.push(k),
+            None => groups.push(vec![k]),
+        }
+    }
+    let join = |g: &[usize], f: &dyn Fn(usize) -> String| {
+        g.iter().map(|&i| f(i)).collect::<Vec<_>>().join(", ")
+    };
+    let names = groups
+        .iter()
+        .map(|g| join(g, &|i| keys[i].clone()))
+        .collect();
+    let rows = rows
+        .iter()
+        .map(|r| Row {
+            values: groups
+                .iter()
+                .map(|g| join(g, &|i| r.values[i].clone()))
+                .collect(),
+            ..r.clone()
+        })
+        .collect();
+    (names, rows)
+}
+
+/// x positions of `labels`: their numbers where every label is one, else 0, 1, 2, ...
+fn positions(labels: &[String]) -> (Vec<f64>, bool) {
+    let nums: Option<Vec<f64>> = labels.iter().map(|l| number(l)).collect();
+    match nums {
+        Some(v) if !v.is_empty() => (v, true),
+        _ => ((0..labels.len()).map(|i| i as f64).collect(), false),
+    }
+}
+
+fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+    if lo > hi {
+        (0.0, 1.0)
+    } else if hi - lo < 1e-12 {
+        (lo - 0.5 * lo.abs().max(1.0), hi + 0.5 * hi.abs().max(1.0))
+    } else {
+        let pad = 0.08 * (hi - lo);
+        (lo - pad, hi + pad)
+    }
+}
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// The limit at every point of the outer axes: the bracket as an error bar, a triangle where the
+/// search ran off its range, red where the coarse scan was not monotone.
+fn draw_limits(
+    root: &Area<'_>,
+    limits: &[LimitRow],
+    outer: &[String],
+    key: &str,
+    title: &str,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(draw_err)?;
+    let labels: Vec<String> = limits.iter().map(|l| l.values.join(", ")).collect();
+    let (xs, numeric) = positions(&labels);
+    let ys = limits.iter().flat_map(|l| [l.lower, l.upper]).flatten();
+    let (y0, y1) = span(ys.chain([0.0]));
+    let (x0, x1) = if numeric {
+        span(xs.iter().copied())
+    } else {
+        (-0.5, xs.len() as f64 - 0.5)
+    };
+    let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+    let key_text =
+        "bar: the bracket [lower, upper]; triangle: converged up to the top of the range; \
+                    cross: failed at its bottom; red: coarse scan not monotone";
+    root.draw(&Text::new(key_text, (90, 4), ("sans-serif", 12)))
+        .map_err(draw_err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .margin(14)
+        .margin_top(24)
+        .x_label_area_size(60)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(draw_err)?;
+    let xlabel = if outer.is_empty() {
+        "(one point)".to_string()
+    } else {
+        outer.join(", ")
+    };
+    let label_of = |x: &f64| {
+        if numeric {
+            format!("{x}")
+        } else {
+            labels
+                .get(x.round() as usize)
+                .filter(|_| (x - x.round()).abs() < 1e-9)
+                .cloned()
+                .unwrap_or_default()
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc(format!("limit of {key}"))
+        .x_labels(if numeric { 10 } else { labels.len() + 1 })
+        .x_label_formatter(&label_of)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(draw_err)?;
+    for (l, &x) in limits.iter().zip(&xs) {
+        let color = if l.monotone == Some(false) {
+            RGBColor(214, 39, 40)
+        } else {
+            PALETTE[0]
+        };
+        draw_limit_point(&mut chart, l, x, color)?;
+    }
+    Ok(())
+}
+
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn draw_limit_point(
+    chart: &mut Chart<'_, '_>,
+    l: &LimitRow,
+    x: f64,
+    color: RGBColor,
+) -> Result<(), String> {
+    let style = color.stroke_width(2);
+    match (l.result, l.lower, l.upper) {
+        (LimitResult::Bracketed, Some(lo), Some(hi)) => {
+            chart
+                .draw_series([ErrorBar::new_vertical(
+                    x,
+                    lo,
+                    0.5 * (lo + hi),
+                    hi,
+                    style,
+                    12,
+                )])
+                .map_err(draw_err)?;
+        }
+        (LimitResult::AboveHigh, Some(lo), _) => {
+            chart
+                .draw_series([TriangleMarker::new((x, lo), 7, color.filled())])
+                .map_err(draw_err)?;
+        }
+        (_, lo, hi) => {
+            let y = hi.or(lo).unwrap_or(0.0);
+            chart
+                .draw_series([Cross::new((x, y), 7, style)])
+                .map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+fn status_color(s: Status) -> RGBColor {
+    match s {
+        Status::Converged => RGBColor(44, 160, 44),
+        Status::NotConverged => RGBColor(255, 127, 14),
+        Status::Collided => RGBColor(214, 39, 40),
+        _ => RGBColor(120, 120, 120),
+    }
+}
+
+/// The final distance against the one axis, each run a dot in its status's colour.
+fn draw_line(root: &Area<'_>, rows: &[Row], key: &str, title: &str) -> Result<(), String> {
+    root.fill(&WHITE).map_err(draw_err)?;
+    let labels: Vec<String> = rows.iter().map(|r| r.values.join(", ")).collect();
+    let (xs, numeric) = positions(&labels);
+    let d = |r: &Row| r.final_distance.max(1e-12);
+    let (lo, hi) = rows
+        .iter()
+        .map(d)
+        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let (x0, x1) = if numeric {
+        span(xs.iter().copied())
+    } else {
+        (-0.5, xs.len() as f64 - 0.5)
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(14)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (lo / 2.0..hi * 2.0).log_scale())
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(key)
+        .y_desc("final distance to the source (m)")
+        .draw()
+        .map_err(draw_err)?;
+    for (r, &x) in rows.iter().zip(&xs) {
+        let dot = Circle::new((x, d(r)), 5, status_color(r.status).filled());
+        chart.draw_series([dot]).map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+/// Two heat maps over the two axes: the status, and log10 of the final distance.
+fn draw_heat_maps(
+    root: &Area<'_>,
+    rows: &[Row],
+    keys: &[String],
+    title: &str,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(draw_err)?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+    let (a, b) = root.split_horizontally(550);
+    let axis = |i: usize| {
+        let mut v: Vec<String> = Vec::new();
+        for r in rows {
+            if !v.contains(&r.values[i]) {
+                v.push(r.values[i].clone());
+            }
+        }
+        v
+    };
+    let grid = Grid {
+        rows,
+        keys,
+        x: axis(0),
+        y: axis(1),
+    };
+    let logd = |r: &Row| r.final_distance.max(1e-12).log10();
+    let (dmin, dmax) = rows
+        .iter()
+        .map(logd)
+        .fold((f64::MAX, f64::MIN), |(p, q), v| (p.min(v), q.max(v)));
+    let status = "status (green converged, orange not, red collided, grey other)";
+    grid.draw(&a, status, &|r| status_color(r.status))?;
+    let scale = format!("log10 final distance: {dmin:.1} (blue) to {dmax:.1} (yellow)");
+    grid.draw(&b, &scale, &|r| {
+        let f = if dmax > dmin {
+            (logd(r) - dmin) / (dmax - dmin)
+        } else {
+            0.0
+        };
+        let g = (40.0 + 200.0 * f) as u8;
+        RGBColor(g, g, 255 - g / 2)
+    })
+}
+
+/// The cells of a 2-D grid: every run at (its first axis's value, its second's).
+struct Grid<'a> {
+    rows: &'a [Row],
+    keys: &'a [String],
+    x: Vec<String>,
+    y: Vec<String>,
+}
+
+impl Grid<'_> {
+    fn draw(
+        &self,
+        area: &Area<'_>,
+        caption: &str,
+        color: &dyn Fn(&Row) -> RGBColor,
+    ) -> Result<(), String> {
+        let (nx, ny) = (self.x.len() as f64, self.y.len() as f64);
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 13))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(120)
+            .build_cartesian_2d(-0.5..nx - 0.5, -0.5..ny - 0.5)
+            .map_err(draw_err)?;
+        let pick = |v: &[String], x: f64| {
+            v.get(x.round().max(0.0) as usize)
+                .cloned()
+                .unwrap_or_default()
+        };
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(self.keys[0].as_str())
+            .y_desc(self.keys[1].as_str())
+            .x_labels(self.x.len() + 1)
+            .y_labels(self.y.len() + 1)
+            .x_label_formatter(&|x| pick(&self.x, *x))
+            .y_label_formatter(&|y| pick(&self.y, *y))
+            .draw()
+            .map_err(draw_err)?;
+        for r in self.rows {
+            let at = |v: &[String], s: &String| v.iter().position(|w| w == s).unwrap_or(0) as f64;
+            let (i, j) = (at(&self.x, &r.values[0]), at(&self.y, &r.values[1]));
+            let cell = Rectangle::new([(i - 0.5, j - 0.5), (i + 0.5, j + 0.5)], color(r).filled());
+            chart.draw_series([cell]).map_err(draw_err)?;
+        }
+        Ok(())
+    }
+}
