@@ -66,30 +66,31 @@ def readings_table():
     return lines
 
 
-def gain_table():
-    limits, _ = sweep("nh_descent_gain")
-    lines = ["| unicycle c_g | averaged descent rate c_g a / 4 | limit, line-holding reading |", "|---|---|---|"]
+def axis_table(name, header, cells):
+    """A table of the limit at each point of sweeps/NAME.toml: `cells(row)` gives the cells before
+    the limit."""
+    limits, _ = sweep(name)
+    lines = ["| " + " | ".join(header) + " | limit, line-holding reading |",
+             "|---" * (len(header) + 1) + "|"]
     for r in limits:
-        cg = float(r["controller.c_g"])
-        lines.append(f"| {cg:g} | {cg * 0.01 / 4:g} | {limit(r)} |")
+        lines.append("| " + " | ".join(cells(r)) + f" | {limit(r)} |")
     return lines
+
+
+def gain_table():
+    def cells(r):
+        cg = float(r["controller.c_g"])
+        return [f"{cg:g}", f"{cg * 0.01 / 4:g}"]
+    return axis_table("nh_descent_gain", ["unicycle c_g", "averaged descent rate c_g a / 4"], cells)
 
 
 def gamma_table():
-    limits, _ = sweep("des_line_gamma")
-    lines = ["| DES gamma | limit, line-holding reading |", "|---|---|"]
-    for r in limits:
-        lines.append(f"| {float(r['controller.gamma']):g} | {limit(r)} |")
-    return lines
+    return axis_table("des_line_gamma", ["DES gamma"], lambda r: [f"{float(r['controller.gamma']):g}"])
 
 
 def sensitivity_table():
-    limits, _ = sweep("line_sensitivity_pm")
-    lines = ["| start | (mu, lambda) | delta | limit, line-holding reading |", "|---|---|---|---|"]
-    for r in limits:
-        lines.append(f"| {r['vehicle.start']} | ({r['hysteresis.mu']}, {r['hysteresis.lambda']}) | "
-                     f"{r['barrier.delta']} | {limit(r)} |")
-    return lines
+    return axis_table("line_sensitivity_pm", ["start", "(mu, lambda)", "delta"], lambda r: [
+        r["vehicle.start"], f"({r['hysteresis.mu']}, {r['hysteresis.lambda']})", r["barrier.delta"]])
 
 
 def hysteresis_table():

@@ -239,11 +239,7 @@ fn a_grid_runs_every_point_once_whatever_the_thread_count() {
     // `hsim plot` of the folder: two axes (epsilon, and the zip of start and q0), so two heat
     // maps of 2 x 4 cells, one per run.
     let svg = d.join("grid.svg");
-    let o = hsim::plot::PlotOptions {
-        wedges: false,
-        title: None,
-        t_range: hsim::plot::TimeRange::Auto,
-    };
+    let o = plot_options();
     hsim::plot::plot(&[d.join("out1")], &svg, &o, &d).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("status (green") && text.contains("vehicle.start, controller.q0"));
@@ -329,11 +325,7 @@ fn a_limit_search_brackets_the_largest_converging_value() {
     assert!(at(lo) && !at(hi));
     // `hsim plot` of the folder draws the limit with its bracket.
     let svg = d.join("limit.svg");
-    let o = hsim::plot::PlotOptions {
-        wedges: false,
-        title: None,
-        t_range: hsim::plot::TimeRange::Auto,
-    };
+    let o = plot_options();
     hsim::plot::plot(std::slice::from_ref(&out), &svg, &o, &d).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("limit of perturbation.epsilon") && text.contains("bar: the bracket"));
@@ -405,11 +397,7 @@ fn the_map_has_one_scale_on_both_axes() {
         .log
         .unwrap();
     let svg = d.join("disc.svg");
-    let opts = hsim::plot::PlotOptions {
-        wedges: false,
-        title: None,
-        t_range: hsim::plot::TimeRange::Auto,
-    };
+    let opts = plot_options();
     hsim::plot::plot(&[log], &svg, &opts, &d).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
     // The obstacle is the filled polygon of 97 points (a circle); its width and height in pixels
@@ -460,11 +448,7 @@ fn time_panels_show_the_action_every_jump_and_constants_as_constants() {
     let full = hsim::plot::time_window(hsim::plot::TimeRange::Full, std::slice::from_ref(&log));
     assert_eq!(full.1, log.states.last().unwrap().t);
     let svg = d.join("panels.svg");
-    let opts = hsim::plot::PlotOptions {
-        wedges: false,
-        title: None,
-        t_range: hsim::plot::TimeRange::Auto,
-    };
+    let opts = plot_options();
     hsim::plot::plot(&[path], &svg, &opts, &d).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
     // One legend entry per kind of jump, counting every jump of that kind.
@@ -476,4 +460,13 @@ fn time_panels_show_the_action_every_jump_and_constants_as_constants() {
     // c never shrinks here: a constant panel, labelled as such, without decimal noise.
     assert!(text.contains("sensor radius c (constant: 0.1)"));
     assert!(!text.contains("0.0999") && !text.contains("0.1000"));
+}
+
+/// `hsim plot`'s defaults: no wedges, the run names as title, the automatic time range.
+fn plot_options() -> hsim::plot::PlotOptions {
+    hsim::plot::PlotOptions {
+        wedges: false,
+        title: None,
+        t_range: hsim::plot::TimeRange::Auto,
+    }
 }

@@ -171,7 +171,10 @@ fn drawable(states: &mut Vec<StateSample>) -> usize {
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
-type Plane<'a> = ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// A chart with linear axes of numbers, as every figure here draws.
+type XyChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type Plane<'a> = XyChart<'a, 'a>;
 
 fn draw(
     logs: &[RunLog],

@@ -1,7 +1,7 @@
 //! The panels against time: q and p, c, and the distance to the source, over a time range that
 //! shows the action, with a tick for every jump.
 
-use super::{draw_err, Area, PALETTE};
+use super::{draw_err, Area, XyChart, PALETTE};
 use crate::log::state::StateSample;
 use crate::runlog::{Event, RunLog};
 use plotters::prelude::*;
@@ -241,16 +241,10 @@ fn draw_panel(
     Ok(())
 }
 
-type TimeChart<'a, 'b> = ChartContext<
-    'a,
-    SVGBackend<'b>,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
-
 /// A tick at the foot of the panel for every jump, coloured by its kind, each kind on its own
 /// row so that none hides another; with `legend`, one legend entry per kind present.
 fn draw_jump_ticks(
-    chart: &mut TimeChart<'_, '_>,
+    chart: &mut XyChart<'_, '_>,
     events: &[&Event],
     lo: f64,
     hi: f64,

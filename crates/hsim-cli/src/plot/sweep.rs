@@ -2,7 +2,7 @@
 //! the outcome against the one axis of a 1-D grid, heat maps of status and final distance for a
 //! 2-D grid (docs/sweeps.md, "Pictures of a sweep").
 
-use super::{draw_err, PALETTE};
+use super::{draw_err, XyChart, PALETTE};
 use crate::sweep::{read_limits, read_rows, LimitResult, LimitRow, Row};
 use crate::Error;
 use controllers::Status;
@@ -206,14 +206,8 @@ fn draw_limits(
     Ok(())
 }
 
-type Chart<'a, 'b> = ChartContext<
-    'a,
-    SVGBackend<'b>,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
-
 fn draw_limit_point(
-    chart: &mut Chart<'_, '_>,
+    chart: &mut XyChart<'_, '_>,
     l: &LimitRow,
     x: f64,
     color: RGBColor,
