@@ -381,3 +381,13 @@ fn perturbation_expressions_are_parsed_and_checked_at_load_time() {
         .e(0.0, &controllers::Vec2::new(0.3, 0.04));
     assert!((e[1] - 0.004).abs() < 1e-15 && e[0] == 0.0, "{e:?}");
 }
+
+#[test]
+fn the_old_window_key_still_names_the_shape() {
+    let old = "t_final = 1.0\n[perturbation]\nwindow = \"box\"\n";
+    let sc = scenario::parse(Path::new("old.toml"), old).unwrap();
+    assert_eq!(sc.setting.perturbation.shape, controllers::Shape::Box);
+    // Both names at once is one key given twice.
+    let both = "t_final = 1.0\n[perturbation]\nwindow = \"box\"\nshape = \"line\"\n";
+    expect(both, 2, "perturbation", "duplicate field `shape`");
+}
