@@ -31,6 +31,23 @@ pub enum BarrierModel {
     Learned,
 }
 
+/// How z follows the model's projected gradient (docs/model.md §6.3, (6.7)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+pub enum Acceleration {
+    /// The first-order flow (6.4) (the thesis).
+    #[default]
+    None,
+    /// Heavy ball: dz/dt = v, dv/dt = stiffness^2 F(z) - damping v.
+    HeavyBall,
+    /// Nesterov's ODE: dz/dt = v, dv/dt = stiffness^2 F(z) - 3 v / (t + t0).
+    Nesterov,
+}
+
 /// Gains of the DES law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(
@@ -61,6 +78,14 @@ pub struct DesParams {
     /// Whether the barrier is learned with the signal or added exactly.
     #[cfg_attr(feature = "serde", serde(rename = "barrier_model"))]
     pub barrier: BarrierModel,
+    /// First-order flow, heavy ball or Nesterov (6.7).
+    pub acceleration: Acceleration,
+    /// Stiffness k_m (1/s) of the accelerated flows.
+    pub stiffness: f64,
+    /// Damping c (1/s) of the heavy ball; None: 2 sqrt(2) k_m, critical on a quadratic J.
+    pub damping: Option<f64>,
+    /// t0 (s) of Nesterov's damping 3 / (t + t0).
+    pub nesterov_t0: f64,
 }
 
 impl Default for DesParams {
@@ -75,6 +100,10 @@ impl Default for DesParams {
             nav_radius: 5.0,
             scale: None,
             barrier: BarrierModel::Known,
+            acceleration: Acceleration::None,
+            stiffness: 5.0,
+            damping: None,
+            nesterov_t0: 0.1,
         }
     }
 }
@@ -101,7 +130,30 @@ impl DesParams {
         if let Some(s) = self.scale {
             positive("scale", s)?;
         }
-        Ok(())
+        positive("stiffness", self.stiffness)?;
+        if let Some(c) = self.damping {
+            positive("damping", c)?;
+        }
+        positive("nesterov_t0", self.nesterov_t0)
+    }
+
+    /// The states the acceleration adds: the velocity v (2), or none.
+    pub fn velocity_states(&self) -> usize {
+        match self.acceleration {
+            Acceleration::None => 0,
+            Acceleration::HeavyBall | Acceleration::Nesterov => 2,
+        }
+    }
+
+    /// The damping of the velocity at time t (6.7).
+    #[inline]
+    fn damping_at(&self, t: f64) -> f64 {
+        match self.acceleration {
+            Acceleration::Nesterov => 3.0 / (t + self.nesterov_t0),
+            _ => self
+                .damping
+                .unwrap_or(2.0 * std::f64::consts::SQRT_2 * self.stiffness),
+        }
     }
 
     /// The scale of the monomials: the given one, or r_ns / sqrt(2).
@@ -241,15 +293,23 @@ pub fn with_des_law<F: WithDesLaw>(
     f: F,
 ) -> Result<F::Output, DesError> {
     params.validate()?;
-    Ok(match params.order {
-        1 => f.call(DesLaw::<5>::new(params, data, setting)?),
-        2 => f.call(DesLaw::<8>::new(params, data, setting)?),
-        3 => f.call(DesLaw::<12>::new(params, data, setting)?),
-        4 => f.call(DesLaw::<17>::new(params, data, setting)?),
-        5 => f.call(DesLaw::<23>::new(params, data, setting)?),
-        6 => f.call(DesLaw::<30>::new(params, data, setting)?),
-        7 => f.call(DesLaw::<38>::new(params, data, setting)?),
-        _ => f.call(DesLaw::<47>::new(params, data, setting)?),
+    Ok(match (params.order, params.velocity_states()) {
+        (1, 0) => f.call(DesLaw::<5>::new(params, data, setting)?),
+        (2, 0) => f.call(DesLaw::<8>::new(params, data, setting)?),
+        (3, 0) => f.call(DesLaw::<12>::new(params, data, setting)?),
+        (4, 0) => f.call(DesLaw::<17>::new(params, data, setting)?),
+        (5, 0) => f.call(DesLaw::<23>::new(params, data, setting)?),
+        (6, 0) => f.call(DesLaw::<30>::new(params, data, setting)?),
+        (7, 0) => f.call(DesLaw::<38>::new(params, data, setting)?),
+        (_, 0) => f.call(DesLaw::<47>::new(params, data, setting)?),
+        (1, _) => f.call(DesLaw::<7>::new(params, data, setting)?),
+        (2, _) => f.call(DesLaw::<10>::new(params, data, setting)?),
+        (3, _) => f.call(DesLaw::<14>::new(params, data, setting)?),
+        (4, _) => f.call(DesLaw::<19>::new(params, data, setting)?),
+        (5, _) => f.call(DesLaw::<25>::new(params, data, setting)?),
+        (6, _) => f.call(DesLaw::<32>::new(params, data, setting)?),
+        (7, _) => f.call(DesLaw::<40>::new(params, data, setting)?),
+        (_, _) => f.call(DesLaw::<49>::new(params, data, setting)?),
     })
 }
 
@@ -260,13 +320,13 @@ impl<const N: usize> DesLaw<N> {
     pub fn new(params: DesParams, data: Vec<Vec2>, setting: &Setting) -> Result<Self, DesError> {
         params.validate()?;
         let n = weights_for_order(params.order);
-        if N != n + 2 {
+        let dim = n + 2 + params.velocity_states();
+        if N != dim {
             return Err(ParamError::new(
                 "order",
                 format!(
-                    "order {} needs a state of dimension {}, not {N}",
-                    params.order,
-                    n + 2
+                    "order {} needs a state of dimension {dim}, not {N}",
+                    params.order
                 ),
             )
             .into());
@@ -466,10 +526,10 @@ const WEIGHT_NAMES: [&str; MAX_WEIGHTS] = [
 impl<const N: usize> FlowLaw<N> for DesLaw<N> {
     #[inline]
     fn flow_map(&self, t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N> {
-        let n = N - 2;
         let p = &self.params;
+        let n = N - 2 - p.velocity_states();
         let z = Vec2::new(x[0], x[1]);
-        let w = &x.as_slice()[2..];
+        let w = &x.as_slice()[2..2 + n];
         let mut b = [0.0; MAX_WEIGHTS];
         self.basis(&z, &mut b);
         let psi_scale = psi_factor(&b[..n]);
@@ -494,7 +554,17 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
         }
         let target = self.project(&(z - grad));
         let e = setting.perturbation.velocity(t, &z);
-        let dz = (target - z - e) * p.kappa;
+        let force = target - z - e;
+        let dz = match p.acceleration {
+            Acceleration::None => force * p.kappa,
+            Acceleration::HeavyBall | Acceleration::Nesterov => {
+                let v = Vec2::new(x[N - 2], x[N - 1]);
+                let dv = force * (p.stiffness * p.stiffness) - v * p.damping_at(t);
+                dx[N - 2] = dv[0];
+                dx[N - 1] = dv[1];
+                v
+            }
+        };
         dx[0] = dz[0];
         dx[1] = dz[1];
         dx
@@ -505,7 +575,7 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
         Vec2::new(x[0], x[1])
     }
 
-    /// z(0) = x0, w(0) = 0.
+    /// z(0) = x0, w(0) = 0 (and v(0) = 0).
     fn initial_state(&self, start: &Vec2, _setting: &Setting) -> State<N> {
         let mut x = State::<N>::zeros();
         x[0] = start[0];
@@ -515,7 +585,10 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
 
     fn state_names(&self) -> Vec<&'static str> {
         let mut v = vec!["x", "y"];
-        v.extend_from_slice(&WEIGHT_NAMES[..N - 2]);
+        v.extend_from_slice(&WEIGHT_NAMES[..N - 2 - self.params.velocity_states()]);
+        if self.params.velocity_states() > 0 {
+            v.extend_from_slice(&["v_x", "v_y"]);
+        }
         v
     }
 }

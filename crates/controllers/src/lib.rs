@@ -48,8 +48,8 @@ mod unicycle;
 
 pub use barrier::{barrier, thesis_distance, wedge_distance, Barrier, DistanceKind};
 pub use des::{
-    check_richness, grid, weights_for_order, with_des_law, BarrierModel, DesError, DesLaw,
-    DesParams, PoorData, WithDesLaw, MAX_ORDER,
+    check_richness, grid, weights_for_order, with_des_law, Acceleration, BarrierModel, DesError,
+    DesLaw, DesParams, PoorData, WithDesLaw, MAX_ORDER,
 };
 pub use dither::Dither;
 pub use environment::{Obstacle, Signal, DEFAULT_RADIUS, DEFAULT_TARGET};

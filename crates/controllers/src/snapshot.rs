@@ -6,7 +6,7 @@ use hybrid_core::{HybridTime, State};
 
 /// Most controller states a snapshot carries besides position and heading (DES of order 8 has
 /// 45 weights).
-pub const MAX_EXTRA: usize = 45;
+pub const MAX_EXTRA: usize = 47;
 
 /// One sample of a run as a log records it: plain data, `Copy`, no allocation.
 #[derive(Debug, Clone, Copy, PartialEq)]

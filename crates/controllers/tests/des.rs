@@ -3,8 +3,8 @@
 mod common;
 
 use controllers::{
-    run, DesLaw, DesParams, FlowLaw, HybridController, JumpKind, Logic, Mode, Obstacle, Outcome,
-    OutcomeParams, Status, Vec2,
+    run, Acceleration, DesLaw, DesParams, FlowLaw, HybridController, JumpKind, Logic, Mode,
+    Obstacle, Outcome, OutcomeParams, Status, Vec2,
 };
 use hybrid_core::{Dopri5Options, Integrator, Recorder, SimConfig};
 
@@ -19,6 +19,15 @@ fn simulate<const N: usize>(order: usize, obstacles: Vec<Obstacle>, t_final: f64
         order,
         ..Default::default()
     };
+    simulate_with(params, obstacles, t_final)
+}
+
+fn simulate_with<const N: usize>(
+    params: DesParams,
+    obstacles: Vec<Obstacle>,
+    t_final: f64,
+) -> Run<N> {
+    let order = params.order;
     let setting = common::setting(obstacles);
     let law = DesLaw::<N>::new(params, params.default_grid(), &setting).unwrap();
     let ctrl = HybridController::new(law, setting, Vec2::new(-0.5, 0.5), Mode::Below).unwrap();
@@ -124,4 +133,44 @@ fn the_order_picks_the_state_dimension_at_run_time() {
     };
     let e = controllers::with_des_law(p, vec![], &common::setting(vec![]), Dimension);
     assert!(e.is_err());
+}
+
+#[test]
+fn nesterov_momentum_speeds_up_the_flat_order_eight_map() {
+    // docs/model.md (6.7), docs/open-questions.md: first arrival 0.64 s against 11.8 s.
+    let params = |acceleration| DesParams {
+        order: 8,
+        acceleration,
+        ..DesParams::default()
+    };
+    let arrival = |o: Outcome| {
+        assert_eq!(o.status, Status::Converged, "{o:?}");
+        o.first_arrival.expect("arrives")
+    };
+    let first = arrival(simulate_with::<47>(params(Acceleration::None), vec![], 20.0).outcome);
+    let nesterov =
+        arrival(simulate_with::<49>(params(Acceleration::Nesterov), vec![], 20.0).outcome);
+    assert!(
+        nesterov < 2.0 && first > 5.0 * nesterov,
+        "{first} vs {nesterov}"
+    );
+}
+
+#[test]
+fn momentum_adds_a_velocity_to_the_state_and_checks_its_gains() {
+    let p = DesParams {
+        acceleration: Acceleration::HeavyBall,
+        ..DesParams::default()
+    };
+    assert_eq!(p.velocity_states(), 2);
+    let bad = DesParams {
+        stiffness: 0.0,
+        ..p
+    };
+    assert_eq!(bad.validate().unwrap_err().field, "stiffness");
+    let bad = DesParams {
+        damping: Some(-1.0),
+        ..p
+    };
+    assert_eq!(bad.validate().unwrap_err().field, "damping");
 }
