@@ -172,24 +172,25 @@ impl Setting {
     /// (5.5)).
     #[inline(always)]
     pub fn localization(&self, t: f64, x: &Vec2, q: Mode, logic: &Logic) -> f64 {
-        let p = &self.perturbation;
-        match p.enters {
-            Entry::Velocity => self.localization_at(x, q, logic),
-            Entry::Output => self.localization_at(x, q, logic) + p.output(t, x),
-            Entry::Measurement | Entry::MeasurementMinus => {
-                self.localization_at(&p.measured_at(t, x), q, logic)
-            }
-        }
+        self.measured(t, x, |m| self.localization_at(m, q, logic))
     }
 
     /// The signal J alone as the controller measures it at time t from x (docs/model.md §5).
     #[inline(always)]
     pub fn signal_measured(&self, t: f64, x: &Vec2) -> f64 {
+        self.measured(t, x, |m| self.signal.value(m))
+    }
+
+    /// `value` as the controller measures it at time t from x, by the perturbation's entry
+    /// point (5.5): at x, at x +- e, or at x with e added to the output. Where e does not enter
+    /// the measurement nothing is added (not even 0.0), so that the hot loop does no extra work.
+    #[inline(always)]
+    fn measured(&self, t: f64, x: &Vec2, value: impl Fn(&Vec2) -> f64) -> f64 {
         let p = &self.perturbation;
         match p.enters {
-            Entry::Velocity => self.signal.value(x),
-            Entry::Output => self.signal.value(x) + p.output(t, x),
-            Entry::Measurement | Entry::MeasurementMinus => self.signal.value(&p.measured_at(t, x)),
+            Entry::Velocity => value(x),
+            Entry::Output => value(x) + p.output(t, x),
+            Entry::Measurement | Entry::MeasurementMinus => value(&p.measured_at(t, x)),
         }
     }
 

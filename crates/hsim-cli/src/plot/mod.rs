@@ -89,7 +89,7 @@ pub fn plot(
             return plot_sweep(dir, out, opts.title.as_deref());
         }
     }
-    let mut logs = Vec::new();
+    let (mut paths, mut logs) = (Vec::new(), Vec::new());
     for input in inputs {
         let path = if input.extension().is_some_and(|e| e == "toml") {
             let sc = crate::scenario::load(input)?;
@@ -105,7 +105,8 @@ pub fn plot(
         if dropped > 0 {
             crate::errln!("warning: {}: {dropped} samples beyond +-{MAX_PLOTTED:e} or not finite are not drawn", path.display());
         }
-        logs.push((path, log));
+        paths.push(path);
+        logs.push(log);
     }
     if logs.is_empty() {
         return Err(Error::Plot {
@@ -113,11 +114,10 @@ pub fn plot(
             reason: "nothing to plot".into(),
         });
     }
-    let whole: Vec<RunLog> = logs.iter().map(|(_, l)| l.clone()).collect();
-    let win = panels::window(opts.t_range, &whole);
+    let win = panels::window(opts.t_range, &logs);
     // A window shorter than the run is read again, so that its samples are spent on it.
     let mut states = Vec::new();
-    for (path, log) in &logs {
+    for (path, log) in paths.iter().zip(&logs) {
         let end = log.states.last().map_or(0.0, |s| s.t);
         let mut s = if win.1 - win.0 < 0.6 * end {
             runlog::read_window(path, runlog::Samples::Decimated(PANEL_SAMPLES), Some(win))?.states
@@ -127,7 +127,7 @@ pub fn plot(
         drawable(&mut s);
         states.push(s);
     }
-    draw(&whole, &states, win, out, opts).map_err(|reason| Error::Plot {
+    draw(&logs, &states, win, out, opts).map_err(|reason| Error::Plot {
         path: out.to_path_buf(),
         reason,
     })

@@ -124,6 +124,15 @@ fn positions(labels: &[String]) -> (Vec<f64>, bool) {
     }
 }
 
+/// The x range of points at `xs`: their span with a margin, or one slot per category.
+fn x_range(xs: &[f64], numeric: bool) -> (f64, f64) {
+    if numeric {
+        span(xs.iter().copied())
+    } else {
+        (-0.5, xs.len() as f64 - 0.5)
+    }
+}
+
 fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
     if lo > hi {
@@ -152,11 +161,7 @@ fn draw_limits(
     let (xs, numeric) = positions(&labels);
     let ys = limits.iter().flat_map(|l| [l.lower, l.upper]).flatten();
     let (y0, y1) = span(ys.chain([0.0]));
-    let (x0, x1) = if numeric {
-        span(xs.iter().copied())
-    } else {
-        (-0.5, xs.len() as f64 - 0.5)
-    };
+    let (x0, x1) = x_range(&xs, numeric);
     let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
     let key_text =
         "bar: the bracket [lower, upper]; triangle: converged up to the top of the range; \
@@ -260,11 +265,7 @@ fn draw_line(root: &Area<'_>, rows: &[Row], key: &str, title: &str) -> Result<()
         .iter()
         .map(d)
         .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    let (x0, x1) = if numeric {
-        span(xs.iter().copied())
-    } else {
-        (-0.5, xs.len() as f64 - 0.5)
-    };
+    let (x0, x1) = x_range(&xs, numeric);
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 20))
         .margin(14)
