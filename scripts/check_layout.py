@@ -4,13 +4,14 @@
 usage: check_layout.py LAYOUT.json FILE.mcap
 
 Every message path of a Plot or State Transitions panel ("/topic.field"), every topic of the
-3D panel and the Log panel's topic must exist in the log, and every field must be a property of
-its topic's schema.
+3D panel and the Log panel's topic must exist in the log, and every field must be a field of
+its topic's protobuf schema.
 """
 
 import json
 import sys
 
+from google.protobuf import descriptor_pb2
 from mcap.reader import make_reader
 
 
@@ -22,8 +23,18 @@ def main():
         summary = make_reader(f).get_summary()
     props = {}
     for ch in summary.channels.values():
-        schema = json.loads(summary.schemas[ch.schema_id].data)
-        props[ch.topic] = set(schema.get("properties", {}))
+        schema = summary.schemas[ch.schema_id]
+        fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+        package, _, name = schema.name.rpartition(".")
+        fields = [
+            f.name
+            for file in fds.file
+            if file.package == package
+            for m in file.message_type
+            if m.name == name
+            for f in m.field
+        ]
+        props[ch.topic] = set(fields)
     refs = []
     for pid, cfg in layout["configById"].items():
         kind = pid.split("!")[0]

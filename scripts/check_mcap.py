@@ -8,15 +8,15 @@ advancing by one at each repeated log time on /state, and one /events message pe
 Exits non-zero on the first failure.
 """
 
-import json
 import sys
 
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
 
 def check(path: str) -> None:
     with open(path, "rb") as f:
-        reader = make_reader(f, validate_crcs=True)
+        reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         if summary is None:
             raise SystemExit(f"{path}: no summary section")
@@ -31,12 +31,11 @@ def check(path: str) -> None:
         last_state = None
         jumps_on_state = 0
         events = 0
-        for schema, channel, message in reader.iter_messages(log_time_order=False):
+        for schema, channel, message, payload in reader.iter_decoded_messages(log_time_order=False):
             counts[channel.id] = counts.get(channel.id, 0) + 1
-            payload = json.loads(message.data)
-            ts = payload.get("timestamp")
-            if ts is not None:
-                ns = ts["sec"] * 1_000_000_000 + ts["nsec"]
+            if "timestamp" in payload.DESCRIPTOR.fields_by_name:
+                ts = payload.timestamp
+                ns = ts.seconds * 1_000_000_000 + ts.nanos
                 if ns != message.log_time:
                     raise SystemExit(f"{path}: {channel.topic} timestamp {ns} != log time {message.log_time}")
             if message.publish_time != message.log_time:
@@ -46,11 +45,11 @@ def check(path: str) -> None:
                     t_prev, j_prev = last_state
                     if message.log_time < t_prev:
                         raise SystemExit(f"{path}: /state log time decreased: {t_prev} -> {message.log_time}")
-                    if payload["j"] < j_prev:
+                    if payload.j < j_prev:
                         raise SystemExit(f"{path}: /state j decreased at {message.log_time}")
-                    if payload["j"] > j_prev:
-                        jumps_on_state += payload["j"] - j_prev
-                last_state = (message.log_time, payload["j"])
+                    if payload.j > j_prev:
+                        jumps_on_state += payload.j - j_prev
+                last_state = (message.log_time, payload.j)
             elif channel.topic == "/events":
                 events += 1
 

@@ -1,11 +1,14 @@
 // Reads hsim logs with the Node MCAP readers Foxglove itself uses (@mcap/core, @mcap/nodejs,
-// zstd through @foxglove/wasm-zstd): for every file, the summary and its statistics, every
-// message of every channel, counts per channel against the statistics, and log times that never
-// decrease within a channel. Exits non-zero on the first failure.
+// zstd through @foxglove/wasm-zstd) and decodes every message with
+// protobufjs from the schema in the file, as Foxglove does: for every file, the summary and its
+// statistics, every message of every channel, counts per channel against the statistics, and
+// log times that never decrease within a channel. Exits non-zero on the first failure.
 import { open } from "node:fs/promises";
 import { McapIndexedReader } from "@mcap/core";
 import { FileHandleReadable } from "@mcap/nodejs";
 import zstd from "@foxglove/wasm-zstd";
+import protobuf from "protobufjs";
+import descriptor from "protobufjs/ext/descriptor/index.js";
 
 await zstd.isLoaded;
 const decompressHandlers = {
@@ -24,6 +27,15 @@ for (const path of process.argv.slice(2)) {
       readable: new FileHandleReadable(handle),
       decompressHandlers,
     });
+    const types = new Map();
+    for (const [id, ch] of reader.channelsById) {
+      const schema = reader.schemasById.get(ch.schemaId);
+      if (schema.encoding !== "protobuf" || ch.messageEncoding !== "protobuf") {
+        fail(`${path}: ${ch.topic} is not protobuf`);
+      }
+      const root = protobuf.Root.fromDescriptor(descriptor.FileDescriptorSet.decode(schema.data));
+      types.set(id, root.lookupType(schema.name));
+    }
     const stats = reader.statistics;
     if (!stats) fail(`${path}: no statistics`);
     const counts = new Map();
@@ -36,7 +48,11 @@ for (const path of process.argv.slice(2)) {
         fail(`${path}: log time decreased on channel ${msg.channelId}`);
       }
       last.set(msg.channelId, msg.logTime);
-      JSON.parse(new TextDecoder().decode(msg.data));
+      const decoded = types.get(msg.channelId).decode(msg.data);
+      const ts = decoded.timestamp;
+      if (ts && BigInt(ts.seconds) * 1000000000n + BigInt(ts.nanos) !== msg.logTime) {
+        fail(`${path}: channel ${msg.channelId}: timestamp differs from the log time ${msg.logTime}`);
+      }
       total += 1n;
     }
     if (total !== stats.messageCount) fail(`${path}: read ${total} messages, statistics say ${stats.messageCount}`);

@@ -62,6 +62,14 @@ pub enum Error {
         /// What the mcap crate said.
         source: mcap::McapError,
     },
+    /// The live view's server could not start (for example, its port is taken).
+    #[error("cannot serve the live view on port {port}: {source}")]
+    Live {
+        /// The port asked for.
+        port: u16,
+        /// What the Foxglove SDK said.
+        source: foxglove::FoxgloveError,
+    },
     /// A file that is not a log hsim can read back.
     #[error("{}: not an hsim log: {reason}", path.display())]
     NotALog {

@@ -38,6 +38,17 @@ enum Command {
         /// Print each outcome as one JSON line instead of text.
         #[arg(long)]
         json: bool,
+        /// Serve the run live over the Foxglove WebSocket protocol on localhost (one scenario);
+        /// it starts when a client subscribes. The log is still written unless --no-log.
+        #[arg(long)]
+        live: bool,
+        /// Port of the live view.
+        #[arg(long, default_value_t = hsim::log::live::DEFAULT_PORT, requires = "live")]
+        port: u16,
+        /// Simulated seconds per wall-clock second in the live view.
+        #[arg(long, default_value_t = hsim::log::live::DEFAULT_SPEED, requires = "live",
+              value_parser = positive_speed)]
+        speed: f64,
     },
     /// Run a sweep: a base scenario over a grid of parameters, or a perturbation-limit search.
     Sweep {
@@ -137,7 +148,23 @@ fn main() -> ExitCode {
             no_log,
             threads,
             json,
-        } => commands::run(&scenarios, (!no_log).then_some(dir), threads, json, out),
+            live,
+            port,
+            speed,
+        } => {
+            let live = live.then_some(hsim::log::live::LiveOptions {
+                port,
+                speed,
+                stop: None,
+            });
+            let opts = commands::RunArgs {
+                dir: (!no_log).then_some(dir),
+                threads,
+                json,
+                live,
+            };
+            commands::run(&scenarios, opts, out)
+        }
         Command::Sweep {
             sweep,
             out: dir,
@@ -180,4 +207,13 @@ fn main() -> ExitCode {
         } => commands::bench(reps, quick, dir, probe, t_scale, out),
     };
     commands::exit(result)
+}
+
+/// A speed ratio: a finite number above zero.
+fn positive_speed(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err("the speed must be a finite number above 0".into()),
+        Err(e) => Err(e.to_string()),
+    }
 }

@@ -1,10 +1,10 @@
 //! Reading an hsim log back: the scenario, the outcome, the jumps and the /state samples (for
 //! `hsim inspect` and `hsim plot`).
 
-use crate::log::foxglove;
 use crate::log::state::StateSample;
 use crate::scenario::ScenarioFile;
 use crate::{outln, Error};
+use prost::Message;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -108,7 +108,7 @@ impl Kept {
                 }
             }
         }
-        if changed || self.seen % self.stride == 0 {
+        if changed || self.seen.is_multiple_of(self.stride) {
             self.kept.push((s, changed));
         }
         self.seen += 1;
@@ -139,7 +139,8 @@ impl Kept {
 
 /// What a linear read of the file has collected so far.
 struct Collected {
-    topics_by_channel: BTreeMap<u16, String>,
+    /// Topic and message encoding of each channel.
+    topics_by_channel: BTreeMap<u16, (String, Encoding)>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     scenario_toml: Option<String>,
     events: Vec<Event>,
@@ -154,7 +155,11 @@ impl Collected {
         use mcap::records::Record;
         match r {
             Record::Channel(c) => {
-                self.topics_by_channel.insert(c.id, c.topic);
+                let enc = match c.message_encoding.as_str() {
+                    "json" => Encoding::Json,
+                    _ => Encoding::Protobuf,
+                };
+                self.topics_by_channel.insert(c.id, (c.topic, enc));
             }
             Record::Metadata(m) => {
                 self.metadata.insert(m.name, m.metadata);
@@ -163,12 +168,12 @@ impl Collected {
                 self.scenario_toml = Some(String::from_utf8_lossy(&data).into_owned());
             }
             Record::Message { header, data } => {
-                let topic = self
+                let (topic, enc) = self
                     .topics_by_channel
                     .get(&header.channel_id)
                     .cloned()
-                    .unwrap_or_default();
-                self.message(&topic, header.log_time, &data)?;
+                    .unwrap_or((String::new(), Encoding::Protobuf));
+                self.message(&topic, enc, header.log_time, &data)?;
                 *self.topics.entry(topic).or_insert(0) += 1;
                 self.messages += 1;
             }
@@ -177,23 +182,64 @@ impl Collected {
         Ok(())
     }
 
-    fn message(&mut self, topic: &str, log_time: u64, data: &[u8]) -> Result<(), String> {
+    fn message(
+        &mut self,
+        topic: &str,
+        enc: Encoding,
+        log_time: u64,
+        data: &[u8],
+    ) -> Result<(), String> {
         match topic {
             "/events" => {
-                let e: foxglove::Log =
-                    serde_json::from_slice(data).map_err(|e| format!("/events: {e}"))?;
+                let (kind, message) = enc.event(data).map_err(|e| format!("/events: {e}"))?;
                 self.events.push(Event {
                     t: log_time as f64 * 1e-9,
-                    kind: e.name,
-                    message: e.message,
+                    kind,
+                    message,
                 });
             }
-            "/state" if self.states.policy != Samples::None => self
-                .states
-                .push(serde_json::from_slice(data).map_err(|e| format!("/state: {e}"))?),
+            "/state" if self.states.policy != Samples::None => {
+                let s = enc.state(data).map_err(|e| format!("/state: {e}"))?;
+                self.states.push(s)
+            }
             _ => {}
         }
         Ok(())
+    }
+}
+
+/// How a channel's messages are encoded: protobuf since hsim writes through the Foxglove SDK;
+/// JSON in the logs of earlier versions, which stay readable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Encoding {
+    Protobuf,
+    Json,
+}
+
+/// The fields of foxglove.Log that hsim reads back from a JSON log.
+#[derive(serde::Deserialize)]
+struct JsonLog {
+    name: String,
+    message: String,
+}
+
+impl Encoding {
+    fn event(self, data: &[u8]) -> Result<(String, String), String> {
+        match self {
+            Encoding::Protobuf => foxglove::messages::Log::decode(data)
+                .map(|l| (l.name, l.message))
+                .map_err(|e| e.to_string()),
+            Encoding::Json => serde_json::from_slice::<JsonLog>(data)
+                .map(|l| (l.name, l.message))
+                .map_err(|e| e.to_string()),
+        }
+    }
+
+    fn state(self, data: &[u8]) -> Result<StateSample, String> {
+        match self {
+            Encoding::Protobuf => StateSample::decode(data).map_err(|e| e.to_string()),
+            Encoding::Json => serde_json::from_slice(data).map_err(|e| e.to_string()),
+        }
     }
 }
 

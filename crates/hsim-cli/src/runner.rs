@@ -1,7 +1,8 @@
 //! Runs a validated scenario: builds the controller, streams the solution to the outcome, the
 //! MCAP log and the progress bar, and puts the log in place only once it is complete.
 
-use crate::log::{with_background_log, Header, McapLog, HSIM_VERSION};
+use crate::log::live::{LiveOptions, LiveView};
+use crate::log::{with_background_log, Encoder, Header, McapSink, HSIM_VERSION};
 use crate::scenario::{Controller, Scenario};
 use crate::Error;
 use controllers::{
@@ -40,6 +41,8 @@ pub struct RunOptions<'a> {
     pub bar: Option<&'a ProgressBar>,
     /// Set (by a signal handler) to stop the run within a simulated second.
     pub stop: Option<&'a AtomicBool>,
+    /// Serve the run live over the Foxglove WebSocket protocol (docs/foxglove.md).
+    pub live: Option<LiveOptions>,
 }
 
 impl<'a> RunOptions<'a> {
@@ -48,6 +51,7 @@ impl<'a> RunOptions<'a> {
         out_dir: None,
         bar: None,
         stop: None,
+        live: None,
     };
 
     /// With the log written into `dir`.
@@ -156,11 +160,12 @@ fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
         steps: 0,
     };
     let (outcome, log) = match opts.out_dir {
-        None => (simulate(sc, &ctrl, &mut progress)?, None),
+        None if opts.live.is_none() => (simulate(sc, &ctrl, &mut progress)?, None),
+        None => (write_log(sc, &ctrl, None, opts.live, &mut progress)?, None),
         Some(dir) => {
             let final_path = dir.join(format!("{}.mcap", sc.name));
             let tmp_path = dir.join(format!(".{}.mcap.tmp", sc.name));
-            let result = write_log(sc, &ctrl, &tmp_path, &mut progress);
+            let result = write_log(sc, &ctrl, Some(&tmp_path), opts.live, &mut progress);
             match result {
                 // A run stopped by a signal is not a result: its log is not kept.
                 Ok(o) if o.status != Status::Cancelled => {
@@ -199,17 +204,19 @@ fn simulate<const N: usize, L: FlowLaw<N>, O: Observer<N, Logic, JumpKind>>(
         .map_err(|e| Error::invalid(&sc.path, 0, e.field, e.reason))
 }
 
+/// Runs `sc` with its messages written to `tmp_path` (when given) and served live (when
+/// asked), both from one encoder on the writer thread.
 fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
     sc: &Scenario,
     ctrl: &HybridController<L>,
-    tmp_path: &Path,
+    tmp_path: Option<&Path>,
+    live: Option<LiveOptions>,
     progress: &mut Progress<'_>,
 ) -> Result<Outcome, Error> {
     let mcap_err = |source| Error::Mcap {
-        path: tmp_path.to_path_buf(),
+        path: tmp_path.unwrap_or(&sc.path).to_path_buf(),
         source,
     };
-    let file = File::create(tmp_path).map_err(|e| Error::write(tmp_path, e))?;
     let snap = Snapshotter::new::<N>(ctrl);
     let header = Header {
         extra_names: snap.extra_names().to_vec(),
@@ -218,18 +225,41 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
         source_file: file_name(&sc.path),
         scenario_text: sc.source.text(),
         metadata: metadata(sc)?,
+        compression: sc.log.compression,
     };
-    let log = McapLog::new(BufWriter::with_capacity(1 << 20, file), header).map_err(mcap_err)?;
-    let (outcome, sink) = with_background_log(log, snap, sc.log.rate, |mut front| {
+    let file = match tmp_path {
+        Some(p) => {
+            let f = File::create(p).map_err(|e| Error::write(p, e))?;
+            let w = BufWriter::with_capacity(1 << 20, f);
+            Some(McapSink::new(w, &header).map_err(mcap_err)?)
+        }
+        None => None,
+    };
+    let live = live
+        .map(|o| {
+            LiveView::start(o, &header.extra_names).map_err(|source| Error::Live {
+                port: o.port,
+                source,
+            })
+        })
+        .transpose()?;
+    let encoder = Encoder::new((file, live), &header).map_err(mcap_err)?;
+    let (outcome, finished) = with_background_log(encoder, snap, sc.log.rate, |mut front| {
         let outcome = simulate(sc, ctrl, &mut (&mut front, &mut *progress))?;
         front.close(&outcome);
         Ok::<_, Error>(outcome)
     });
     let outcome = outcome?;
-    // Flushed and closed before the rename: a crash or an interrupt never leaves a partial file
-    // under the final name. (No fsync: it would cost more than the whole log at 100 samples/s.)
-    sink.map_err(mcap_err)?
-        .into_inner()
-        .map_err(|e| Error::write(tmp_path, e.into_error()))?;
+    let ((file, live), recorded) = finished.map_err(mcap_err)?;
+    drop(live);
+    if let (Some(file), Some(p)) = (file, tmp_path) {
+        // Flushed and closed before the rename: a crash or an interrupt never leaves a partial
+        // file under the final name. (No fsync: it would cost more than the whole log at 100
+        // samples/s.)
+        file.finish(recorded.as_ref())
+            .map_err(mcap_err)?
+            .into_inner()
+            .map_err(|e| Error::write(p, e.into_error()))?;
+    }
     Ok(outcome)
 }

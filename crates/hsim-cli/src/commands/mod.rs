@@ -12,7 +12,7 @@ pub use bench::bench;
 pub use inspect::inspect;
 pub use merge::merge;
 pub use plot::plot;
-pub use run::run;
+pub use run::{run, RunArgs};
 pub use shell::{completions, man};
 pub use sweep::{sweep, SweepArgs};
 

@@ -2,6 +2,7 @@
 //! each, outcomes printed as they were given.
 
 use super::{fail, stop_flag, Done, Outcome};
+use hsim::log::live::LiveOptions;
 use hsim::runner::{run_scenario, RunOptions, RunReport};
 use hsim::scenario::{self, Scenario};
 use hsim::{outln, progress, Error};
@@ -54,15 +55,31 @@ fn remove_stale(dir: &std::path::Path, scenarios: &[Scenario]) -> Result<(), Err
     Ok(())
 }
 
+/// The options of `hsim run`.
+pub struct RunArgs {
+    /// Folder of the logs; None: no log.
+    pub dir: Option<PathBuf>,
+    /// Worker threads.
+    pub threads: Option<usize>,
+    /// Outcomes as JSON lines.
+    pub json: bool,
+    /// Serve the (single) run live.
+    pub live: Option<LiveOptions>,
+}
+
 /// `hsim run`.
-pub fn run(
-    files: &[PathBuf],
-    dir: Option<PathBuf>,
-    threads: Option<usize>,
-    json: bool,
-    out: &mut dyn Write,
-) -> Outcome {
+pub fn run(files: &[PathBuf], args: RunArgs, out: &mut dyn Write) -> Outcome {
+    let RunArgs {
+        dir,
+        threads,
+        json,
+        live,
+    } = args;
     let scenarios = load_all(files)?;
+    if live.is_some() && scenarios.len() > 1 {
+        let m = "--live serves one run: give one scenario file".to_string();
+        return Err(vec![Error::invalid(&scenarios[1].path, 0, "", m)]);
+    }
     if let Some(d) = &dir {
         std::fs::create_dir_all(d).map_err(|e| fail(Error::write(d, e)))?;
         remove_stale(d, &scenarios).map_err(fail)?;
@@ -91,6 +108,10 @@ pub fn run(
                     out_dir: dir.as_deref(),
                     bar: Some(bar),
                     stop: Some(stop),
+                    live: live.map(|l| LiveOptions {
+                        stop: Some(stop),
+                        ..l
+                    }),
                 };
                 run_scenario(s, opts)
             })

@@ -1,276 +1,144 @@
-//! The Foxglove message types hsim writes, as typed payloads in their JSON encoding
-//! (docs/log-format.md). Field names and shapes are those of the `@foxglove/schemas` JSON
-//! schemas shipped under `schemas/foxglove/`, against which CI validates every message.
+//! The Foxglove messages hsim writes, built from the Foxglove SDK's own types
+//! (`foxglove::messages`) and sent in their protobuf encoding (docs/log-format.md). The SDK
+//! supplies each type's schema, a protobuf file descriptor set.
 
-use serde::Serialize;
+use controllers::{Obstacle, Vec2};
+use foxglove::messages::{
+    ArrowPrimitive, Color, CylinderPrimitive, Duration, FrameTransform, KeyValuePair, Pose,
+    PosesInFrame, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+};
 
-/// A time in seconds and nanoseconds.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Timestamp {
-    /// Whole seconds.
-    pub sec: u64,
-    /// Nanoseconds.
-    pub nsec: u64,
+/// The timestamp of `ns` simulated nanoseconds (from t = 0).
+pub fn timestamp(ns: u64) -> Timestamp {
+    // u32 seconds reach 136 years of simulated time; t_final is validated far below that.
+    Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
 }
 
-impl Timestamp {
-    /// The timestamp of `ns` nanoseconds.
-    pub fn of(ns: u64) -> Self {
-        Self {
-            sec: ns / 1_000_000_000,
-            nsec: ns % 1_000_000_000,
-        }
-    }
+fn planar(x: f64, y: f64) -> Vector3 {
+    Vector3 { x, y, z: 0.0 }
 }
 
-/// A point or vector in 3D.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Vector3 {
-    /// x.
-    pub x: f64,
-    /// y.
-    pub y: f64,
-    /// z.
-    pub z: f64,
-}
-
-impl Vector3 {
-    /// (x, y, 0).
-    pub fn planar(x: f64, y: f64) -> Self {
-        Self { x, y, z: 0.0 }
-    }
-}
-
-/// A rotation.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Quaternion {
-    /// x.
-    pub x: f64,
-    /// y.
-    pub y: f64,
-    /// z.
-    pub z: f64,
-    /// w.
-    pub w: f64,
-}
-
-impl Quaternion {
-    /// No rotation.
-    pub const IDENTITY: Self = Self {
+/// A rotation by `heading` about z.
+pub fn yaw(heading: f64) -> Quaternion {
+    let (s, c) = (0.5 * heading).sin_cos();
+    Quaternion {
         x: 0.0,
         y: 0.0,
-        z: 0.0,
-        w: 1.0,
-    };
-
-    /// A rotation by `heading` about z.
-    pub fn yaw(heading: f64) -> Self {
-        let (s, c) = (0.5 * heading).sin_cos();
-        Self {
-            x: 0.0,
-            y: 0.0,
-            z: s,
-            w: c,
-        }
+        z: s,
+        w: c,
     }
 }
 
-/// A position and orientation.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Pose {
-    /// Position.
-    pub position: Vector3,
-    /// Orientation.
-    pub orientation: Quaternion,
-}
-
-impl Pose {
-    /// At (x, y, 0) with heading `heading`.
-    pub fn planar(x: f64, y: f64, heading: f64) -> Self {
-        Self {
-            position: Vector3::planar(x, y),
-            orientation: Quaternion::yaw(heading),
-        }
+fn pose(x: f64, y: f64, heading: f64) -> Pose {
+    Pose {
+        position: Some(planar(x, y)),
+        orientation: Some(yaw(heading)),
     }
 }
 
-/// An RGBA colour, components in [0, 1].
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Color {
-    /// Red.
-    pub r: f64,
-    /// Green.
-    pub g: f64,
-    /// Blue.
-    pub b: f64,
-    /// Alpha.
-    pub a: f64,
+fn color(r: f64, g: f64, b: f64, a: f64) -> Color {
+    Color { r, g, b, a }
 }
 
-/// A key and value attached to an entity.
-#[derive(Debug, Clone, Serialize)]
-pub struct KeyValuePair {
-    /// Key.
-    pub key: String,
-    /// Value.
-    pub value: String,
-}
-
-/// foxglove.ArrowPrimitive.
-#[derive(Debug, Clone, Serialize)]
-pub struct ArrowPrimitive {
-    /// Where the arrow starts, pointing along +x.
-    pub pose: Pose,
-    /// Shaft length.
-    pub shaft_length: f64,
-    /// Shaft diameter.
-    pub shaft_diameter: f64,
-    /// Head length.
-    pub head_length: f64,
-    /// Head diameter.
-    pub head_diameter: f64,
-    /// Colour.
-    pub color: Color,
-}
-
-/// foxglove.SpherePrimitive.
-#[derive(Debug, Clone, Serialize)]
-pub struct SpherePrimitive {
-    /// Centre.
-    pub pose: Pose,
-    /// Diameters.
-    pub size: Vector3,
-    /// Colour.
-    pub color: Color,
-}
-
-/// foxglove.CylinderPrimitive.
-#[derive(Debug, Clone, Serialize)]
-pub struct CylinderPrimitive {
-    /// Centre.
-    pub pose: Pose,
-    /// Diameters and height.
-    pub size: Vector3,
-    /// Scale of the bottom face.
-    pub bottom_scale: f64,
-    /// Scale of the top face.
-    pub top_scale: f64,
-    /// Colour.
-    pub color: Color,
-}
-
-/// A kind of primitive hsim never draws (always an empty list).
-#[derive(Debug, Clone, Serialize)]
-pub enum Unused {}
-
-/// foxglove.SceneEntity, with the primitives hsim uses.
-#[derive(Debug, Clone, Serialize)]
-pub struct SceneEntity {
-    /// Time of the entity.
-    pub timestamp: Timestamp,
-    /// Frame.
-    pub frame_id: &'static str,
-    /// Identifier.
-    pub id: &'static str,
-    /// Zero: forever.
-    pub lifetime: Timestamp,
-    /// Moves with its frame.
-    pub frame_locked: bool,
-    /// Extra values.
-    pub metadata: Vec<KeyValuePair>,
-    /// Arrows.
-    pub arrows: Vec<ArrowPrimitive>,
-    /// Cubes (none).
-    pub cubes: Vec<Unused>,
-    /// Spheres.
-    pub spheres: Vec<SpherePrimitive>,
-    /// Cylinders.
-    pub cylinders: Vec<CylinderPrimitive>,
-    /// Lines (none).
-    pub lines: Vec<Unused>,
-    /// Triangles (none).
-    pub triangles: Vec<Unused>,
-    /// Texts (none).
-    pub texts: Vec<Unused>,
-    /// Models (none).
-    pub models: Vec<Unused>,
-}
-
-impl SceneEntity {
-    /// An entity with no primitives yet.
-    pub fn new(ns: u64, frame_id: &'static str, id: &'static str, frame_locked: bool) -> Self {
-        Self {
-            timestamp: Timestamp::of(ns),
-            frame_id,
-            id,
-            lifetime: Timestamp::of(0),
-            frame_locked,
-            metadata: Vec::new(),
-            arrows: Vec::new(),
-            cubes: Vec::new(),
-            spheres: Vec::new(),
-            cylinders: Vec::new(),
-            lines: Vec::new(),
-            triangles: Vec::new(),
-            texts: Vec::new(),
-            models: Vec::new(),
-        }
+fn entity(ns: u64, frame_id: &str, id: &str, frame_locked: bool) -> SceneEntity {
+    SceneEntity {
+        timestamp: Some(timestamp(ns)),
+        frame_id: frame_id.into(),
+        id: id.into(),
+        lifetime: Some(Duration::new(0, 0)),
+        frame_locked,
+        ..Default::default()
     }
 }
 
-/// foxglove.SceneUpdate.
-#[derive(Debug, Clone, Serialize)]
-pub struct SceneUpdate {
-    /// Deletions (none).
-    pub deletions: Vec<Unused>,
-    /// Entities to add or replace.
-    pub entities: Vec<SceneEntity>,
+fn disc(x: f64, y: f64, diameter: f64, height: f64, color: Color) -> CylinderPrimitive {
+    CylinderPrimitive {
+        pose: Some(pose(x, y, 0.0)),
+        size: Some(Vector3 {
+            x: diameter,
+            y: diameter,
+            z: height,
+        }),
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: Some(color),
+    }
 }
 
-/// foxglove.FrameTransform.
-#[derive(Debug, Clone, Serialize)]
-pub struct FrameTransform {
-    /// Time.
-    pub timestamp: Timestamp,
-    /// Parent frame.
-    pub parent_frame_id: &'static str,
-    /// Child frame.
-    pub child_frame_id: &'static str,
-    /// Translation.
-    pub translation: Vector3,
-    /// Rotation.
-    pub rotation: Quaternion,
+/// /world: the source and the obstacles in frame `map`.
+pub fn world(obstacles: &[Obstacle], target: Vec2) -> SceneUpdate {
+    let mut e = entity(0, "map", "world", false);
+    e.spheres.push(SpherePrimitive {
+        pose: Some(pose(target[0], target[1], 0.0)),
+        size: Some(Vector3 {
+            x: 0.08,
+            y: 0.08,
+            z: 0.08,
+        }),
+        color: Some(color(0.1, 0.7, 0.2, 1.0)),
+    });
+    e.cylinders = obstacles
+        .iter()
+        .map(|o| {
+            let red = color(0.8, 0.2, 0.2, 0.9);
+            disc(o.center[0], o.center[1], 2.0 * o.radius, 0.02, red)
+        })
+        .collect();
+    SceneUpdate {
+        deletions: vec![],
+        entities: vec![e],
+    }
 }
 
-/// foxglove.PosesInFrame.
-#[derive(Debug, Clone, Serialize)]
-pub struct PosesInFrame {
-    /// Time.
-    pub timestamp: Timestamp,
-    /// Frame.
-    pub frame_id: &'static str,
-    /// Poses.
-    pub poses: Vec<Pose>,
+/// /vehicle, in the frame "vehicle" (frame-locked, so it moves with /tf): a heading arrow and
+/// the sensor disc of radius c.
+pub fn vehicle(ns: u64, c: f64) -> SceneUpdate {
+    let mut e = entity(ns, "vehicle", "vehicle", true);
+    e.metadata.push(KeyValuePair {
+        key: "sensor_radius".into(),
+        value: format!("{c}"),
+    });
+    e.arrows.push(ArrowPrimitive {
+        pose: Some(pose(0.0, 0.0, 0.0)),
+        shaft_length: 0.08,
+        shaft_diameter: 0.01,
+        head_length: 0.03,
+        head_diameter: 0.025,
+        color: Some(color(1.0, 0.8, 0.1, 1.0)),
+    });
+    e.cylinders
+        .push(disc(0.0, 0.0, 2.0 * c, 0.005, color(0.2, 0.5, 1.0, 0.25)));
+    SceneUpdate {
+        deletions: vec![],
+        entities: vec![e],
+    }
 }
 
-/// foxglove.Log.
-#[derive(Debug, Clone, Serialize, serde::Deserialize)]
-pub struct Log {
-    /// Time.
-    #[serde(skip_deserializing, default = "zero")]
-    pub timestamp: Timestamp,
-    /// Severity (2: info).
-    pub level: u8,
-    /// The text.
-    pub message: String,
-    /// Source name (the jump kind).
-    pub name: String,
-    /// Source file (the scenario file).
-    pub file: String,
-    /// Source line (0).
-    pub line: u32,
+/// The /tf message, kept and updated in place for every sample so that its frame names are
+/// not allocated again.
+pub fn frame_transform() -> FrameTransform {
+    FrameTransform {
+        timestamp: Some(timestamp(0)),
+        parent_frame_id: "map".into(),
+        child_frame_id: "vehicle".into(),
+        translation: Some(planar(0.0, 0.0)),
+        rotation: Some(yaw(0.0)),
+    }
 }
 
-fn zero() -> Timestamp {
-    Timestamp::of(0)
+/// Sets `tf` to the vehicle at (x, y) with `heading` at `ns`.
+#[inline]
+pub fn set_frame_transform(tf: &mut FrameTransform, ns: u64, x: f64, y: f64, heading: f64) {
+    tf.timestamp = Some(timestamp(ns));
+    tf.translation = Some(planar(x, y));
+    tf.rotation = Some(yaw(heading));
+}
+
+/// /trajectory: the decimated path in frame `map`.
+pub fn trajectory(ns: u64, path: &[(Vec2, f64)]) -> PosesInFrame {
+    PosesInFrame {
+        timestamp: Some(timestamp(ns)),
+        frame_id: "map".into(),
+        poses: path.iter().map(|(p, h)| pose(p[0], p[1], *h)).collect(),
+    }
 }

@@ -1,17 +1,19 @@
-//! The MCAP log of a run (docs/log-format.md). The run's thread turns the samples it keeps into
-//! flat [`Record`]s ([`LogFront`], an observer of the engine); a writer thread serialises and
-//! compresses them ([`McapLog`]), so that logging overlaps the simulation.
+//! The MCAP log of a run and its live view (docs/log-format.md, docs/foxglove.md). The run's
+//! thread turns the samples it keeps into flat [`Record`]s ([`LogFront`], an observer of the
+//! engine); a writer thread encodes them into protobuf messages ([`Encoder`]) for the MCAP file
+//! ([`McapSink`]) and the live view ([`live::LiveView`]), so that logging overlaps the
+//! simulation.
 
 pub mod foxglove;
+pub mod live;
 pub mod state;
 mod writer;
 
-pub use writer::{Header, McapLog};
+pub use writer::{Encoder, Header, McapSink, MessageSink, Topic, ENCODING};
 
 use controllers::{FlowLaw, JumpKind, Logic, Outcome, Snapshot, Snapshotter};
 use hybrid_core::{Observer, Sample, Termination};
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
 use std::ops::ControlFlow;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 
@@ -156,17 +158,19 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for LogFront<'_
     }
 }
 
+/// What the writer thread hands back: the sink and the run's outcome.
+pub type Finished<S> = Result<(S, Option<Outcome>), mcap::McapError>;
+
 /// Runs `simulate` with a [`LogFront`] (logging at `rate` samples per simulated second) while
-/// `log` writes on a scoped thread; returns what `simulate` returned and the finished log's
-/// sink.
-pub fn with_background_log<'a, W, L, R>(
-    log: McapLog<W>,
+/// `log` encodes on a scoped thread; returns what `simulate` returned and the finished sink.
+pub fn with_background_log<'a, S, L, R>(
+    log: Encoder<S>,
     snap: Snapshotter<'a, L>,
     rate: f64,
     simulate: impl FnOnce(LogFront<'a, L>) -> R,
-) -> (R, Result<W, mcap::McapError>)
+) -> (R, Finished<S>)
 where
-    W: Write + Seek + Send,
+    S: MessageSink + Send,
 {
     let (tx, rx) = sync_channel::<Vec<Record>>(4);
     let (back_tx, back_rx) = sync_channel::<Vec<Record>>(4);
@@ -174,9 +178,11 @@ where
         let writer = scope.spawn(move || {
             let mut log = log;
             for mut batch in rx {
-                for r in batch.drain(..) {
+                // By reference: a record is a few hundred bytes, not worth moving out.
+                for r in &batch {
                     log.record(r)?;
                 }
+                batch.clear();
                 let _ = back_tx.try_send(batch);
             }
             log.finish()

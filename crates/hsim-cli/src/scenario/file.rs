@@ -195,10 +195,27 @@ impl Default for IntegratorTable {
 pub struct LogSpec {
     /// Samples per simulated second (every jump is logged besides).
     pub rate: f64,
+    /// How the log's chunks are compressed.
+    pub compression: LogCompression,
 }
 
 impl Default for LogSpec {
     fn default() -> Self {
-        Self { rate: 100.0 }
+        Self {
+            rate: 100.0,
+            compression: LogCompression::Zstd,
+        }
     }
+}
+
+/// The chunk compression of a log (docs/log-format.md, docs/performance.md for what each costs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogCompression {
+    /// zstd at level 1: the smallest file.
+    Zstd,
+    /// LZ4: less CPU, a larger file.
+    Lz4,
+    /// None: the least CPU, the largest file.
+    None,
 }

@@ -9,8 +9,8 @@ mod locate;
 
 pub use controller::Controller;
 pub use file::{
-    ControllerKind, ControllerTable, IntegratorTable, LogSpec, Method, PriorityRule, ScenarioFile,
-    VehicleKind, VehicleTable,
+    ControllerKind, ControllerTable, IntegratorTable, LogCompression, LogSpec, Method,
+    PriorityRule, ScenarioFile, VehicleKind, VehicleTable,
 };
 pub use locate::{toml_error, Locator};
 

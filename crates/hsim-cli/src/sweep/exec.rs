@@ -47,6 +47,7 @@ impl Ctx<'_> {
             out_dir: log.then_some(logs.as_path()),
             bar: None,
             stop: Some(self.stop),
+            live: None,
         };
         run_scenario(&run.scenario, opts)
     }

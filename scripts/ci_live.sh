@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# CI: `hsim run --live` against a real Foxglove WebSocket client (scripts/live_client.py, the
+# Python `websockets` package): at least 100 messages of /state and /tf decoded; Ctrl-C ends
+# the run cleanly (exit 130, no file left); a live run that ends by itself writes the same log,
+# byte for byte, as a run without --live.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+hsim=./target/release/hsim
+scenario=scenarios/pm_two_obstacles.toml
+port=8765
+out=out/live
+rm -rf "$out" && mkdir -p "$out"
+
+wait_for_port() {
+  for _ in $(seq 100); do
+    if python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null; then
+      return 0
+    fi
+    sleep 0.1
+  done
+  echo "no server on port $port" >&2
+  return 1
+}
+
+echo "-- interrupted live run"
+"$hsim" run --live --port "$port" --speed 200 --out "$out/interrupted" "$scenario" &
+pid=$!
+wait_for_port
+python3 scripts/live_client.py "ws://127.0.0.1:$port" --count 100 --timeout 60
+kill -INT "$pid"
+code=0
+wait "$pid" || code=$?
+test "$code" -eq 130 || { echo "Ctrl-C: exit $code, expected 130" >&2; exit 1; }
+test -z "$(ls -A "$out/interrupted")" || { echo "Ctrl-C left files: $(ls -A "$out/interrupted")" >&2; exit 1; }
+echo "Ctrl-C: exit 130, nothing left behind"
+
+echo "-- live run to the end, and the same run without --live"
+"$hsim" run --live --port "$port" --speed 100000 --out "$out/live" "$scenario" &
+pid=$!
+wait_for_port
+python3 scripts/live_client.py "ws://127.0.0.1:$port" --count 100 --timeout 60
+wait "$pid"
+"$hsim" run --out "$out/plain" "$scenario" > /dev/null
+cmp "$out/live/pm_two_obstacles.mcap" "$out/plain/pm_two_obstacles.mcap"
+echo "the live run's log is byte-identical to the plain run's"
