@@ -69,7 +69,8 @@ def scenario(name, title, law, t_final, obstacles, epsilon=0.0, start=(-0.5, 0.5
     )
     if not obstacles:
         obs = "\n# No obstacles.\n"
-    text = f"""# {title}
+    text = f"""#:schema ../../docs/schemas/scenario.schema.json
+# {title}
 # Study of the thesis reproduced by hsim (docs/reproduction.md).{(chr(10) + '# ' + note) if note else ''}
 
 name = "{name}"

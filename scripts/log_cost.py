@@ -2,13 +2,12 @@
 """What a log costs: CPU (user + sys, whole process) and file size of `hsim run --threads 1`
 with and without the log, median of alternated runs (docs/performance.md, "What the log costs").
 
-usage: log_cost.py [--runs N] [--hsim BIN[,BIN...]] SCENARIO [SETTING ...]
+usage: log_cost.py [--runs N] [--hsim BIN] [--baseline BIN] SCENARIO [SETTING ...]
 
 Each SETTING is `key=value` lines for the [log] table (for example `compression=lz4` or
 `rate=1000`); every setting is run logged, and the scenario once with --no-log, alternating
-run by run so that the machine's drift falls on all of them alike. With several binaries
-(comma-separated, for example an older build), each is measured the same way in the same
-rounds.
+run by run so that the machine's drift falls on all of them alike. A --baseline binary (an
+older build) is measured in the same rounds, with and without its default log.
 """
 
 import argparse
@@ -46,15 +45,18 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--hsim", default="target/release/hsim")
+    ap.add_argument("--baseline")
     ap.add_argument("scenario")
     ap.add_argument("settings", nargs="*", default=[""])
     a = ap.parse_args()
     text = open(a.scenario).read()
     tmp = tempfile.mkdtemp(prefix="hsim-logcost-")
     cases = []
-    for b, binary in enumerate(a.hsim.split(",")):
+    binaries = [(a.baseline, [""])] if a.baseline else []
+    binaries.append((a.hsim, a.settings))
+    for b, (binary, settings) in enumerate(binaries):
         cases.append((binary, "no log", None))
-        for i, setting in enumerate(a.settings):
+        for i, setting in enumerate(settings):
             path = os.path.join(tmp, f"v{b}_{i}.toml")
             with open(path, "w") as f:
                 f.write(variant(text, f"v{b}_{i}", setting))

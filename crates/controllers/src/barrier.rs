@@ -11,6 +11,7 @@ use std::f64::consts::FRAC_1_SQRT_2;
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum DistanceKind {
     /// Exact Euclidean distance to the 90-degree wedge W_q (the default, (4.2)).
     #[default]
@@ -27,6 +28,7 @@ pub enum DistanceKind {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Barrier {
     /// rho > 0: B vanishes beyond distance rho.
     pub rho: f64,

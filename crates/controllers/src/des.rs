@@ -20,6 +20,7 @@ pub const fn weights_for_order(m: usize) -> usize {
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum BarrierModel {
     /// The weights learn the signal J only; the controller adds the exact gradient of its own
     /// barrier B(d_q(z; r)): grad J_q ~ grad(b(z)^T w) + grad B. (hsim's default,
@@ -38,6 +39,7 @@ pub enum BarrierModel {
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum Acceleration {
     /// The first-order flow (6.4) (the thesis).
     #[default]
@@ -55,6 +57,7 @@ pub enum Acceleration {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct DesParams {
     /// Polynomial order m (2, 4, 6 or 8 in the thesis; any 1..=8 here).
     pub order: usize,
@@ -68,6 +71,7 @@ pub struct DesParams {
     pub alpha2: f64,
     /// Centre z_c of the navigation set F.
     #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
+    #[cfg_attr(feature = "schema", schemars(with = "[f64; 2]"))]
     pub nav_center: Vec2,
     /// Radius r_ns of the navigation set F.
     pub nav_radius: f64,

@@ -36,6 +36,7 @@ pub enum Signal {
 #[cfg(feature = "serde")]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum SignalKind {
     /// |x - x*|^2.
     #[default]
@@ -48,6 +49,7 @@ pub enum SignalKind {
 #[cfg(feature = "serde")]
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SignalTable {
     /// The shape.
     pub kind: SignalKind,
@@ -56,6 +58,7 @@ pub struct SignalTable {
         skip_serializing_if = "Option::is_none",
         with = "crate::point_serde::option"
     )]
+    #[cfg_attr(feature = "schema", schemars(with = "Option<[f64; 2]>"))]
     pub target: Option<Vec2>,
     /// A, Gaussian only (default 1).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -166,9 +169,11 @@ fn default_radius() -> f64 {
     derive(serde::Serialize, serde::Deserialize),
     serde(deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Obstacle {
     /// Centre r_i.
     #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
+    #[cfg_attr(feature = "schema", schemars(with = "[f64; 2]"))]
     pub center: Vec2,
     /// Radius b_i > 0.
     #[cfg_attr(feature = "serde", serde(default = "default_radius"))]
@@ -186,6 +191,18 @@ impl Obstacle {
     #[inline]
     pub fn clearance(&self, x: &Vec2) -> f64 {
         (x - self.center).norm() - self.radius
+    }
+}
+
+/// The schema of `[signal]` is the schema of the table as written.
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for Signal {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Signal".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        SignalTable::json_schema(generator)
     }
 }
 

@@ -503,6 +503,21 @@ impl<'de> serde::Deserialize<'de> for Expr {
     }
 }
 
+/// An expression is written as a string (docs/scenario-format.md).
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for Expr {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Expr".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "type": "string",
+            "description": "An expression of x1, x2 and t (docs/scenario-format.md)"
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

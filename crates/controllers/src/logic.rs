@@ -10,6 +10,7 @@ use hybrid_core::param::{at_least, non_negative, open_interval, positive, ParamE
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum SensorMode {
     /// A sensor disc of radius c around the vehicle (the thesis).
     #[default]
@@ -27,6 +28,7 @@ pub enum SensorMode {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Sensor {
     /// Sensing variant.
     pub mode: SensorMode,
@@ -71,6 +73,7 @@ impl Sensor {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Hysteresis {
     /// mu > 1.
     pub mu: f64,

@@ -13,6 +13,7 @@ use std::ops::ControlFlow;
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct OutcomeParams {
     /// Converged means final_distance <= tolerance.
     pub tolerance: f64,

@@ -11,6 +11,7 @@ use hybrid_core::param::{finite, non_negative, ParamError};
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum Shape {
     /// The printed band (5.1): each component looks only at its own coordinate,
     /// s_i = x_i - c_i where |x_i - c_i| <= h_i.
@@ -32,6 +33,7 @@ pub enum Shape {
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum Entry {
     /// Subtracted from the vehicle's velocity (the thesis).
     Velocity,
@@ -51,14 +53,17 @@ pub enum Entry {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Perturbation {
     /// Size epsilon >= 0 (0 switches it off).
     pub epsilon: f64,
     /// Centre c of the window and point the perturbation pulls towards.
     #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
+    #[cfg_attr(feature = "schema", schemars(with = "[f64; 2]"))]
     pub center: Vec2,
     /// Half-widths h of the window.
     #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
+    #[cfg_attr(feature = "schema", schemars(with = "[f64; 2]"))]
     pub half_width: Vec2,
     /// The reading of s.
     #[cfg_attr(feature = "serde", serde(alias = "window"))]

@@ -11,6 +11,7 @@ use hybrid_core::{Integrator, State};
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PointMassParams {
     /// Dither frequency w (rad/s).
     pub omega: f64,

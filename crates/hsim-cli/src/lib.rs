@@ -19,6 +19,7 @@ pub mod progress;
 pub mod runlog;
 pub mod runner;
 pub mod scenario;
+pub mod schema;
 pub mod sweep;
 
 pub use error::{Error, Location};

@@ -119,6 +119,13 @@ enum Command {
     },
     /// Print hsim's man page (roff): `hsim man > hsim.1; man ./hsim.1`.
     Man,
+    /// Print the JSON Schema of the scenario or the sweep format (shipped in docs/schemas/; a
+    /// `#:schema` directive in a file lets Taplo-based editors complete and check its keys).
+    Schema {
+        /// Which format.
+        #[arg(value_enum)]
+        format: hsim::schema::Format,
+    },
     /// Print speed and memory figures of the engine against a hand-fused reference.
     Bench {
         /// Repetitions per case; medians are printed.
@@ -198,6 +205,7 @@ fn main() -> ExitCode {
         Command::Inspect { log, json } => commands::inspect(&log, json, out),
         Command::Completions { shell } => commands::completions(shell, Cli::command(), out),
         Command::Man => commands::man(Cli::command(), out),
+        Command::Schema { format } => commands::schema(format, out),
         Command::Bench {
             reps,
             quick,

@@ -1,5 +1,6 @@
-//! `hsim completions` and `hsim man`: shell completion scripts and the man page, generated from
-//! the same clap definition that parses the command line.
+//! `hsim completions`, `hsim man` and `hsim schema`: shell completion scripts and the man page,
+//! generated from the same clap definition that parses the command line, and the JSON Schemas
+//! of the file formats, generated from the types the loader uses.
 
 use super::{Done, Outcome};
 use hsim::Error;
@@ -31,4 +32,9 @@ pub fn man(cmd: clap::Command, out: &mut dyn Write) -> Outcome {
         .render(&mut buf)
         .map_err(|e| vec![Error::Stdout(e)])?;
     emit(&buf, out)
+}
+
+/// `hsim schema FORMAT`: the JSON Schema of the scenario or the sweep format.
+pub fn schema(format: hsim::schema::Format, out: &mut dyn Write) -> Outcome {
+    emit(hsim::schema::text(format).as_bytes(), out)
 }

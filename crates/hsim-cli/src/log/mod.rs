@@ -88,7 +88,9 @@ const BATCH: usize = 1024;
 pub struct LogFront<'a, L> {
     snap: Snapshotter<'a, L>,
     period: f64,
+    /// Index of the next sample time and the time itself, (index) * period.
     next_sample: u64,
+    next_t: f64,
     batch: Vec<Record>,
     tx: Option<SyncSender<Vec<Record>>>,
     recycled: Receiver<Vec<Record>>,
@@ -128,13 +130,15 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for LogFront<'_
     fn on_start(&mut self, s: Sample<'_, N, Logic>) {
         self.push(Record::Sample(self.snap.take(s.time, s.x, s.d)));
         self.next_sample = 1;
+        self.next_t = self.period;
     }
 
     #[inline]
     fn on_step(&mut self, s: Sample<'_, N, Logic>) -> ControlFlow<()> {
-        if s.time.t >= self.next_sample as f64 * self.period {
+        if s.time.t >= self.next_t {
             self.push(Record::Sample(self.snap.take(s.time, s.x, s.d)));
             self.next_sample = (s.time.t / self.period).floor() as u64 + 1;
+            self.next_t = self.next_sample as f64 * self.period;
         }
         ControlFlow::Continue(())
     }
@@ -191,6 +195,7 @@ where
             snap,
             period: 1.0 / rate,
             next_sample: 0,
+            next_t: 0.0,
             batch: Vec::with_capacity(BATCH),
             tx: Some(tx),
             recycled: back_rx,

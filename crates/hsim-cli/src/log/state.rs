@@ -11,7 +11,8 @@ use prost::Message;
 use prost_types::field_descriptor_proto::{Label, Type};
 use prost_types::source_code_info::Location;
 use prost_types::{
-    DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet, SourceCodeInfo,
+    DescriptorProto, EnumDescriptorProto, EnumValueDescriptorProto, FieldDescriptorProto,
+    FileDescriptorProto, FileDescriptorSet, SourceCodeInfo,
 };
 use serde::Serialize;
 
@@ -35,8 +36,8 @@ const FIELDS: [(&str, i32, Type, &str); 13] = [
     (
         "q",
         7,
-        Type::Uint32,
-        "Mode q: 1 passes the stored obstacle below, 2 above",
+        Type::Enum,
+        "Mode q: 1 (BELOW) passes the stored obstacle below, 2 (ABOVE) above",
     ),
     ("p", 8, Type::Uint32, "Obstacles handled p"),
     (
@@ -81,7 +82,7 @@ pub struct StateWire {
     /// Field 6.
     #[prost(double, tag = "6")]
     pub heading: f64,
-    /// Field 7.
+    /// Field 7 (the enum hsim.State.Mode, a varint on the wire).
     #[prost(uint32, tag = "7")]
     pub q: u32,
     /// Field 8.
@@ -110,7 +111,11 @@ fn field(name: &str, number: i32, ty: Type) -> FieldDescriptorProto {
         number: Some(number),
         label: Some(Label::Optional as i32),
         r#type: Some(ty as i32),
-        type_name: (ty == Type::Message).then(|| ".google.protobuf.Timestamp".into()),
+        type_name: match ty {
+            Type::Message => Some(".google.protobuf.Timestamp".into()),
+            Type::Enum => Some(".hsim.State.Mode".into()),
+            _ => None,
+        },
         json_name: Some(name.into()),
         ..Default::default()
     }
@@ -149,6 +154,7 @@ pub fn schema(names: &[&str]) -> Vec<u8> {
         message_type: vec![DescriptorProto {
             name: Some("State".into()),
             field: fields,
+            enum_type: vec![mode_enum()],
             ..Default::default()
         }],
         syntax: Some("proto3".into()),
@@ -159,6 +165,24 @@ pub fn schema(names: &[&str]) -> Vec<u8> {
     set.file.extend(timestamp_proto());
     set.file.push(state);
     set.encode_to_vec()
+}
+
+/// hsim.State.Mode, so that a State Transitions panel labels q by name.
+fn mode_enum() -> EnumDescriptorProto {
+    let value = |name: &str, number: i32| EnumValueDescriptorProto {
+        name: Some(name.into()),
+        number: Some(number),
+        options: None,
+    };
+    EnumDescriptorProto {
+        name: Some("Mode".into()),
+        value: vec![
+            value("MODE_UNSPECIFIED", 0),
+            value("BELOW", 1),
+            value("ABOVE", 2),
+        ],
+        ..Default::default()
+    }
 }
 
 /// google/protobuf/timestamp.proto as the SDK ships it inside foxglove.FrameTransform's schema.

@@ -24,12 +24,13 @@ pub enum Controller {
 }
 
 /// The keys of the DES recorded data, beside the law's gains.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
-struct DesData {
+pub(crate) struct DesData {
     grid_size: Option<usize>,
     grid_half_width: Option<f64>,
     #[serde(with = "controllers::point_serde::option_list")]
+    #[schemars(with = "Option<Vec<[f64; 2]>>")]
     data_points: Option<Vec<Vec2>>,
 }
 
@@ -272,4 +273,51 @@ fn des_data(p: &DesParams, d: &DesData) -> Result<(Vec<Vec2>, &'static str), Par
     let half = d.grid_half_width.unwrap_or(p.default_grid_half_width());
     positive("controller.grid_half_width", half)?;
     Ok((grid(p.nav_center, half, size), "grid_size"))
+}
+
+/// The schema of `[controller]`: `kind`, `q0` and the keys of every law's parameter type, so
+/// that an editor completes them all; which of them apply to the file's vehicle and law is the
+/// loader's check ("does not apply").
+impl schemars::JsonSchema for ControllerTable {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "ControllerTable".into()
+    }
+
+    fn json_schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let mut props = serde_json::Map::new();
+        let kind = g.subschema_for::<ControllerKind>();
+        props.insert("kind".into(), kind.to_value());
+        let q0 = serde_json::json!({
+            "description": "Initial mode q(0): 1 passes obstacles below, 2 above (default 1)",
+            "type": "integer",
+            "enum": [1, 2]
+        });
+        props.insert("q0".into(), q0);
+        let laws = [
+            properties_of::<PointMassParams>(g),
+            properties_of::<UnicycleParams>(g),
+            properties_of::<DesParams>(g),
+            properties_of::<DesData>(g),
+        ];
+        for (k, v) in laws.into_iter().flatten() {
+            props.entry(k).or_insert(v);
+        }
+        schemars::json_schema!({
+            "description": "The law, its initial mode and its gains (docs/scenario-format.md)",
+            "type": "object",
+            "properties": props,
+            "additionalProperties": false
+        })
+    }
+}
+
+/// The properties of a parameter type's schema.
+fn properties_of<T: schemars::JsonSchema>(
+    g: &mut schemars::SchemaGenerator,
+) -> serde_json::Map<String, serde_json::Value> {
+    T::json_schema(g)
+        .get("properties")
+        .and_then(|p| p.as_object())
+        .cloned()
+        .unwrap_or_default()
 }

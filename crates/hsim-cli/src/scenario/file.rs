@@ -8,10 +8,11 @@ use controllers::{
     DEFAULT_HEADING,
 };
 use hybrid_core::{Dopri5Options, SimConfig};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
     /// Run name (default: the file's stem).
@@ -54,7 +55,7 @@ pub struct ScenarioFile {
 }
 
 /// Which vehicle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum VehicleKind {
     /// The point mass of docs/model.md §6.1.
@@ -65,13 +66,14 @@ pub enum VehicleKind {
 }
 
 /// `[vehicle]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct VehicleTable {
     /// Point mass or unicycle.
     pub kind: VehicleKind,
     /// Start x0 (m).
     #[serde(with = "controllers::point_serde")]
+    #[schemars(with = "[f64; 2]")]
     pub start: Vec2,
     /// Initial heading of a unicycle (rad).
     pub heading: f64,
@@ -88,7 +90,7 @@ impl Default for VehicleTable {
 }
 
 /// Which law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
     /// Hybrid extremum seeking (point mass or unicycle).
@@ -115,7 +117,7 @@ pub struct ControllerTable {
 }
 
 /// The integration method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// Fixed-step RK4.
@@ -125,7 +127,7 @@ pub enum Method {
 }
 
 /// The jump priority rule by name (`random` takes `seed` beside it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum PriorityRule {
     /// Jump wherever D holds.
@@ -138,7 +140,7 @@ pub enum PriorityRule {
 }
 
 /// `[integrator]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct IntegratorTable {
     /// Default: RK4 for dithered laws, dopri5 for DES.
@@ -190,7 +192,7 @@ impl Default for IntegratorTable {
 }
 
 /// `[log]`: logging settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LogSpec {
     /// Samples per simulated second (every jump is logged besides).
@@ -209,7 +211,7 @@ impl Default for LogSpec {
 }
 
 /// The chunk compression of a log (docs/log-format.md, docs/performance.md for what each costs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum LogCompression {
     /// zstd at level 1: the smallest file.

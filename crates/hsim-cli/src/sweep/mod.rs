@@ -15,8 +15,13 @@ pub use summary::{csv_header, csv_line, read_limits, read_rows, LimitResult, Lim
 use serde::Deserialize;
 use std::path::PathBuf;
 
+/// The JSON Schema of a sweep file (`hsim schema sweep`).
+pub fn file_schema() -> schemars::Schema {
+    schemars::schema_for!(plan::RawSweep)
+}
+
 /// Which runs of a sweep write an MCAP log.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum McapMode {
     /// No logs (the default for sweeps).

@@ -10,14 +10,16 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, Deserialize)]
+/// A sweep file as written (docs/sweeps.md).
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct RawSweep {
+pub(crate) struct RawSweep {
     name: Option<String>,
     base: String,
     #[serde(default)]
     mcap: Option<McapMode>,
     #[serde(default)]
+    #[schemars(with = "BTreeMap<String, serde_json::Value>")]
     set: BTreeMap<String, toml::Value>,
     #[serde(default)]
     axis: Vec<RawAxis>,
@@ -33,17 +35,18 @@ fn default_max_runs() -> usize {
     DEFAULT_MAX_RUNS
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawAxis {
     key: Option<String>,
     zip: Option<Vec<String>>,
+    #[schemars(with = "Option<Vec<serde_json::Value>>")]
     values: Option<Vec<toml::Value>>,
     linspace: Option<Vec<f64>>,
     logspace: Option<Vec<f64>>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawLimit {
     key: String,
