@@ -524,3 +524,47 @@ fn completions_and_man_page_cover_every_subcommand() {
     // An unknown shell is a usage error.
     assert_eq!(hsim(&["completions", "tcsh"]).status.code(), Some(2));
 }
+
+#[test]
+fn live_view_errors_are_user_errors() {
+    let d = tmpdir("live");
+    let sc = write(&d, "short.toml", SHORT);
+    let out = d.join("out");
+    // A port another program holds: exit 2, the port named, no log left.
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let args = [
+        "run",
+        "--live",
+        "--port",
+        &port,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = hsim(&[&args[..], &[sc.to_str().unwrap()]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("cannot serve the live view on port {port}")),
+        "{err}"
+    );
+    assert!(files_in(&out).is_empty(), "{:?}", files_in(&out));
+    // One live view, one run.
+    let other = write(&d, "other.toml", &SHORT.replace("\"short\"", "\"other\""));
+    let o = hsim(&[
+        "run",
+        "--live",
+        sc.to_str().unwrap(),
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--live serves one run"), "{err}");
+    // A speed must be a positive number; --speed needs --live.
+    for bad in [["--live", "--speed", "0"], ["--live", "--speed", "-3"]] {
+        let o = hsim(&[&["run"][..], &bad[..], &[sc.to_str().unwrap()]].concat());
+        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+    }
+    let o = hsim(&["run", "--speed", "10", sc.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -131,7 +131,7 @@ impl LiveView {
     }
 
     fn publish(&self, topic: Topic, ns: u64, data: &[u8]) {
-        self.channels[topic as usize].log_with_meta(data, PartialMetadata::with_log_time(ns));
+        self.channels[topic.index()].log_with_meta(data, PartialMetadata::with_log_time(ns));
     }
 
     /// Sleeps until the wall clock reaches simulated time `ns` at the chosen speed.

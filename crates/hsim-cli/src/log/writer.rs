@@ -76,7 +76,7 @@ impl Topic {
         (s.name, s.data)
     }
 
-    fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         self as usize
     }
 }
