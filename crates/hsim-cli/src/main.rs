@@ -126,7 +126,7 @@ enum Command {
         #[arg(value_enum)]
         format: hsim::schema::Format,
     },
-    /// Print speed and memory figures of the engine against a hand-fused reference.
+    /// Print speed and memory figures of the engine against a plain reference loop, with targets.
     Bench {
         /// Repetitions per case; medians are printed.
         #[arg(long, default_value_t = 5)]

@@ -258,7 +258,7 @@ fn engine_cases(
                 (*label, sc.sim.t_final, mem)
             }
             None => (
-                "reference (hand-fused)",
+                "reference (plain loop)",
                 cases[0].1.sim.t_final,
                 "-".to_string(),
             ),
@@ -279,12 +279,13 @@ fn engine_cases(
     outln!(out)?;
     outln!(
         out,
-        "engine / reference, pm_no_obstacle (ns per step): {:.3}",
+        "engine / reference, pm_no_obstacle (ns per step): {:.3} (target <= 1.15, goal 1.0)",
         ns(0) / ns(reference)
     )?;
     outln!(
         out,
-        "engine with two obstacles / reference without (cost of the hybrid logic): {:.3}",
+        "engine with two obstacles / reference without (cost of the hybrid logic): {:.3} \
+         (target <= 1.3)",
         ns(1) / ns(reference)
     )?;
     Ok(t.walls)
@@ -294,7 +295,8 @@ fn engine_cases(
 fn logging_figures(medians: &[f64], opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     outln!(
         out,
-        "logging at 100 /s adds {:+.1} %, at 1000 /s {:+.1} % (against pm_two_obstacles unlogged)",
+        "logging at 100 /s adds {:+.1} % (target <= 15 %, goal 5 %), at 1000 /s {:+.1} % \
+         (target <= 100 %) (wall time against pm_two_obstacles unlogged)",
         (medians[5] / medians[1] - 1.0) * 100.0,
         (medians[6] / medians[1] - 1.0) * 100.0
     )?;

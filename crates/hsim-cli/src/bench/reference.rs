@@ -1,18 +1,27 @@
-//! The hand-fused reference loop the engine is measured against.
+//! The reference loop the engine is measured against: the fastest honest loop of the same
+//! equations.
 
-use controllers::Dither;
 use std::hint::black_box;
 
-/// The hand-fused reference: the point-mass ESC without obstacles (docs/model.md §6.1), RK4 at step h
-/// in one plain loop over plain floats, with no traits, observers or logic state, and the same
-/// dither table. Returns the final state and the step count.
+/// How many steps the dither's rotation runs before one sin/cos anchors it again.
+const ANCHOR: u64 = 1024;
+
+/// (sin, cos) rotated by the angle whose (sin, cos) is `by`.
+#[inline(always)]
+fn rotate((s, c): (f64, f64), by: (f64, f64)) -> (f64, f64) {
+    (s * by.1 + c * by.0, c * by.1 - s * by.0)
+}
+
+/// The reference: the point-mass ESC without obstacles (docs/model.md §6.1), RK4 at step h in one
+/// plain loop over plain floats, with no traits, observers or logic state. The dither's sin and
+/// cos at the stages t, t + h/2, t + h are carried from step to step as an exact rotation by the
+/// angle w h / 2, anchored again with one sin/cos every 1024 steps (and at a shortened last
+/// step). Returns the final state and the step count.
 pub fn reference_point_mass(t_final: f64, steps_per_period: usize) -> ([f64; 4], u64) {
     let (w, wbar, a, k) = (1000.0f64, 1.0f64, 0.01f64, 0.002f64);
     let (tx, ty) = (3.0f64, 0.0f64);
     let h = std::f64::consts::TAU / w / steps_per_period as f64;
-    let dither = Dither::new(w, 2 * steps_per_period);
-    let f = |t: f64, x: &[f64; 4]| -> [f64; 4] {
-        let (s, c) = dither.sin_cos(t);
+    let f = |(s, c): (f64, f64), x: &[f64; 4]| -> [f64; 4] {
         let j = (x[0] - tx) * (x[0] - tx) + (x[1] - ty) * (x[1] - ty);
         let g = 2.0 / a * j;
         [
@@ -24,20 +33,33 @@ pub fn reference_point_mass(t_final: f64, steps_per_period: usize) -> ([f64; 4],
     };
     let mut x = black_box([-0.5, 0.5 + a, 0.0, 0.0]);
     let n = (t_final / h).ceil() as u64;
+    let half_turn = (0.5 * w * h).sin_cos();
+    let mut at_t = (0.0f64, 1.0f64);
     for i in 0..n {
         let t = i as f64 * h;
         let hh = ((i + 1) as f64 * h).min(t_final) - t;
         let half = 0.5 * hh;
-        let k1 = f(t, &x);
+        let full_step = hh == h;
+        if i % ANCHOR == 0 || !full_step {
+            at_t = (w * t).sin_cos();
+        }
+        let (at_half, at_end) = if full_step {
+            let m = rotate(at_t, half_turn);
+            (m, rotate(m, half_turn))
+        } else {
+            ((w * (t + half)).sin_cos(), (w * (t + hh)).sin_cos())
+        };
+        let k1 = f(at_t, &x);
         let x2 = std::array::from_fn(|m| x[m] + half * k1[m]);
-        let k2 = f(t + half, &x2);
+        let k2 = f(at_half, &x2);
         let x3 = std::array::from_fn(|m| x[m] + half * k2[m]);
-        let k3 = f(t + half, &x3);
+        let k3 = f(at_half, &x3);
         let x4 = std::array::from_fn(|m| x[m] + hh * k3[m]);
-        let k4 = f(t + hh, &x4);
+        let k4 = f(at_end, &x4);
         for m in 0..4 {
             x[m] += hh / 6.0 * (k1[m] + 2.0 * (k2[m] + k3[m]) + k4[m]);
         }
+        at_t = at_end;
     }
     (black_box(x), n)
 }
