@@ -12,9 +12,20 @@ test:
 run scenario="scenarios/pm_two_obstacles.toml":
     cargo run --release -p hsim-cli -- run {{scenario}}
 
-# Check logs with the official Python MCAP reader (pip install mcap).
+# Check logs with the official Python MCAP reader and its protobuf decoder
+# (pip install mcap mcap-protobuf-support foxglove-schemas-protobuf).
 check-logs +files="out/*.mcap":
     python3 scripts/check_mcap.py {{files}}
+    python3 scripts/validate_logs.py {{files}}
+
+# Watch a scenario live in Foxglove (Open connection: ws://localhost:8765).
+live scenario="scenarios/pm_two_obstacles.toml":
+    cargo run --release -p hsim-cli -- run --live {{scenario}}
+
+# Regenerate the JSON Schemas of the file formats shipped in docs/schemas/.
+schemas:
+    cargo run --release -q -p hsim-cli -- schema scenario > docs/schemas/scenario.schema.json
+    cargo run --release -q -p hsim-cli -- schema sweep > docs/schemas/sweep.schema.json
 
 # Formatting and lints, as CI runs them.
 lint:
