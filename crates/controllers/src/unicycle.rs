@@ -68,6 +68,11 @@ pub struct UnicycleEsc {
     params: UnicycleParams,
     theta0: f64,
     dither: Dither,
+    /// (sin, cos) of w0 t, tabulated like the dither: the heading turns at the constant rate
+    /// w0 = w / k1 and no jump changes it, so theta(t) = theta0 + w0 t (docs/model.md §6.2).
+    turn: Dither,
+    /// (sin theta0, cos theta0).
+    start_heading: (f64, f64),
 }
 
 impl UnicycleEsc {
@@ -84,6 +89,8 @@ impl UnicycleEsc {
             params,
             theta0,
             dither: Dither::for_integrator(params.omega, integrator),
+            turn: Dither::for_integrator(params.omega / params.k1, integrator),
+            start_heading: theta0.sin_cos(),
         })
     }
 
@@ -100,7 +107,11 @@ impl FlowLaw<4> for UnicycleEsc {
         let (s, c) = self.dither.sin_cos(t);
         let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
         let u = -p.c_g * (jq - x[3]) * s + p.a * p.omega * c;
-        let (sh, ch) = x[2].sin_cos();
+        // sin and cos of theta(t) = theta0 + w0 t by the angle sum, from the table of w0 t:
+        // no sin/cos per stage (x[2] integrates the same heading, for the log).
+        let (sw, cw) = self.turn.sin_cos(t);
+        let (s0, c0) = self.start_heading;
+        let (sh, ch) = (s0 * cw + c0 * sw, c0 * cw - s0 * sw);
         State::<4>::new(
             u * ch - e[0],
             u * sh - e[1],

@@ -41,3 +41,44 @@ fn passes_two_obstacles_without_collision() {
     );
     assert!(o.jumps.d1a >= 1, "{:?}", o.jumps);
 }
+
+#[test]
+fn the_flow_map_turns_the_heading_the_integrated_state_would_give() {
+    use controllers::{FlowLaw, Logic};
+    use hybrid_core::State;
+    let sim = common::rk4(10.0);
+    let law = UnicycleEsc::new(Default::default(), DEFAULT_HEADING, &sim.integrator).unwrap();
+    let setting = common::setting(vec![]);
+    let logic = Logic::initial(Mode::Below, &setting.sensor);
+    let w0 = law.params().omega / law.params().k1;
+    let hybrid_core::Integrator::Rk4 { h } = sim.integrator else {
+        panic!("rk4")
+    };
+    // On the RK4 grid (from the table) and off it (computed), at early and late times: the
+    // velocity the flow map gives is the one of heading theta0 + w0 t, as x[2] carries it.
+    for t in [
+        0.0,
+        0.5 * h,
+        3.0 * h,
+        1e5 * h + 0.5 * h,
+        1e7 * h,
+        0.123456789,
+        2499.9,
+    ] {
+        let theta = DEFAULT_HEADING + w0 * t;
+        let x = State::<4>::new(-0.5, 0.5, theta, 1.0);
+        let f = law.flow_map(t, &x, &logic, &setting);
+        let speed = (f[0] * f[0] + f[1] * f[1]).sqrt();
+        let (sh, ch) = theta.sin_cos();
+        // Without a perturbation dx/dt = u (cos theta, sin theta): parallel to the heading.
+        let cross = f[0] * sh - f[1] * ch;
+        assert!(speed > 1e-3, "t = {t}: no speed");
+        assert!(
+            cross.abs() <= 1e-9 * speed,
+            "t = {t}: velocity ({}, {}) not along heading {theta}",
+            f[0],
+            f[1]
+        );
+        assert_eq!(f[2], w0);
+    }
+}
