@@ -125,11 +125,6 @@ impl LiveView {
         std::thread::sleep(Duration::from_millis(500));
     }
 
-    /// The port the server listens on.
-    pub fn port(&self) -> u16 {
-        self.port
-    }
-
     fn publish(&self, topic: Topic, ns: u64, data: &[u8]) {
         self.channels[topic.index()].log_with_meta(data, PartialMetadata::with_log_time(ns));
     }

@@ -194,11 +194,10 @@ fn timestamp_proto() -> Option<FileDescriptorProto> {
         .find(|f| f.name.as_deref() == Some("google/protobuf/timestamp.proto"))
 }
 
-/// Appends the /state message of sample `s` at log time `ns` to `buf`; `wire` is reused from
-/// call to call.
+/// Appends the /state message of sample `s` at log time `ns` to `buf`.
 #[inline]
-pub fn encode(wire: &mut StateWire, ns: u64, s: &Snapshot, buf: &mut Vec<u8>) {
-    *wire = StateWire {
+pub fn encode(ns: u64, s: &Snapshot, buf: &mut Vec<u8>) {
+    let wire = StateWire {
         timestamp: Some(timestamp(ns)),
         t: s.time.t,
         j: s.time.j,

@@ -5,7 +5,7 @@
 //! every controller.
 
 use super::foxglove::{self as fg, timestamp};
-use super::state::{self, StateWire};
+use super::state;
 use super::{nanos, outcome_metadata, JumpSide, Record, HSIM_VERSION};
 use crate::scenario::LogCompression;
 use controllers::{JumpKind, Obstacle, Outcome, Snapshot, Vec2};
@@ -128,7 +128,6 @@ pub struct Header<'a> {
 pub struct Encoder<S> {
     sink: S,
     buf: Vec<u8>,
-    wire: StateWire,
     tf: FrameTransform,
     source_file: String,
     last_logged: Option<(u64, u64)>,
@@ -147,7 +146,6 @@ impl<S: MessageSink> Encoder<S> {
         let mut e = Self {
             sink,
             buf: Vec::with_capacity(1024),
-            wire: StateWire::default(),
             tf: fg::frame_transform(),
             source_file: header.source_file.clone(),
             last_logged: None,
@@ -192,12 +190,14 @@ impl<S: MessageSink> Encoder<S> {
             return Ok(());
         }
         self.buf.clear();
-        state::encode(&mut self.wire, ns, s, &mut self.buf);
+        state::encode(ns, s, &mut self.buf);
         self.sink.message(Topic::State, ns, &self.buf)?;
-        fg::set_frame_transform(&mut self.tf, ns, s.position[0], s.position[1], s.heading);
-        self.buf.clear();
-        let _ = Message::encode(&self.tf, &mut self.buf);
-        self.sink.message(Topic::Tf, ns, &self.buf)?;
+        // Taken out and put back, so that its frame names are not allocated again.
+        let mut tf = std::mem::take(&mut self.tf);
+        fg::set_frame_transform(&mut tf, ns, s.position[0], s.position[1], s.heading);
+        let sent = self.send(Topic::Tf, ns, &tf);
+        self.tf = tf;
+        sent?;
         if self.drawn_c != Some(s.c) {
             self.send(Topic::Vehicle, ns, &fg::vehicle(ns, s.c))?;
             self.drawn_c = Some(s.c);
