@@ -27,6 +27,12 @@ schemas:
     cargo run --release -q -p hsim-cli -- schema scenario > docs/schemas/scenario.schema.json
     cargo run --release -q -p hsim-cli -- schema sweep > docs/schemas/sweep.schema.json
 
+# The studies of the thesis's open questions: every table and figure of docs/open-questions.md.
+open-questions:
+    cargo build --release -p hsim-cli
+    python3 scripts/des_momentum.py
+    python3 scripts/moving_obstacles.py
+
 # Formatting and lints, as CI runs them.
 lint:
     cargo fmt --all -- --check

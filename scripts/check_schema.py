@@ -59,6 +59,15 @@ BAD_SCENARIOS = [
     ("unknown signal kind", BASE_SCENARIO.replace('kind = "quadratic"', 'kind = "cubic"')),
     ("an obstacle without a centre", BASE_SCENARIO.replace("center = [1.0, 0.0]\n", "")),
     ("an unknown obstacle key", BASE_SCENARIO + "speed = 1.0\n"),
+    ("an unknown motion", BASE_SCENARIO + 'motion = { kind = "spin" }\n'),
+    ("an orbit that is given a centre too", BASE_SCENARIO
+     + 'motion = { kind = "orbit", center = [1.0, 1.0], radius = 0.5, rate = 0.1 }\n'),
+    ("a path without a speed", BASE_SCENARIO.replace("center = [1.0, 0.0]\n", "")
+     + 'motion = { kind = "path", waypoints = [[1.0, 1.0], [1.0, -1.0]] }\n'),
+    ("a path of one waypoint", BASE_SCENARIO.replace("center = [1.0, 0.0]\n", "")
+     + 'motion = { kind = "path", waypoints = [[1.0, 1.0]], speed = 0.1 }\n'),
+    ("a linear motion with an orbit's key", BASE_SCENARIO
+     + 'motion = { kind = "linear", velocity = [0.0, 1.0], rate = 0.1 }\n'),
     ("unknown integrator method", BASE_SCENARIO + '\n[integrator]\nmethod = "euler"\n'),
     ("unknown jump priority", BASE_SCENARIO + '\n[integrator]\npriority = "both"\n'),
     ("unknown log compression", BASE_SCENARIO + '\n[log]\ncompression = "gzip"\n'),

@@ -6,10 +6,8 @@ use controllers::{Signal, Vec2};
 use hybrid_core::{Integrator, SimConfig};
 
 fn main() -> Result<(), controllers::ParamError> {
-    let obstacles = [(0.0, 3.0 / 7.0), (1.75, 5.0 / 28.0)].map(|(x, y)| Obstacle {
-        center: Vec2::new(x, y),
-        radius: 0.1,
-    });
+    let obstacles =
+        [(0.0, 3.0 / 7.0), (1.75, 5.0 / 28.0)].map(|(x, y)| Obstacle::fixed(Vec2::new(x, y), 0.1));
     let h = std::f64::consts::TAU / 1000.0 / 32.0; // 32 RK4 steps per dither period
     let sim = SimConfig::new(2500.0, Integrator::Rk4 { h });
     let law = PointMassEsc::new(Default::default(), &sim.integrator)?; // Table A.1 gains

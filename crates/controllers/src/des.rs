@@ -323,6 +323,14 @@ impl<const N: usize> DesLaw<N> {
     /// sufficiently rich.
     pub fn new(params: DesParams, data: Vec<Vec2>, setting: &Setting) -> Result<Self, DesError> {
         params.validate()?;
+        if params.barrier == BarrierModel::Learned && setting.obstacles_move() {
+            return Err(ParamError::new(
+                "barrier_model",
+                "\"learned\" fits the barrier to data recorded around obstacles that stay put; \
+                 with moving obstacles use \"known\"",
+            )
+            .into());
+        }
         let n = weights_for_order(params.order);
         let dim = n + 2 + params.velocity_states();
         if N != dim {
@@ -421,7 +429,7 @@ impl<const N: usize> DesLaw<N> {
         for z in &self.data {
             let y = match self.params.barrier {
                 BarrierModel::Known => setting.signal.value(z),
-                BarrierModel::Learned => setting.localization_at(z, q, &logic),
+                BarrierModel::Learned => setting.localization_at(0.0, z, q, &logic),
             };
             if !y.is_finite() {
                 continue;
@@ -451,12 +459,13 @@ impl<const N: usize> DesLaw<N> {
 
     /// Central-difference gradient of the known barrier term at z (zero without an obstacle).
     #[inline]
-    fn barrier_gradient(&self, z: &Vec2, logic: &Logic, setting: &Setting) -> Vec2 {
+    fn barrier_gradient(&self, t: f64, z: &Vec2, logic: &Logic, setting: &Setting) -> Vec2 {
         if logic.stored.is_none() {
             return Vec2::zeros();
         }
         let h = 1e-7;
-        let f = |dx: f64, dy: f64| setting.barrier_term(&(z + Vec2::new(dx, dy)), logic.q, logic);
+        let f =
+            |dx: f64, dy: f64| setting.barrier_term(t, &(z + Vec2::new(dx, dy)), logic.q, logic);
         Vec2::new(
             (f(h, 0.0) - f(-h, 0.0)) / (2.0 * h),
             (f(0.0, h) - f(0.0, -h)) / (2.0 * h),
@@ -554,7 +563,8 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
         }
         let mut grad = self.gradient(&z, w);
         if known {
-            grad += self.barrier_gradient(&setting.perturbation.measured_at(t, &z), logic, setting);
+            grad +=
+                self.barrier_gradient(t, &setting.perturbation.measured_at(t, &z), logic, setting);
         }
         let target = self.project(&(z - grad));
         let e = setting.perturbation.velocity(t, &z);

@@ -1,6 +1,6 @@
 //! The signal J and the obstacles (docs/model.md §2).
 
-use crate::Vec2;
+use crate::{Motion, Vec2};
 use hybrid_core::param::{finite, positive, ParamError};
 
 /// The default source x* = (3, 0) of the thesis's studies.
@@ -162,35 +162,140 @@ fn default_radius() -> f64 {
     DEFAULT_RADIUS
 }
 
-/// A disc the vehicle must not enter: centre r_i and radius b_i (docs/model.md §2).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A disc the vehicle must not enter: centre r_i(t) and radius b_i (docs/model.md §2). The
+/// centre moves by `motion` ([`Motion::Static`] by default, the thesis) from `center`.
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
+    serde(try_from = "ObstacleTable", into = "ObstacleTable")
 )]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Obstacle {
-    /// Centre r_i.
-    #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
-    #[cfg_attr(feature = "schema", schemars(with = "[f64; 2]"))]
+    /// Centre: r_i(0), except for a linear motion, which passes it at its time `at`.
     pub center: Vec2,
     /// Radius b_i > 0.
-    #[cfg_attr(feature = "serde", serde(default = "default_radius"))]
     pub radius: f64,
+    /// How the centre moves (docs/model.md §2.1).
+    pub motion: Motion,
+}
+
+/// An `[[obstacles]]` entry of a scenario file, as written.
+#[cfg(feature = "serde")]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ObstacleTable {
+    /// Centre at t = 0; not given with an orbit or a path, which place the obstacle themselves.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::point_serde::option"
+    )]
+    #[cfg_attr(feature = "schema", schemars(with = "Option<[f64; 2]>"))]
+    pub center: Option<Vec2>,
+    /// Radius (default 0.1).
+    #[serde(default = "default_radius")]
+    pub radius: f64,
+    /// How the obstacle moves (default: it does not).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<crate::motion::MotionTable>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ObstacleTable> for Obstacle {
+    type Error = String;
+    fn try_from(t: ObstacleTable) -> Result<Self, String> {
+        let motion = t.motion.map_or(Motion::Static, Motion::from);
+        let center =
+            match (t.center, motion.start()) {
+                (Some(c), None) => c,
+                (None, Some(c)) => c,
+                (None, None) => return Err("missing field `center`".into()),
+                (Some(_), Some(_)) => return Err(
+                    "an obstacle with an orbit or a path takes no `center`: its motion places it"
+                        .into(),
+                ),
+            };
+        Ok(Obstacle {
+            center,
+            radius: t.radius,
+            motion,
+        })
+    }
+}
+
+#[cfg(feature = "serde")]
+impl From<Obstacle> for ObstacleTable {
+    fn from(o: Obstacle) -> Self {
+        ObstacleTable {
+            center: o.motion.start().is_none().then_some(o.center),
+            radius: o.radius,
+            motion: (o.motion != Motion::Static).then(|| (&o.motion).into()),
+        }
+    }
 }
 
 impl Obstacle {
-    /// A finite centre and a radius > 0.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        finite("center", self.center.as_slice())?;
-        positive("radius", self.radius)
+    /// A disc that does not move.
+    pub fn fixed(center: Vec2, radius: f64) -> Self {
+        Self {
+            center,
+            radius,
+            motion: Motion::Static,
+        }
     }
 
-    /// Signed distance from `x` to the obstacle's surface (negative inside).
+    /// A finite centre, a radius > 0 and a valid motion.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        finite("center", self.center.as_slice())?;
+        positive("radius", self.radius)?;
+        self.motion.validate().map_err(|e| e.within("motion"))
+    }
+
+    /// Whether the obstacle moves.
+    pub fn moves(&self) -> bool {
+        self.motion.moves()
+    }
+
+    /// The centre r_i(t) (docs/model.md §2.1).
+    #[inline(always)]
+    pub fn position(&self, t: f64) -> Vec2 {
+        match self.motion {
+            Motion::Static => self.center,
+            _ => self.motion.position(self.center, t),
+        }
+    }
+
+    /// Signed distance at time t from `x` to the obstacle's surface (negative inside).
     #[inline]
-    pub fn clearance(&self, x: &Vec2) -> f64 {
-        (x - self.center).norm() - self.radius
+    pub fn clearance(&self, t: f64, x: &Vec2) -> f64 {
+        (x - self.position(t)).norm() - self.radius
+    }
+}
+
+/// The schema of an obstacle is the schema of the entry as written.
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for Obstacle {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Obstacle".into()
+    }
+
+    /// The entry as written, with `center` required unless the motion is an orbit or a path,
+    /// and refused with those.
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let mut s = ObstacleTable::json_schema(generator);
+        let kinds = |k: &[&str]| {
+            serde_json::json!({ "required": ["motion"], "properties": { "motion": {
+                "required": ["kind"], "properties": { "kind": { "enum": k } } } } })
+        };
+        s.insert(
+            "oneOf".into(),
+            serde_json::json!([
+                { "required": ["center"], "not": kinds(&["orbit", "path"]) },
+                { "not": { "required": ["center"] }, "allOf": [kinds(&["orbit", "path"])] }
+            ]),
+        );
+        s
     }
 }
 

@@ -184,10 +184,10 @@ impl Logic {
 
     /// The initial logic state of a vehicle at `x`: as [`Logic::initial`], except that with
     /// known obstacles the nearest one is stored from the start.
-    pub fn initial_at(q: Mode, sensor: &Sensor, x: &Vec2, obstacles: &[Obstacle]) -> Self {
+    pub fn initial_at(t: f64, q: Mode, sensor: &Sensor, x: &Vec2, obstacles: &[Obstacle]) -> Self {
         let mut l = Self::initial(q, sensor);
         if sensor.mode == SensorMode::Known {
-            l.stored = nearest(x, obstacles);
+            l.stored = nearest(t, x, obstacles);
         }
         l
     }
@@ -199,13 +199,13 @@ impl Logic {
     }
 }
 
-/// The obstacle with the smallest clearance from `x`, if any.
+/// The obstacle with the smallest clearance from `x` at time t, if any.
 #[inline]
-fn nearest(x: &Vec2, obstacles: &[Obstacle]) -> Option<ObstacleId> {
+fn nearest(t: f64, x: &Vec2, obstacles: &[Obstacle]) -> Option<ObstacleId> {
     let mut best = f64::INFINITY;
     let mut idx = None;
     for (i, o) in obstacles.iter().enumerate() {
-        let cl = o.clearance(x);
+        let cl = o.clearance(t, x);
         if cl < best {
             best = cl;
             idx = Some(ObstacleId(i));
@@ -252,15 +252,15 @@ pub struct Detection {
 }
 
 impl Detection {
-    /// Computes P(x, c) over `obstacles`.
+    /// Computes P(x, c) over `obstacles` at their positions at time t.
     #[inline]
-    pub fn of(x: &Vec2, c: f64, obstacles: &[Obstacle]) -> Self {
+    pub fn of(t: f64, x: &Vec2, c: f64, obstacles: &[Obstacle]) -> Self {
         let mut count = 0;
         let mut nearest = None;
         let mut best = f64::INFINITY;
         for (i, o) in obstacles.iter().enumerate() {
             let reach = c + o.radius;
-            let d2 = (x - o.center).norm_squared();
+            let d2 = (x - o.position(t)).norm_squared();
             if d2 <= reach * reach {
                 count += 1;
                 let clearance = d2.sqrt() - o.radius;
@@ -287,6 +287,7 @@ impl Detection {
 /// (3.2)-(3.4)), or None. D2 depends on the localization function and is checked by the caller.
 #[inline]
 pub fn sensing_jump(
+    t: f64,
     x: &Vec2,
     logic: &Logic,
     sensor: &Sensor,
@@ -296,15 +297,15 @@ pub fn sensing_jump(
         return None;
     }
     if sensor.mode == SensorMode::Known {
-        let i = nearest(x, obstacles)?;
-        let clearance = |id: ObstacleId| obstacles[id.0].clearance(x);
+        let i = nearest(t, x, obstacles)?;
+        let clearance = |id: ObstacleId| obstacles[id.0].clearance(t, x);
         return match logic.stored {
             None => Some(JumpKind::D1a),
             Some(r) if r != i && clearance(i) < clearance(r) - sensor.margin => Some(JumpKind::D1a),
             _ => None,
         };
     }
-    let det = Detection::of(x, logic.c, obstacles);
+    let det = Detection::of(t, x, logic.c, obstacles);
     if det.count >= 2 {
         return Some(JumpKind::D1b);
     }
@@ -313,7 +314,8 @@ pub fn sensing_jump(
             return Some(JumpKind::D1a);
         }
     }
-    if logic.stored.is_some() && Detection::of(x, sensor.release * sensor.c0, obstacles).count == 0
+    if logic.stored.is_some()
+        && Detection::of(t, x, sensor.release * sensor.c0, obstacles).count == 0
     {
         return Some(JumpKind::D3);
     }
@@ -327,6 +329,7 @@ pub fn sensing_jump(
 /// obstacle at all, keeping c (c+ = c) would leave the state in D1b and jump forever. hsim
 /// stores the nearest obstacle of P(x, c) and keeps the shrunk radius (docs/model.md §8, item 8).
 pub fn sensing_update(
+    t: f64,
     kind: JumpKind,
     x: &Vec2,
     logic: &Logic,
@@ -336,9 +339,9 @@ pub fn sensing_update(
     let mut next = *logic;
     match kind {
         JumpKind::D1b => {
-            let before = Detection::of(x, logic.c, obstacles);
+            let before = Detection::of(t, x, logic.c, obstacles);
             next.c = sensor.eta * logic.c;
-            let after = Detection::of(x, next.c, obstacles);
+            let after = Detection::of(t, x, next.c, obstacles);
             match after.count {
                 0 => next.stored = before.nearest,
                 1 => next.stored = after.nearest,
@@ -347,8 +350,8 @@ pub fn sensing_update(
         }
         JumpKind::D1a => {
             next.stored = match sensor.mode {
-                SensorMode::Range => Detection::of(x, logic.c, obstacles).single(),
-                SensorMode::Known => nearest(x, obstacles),
+                SensorMode::Range => Detection::of(t, x, logic.c, obstacles).single(),
+                SensorMode::Known => nearest(t, x, obstacles),
             };
         }
         JumpKind::D3 => {
@@ -366,14 +369,8 @@ mod tests {
 
     fn obstacles() -> Vec<Obstacle> {
         vec![
-            Obstacle {
-                center: Vec2::new(0.0, 0.0),
-                radius: 0.1,
-            },
-            Obstacle {
-                center: Vec2::new(0.5, 0.0),
-                radius: 0.1,
-            },
+            Obstacle::fixed(Vec2::new(0.0, 0.0), 0.1),
+            Obstacle::fixed(Vec2::new(0.5, 0.0), 0.1),
         ]
     }
 
@@ -381,18 +378,18 @@ mod tests {
     fn detection_set_touches_discs() {
         let obs = obstacles();
         // |x - r_0| = 0.2 = c + b: on the edge, detected.
-        let d = Detection::of(&Vec2::new(-0.2, 0.0), 0.1, &obs);
+        let d = Detection::of(0.0, &Vec2::new(-0.2, 0.0), 0.1, &obs);
         assert_eq!((d.count, d.single()), (1, Some(ObstacleId(0))));
-        let d = Detection::of(&Vec2::new(-0.2001, 0.0), 0.1, &obs);
+        let d = Detection::of(0.0, &Vec2::new(-0.2001, 0.0), 0.1, &obs);
         assert_eq!(d.count, 0);
         // Between the two: both within 0.25 + 0.1.
-        let d = Detection::of(&Vec2::new(0.24, 0.0), 0.2, &obs);
+        let d = Detection::of(0.0, &Vec2::new(0.24, 0.0), 0.2, &obs);
         assert_eq!(
             (d.count, d.nearest, d.single()),
             (2, Some(ObstacleId(0)), None)
         );
         // No obstacles at all.
-        assert_eq!(Detection::of(&Vec2::zeros(), 1.0, &[]).count, 0);
+        assert_eq!(Detection::of(0.0, &Vec2::zeros(), 1.0, &[]).count, 0);
     }
 
     #[test]
@@ -401,19 +398,19 @@ mod tests {
         let s = Sensor::default();
         let x = Vec2::new(-0.15, 0.0);
         let l0 = Logic::initial(Mode::Below, &s);
-        assert_eq!(sensing_jump(&x, &l0, &s, &obs), Some(JumpKind::D1a));
-        let l1 = sensing_update(JumpKind::D1a, &x, &l0, &s, &obs);
+        assert_eq!(sensing_jump(0.0, &x, &l0, &s, &obs), Some(JumpKind::D1a));
+        let l1 = sensing_update(0.0, JumpKind::D1a, &x, &l0, &s, &obs);
         assert_eq!(
             (l1.p(), l1.stored, l1.q, l1.c),
             (1, Some(ObstacleId(0)), Mode::Below, 0.1)
         );
         // Stored already: no jump.
-        assert_eq!(sensing_jump(&x, &l1, &s, &obs), None);
+        assert_eq!(sensing_jump(0.0, &x, &l1, &s, &obs), None);
         // A different obstacle in range: D1a again.
         let y = Vec2::new(0.68, 0.0);
-        assert_eq!(sensing_jump(&y, &l1, &s, &obs), Some(JumpKind::D1a));
+        assert_eq!(sensing_jump(0.0, &y, &l1, &s, &obs), Some(JumpKind::D1a));
         assert_eq!(
-            sensing_update(JumpKind::D1a, &y, &l1, &s, &obs).stored,
+            sensing_update(0.0, JumpKind::D1a, &y, &l1, &s, &obs).stored,
             Some(ObstacleId(1))
         );
     }
@@ -430,12 +427,12 @@ mod tests {
         };
         // 0.2, 0.18 and 0.162 all see both; 0.1458 sees only the first.
         for want_c in [0.18, 0.162, 0.1458] {
-            assert_eq!(sensing_jump(&x, &l, &s, &obs), Some(JumpKind::D1b));
-            l = sensing_update(JumpKind::D1b, &x, &l, &s, &obs);
+            assert_eq!(sensing_jump(0.0, &x, &l, &s, &obs), Some(JumpKind::D1b));
+            l = sensing_update(0.0, JumpKind::D1b, &x, &l, &s, &obs);
             assert!((l.c - want_c).abs() < 1e-12, "c = {}", l.c);
         }
         assert_eq!((l.p(), l.stored), (1, Some(ObstacleId(0))));
-        assert_eq!(sensing_jump(&x, &l, &s, &obs), None);
+        assert_eq!(sensing_jump(0.0, &x, &l, &s, &obs), None);
     }
 
     #[test]
@@ -448,12 +445,12 @@ mod tests {
             c: 0.16,
             ..Logic::initial(Mode::Below, &s)
         };
-        assert_eq!(sensing_jump(&x, &l, &s, &obs), Some(JumpKind::D1b));
-        let l = sensing_update(JumpKind::D1b, &x, &l, &s, &obs);
+        assert_eq!(sensing_jump(0.0, &x, &l, &s, &obs), Some(JumpKind::D1b));
+        let l = sensing_update(0.0, JumpKind::D1b, &x, &l, &s, &obs);
         assert!((l.c - 0.144).abs() < 1e-15);
         assert_eq!((l.p(), l.stored), (1, Some(ObstacleId(0))));
         // Not in D1b any more: no endless jumping.
-        assert_eq!(sensing_jump(&x, &l, &s, &obs), None);
+        assert_eq!(sensing_jump(0.0, &x, &l, &s, &obs), None);
     }
 
     #[test]
@@ -466,10 +463,13 @@ mod tests {
             q: Mode::Above,
         };
         // 0.29 from the centre: inside release * c0 + b = 0.3, outside c + b.
-        assert_eq!(sensing_jump(&Vec2::new(-0.29, 0.0), &l, &s, &obs), None);
+        assert_eq!(
+            sensing_jump(0.0, &Vec2::new(-0.29, 0.0), &l, &s, &obs),
+            None
+        );
         let x = Vec2::new(-0.31, 0.0);
-        assert_eq!(sensing_jump(&x, &l, &s, &obs), Some(JumpKind::D3));
-        let l = sensing_update(JumpKind::D3, &x, &l, &s, &obs);
+        assert_eq!(sensing_jump(0.0, &x, &l, &s, &obs), Some(JumpKind::D3));
+        let l = sensing_update(0.0, JumpKind::D3, &x, &l, &s, &obs);
         assert_eq!((l.p(), l.stored, l.c, l.q), (0, None, 0.1, Mode::Above));
         // With release = 1 the stored obstacle is forgotten right at the detection circle.
         let s1 = Sensor { release: 1.0, ..s };
@@ -479,7 +479,7 @@ mod tests {
             q: Mode::Below,
         };
         assert_eq!(
-            sensing_jump(&Vec2::new(-0.21, 0.0), &l, &s1, &obs),
+            sensing_jump(0.0, &Vec2::new(-0.21, 0.0), &l, &s1, &obs),
             Some(JumpKind::D3)
         );
     }
@@ -494,18 +494,18 @@ mod tests {
         };
         // Far from both, the nearest (the first) is stored from the start.
         let x = Vec2::new(-2.0, 1.0);
-        let l = Logic::initial_at(Mode::Below, &s, &x, &obs);
+        let l = Logic::initial_at(0.0, Mode::Below, &s, &x, &obs);
         assert_eq!((l.p(), l.stored), (1, Some(ObstacleId(0))));
-        assert_eq!(sensing_jump(&x, &l, &s, &obs), None);
+        assert_eq!(sensing_jump(0.0, &x, &l, &s, &obs), None);
         // Slightly nearer the second: within the margin, no change.
         let y = Vec2::new(0.27, 0.0);
-        assert_eq!(sensing_jump(&y, &l, &s, &obs), None);
+        assert_eq!(sensing_jump(0.0, &y, &l, &s, &obs), None);
         // Clearly nearer the second: D1a stores it.
         let z = Vec2::new(0.4, 0.0);
-        assert_eq!(sensing_jump(&z, &l, &s, &obs), Some(JumpKind::D1a));
-        let l2 = sensing_update(JumpKind::D1a, &z, &l, &s, &obs);
+        assert_eq!(sensing_jump(0.0, &z, &l, &s, &obs), Some(JumpKind::D1a));
+        let l2 = sensing_update(0.0, JumpKind::D1a, &z, &l, &s, &obs);
         assert_eq!((l2.p(), l2.stored, l2.c), (1, Some(ObstacleId(1)), l.c));
-        assert_eq!(sensing_jump(&z, &l2, &s, &obs), None);
+        assert_eq!(sensing_jump(0.0, &z, &l2, &s, &obs), None);
     }
 
     #[test]
@@ -565,7 +565,7 @@ mod tests {
             c: 0.1,
             q: Mode::Below,
         };
-        let n = sensing_update(JumpKind::D2, &Vec2::zeros(), &l, &s, &obs);
+        let n = sensing_update(0.0, JumpKind::D2, &Vec2::zeros(), &l, &s, &obs);
         assert_eq!(
             n,
             Logic {

@@ -171,7 +171,7 @@ impl<'a, L> OutcomeObserver<'a, L> {
         // Clearance to each obstacle, with the square root taken only for an obstacle that can
         // lower the minimum.
         for o in &self.ctrl.setting.obstacles {
-            let d2 = (pos - o.center).norm_squared();
+            let d2 = (pos - o.position(t)).norm_squared();
             let bound = self.min_clearance + o.radius;
             if bound <= 0.0 || d2 < bound * bound {
                 let cl = d2.sqrt() - o.radius;

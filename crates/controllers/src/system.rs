@@ -127,14 +127,16 @@ impl Setting {
         let target = self.signal.target();
         for (i, o) in self.obstacles.iter().enumerate() {
             let at = |what: &str, p: &Vec2, margin: f64, key: &str| {
-                let cl = o.clearance(p);
+                let cl = o.clearance(0.0, p);
+                let c = o.position(0.0);
+                let when = if o.moves() { " at t = 0" } else { "" };
                 (cl <= margin).then(|| {
                     ParamError::new(
                         key,
                         format!(
-                            "{what} obstacles[{i}] (centre [{}, {}], radius {}): distance to its \
-                             surface {cl:.6}",
-                            o.center[0], o.center[1], o.radius
+                            "{what} obstacles[{i}] (centre [{}, {}]{when}, radius {}): distance \
+                             to its surface {cl:.6}",
+                            c[0], c[1], o.radius
                         ),
                     )
                 })
@@ -160,6 +162,11 @@ impl Setting {
         Ok(())
     }
 
+    /// Whether any obstacle moves (docs/model.md §2.1).
+    pub fn obstacles_move(&self) -> bool {
+        self.obstacles.iter().any(Obstacle::moves)
+    }
+
     /// The stored obstacle of `logic`.
     #[inline]
     pub fn stored(&self, logic: &Logic) -> Option<&Obstacle> {
@@ -172,7 +179,7 @@ impl Setting {
     /// (5.5)).
     #[inline(always)]
     pub fn localization(&self, t: f64, x: &Vec2, q: Mode, logic: &Logic) -> f64 {
-        self.measured(t, x, |m| self.localization_at(m, q, logic))
+        self.measured(t, x, |m| self.localization_at(t, m, q, logic))
     }
 
     /// The signal J alone as the controller measures it at time t from x (docs/model.md §5).
@@ -205,21 +212,21 @@ impl Setting {
         )
     }
 
-    /// J_q at the point `m` itself, with no perturbation (used for recorded data).
+    /// J_q at the point `m` itself at time t, with no perturbation (used for recorded data).
     #[inline]
-    pub fn localization_at(&self, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
-        self.signal.value(m) + self.barrier_term(m, q, logic)
+    pub fn localization_at(&self, t: f64, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
+        self.signal.value(m) + self.barrier_term(t, m, q, logic)
     }
 
     /// The barrier part [p >= 1] B(d_q(m; r)) of the localization function at `m`: the wedge of
     /// mode q (hybrid) or the radial barrier (smooth). The controller builds it itself from the
-    /// stored obstacle, so it is known exactly.
+    /// stored obstacle, so it is known exactly; a moving obstacle is taken where it is at time t.
     #[inline]
-    pub fn barrier_term(&self, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
+    pub fn barrier_term(&self, t: f64, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
         match self.stored(logic) {
             Some(o) => match self.localization {
-                Localization::Hybrid => self.barrier.value(m, &o.center, q),
-                Localization::Smooth => barrier(o.clearance(m), self.barrier.rho),
+                Localization::Hybrid => self.barrier.value(m, &o.position(t), q),
+                Localization::Smooth => barrier(o.clearance(t, m), self.barrier.rho),
             },
             None => 0.0,
         }
@@ -250,7 +257,7 @@ impl Setting {
     /// §3), or None outside D.
     #[inline]
     pub fn jump_kind(&self, t: f64, x: &Vec2, logic: &Logic) -> Option<JumpKind> {
-        sensing_jump(x, logic, &self.sensor, &self.obstacles).or_else(|| {
+        sensing_jump(t, x, logic, &self.sensor, &self.obstacles).or_else(|| {
             self.both_modes(t, x, logic)
                 .filter(|&j| self.switch_due(j))
                 .map(|_| JumpKind::D2)
@@ -261,7 +268,7 @@ impl Setting {
     /// stored, J_q <= mu J_{3-q} (docs/model.md §4, (4.5)).
     #[inline]
     pub fn sets(&self, t: f64, x: &Vec2, logic: &Logic) -> Sets {
-        if sensing_jump(x, logic, &self.sensor, &self.obstacles).is_some() {
+        if sensing_jump(t, x, logic, &self.sensor, &self.obstacles).is_some() {
             return Sets {
                 flow: false,
                 jump: true,
@@ -279,17 +286,18 @@ impl Setting {
         }
     }
 
-    /// The jump map on the logic state for a jump of `kind` at x.
-    pub fn jump(&self, kind: JumpKind, x: &Vec2, logic: &Logic) -> Logic {
-        sensing_update(kind, x, logic, &self.sensor, &self.obstacles)
+    /// The jump map on the logic state for a jump of `kind` at (t, x).
+    pub fn jump(&self, t: f64, kind: JumpKind, x: &Vec2, logic: &Logic) -> Logic {
+        sensing_update(t, kind, x, logic, &self.sensor, &self.obstacles)
     }
 
-    /// Smallest clearance from `x` to any obstacle's surface (infinity without obstacles).
+    /// Smallest clearance at time t from `x` to any obstacle's surface (infinity without
+    /// obstacles).
     #[inline]
-    pub fn clearance(&self, x: &Vec2) -> f64 {
+    pub fn clearance(&self, t: f64, x: &Vec2) -> f64 {
         self.obstacles
             .iter()
-            .map(|o| o.clearance(x))
+            .map(|o| o.clearance(t, x))
             .fold(f64::INFINITY, f64::min)
     }
 }
@@ -344,7 +352,7 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
         let pos = self.law.position(x);
         // Called only on D, so a kind exists; D2 is the last resort of the priority order.
         let kind = self.setting.jump_kind(t, &pos, d).unwrap_or(JumpKind::D2);
-        (*x, self.setting.jump(kind, &pos, d), kind)
+        (*x, self.setting.jump(t, kind, &pos, d), kind)
     }
 }
 
@@ -371,7 +379,7 @@ impl<L> HybridController<L> {
         let s = &self.setting;
         (
             self.law.initial_state(&self.start, s),
-            Logic::initial_at(self.q0, &s.sensor, &self.start, &s.obstacles),
+            Logic::initial_at(0.0, self.q0, &s.sensor, &self.start, &s.obstacles),
         )
     }
 }
@@ -405,10 +413,7 @@ mod tests {
     fn above_the_axis(band: f64) -> (Setting, Vec2, Logic) {
         let mut s = Setting::new(
             Signal::default(),
-            vec![Obstacle {
-                center: Vec2::new(1.0, 0.0),
-                radius: 0.1,
-            }],
+            vec![Obstacle::fixed(Vec2::new(1.0, 0.0), 0.1)],
         );
         s.hysteresis.band = band;
         let logic = Logic {

@@ -10,10 +10,7 @@ use controllers::{
 };
 
 fn simulate(smooth: bool, epsilon: f64, t_final: f64) -> Outcome {
-    let mut setting = common::setting(vec![Obstacle {
-        center: Vec2::new(1.0, 0.0),
-        radius: 0.1,
-    }]);
+    let mut setting = common::setting(vec![Obstacle::fixed(Vec2::new(1.0, 0.0), 0.1)]);
     setting.perturbation = Perturbation {
         epsilon,
         ..Perturbation::default()

@@ -41,6 +41,24 @@ fn every_invalid_value_names_its_line_and_key() {
             "> 0",
         ),
         (
+            "t_final = 10.0\n[[obstacles]]\nradius = 0.1\nmotion = { kind = \"path\", waypoints = [[1.0, 1.0]], speed = 0.1 }\n",
+            4,
+            "obstacles[0].motion.waypoints",
+            "at least 2 points",
+        ),
+        (
+            "t_final = 10.0\n[[obstacles]]\nmotion = { kind = \"orbit\", center = [1.0, 0.0], radius = 0.0, rate = 0.1 }\n",
+            3,
+            "obstacles[0].motion.radius",
+            "> 0",
+        ),
+        (
+            "t_final = 10.0\n[[obstacles]]\ncenter = [-0.5, 0.9]\nmotion = { kind = \"linear\", velocity = [0.0, 0.25], at = 1.0 }\n",
+            1,
+            "vehicle.start",
+            "at t = 0",
+        ),
+        (
             "t_final = 10.0\n[sensor]\neta = 1.5\n",
             3,
             "sensor.eta",
@@ -123,7 +141,7 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             .filter(|f| f.ends_with(".toml"))
             .map(|f| folder.join(f))
             .collect();
-        let want = if folder.ends_with("thesis") { 50 } else { 14 };
+        let want = if folder.ends_with("thesis") { 50 } else { 15 };
         assert_eq!(files.len(), want, "{}", folder.display());
         for f in files {
             let sc = scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
@@ -531,4 +549,57 @@ fn plot_options() -> hsim::plot::PlotOptions {
         title: None,
         t_range: hsim::plot::TimeRange::Auto,
     }
+}
+
+/// A moving obstacle is redrawn on /world at every sample, where its motion puts it then, and
+/// its motion reads back from the log's parameters.
+#[test]
+fn a_moving_obstacle_moves_on_world() {
+    use prost::Message;
+    let d = dir("moving");
+    let text = r#"
+name = "orbiting"
+t_final = 5.0
+[vehicle]
+start = [-0.5, 0.5]
+[[obstacles]]
+radius = 0.1
+motion = { kind = "orbit", center = [1.0, 0.0], radius = 0.5, rate = 0.4, phase = 1.0 }
+[[obstacles]]
+center = [2.0, 1.0]
+[log]
+rate = 10.0
+"#;
+    let sc = scenario::parse(&d.join("orbiting.toml"), text).unwrap();
+    let rep = run_scenario(&sc, RunOptions::logged(&d)).unwrap();
+    let path = rep.log.unwrap();
+    let log = runlog::read(&path).unwrap();
+    assert_eq!(log.parameters.obstacles, sc.setting.obstacles);
+    assert!(sc.setting.obstacles[0].moves() && !sc.setting.obstacles[1].moves());
+    let bytes = std::fs::read(&path).unwrap();
+    let mut worlds = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/world" {
+            let u = foxglove::messages::SceneUpdate::decode(&m.data[..]).unwrap();
+            worlds.push((m.log_time, u));
+        }
+    }
+    // One at t = 0 and one per later sample time: 10 per second for 5 s.
+    assert_eq!(worlds.len(), 51, "{}", worlds.len());
+    for (ns, u) in &worlds {
+        let t = *ns as f64 * 1e-9;
+        let discs = &u.entities[0].cylinders;
+        let at = |k: usize| {
+            let p = discs[k].pose.as_ref().unwrap().position.as_ref().unwrap();
+            controllers::Vec2::new(p.x, p.y)
+        };
+        assert!(
+            (at(0) - sc.setting.obstacles[0].position(t)).norm() < 1e-9,
+            "t = {t}"
+        );
+        assert_eq!(at(1), controllers::Vec2::new(2.0, 1.0));
+    }
+    let first = worlds[0].1.entities[0].cylinders[0];
+    assert_ne!(first, worlds[50].1.entities[0].cylinders[0]);
 }

@@ -7,14 +7,8 @@ use hybrid_core::{Integrator, SimConfig};
 /// The two obstacles of docs/model.md §2: (0, 3/7) and (1.75, 5/28).
 pub fn two_obstacles() -> Vec<Obstacle> {
     vec![
-        Obstacle {
-            center: Vec2::new(0.0, 3.0 / 7.0),
-            radius: 0.1,
-        },
-        Obstacle {
-            center: Vec2::new(1.75, 5.0 / 28.0),
-            radius: 0.1,
-        },
+        Obstacle::fixed(Vec2::new(0.0, 3.0 / 7.0), 0.1),
+        Obstacle::fixed(Vec2::new(1.75, 5.0 / 28.0), 0.1),
     ]
 }
 

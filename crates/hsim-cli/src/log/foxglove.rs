@@ -65,9 +65,10 @@ fn disc(x: f64, y: f64, diameter: f64, height: f64, color: Color) -> CylinderPri
     }
 }
 
-/// /world: the source and the obstacles in frame `map`.
-pub fn world(obstacles: &[Obstacle], target: Vec2) -> SceneUpdate {
-    let mut e = entity(0, "map", "world", false);
+/// /world at `ns`: the source and the obstacles where they are then, in frame `map`.
+pub fn world(ns: u64, obstacles: &[Obstacle], target: Vec2) -> SceneUpdate {
+    let t = ns as f64 * 1e-9;
+    let mut e = entity(ns, "map", "world", false);
     e.spheres.push(SpherePrimitive {
         pose: Some(pose(target[0], target[1], 0.0)),
         size: Some(Vector3 {
@@ -81,7 +82,8 @@ pub fn world(obstacles: &[Obstacle], target: Vec2) -> SceneUpdate {
         .iter()
         .map(|o| {
             let red = color(0.8, 0.2, 0.2, 0.9);
-            disc(o.center[0], o.center[1], 2.0 * o.radius, 0.02, red)
+            let c = o.position(t);
+            disc(c[0], c[1], 2.0 * o.radius, 0.02, red)
         })
         .collect();
     SceneUpdate {

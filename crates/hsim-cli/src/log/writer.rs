@@ -138,6 +138,9 @@ pub struct Encoder<S> {
     path_stride: u64,
     samples: u64,
     outcome: Option<Outcome>,
+    /// With moving obstacles: the obstacles and the source, for /world at every sample, and
+    /// the time /world was last sent.
+    moving: Option<(Vec<Obstacle>, Vec2, u64)>,
 }
 
 impl<S: MessageSink> Encoder<S> {
@@ -154,8 +157,17 @@ impl<S: MessageSink> Encoder<S> {
             path_stride: 1,
             samples: 0,
             outcome: None,
+            moving: header
+                .obstacles
+                .iter()
+                .any(Obstacle::moves)
+                .then(|| (header.obstacles.to_vec(), header.target, 0)),
         };
-        e.send(Topic::World, 0, &fg::world(header.obstacles, header.target))?;
+        e.send(
+            Topic::World,
+            0,
+            &fg::world(0, header.obstacles, header.target),
+        )?;
         Ok(e)
     }
 
@@ -198,6 +210,7 @@ impl<S: MessageSink> Encoder<S> {
         let sent = self.send(Topic::Tf, ns, &tf);
         self.tf = tf;
         sent?;
+        self.move_world(ns)?;
         if self.drawn_c != Some(s.c) {
             self.send(Topic::Vehicle, ns, &fg::vehicle(ns, s.c))?;
             self.drawn_c = Some(s.c);
@@ -205,6 +218,20 @@ impl<S: MessageSink> Encoder<S> {
         self.keep_pose(s.position, s.heading);
         self.last_logged = Some((ns, s.time.j));
         Ok(())
+    }
+
+    /// /world again at `ns` when obstacles move and it was last sent earlier.
+    fn move_world(&mut self, ns: u64) -> Result<(), McapError> {
+        let Some((obstacles, target, sent)) = self.moving.take() else {
+            return Ok(());
+        };
+        let r = if ns > sent {
+            self.send(Topic::World, ns, &fg::world(ns, &obstacles, target))
+        } else {
+            Ok(())
+        };
+        self.moving = Some((obstacles, target, ns.max(sent)));
+        r
     }
 
     /// Every `path_stride`-th sample goes into the path; when it is full, every other pose is

@@ -25,12 +25,20 @@ const PALETTE: [RGBColor; 6] = [
 
 /// What the figure needs of a run besides its samples, from its resolved parameters.
 struct Geometry {
+    /// Each obstacle's disc: a moving one where it was when the vehicle came closest to it.
     obstacles: Vec<([f64; 2], f64)>,
+    /// The moving obstacles' tracks.
+    tracks: Vec<Track>,
     target: [f64; 2],
     start: [f64; 2],
     c0: f64,
     release: f64,
     delta: f64,
+}
+
+/// A moving obstacle's centre over the run.
+struct Track {
+    points: Vec<(f64, f64)>,
 }
 
 fn geometry(log: &RunLog) -> Geometry {
@@ -40,7 +48,15 @@ fn geometry(log: &RunLog) -> Geometry {
         obstacles: p
             .obstacles
             .iter()
-            .map(|o| (xy(&o.center), o.radius))
+            .map(|o| (xy(&o.position(closest_approach(o, &log.states))), o.radius))
+            .collect(),
+        tracks: p
+            .obstacles
+            .iter()
+            .filter(|o| o.moves())
+            .map(|o| Track {
+                points: track(o, &log.states),
+            })
             .collect(),
         target: xy(&p.signal.target()),
         start: xy(&p.vehicle.start),
@@ -48,6 +64,33 @@ fn geometry(log: &RunLog) -> Geometry {
         release: p.sensor.release,
         delta: p.barrier.delta,
     }
+}
+
+/// The time of the sample nearest to obstacle `o` where it was then (0 for an obstacle that
+/// does not move).
+fn closest_approach(o: &controllers::Obstacle, states: &[StateSample]) -> f64 {
+    if !o.moves() {
+        return 0.0;
+    }
+    let mut best = (f64::INFINITY, 0.0);
+    for s in states {
+        let cl = o.clearance(s.t, &controllers::Vec2::new(s.x, s.y));
+        if cl < best.0 {
+            best = (cl, s.t);
+        }
+    }
+    best.1
+}
+
+/// The centre of a moving obstacle over the run's time, at 4000 instants.
+fn track(o: &controllers::Obstacle, states: &[StateSample]) -> Vec<(f64, f64)> {
+    let t_end = states.last().map_or(0.0, |s| s.t);
+    (0..=4000)
+        .map(|k| {
+            let c = o.position(t_end * k as f64 / 4000.0);
+            (c[0], c[1])
+        })
+        .collect()
 }
 
 fn circle(c: [f64; 2], r: f64) -> Vec<(f64, f64)> {
@@ -254,6 +297,12 @@ fn draw_plane(
         .map_err(draw_err)?;
     let (w, h) = probe.plotting_area().dim_in_pixel();
     let (xr, yr, half) = plane_bounds(logs, geos, w as f64 / h.max(1) as f64);
+    let inside = |&(x, y): &(f64, f64)| xr.contains(&x) && yr.contains(&y);
+    let tracks: Vec<Vec<(f64, f64)>> = geos
+        .iter()
+        .flat_map(|g| &g.tracks)
+        .map(|tr| tr.points.iter().copied().filter(inside).collect())
+        .collect();
     let mut plane = chart().build_cartesian_2d(xr, yr).map_err(draw_err)?;
     plane
         .configure_mesh()
@@ -272,6 +321,7 @@ fn draw_plane(
             }
         }
     }
+    draw_tracks(&mut plane, &tracks)?;
     for &(c, b, c0, release) in &drawn {
         draw_obstacle(&mut plane, c, b, c0, release)?;
         if opts.wedges {
@@ -279,6 +329,17 @@ fn draw_plane(
         }
     }
     draw_paths(&mut plane, logs, geos)
+}
+
+/// The moving obstacles' tracks within the plane, thin and red; their discs are drawn where
+/// the vehicle came closest to them.
+fn draw_tracks(plane: &mut Plane<'_>, tracks: &[Vec<(f64, f64)>]) -> Result<(), String> {
+    let red = RGBColor(200, 60, 60);
+    for tr in tracks {
+        let line = LineSeries::new(tr.iter().copied(), red.mix(0.6).stroke_width(1));
+        plane.draw_series(line).map_err(draw_err)?;
+    }
+    Ok(())
 }
 
 fn draw_obstacle(

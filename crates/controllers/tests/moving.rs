@@ -1,0 +1,125 @@
+//! Moving obstacles (docs/model.md §2.1): sensing, barrier and event location follow the
+//! obstacle's position at the current time.
+
+mod common;
+
+use controllers::{
+    run, HybridController, JumpKind, Logic, Mode, Motion, Obstacle, ObstacleId, OutcomeParams,
+    PointMassEsc, PointMassParams, Sensor, Vec2,
+};
+use hybrid_core::{Observer, Sample};
+use std::ops::ControlFlow;
+
+/// An obstacle moving down the line x = 1 at 0.1 m/s, at (1, 0) at t = 10 s.
+fn falling() -> Obstacle {
+    Obstacle {
+        center: Vec2::new(1.0, 0.0),
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(0.0, -0.1),
+            at: 10.0,
+        },
+    }
+}
+
+#[test]
+fn sensing_sees_a_moving_obstacle_exactly_while_it_is_in_range() {
+    let s = common::setting(vec![falling()]);
+    let x = Vec2::new(1.0, 0.25);
+    // r(t) = (1, -0.1 (t - 10)): |x - r(t)| <= c0 + b = 0.2 for t in [5.5, 9.5].
+    assert!((s.obstacles[0].position(5.5)[1] - 0.45).abs() < 1e-12);
+    let fresh = Logic::initial(Mode::Above, &Sensor::default()); // passing above: no D2
+    for (t, want) in [
+        (5.45, None),
+        (5.55, Some(JumpKind::D1a)),
+        (9.45, Some(JumpKind::D1a)),
+        (9.55, None),
+    ] {
+        assert_eq!(s.jump_kind(t, &x, &fresh), want, "t = {t}");
+    }
+    // Stored at t = 6; forgotten (D3) once |x - r| > release c0 + b = 0.3, after t = 10.5.
+    let stored = s.jump(6.0, JumpKind::D1a, &x, &fresh);
+    assert_eq!(stored.stored, Some(ObstacleId(0)));
+    assert_eq!(s.jump_kind(10.45, &x, &stored), None);
+    assert_eq!(s.jump_kind(10.55, &x, &stored), Some(JumpKind::D3));
+    // The clearance is to the disc where it is: 0.15 at t = 10, 0.05 at t = 9.
+    assert!((s.clearance(10.0, &x) - 0.15).abs() < 1e-12);
+    assert!((s.clearance(9.0, &x) - 0.05).abs() < 1e-12);
+}
+
+#[test]
+fn the_barrier_is_built_round_the_obstacle_where_it_is() {
+    let orbit = Obstacle {
+        center: Vec2::zeros(),
+        radius: 0.1,
+        motion: Motion::Orbit {
+            center: Vec2::new(1.0, 0.0),
+            radius: 0.5,
+            rate: 0.2,
+            phase: 0.3,
+        },
+    };
+    let moving = common::setting(vec![orbit.clone()]);
+    let logic = Logic {
+        q: Mode::Above,
+        stored: Some(ObstacleId(0)),
+        c: 0.1,
+    };
+    let m = Vec2::new(1.2, 0.3);
+    for t in [0.0, 2.0, 7.5] {
+        // The same disc standing where the orbit has it at t.
+        let still = common::setting(vec![Obstacle::fixed(orbit.position(t), 0.1)]);
+        let (a, b) = (
+            moving.barrier_term(t, &m, Mode::Above, &logic),
+            still.barrier_term(t, &m, Mode::Above, &logic),
+        );
+        assert_eq!(a, b, "t = {t}");
+    }
+    // It moves: the term differs between two times.
+    assert_ne!(
+        moving.barrier_term(0.0, &m, Mode::Above, &logic),
+        moving.barrier_term(2.0, &m, Mode::Above, &logic)
+    );
+}
+
+/// The vehicle's position and the obstacle's at every D1a jump.
+#[derive(Default)]
+struct Detections(Vec<(f64, Vec2)>);
+
+impl Observer<4, Logic, JumpKind> for Detections {
+    fn on_step(&mut self, _end: Sample<'_, 4, Logic>) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+    fn on_jump(&mut self, b: Sample<'_, 4, Logic>, _a: Sample<'_, 4, Logic>, e: &JumpKind) {
+        if *e == JumpKind::D1a {
+            self.0.push((b.time.t, Vec2::new(b.x[0], b.x[1])));
+        }
+    }
+}
+
+#[test]
+fn a_run_detects_a_moving_obstacle_on_the_moving_edge_of_the_sensor() {
+    // The obstacle comes down onto the vehicle's path faster than the vehicle moves: the D1a
+    // jump is located where the obstacle's disc meets the sensor disc at that instant.
+    let ob = Obstacle {
+        center: Vec2::new(-0.2, 0.5),
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(0.0, -0.05),
+            at: 4.0,
+        },
+    };
+    let sim = common::rk4(8.0);
+    let law = PointMassEsc::new(PointMassParams::default(), &sim.integrator).unwrap();
+    let setting = common::setting(vec![ob.clone()]);
+    let ctrl = HybridController::new(law, setting, Vec2::new(-0.3, 0.3), Mode::Below).unwrap();
+    let mut seen = Detections::default();
+    run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut seen).unwrap();
+    assert!(!seen.0.is_empty(), "no D1a");
+    let (t, x) = seen.0[0];
+    // |x - r(t)| = c0 + b to the event tolerance times the relative speed (under 11 m/s).
+    let gap = (x - ob.position(t)).norm() - 0.2;
+    assert!(gap.abs() < 1e-7, "t = {t}, gap {gap}");
+    // The obstacle started 0.7 above the sensor's reach: seen well after t = 0, while moving.
+    assert!(t > 1.0 && t < 8.0, "t = {t}");
+}
