@@ -32,6 +32,7 @@ open-questions:
     cargo build --release -p hsim-cli
     python3 scripts/des_momentum.py
     python3 scripts/moving_obstacles.py
+    python3 scripts/robot_limits.py
 
 # Formatting and lints, as CI runs them.
 lint:

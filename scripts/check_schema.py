@@ -69,6 +69,10 @@ BAD_SCENARIOS = [
     ("a linear motion with an orbit's key", BASE_SCENARIO
      + 'motion = { kind = "linear", velocity = [0.0, 1.0], rate = 0.1 }\n'),
     ("unknown integrator method", BASE_SCENARIO + '\n[integrator]\nmethod = "euler"\n'),
+    ("sampling without a rate", BASE_SCENARIO + '\n[sampling]\nj_noise = 0.1\n'),
+    ("an unknown sampling key", BASE_SCENARIO + '\n[sampling]\nrate = 20.0\njitter = 0.1\n'),
+    ("a noise level as a string", BASE_SCENARIO + '\n[sampling]\nrate = 20.0\nj_noise = "low"\n'),
+    ("an unknown robot preset", BASE_SCENARIO.replace("start = [-0.5, 0.5]", 'start = [-0.5, 0.5]\npreset = "roomba"')),
     ("unknown jump priority", BASE_SCENARIO + '\n[integrator]\npriority = "both"\n'),
     ("unknown log compression", BASE_SCENARIO + '\n[log]\ncompression = "gzip"\n'),
     ("log rate as a string", BASE_SCENARIO + '\n[log]\nrate = "fast"\n'),

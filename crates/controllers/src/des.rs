@@ -323,6 +323,14 @@ impl<const N: usize> DesLaw<N> {
     /// sufficiently rich.
     pub fn new(params: DesParams, data: Vec<Vec2>, setting: &Setting) -> Result<Self, DesError> {
         params.validate()?;
+        if setting.sampling.is_some() || setting.limits != crate::Limits::default() {
+            return Err(ParamError::new(
+                "kind",
+                "= \"des\" runs in continuous time without vehicle limits: [sampling], \
+                 vehicle.max_speed and vehicle.max_turn_rate apply to hybrid_esc and smooth_esc",
+            )
+            .into());
+        }
         if params.barrier == BarrierModel::Learned && setting.obstacles_move() {
             return Err(ParamError::new(
                 "barrier_model",
@@ -419,6 +427,7 @@ impl<const N: usize> DesLaw<N> {
     fn term(&self, setting: &Setting, stored: Option<ObstacleId>, q: Mode) -> DataTerm {
         let n = self.weights();
         let logic = Logic {
+            held: None,
             q,
             stored,
             c: setting.sensor.c0,

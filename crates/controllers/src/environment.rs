@@ -262,8 +262,16 @@ impl Obstacle {
     pub fn position(&self, t: f64) -> Vec2 {
         match self.motion {
             Motion::Static => self.center,
-            _ => self.motion.position(self.center, t),
+            _ => self.moving_position(t),
         }
+    }
+
+    /// r_i(t) of a moving obstacle, out of line: inlined, the orbit's and the path's code would
+    /// cost every caller registers and spills even where all obstacles stand still.
+    #[cold]
+    #[inline(never)]
+    fn moving_position(&self, t: f64) -> Vec2 {
+        self.motion.position(self.center, t)
     }
 
     /// Signed distance at time t from `x` to the obstacle's surface (negative inside).

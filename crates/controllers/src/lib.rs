@@ -43,6 +43,7 @@ mod perturbation;
 mod point_mass;
 #[cfg(feature = "serde")]
 pub mod point_serde;
+mod sampling;
 mod snapshot;
 mod system;
 mod unicycle;
@@ -61,6 +62,7 @@ pub use motion::{Motion, Polyline};
 pub use outcome::{JumpCounts, Outcome, OutcomeObserver, OutcomeParams, Status};
 pub use perturbation::{Entry, Perturbation, Shape};
 pub use point_mass::{PointMassEsc, PointMassParams};
+pub use sampling::{gaussian, Held, Limits, Sampling};
 pub use snapshot::{Snapshot, Snapshotter, MAX_EXTRA};
 pub use system::{run, FlowLaw, HybridController, Localization, Setting};
 pub use unicycle::{UnicycleEsc, UnicycleParams, DEFAULT_HEADING};

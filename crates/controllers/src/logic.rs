@@ -1,6 +1,6 @@
 //! Sensing, obstacle memory and the logic state (q, p, r, c) (docs/model.md §3, (3.1)-(3.5)).
 
-use crate::{Obstacle, Vec2};
+use crate::{Held, Obstacle, Vec2};
 use hybrid_core::param::{at_least, non_negative, open_interval, positive, ParamError};
 
 /// How obstacles become known to the controller.
@@ -170,6 +170,9 @@ pub struct Logic {
     pub stored: Option<ObstacleId>,
     /// Current sensor radius c.
     pub c: f64,
+    /// With sampled-data control, what the controller holds since its last sample (docs/model.md
+    /// §6.5); None in continuous time.
+    pub held: Option<Held>,
 }
 
 impl Logic {
@@ -179,6 +182,7 @@ impl Logic {
             q,
             stored: None,
             c: sensor.c0,
+            held: None,
         }
     }
 
@@ -226,6 +230,8 @@ pub enum JumpKind {
     D2,
     /// Nothing in range of the release radius: forget the stored obstacle.
     D3,
+    /// Sampled-data control: the controller's next sample is due (docs/model.md §6.5).
+    Sample,
 }
 
 impl JumpKind {
@@ -236,6 +242,7 @@ impl JumpKind {
             JumpKind::D1b => "D1b",
             JumpKind::D2 => "D2",
             JumpKind::D3 => "D3",
+            JumpKind::Sample => "sample",
         }
     }
 }
@@ -285,7 +292,7 @@ impl Detection {
 
 /// The sensing part of the jump set, D1b, D1a and D3 in jump priority order (docs/model.md §3,
 /// (3.2)-(3.4)), or None. D2 depends on the localization function and is checked by the caller.
-#[inline]
+#[inline(always)]
 pub fn sensing_jump(
     t: f64,
     x: &Vec2,
@@ -293,9 +300,22 @@ pub fn sensing_jump(
     sensor: &Sensor,
     obstacles: &[Obstacle],
 ) -> Option<JumpKind> {
+    // No obstacles: nothing to sense, inline, without the frame of the detection loops.
     if obstacles.is_empty() {
         return None;
     }
+    sensing_jump_among(t, x, logic, sensor, obstacles)
+}
+
+/// [`sensing_jump`] with at least one obstacle.
+#[inline(never)]
+fn sensing_jump_among(
+    t: f64,
+    x: &Vec2,
+    logic: &Logic,
+    sensor: &Sensor,
+    obstacles: &[Obstacle],
+) -> Option<JumpKind> {
     if sensor.mode == SensorMode::Known {
         let i = nearest(t, x, obstacles)?;
         let clearance = |id: ObstacleId| obstacles[id.0].clearance(t, x);
@@ -359,6 +379,8 @@ pub fn sensing_update(
             next.c = sensor.c0;
         }
         JumpKind::D2 => next.q = logic.q.other(),
+        // The held sample is the caller's (Setting::jump).
+        JumpKind::Sample => {}
     }
     next
 }
@@ -422,6 +444,7 @@ mod tests {
         // At x = 0.24 the clearances are 0.14 (first) and 0.16 (second).
         let x = Vec2::new(0.24, 0.0);
         let mut l = Logic {
+            held: None,
             c: 0.2,
             ..Logic::initial(Mode::Below, &s)
         };
@@ -442,6 +465,7 @@ mod tests {
         // Midway: clearances 0.15 and 0.15 (nearest by index order on a tie: the first).
         let x = Vec2::new(0.25, 0.0);
         let l = Logic {
+            held: None,
             c: 0.16,
             ..Logic::initial(Mode::Below, &s)
         };
@@ -458,6 +482,7 @@ mod tests {
         let obs = obstacles();
         let s = Sensor::default();
         let l = Logic {
+            held: None,
             stored: Some(ObstacleId(0)),
             c: 0.09,
             q: Mode::Above,
@@ -474,6 +499,7 @@ mod tests {
         // With release = 1 the stored obstacle is forgotten right at the detection circle.
         let s1 = Sensor { release: 1.0, ..s };
         let l = Logic {
+            held: None,
             stored: Some(ObstacleId(0)),
             c: 0.1,
             q: Mode::Below,
@@ -561,6 +587,7 @@ mod tests {
         let obs = obstacles();
         let s = Sensor::default();
         let l = Logic {
+            held: None,
             stored: Some(ObstacleId(0)),
             c: 0.1,
             q: Mode::Below,
@@ -569,6 +596,7 @@ mod tests {
         assert_eq!(
             n,
             Logic {
+                held: None,
                 q: Mode::Above,
                 ..l
             }

@@ -104,6 +104,8 @@ impl JumpCounts {
             JumpKind::D1b => self.d1b += 1,
             JumpKind::D2 => self.d2 += 1,
             JumpKind::D3 => self.d3 += 1,
+            // The controller's clock, not its logic: not counted.
+            JumpKind::Sample => {}
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
-use crate::{Dither, FlowLaw, Logic, Setting, Vec2};
+use crate::{Dither, FlowLaw, Held, Logic, Setting, Vec2};
 use hybrid_core::param::{positive, ParamError};
 use hybrid_core::{Integrator, State};
 
@@ -74,20 +74,56 @@ impl PointMassEsc {
     }
 }
 
-impl FlowLaw<4> for PointMassEsc {
+impl PointMassEsc {
+    /// The commanded velocity a w (cos wt, -sin wt) - k xi, saturated (docs/model.md (6.9)).
     #[inline]
-    fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
+    fn velocity(&self, (s, c): (f64, f64), x: &State<4>, setting: &Setting) -> Vec2 {
         let p = &self.params;
-        let (s, c) = self.dither.sin_cos(t);
-        let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
         let aw = p.a * p.omega;
+        setting
+            .limits
+            .velocity(Vec2::new(aw * c - p.k * x[2], -aw * s - p.k * x[3]))
+    }
+
+    /// The vehicle at velocity `v` under the perturbation `e`, the filter driven by J_q.
+    #[inline]
+    fn rates(&self, (s, c): (f64, f64), x: &State<4>, v: Vec2, jq: f64, e: Vec2) -> State<4> {
+        let p = &self.params;
         let g = 2.0 / p.a * jq;
         State::<4>::new(
-            aw * c - p.k * x[2] - e[0],
-            -aw * s - p.k * x[3] - e[1],
+            v[0] - e[0],
+            v[1] - e[1],
             -p.omega_bar * (x[2] - g * s),
             -p.omega_bar * (x[3] - g * c),
         )
+    }
+}
+
+impl FlowLaw<4> for PointMassEsc {
+    #[inline]
+    fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
+        let sc = self.dither.sin_cos(t);
+        let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
+        self.rates(sc, x, self.velocity(sc, x, setting), jq, e)
+    }
+
+    fn command(&self, t: f64, x: &State<4>, _jq: f64, setting: &Setting) -> Vec2 {
+        self.velocity(self.dither.sin_cos(t), x, setting)
+    }
+
+    /// Between samples: the held velocity, and the filter demodulating J_q as held
+    /// (docs/model.md (6.10)).
+    fn held_flow_map(
+        &self,
+        t: f64,
+        x: &State<4>,
+        logic: &Logic,
+        held: &Held,
+        setting: &Setting,
+    ) -> State<4> {
+        let jq = setting.held_localization(held, logic.q, logic);
+        let e = setting.perturbation.velocity(t, &Vec2::new(x[0], x[1]));
+        self.rates(self.dither.sin_cos(t), x, held.u, jq, e)
     }
 
     #[inline]

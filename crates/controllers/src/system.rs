@@ -3,8 +3,9 @@
 
 use crate::logic::{sensing_jump, sensing_update};
 use crate::{
-    barrier, Barrier, Entry, Hysteresis, JumpKind, Logic, Mode, Obstacle, ObstacleId, Outcome,
-    OutcomeObserver, OutcomeParams, Perturbation, Sensor, SensorMode, Signal, Vec2,
+    barrier, Barrier, Entry, Held, Hysteresis, JumpKind, Limits, Logic, Mode, Obstacle, ObstacleId,
+    Outcome, OutcomeObserver, OutcomeParams, Perturbation, Sampling, Sensor, SensorMode, Signal,
+    Vec2,
 };
 use hybrid_core::param::ParamError;
 use hybrid_core::{simulate, HybridSystem, Observer, Sets, SimConfig, Solution, State};
@@ -38,6 +39,10 @@ pub struct Setting {
     pub perturbation: Perturbation,
     /// Hybrid (wedges and switching) or smooth (radial barrier, no switching).
     pub localization: Localization,
+    /// Saturation of the vehicle's commands (none by default; docs/model.md §6.5).
+    pub limits: Limits,
+    /// Sampled-data control, None (the default) for continuous time (docs/model.md §6.5).
+    pub sampling: Option<Sampling>,
 }
 
 impl Setting {
@@ -52,6 +57,8 @@ impl Setting {
             barrier: Barrier::default(),
             perturbation: Perturbation::default(),
             localization: Localization::Hybrid,
+            limits: Limits::default(),
+            sampling: None,
         }
     }
 
@@ -72,6 +79,10 @@ impl Setting {
         self.perturbation
             .validate()
             .map_err(|e| e.within("perturbation"))?;
+        self.limits.validate().map_err(|e| e.within("vehicle"))?;
+        if let Some(s) = &self.sampling {
+            s.validate().map_err(|e| e.within("sampling"))?;
+        }
         self.validate_delta()?;
         self.validate_obstacles()
     }
@@ -221,28 +232,77 @@ impl Setting {
     /// The barrier part [p >= 1] B(d_q(m; r)) of the localization function at `m`: the wedge of
     /// mode q (hybrid) or the radial barrier (smooth). The controller builds it itself from the
     /// stored obstacle, so it is known exactly; a moving obstacle is taken where it is at time t.
-    #[inline]
+    #[inline(always)]
     pub fn barrier_term(&self, t: f64, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
+        // Nothing stored: 0, inline, without the frame of the barrier's own code.
         match self.stored(logic) {
-            Some(o) => match self.localization {
-                Localization::Hybrid => self.barrier.value(m, &o.position(t), q),
-                Localization::Smooth => barrier(o.clearance(t, m), self.barrier.rho),
-            },
+            Some(o) => self.stored_barrier(t, m, q, o),
             None => 0.0,
         }
     }
 
+    /// The barrier of the stored obstacle `o` at `m`.
+    #[inline(never)]
+    fn stored_barrier(&self, t: f64, m: &Vec2, q: Mode, o: &Obstacle) -> f64 {
+        match self.localization {
+            Localization::Hybrid => self.barrier.value(m, &o.position(t), q),
+            Localization::Smooth => barrier(o.clearance(t, m), self.barrier.rho),
+        }
+    }
+
     /// (J_q, J_{3-q}) at x, or None where no switching applies (nothing stored, or the smooth
-    /// law).
+    /// law). With sampled-data control, as the controller measured them at its last sample.
     #[inline]
     fn both_modes(&self, t: f64, x: &Vec2, logic: &Logic) -> Option<(f64, f64)> {
         if logic.stored.is_none() || self.localization == Localization::Smooth {
             return None;
         }
-        Some((
-            self.localization(t, x, logic.q, logic),
-            self.localization(t, x, logic.q.other(), logic),
-        ))
+        let q = logic.q;
+        Some(match &logic.held {
+            None => (
+                self.localization(t, x, q, logic),
+                self.localization(t, x, q.other(), logic),
+            ),
+            Some(h) => (
+                self.held_localization(h, q, logic),
+                self.held_localization(h, q.other(), logic),
+            ),
+        })
+    }
+
+    /// J_q as the sampled controller measured it at its last sample `h` (docs/model.md (6.10)):
+    /// the noisy J at x(t_k) and the barrier from where its range sensor saw the obstacles.
+    #[inline]
+    pub fn held_localization(&self, h: &Held, q: Mode, logic: &Logic) -> f64 {
+        h.j + self.barrier_term(h.t, &h.sensed, q, logic)
+    }
+
+    /// The sample k of a vehicle at x (its command is the law's, filled in by the caller).
+    pub fn sample(&self, sampling: &Sampling, k: u64, x: &Vec2) -> Held {
+        let t = sampling.time(k);
+        Held {
+            k,
+            t,
+            sensed: x + sampling.range_noise_at(k),
+            j: self.signal_measured(t, x) + sampling.j_noise_at(k),
+            u: Vec2::zeros(),
+        }
+    }
+
+    /// Whether the sample after `h` is due at t.
+    #[inline]
+    fn sample_due(&self, t: f64, h: &Held) -> bool {
+        self.sampling.is_some_and(|s| t >= s.time(h.k + 1))
+    }
+
+    /// Where and when the sensing logic looks: the last sample's (t_k, sensed position) with
+    /// sampled-data control, (t, x) itself otherwise.
+    #[inline(always)]
+    fn sensing_point<'a>(&self, t: f64, x: &'a Vec2, logic: &'a Logic) -> (f64, &'a Vec2) {
+        match &logic.held {
+            Some(h) => (h.t, &h.sensed),
+            None => (t, x),
+        }
     }
 
     /// D2 on (J_q, J_{3-q}): J_q >= (mu - lambda) J_{3-q} + beta ((4.4), (4.6)). Where J_{3-q}
@@ -255,9 +315,15 @@ impl Setting {
 
     /// Which part of D the state is in, in jump priority order D1b, D1a, D3, D2 (docs/model.md
     /// §3), or None outside D.
+    /// With sampled-data control a due sample comes first, and the rest is decided on what the
+    /// controller holds.
     #[inline]
     pub fn jump_kind(&self, t: f64, x: &Vec2, logic: &Logic) -> Option<JumpKind> {
-        sensing_jump(t, x, logic, &self.sensor, &self.obstacles).or_else(|| {
+        if logic.held.as_ref().is_some_and(|h| self.sample_due(t, h)) {
+            return Some(JumpKind::Sample);
+        }
+        let (ts, xs) = self.sensing_point(t, x, logic);
+        sensing_jump(ts, xs, logic, &self.sensor, &self.obstacles).or_else(|| {
             self.both_modes(t, x, logic)
                 .filter(|&j| self.switch_due(j))
                 .map(|_| JumpKind::D2)
@@ -266,9 +332,12 @@ impl Setting {
 
     /// Membership in C and D at x. C: no sensing jump pending and, in mode q with an obstacle
     /// stored, J_q <= mu J_{3-q} (docs/model.md §4, (4.5)).
+    /// With sampled-data control, C also ends and D begins at the next sample time.
     #[inline]
     pub fn sets(&self, t: f64, x: &Vec2, logic: &Logic) -> Sets {
-        if sensing_jump(t, x, logic, &self.sensor, &self.obstacles).is_some() {
+        let due = logic.held.as_ref().is_some_and(|h| self.sample_due(t, h));
+        let (ts, xs) = self.sensing_point(t, x, logic);
+        if due || sensing_jump(ts, xs, logic, &self.sensor, &self.obstacles).is_some() {
             return Sets {
                 flow: false,
                 jump: true,
@@ -286,9 +355,20 @@ impl Setting {
         }
     }
 
-    /// The jump map on the logic state for a jump of `kind` at (t, x).
+    /// The jump map on the logic state for a jump of `kind` at (t, x). A sample takes the next
+    /// measurement (its command is the caller's); with sampled-data control the other jumps act
+    /// on what the controller holds.
     pub fn jump(&self, t: f64, kind: JumpKind, x: &Vec2, logic: &Logic) -> Logic {
-        sensing_update(t, kind, x, logic, &self.sensor, &self.obstacles)
+        match (kind, &logic.held, &self.sampling) {
+            (JumpKind::Sample, Some(h), Some(s)) => Logic {
+                held: Some(self.sample(s, h.k + 1, x)),
+                ..*logic
+            },
+            (_, Some(h), _) => {
+                sensing_update(h.t, kind, &h.sensed, logic, &self.sensor, &self.obstacles)
+            }
+            _ => sensing_update(t, kind, x, logic, &self.sensor, &self.obstacles),
+        }
     }
 
     /// Smallest clearance at time t from `x` to any obstacle's surface (infinity without
@@ -317,6 +397,25 @@ pub trait FlowLaw<const N: usize> {
     fn initial_state(&self, start: &Vec2, setting: &Setting) -> State<N>;
     /// Names of the components of the continuous state, for logs (called once per run).
     fn state_names(&self) -> Vec<&'static str>;
+    /// Sampled-data control (docs/model.md §6.5): the command the vehicle holds until the next
+    /// sample, from the state and J_q at the sample (the point mass's velocity; the unicycle's
+    /// forward speed in the first component). The default, zero, is for laws that refuse
+    /// sampled data when they are built (DES).
+    fn command(&self, _t: f64, _x: &State<N>, _jq: f64, _setting: &Setting) -> Vec2 {
+        Vec2::zeros()
+    }
+    /// The flow map between samples: the vehicle under the held command, the controller's
+    /// states driven by J_q as held. The default is the continuous flow map.
+    fn held_flow_map(
+        &self,
+        t: f64,
+        x: &State<N>,
+        logic: &Logic,
+        _held: &Held,
+        setting: &Setting,
+    ) -> State<N> {
+        self.flow_map(t, x, logic, setting)
+    }
 }
 
 /// A flow law joined to the shared hybrid logic: a [`HybridSystem`] whose discrete state is
@@ -340,7 +439,10 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
 
     #[inline]
     fn flow_map(&self, t: f64, x: &State<N>, d: &Logic) -> State<N> {
-        self.law.flow_map(t, x, d, &self.setting)
+        match &d.held {
+            None => self.law.flow_map(t, x, d, &self.setting),
+            Some(h) => self.law.held_flow_map(t, x, d, h, &self.setting),
+        }
     }
 
     #[inline]
@@ -352,7 +454,9 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
         let pos = self.law.position(x);
         // Called only on D, so a kind exists; D2 is the last resort of the priority order.
         let kind = self.setting.jump_kind(t, &pos, d).unwrap_or(JumpKind::D2);
-        (*x, self.setting.jump(t, kind, &pos, d), kind)
+        let mut next = self.setting.jump(t, kind, &pos, d);
+        self.hold_command(t, x, &mut next);
+        (*x, next, kind)
     }
 }
 
@@ -371,16 +475,31 @@ impl<L> HybridController<L> {
         })
     }
 
-    /// The initial state (x(0), logic(0)).
+    /// The initial state (x(0), logic(0)); with sampled-data control the first sample is taken
+    /// at t = 0.
     pub fn initial<const N: usize>(&self) -> (State<N>, Logic)
     where
         L: FlowLaw<N>,
     {
         let s = &self.setting;
-        (
-            self.law.initial_state(&self.start, s),
-            Logic::initial_at(0.0, self.q0, &s.sensor, &self.start, &s.obstacles),
-        )
+        let x0 = self.law.initial_state(&self.start, s);
+        let mut logic = Logic::initial_at(0.0, self.q0, &s.sensor, &self.start, &s.obstacles);
+        logic.held = s.sampling.map(|sm| s.sample(&sm, 0, &self.start));
+        self.hold_command(0.0, &x0, &mut logic);
+        (x0, logic)
+    }
+
+    /// With sampled-data control, the command the vehicle holds from the jump at t: the law's,
+    /// from the state at t and J_q as the controller holds it (docs/model.md (6.10)).
+    fn hold_command<const N: usize>(&self, t: f64, x: &State<N>, logic: &mut Logic)
+    where
+        L: FlowLaw<N>,
+    {
+        if let Some(mut h) = logic.held {
+            let jq = self.setting.held_localization(&h, logic.q, logic);
+            h.u = self.law.command(t, x, jq, &self.setting);
+            logic.held = Some(h);
+        }
     }
 }
 
@@ -417,6 +536,7 @@ mod tests {
         );
         s.hysteresis.band = band;
         let logic = Logic {
+            held: None,
             q: Mode::Below,
             stored: Some(ObstacleId(0)),
             c: 0.1,

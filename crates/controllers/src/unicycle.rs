@@ -4,7 +4,7 @@
 //! seeking with constant turning (Zhang, Arnold, Ghods, Siranosian and Krstic, Systems & Control
 //! Letters 2007), written for minimisation.
 
-use crate::{Dither, FlowLaw, Logic, Setting, Vec2};
+use crate::{Dither, FlowLaw, Held, Logic, Setting, Vec2};
 use hybrid_core::param::{finite, positive, ParamError};
 use hybrid_core::{Integrator, State};
 
@@ -100,24 +100,80 @@ impl UnicycleEsc {
     }
 }
 
-impl FlowLaw<4> for UnicycleEsc {
+impl UnicycleEsc {
+    /// sin and cos of the heading theta(t) = theta0 + w0 t, with the turn rate w0 = w / k1 or
+    /// its saturation (docs/model.md (6.9)), and that rate. Unsaturated, by the angle sum from
+    /// the table of w0 t: no sin/cos per stage.
     #[inline]
-    fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
+    fn heading_at(&self, t: f64, setting: &Setting) -> ((f64, f64), f64) {
         let p = &self.params;
-        let (s, c) = self.dither.sin_cos(t);
-        let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
-        let u = -p.c_g * (jq - x[3]) * s + p.a * p.omega * c;
-        // sin and cos of theta(t) = theta0 + w0 t by the angle sum, from the table of w0 t:
-        // no sin/cos per stage (x[2] integrates the same heading, for the log).
+        let w0 = p.omega / p.k1;
+        if let Some(m) = setting.limits.max_turn_rate {
+            if w0.abs() > m {
+                let rate = setting.limits.turn_rate(w0);
+                return (self.saturated_heading(t, rate), rate);
+            }
+        }
         let (sw, cw) = self.turn.sin_cos(t);
         let (s0, c0) = self.start_heading;
-        let (sh, ch) = (s0 * cw + c0 * sw, c0 * cw - s0 * sw);
+        ((s0 * cw + c0 * sw, c0 * cw - s0 * sw), w0)
+    }
+
+    /// sin and cos of theta0 + rate t, out of line: the unsaturated flow map keeps no frame for it.
+    #[inline(never)]
+    fn saturated_heading(&self, t: f64, rate: f64) -> (f64, f64) {
+        (self.theta0 + rate * t).sin_cos()
+    }
+
+    /// The forward speed -c_g (J_q - nu) sin wt + a w cos wt, saturated.
+    #[inline]
+    fn speed(&self, t: f64, x: &State<4>, jq: f64, setting: &Setting) -> f64 {
+        let p = &self.params;
+        let (s, c) = self.dither.sin_cos(t);
+        setting
+            .limits
+            .speed(-p.c_g * (jq - x[3]) * s + p.a * p.omega * c)
+    }
+
+    /// The vehicle at forward speed u under the perturbation e, the washout driven by J_q.
+    #[inline]
+    fn rates(&self, t: f64, x: &State<4>, u: f64, jq: f64, e: Vec2, setting: &Setting) -> State<4> {
+        // x[2] integrates the same heading, for the log.
+        let ((sh, ch), rate) = self.heading_at(t, setting);
         State::<4>::new(
             u * ch - e[0],
             u * sh - e[1],
-            p.omega / p.k1,
-            p.h * (jq - x[3]),
+            rate,
+            self.params.h * (jq - x[3]),
         )
+    }
+}
+
+impl FlowLaw<4> for UnicycleEsc {
+    #[inline]
+    fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
+        let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
+        let u = self.speed(t, x, jq, setting);
+        self.rates(t, x, u, jq, e, setting)
+    }
+
+    fn command(&self, t: f64, x: &State<4>, jq: f64, setting: &Setting) -> Vec2 {
+        Vec2::new(self.speed(t, x, jq, setting), 0.0)
+    }
+
+    /// Between samples: the held forward speed along the turning heading, and the washout
+    /// driven by J_q as held (docs/model.md (6.10)).
+    fn held_flow_map(
+        &self,
+        t: f64,
+        x: &State<4>,
+        logic: &Logic,
+        held: &Held,
+        setting: &Setting,
+    ) -> State<4> {
+        let jq = setting.held_localization(held, logic.q, logic);
+        let e = setting.perturbation.velocity(t, &Vec2::new(x[0], x[1]));
+        self.rates(t, x, held.u[0], jq, e, setting)
     }
 
     #[inline]

@@ -61,6 +61,7 @@ fn the_barrier_is_built_round_the_obstacle_where_it_is() {
     };
     let moving = common::setting(vec![orbit.clone()]);
     let logic = Logic {
+        held: None,
         q: Mode::Above,
         stored: Some(ObstacleId(0)),
         c: 0.1,

@@ -141,7 +141,7 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             .filter(|f| f.ends_with(".toml"))
             .map(|f| folder.join(f))
             .collect();
-        let want = if folder.ends_with("thesis") { 50 } else { 15 };
+        let want = if folder.ends_with("thesis") { 50 } else { 17 };
         assert_eq!(files.len(), want, "{}", folder.display());
         for f in files {
             let sc = scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
@@ -602,4 +602,40 @@ rate = 10.0
     }
     let first = worlds[0].1.entities[0].cylinders[0];
     assert_ne!(first, worlds[50].1.entities[0].cylinders[0]);
+}
+
+/// The shipped TurtleBot scenario, logged: between any two logged samples the vehicle moved no
+/// faster than 0.22 m/s (its turn rate is checked in the controllers' tests); the log's /events
+/// hold the logic's
+/// jumps only, not the controller's 20 samples a second; and the same seed gives the same log.
+#[test]
+fn a_logged_turtlebot_run_keeps_its_limits() {
+    let d = dir("turtlebot");
+    let mut text = std::fs::read_to_string(scenarios().join("nh_turtlebot.toml")).unwrap();
+    text = text.replace("t_final = 1500.0", "t_final = 200.0");
+    text = text.replace("j_noise = 0.0 ", "j_noise = 0.01 ");
+    let sc = scenario::parse(&d.join("nh_turtlebot.toml"), &text).unwrap();
+    let rep = run_scenario(&sc, RunOptions::logged(&d)).unwrap();
+    let log = runlog::read(rep.log.as_ref().unwrap()).unwrap();
+    assert_eq!(log.events.len() as u64, rep.outcome.jumps.total());
+    assert!(rep.outcome.jumps.d1a >= 1, "{:?}", rep.outcome.jumps);
+    let mut fastest = 0.0f64;
+    for w in log.states.windows(2) {
+        let dt = w[1].t - w[0].t;
+        if dt > 1e-6 {
+            fastest = fastest.max(((w[1].x - w[0].x).hypot(w[1].y - w[0].y)) / dt);
+        }
+    }
+    assert!(
+        fastest <= 0.22 * (1.0 + 1e-9) && fastest > 0.1,
+        "{fastest} m/s"
+    );
+    // Reproducible by seed: the same scenario again, the same bytes.
+    let again = dir("turtlebot-again");
+    let rep2 = run_scenario(&sc, RunOptions::logged(&again)).unwrap();
+    let bytes = |p: &Option<PathBuf>| std::fs::read(p.as_ref().unwrap()).unwrap();
+    assert!(
+        bytes(&rep.log) == bytes(&rep2.log),
+        "same seed, different logs"
+    );
 }

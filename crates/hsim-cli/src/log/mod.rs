@@ -144,6 +144,11 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for LogFront<'_
     }
 
     fn on_jump(&mut self, b: Sample<'_, N, Logic>, a: Sample<'_, N, Logic>, e: &JumpKind) {
+        // The sampled controller's clock is not an event of its logic: no /events entry, and
+        // the samples of /state stay at the log's rate (their j counts the samples too).
+        if *e == JumpKind::Sample {
+            return;
+        }
         self.push(Record::Sample(self.snap.take(b.time, b.x, b.d)));
         self.push(Record::Sample(self.snap.take(a.time, a.x, a.d)));
         let side = |s: Sample<'_, N, Logic>| JumpSide {

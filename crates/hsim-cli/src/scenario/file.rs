@@ -4,8 +4,8 @@
 //! and read back by `hsim plot`.
 
 use controllers::{
-    Barrier, Hysteresis, Obstacle, OutcomeParams, Perturbation, Sensor, Signal, Vec2,
-    DEFAULT_HEADING,
+    Barrier, Hysteresis, Limits, Obstacle, OutcomeParams, Perturbation, Sampling, Sensor, Signal,
+    Vec2, DEFAULT_HEADING,
 };
 use hybrid_core::{Dopri5Options, SimConfig};
 use schemars::JsonSchema;
@@ -43,6 +43,9 @@ pub struct ScenarioFile {
     /// `[perturbation]`.
     #[serde(default)]
     pub perturbation: Perturbation,
+    /// `[sampling]`: sampled-data control and sensor noise (none by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<Sampling>,
     /// `[integrator]`.
     #[serde(default)]
     pub integrator: IntegratorTable,
@@ -77,6 +80,16 @@ pub struct VehicleTable {
     pub start: Vec2,
     /// Initial heading of a unicycle (rad).
     pub heading: f64,
+    /// A real robot's published limits, filled in where `max_speed` and `max_turn_rate` are not
+    /// given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
+    /// Largest speed (m/s): the point mass's |velocity|, the unicycle's |forward speed|.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    /// Largest turn rate of a unicycle (rad/s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_turn_rate: Option<f64>,
 }
 
 impl Default for VehicleTable {
@@ -85,7 +98,55 @@ impl Default for VehicleTable {
             kind: VehicleKind::PointMass,
             start: Vec2::new(-0.5, 0.5),
             heading: DEFAULT_HEADING,
+            preset: None,
+            max_speed: None,
+            max_turn_rate: None,
         }
+    }
+}
+
+/// A robot whose limits hsim knows (docs/scenario-format.md, `[vehicle]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// TurtleBot3 Burger: 0.22 m/s and 2.84 rad/s (ROBOTIS e-Manual, TurtleBot3 specifications).
+    Turtlebot,
+}
+
+impl Preset {
+    /// The preset's limits.
+    pub fn limits(self) -> Limits {
+        match self {
+            Preset::Turtlebot => Limits {
+                max_speed: Some(0.22),
+                max_turn_rate: Some(2.84),
+            },
+        }
+    }
+}
+
+impl VehicleTable {
+    /// The limits: those given, else the preset's; a turn rate only for the unicycle.
+    pub fn limits(&self) -> Result<Limits, controllers::ParamError> {
+        let preset = self.preset.map(Preset::limits).unwrap_or_default();
+        let limits = Limits {
+            max_speed: self.max_speed.or(preset.max_speed),
+            max_turn_rate: self.max_turn_rate.or(preset.max_turn_rate),
+        };
+        if self.kind == VehicleKind::PointMass && self.max_turn_rate.is_some() {
+            return Err(controllers::ParamError::new(
+                "vehicle.max_turn_rate",
+                "applies to the unicycle; a point mass has no heading",
+            ));
+        }
+        let turn = match self.kind {
+            VehicleKind::PointMass => None,
+            VehicleKind::Unicycle => limits.max_turn_rate,
+        };
+        Ok(Limits {
+            max_turn_rate: turn,
+            ..limits
+        })
     }
 }
 

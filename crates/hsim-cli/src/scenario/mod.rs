@@ -179,7 +179,14 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
         return Err(ParamError::new("obstacles", m));
     }
     let gains = controller::Gains::parse(v.kind, &file.controller)?;
-    let sim = integrator::build(&file.integrator, file.t_final, gains.omega(), file.log.rate)?;
+    let mut sim = integrator::build(&file.integrator, file.t_final, gains.omega(), file.log.rate)?;
+    // j_max bounds the logic's jumps; a sampled controller's samples come on top of it.
+    if let Some(s) = &file.sampling {
+        let samples = (s.rate * file.t_final).ceil();
+        if samples.is_finite() && samples < 1e15 {
+            sim.j_max = sim.j_max.saturating_add(samples as u64 + 1);
+        }
+    }
     let controller = gains.law(&sim.integrator, v.heading)?;
     let setting = Setting {
         signal: file.signal,
@@ -189,6 +196,8 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
         barrier: file.barrier,
         perturbation: file.perturbation.clone(),
         localization: gains.localization,
+        limits: v.limits()?,
+        sampling: file.sampling,
     };
     setting.validate()?;
     setting.validate_start(&v.start)?;

@@ -27,6 +27,9 @@ pub struct Row {
     pub final_distance: f64,
     /// Minimum clearance (none without obstacles).
     pub min_clearance: Option<f64>,
+    /// First time within the outcome's tolerance of the source (none if never).
+    #[serde(default)]
+    pub first_arrival: Option<f64>,
     /// D1a jumps.
     pub d1a: u64,
     /// D1b jumps.
@@ -61,6 +64,7 @@ impl Row {
             success: false,
             final_distance: f64::NAN,
             min_clearance: None,
+            first_arrival: None,
             d1a: 0,
             d1b: 0,
             d2: 0,
@@ -77,6 +81,7 @@ impl Row {
                 row.success = o.converged && !o.collided;
                 row.final_distance = o.final_distance;
                 row.min_clearance = o.min_clearance;
+                row.first_arrival = o.first_arrival;
                 (row.d1a, row.d1b, row.d2, row.d3) =
                     (o.jumps.d1a, o.jumps.d1b, o.jumps.d2, o.jumps.d3);
                 row.t_end = o.t_end;
@@ -159,6 +164,7 @@ pub fn csv_header(keys: &[String]) -> String {
         "success",
         "final_distance",
         "min_clearance",
+        "first_arrival",
         "d1a",
         "d1b",
         "d2",
@@ -187,6 +193,7 @@ pub fn csv_line(r: &Row) -> String {
         r.success.to_string(),
         format!("{}", r.final_distance),
         opt(r.min_clearance),
+        opt(r.first_arrival),
         r.d1a.to_string(),
         r.d1b.to_string(),
         r.d2.to_string(),
