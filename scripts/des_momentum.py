@@ -11,9 +11,10 @@ import json
 import os
 import subprocess
 
+from study_page import write_between
+
 HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/momentum"
-PAGE = "docs/open-questions.md"
 TWO = "[[obstacles]]\ncenter = [0.0, 0.428571]\n[[obstacles]]\ncenter = [1.75, 0.178571]\n"
 
 
@@ -57,11 +58,7 @@ def main():
         else:
             lim = "fails even at epsilon = 0"
         lines.append(f"| {r['controller.acceleration'].strip(chr(34))} | {lim} |")
-    text = open(PAGE).read()
-    begin, end = "<!-- momentum:begin -->", "<!-- momentum:end -->"
-    a, b = text.index(begin) + len(begin), text.index(end)
-    open(PAGE, "w").write(text[:a] + "\n" + "\n".join(lines) + "\n" + text[b:])
-    print("\n".join(lines))
+    write_between("momentum", lines)
 
 
 if __name__ == "__main__":

@@ -12,9 +12,10 @@ import json
 import os
 import subprocess
 
+from study_page import write_between
+
 HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/moving"
-PAGE = "docs/open-questions.md"
 BASE = "scenarios/pm_crossing_obstacle.toml"
 # The vehicle's averaged speed from the start to x = 1 without the obstacle (1.5 m in 140 s).
 V_BAR = 0.0107
@@ -73,11 +74,7 @@ def main():
                         "--title", f"obstacle at {v:g} m/s ({v / V_BAR:.2g} x the vehicle's averaged "
                         f"speed), on the path at t = 140 s", "--wedges"],
                        check=True, stdout=subprocess.DEVNULL)
-    text = open(PAGE).read()
-    begin, end = "<!-- moving:begin -->", "<!-- moving:end -->"
-    a, b = text.index(begin) + len(begin), text.index(end)
-    open(PAGE, "w").write(text[:a] + "\n" + "\n".join(lines) + "\n" + text[b:])
-    print("\n".join(lines))
+    write_between("moving", lines)
 
 
 if __name__ == "__main__":

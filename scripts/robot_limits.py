@@ -13,9 +13,10 @@ import os
 import statistics
 import subprocess
 
+from study_page import write_between
+
 HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/robot"
-PAGE = "docs/open-questions.md"
 
 
 def sweep(name):
@@ -87,11 +88,7 @@ def main():
     lines = gains_table()
     lines += [""] + noise_table("noise_rate_pm", "point mass")
     lines += [""] + noise_table("noise_rate_nh", "unicycle")
-    text = open(PAGE).read()
-    begin, end = "<!-- robot:begin -->", "<!-- robot:end -->"
-    a, b = text.index(begin) + len(begin), text.index(end)
-    open(PAGE, "w").write(text[:a] + "\n" + "\n".join(lines) + "\n" + text[b:])
-    print("\n".join(lines))
+    write_between("robot", lines)
 
 
 if __name__ == "__main__":

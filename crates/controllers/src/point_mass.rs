@@ -121,8 +121,7 @@ impl FlowLaw<4> for PointMassEsc {
         held: &Held,
         setting: &Setting,
     ) -> State<4> {
-        let jq = setting.held_localization(held, logic.q, logic);
-        let e = setting.perturbation.velocity(t, &Vec2::new(x[0], x[1]));
+        let (jq, e) = setting.held_measure(t, &Vec2::new(x[0], x[1]), logic, held);
         self.rates(self.dither.sin_cos(t), x, held.u, jq, e)
     }
 

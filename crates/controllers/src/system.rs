@@ -277,6 +277,17 @@ impl Setting {
         h.j + self.barrier_term(h.t, &h.sensed, q, logic)
     }
 
+    /// What a sampled law sees between samples, as [`Setting::measure`] in continuous time:
+    /// J_q as held at its last sample `h`, and the perturbation's velocity at (t, x) (the
+    /// environment's, not sampled).
+    #[inline]
+    pub fn held_measure(&self, t: f64, x: &Vec2, logic: &Logic, h: &Held) -> (f64, Vec2) {
+        (
+            self.held_localization(h, logic.q, logic),
+            self.perturbation.velocity(t, x),
+        )
+    }
+
     /// The sample k of a vehicle at x (its command is the law's, filled in by the caller).
     pub fn sample(&self, sampling: &Sampling, k: u64, x: &Vec2) -> Held {
         let t = sampling.time(k);

@@ -171,8 +171,7 @@ impl FlowLaw<4> for UnicycleEsc {
         held: &Held,
         setting: &Setting,
     ) -> State<4> {
-        let jq = setting.held_localization(held, logic.q, logic);
-        let e = setting.perturbation.velocity(t, &Vec2::new(x[0], x[1]));
+        let (jq, e) = setting.held_measure(t, &Vec2::new(x[0], x[1]), logic, held);
         self.rates(t, x, held.u[0], jq, e, setting)
     }
 
