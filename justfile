@@ -33,6 +33,7 @@ open-questions:
     python3 scripts/des_momentum.py
     python3 scripts/moving_obstacles.py
     python3 scripts/robot_limits.py
+    python3 scripts/stochastic.py
 
 # Formatting and lints, as CI runs them.
 lint:

@@ -8,6 +8,8 @@ advancing by one at each repeated log time on /state, and one /events message pe
 Exits non-zero on the first failure.
 """
 
+import json
+import math
 import sys
 
 from mcap.reader import make_reader
@@ -62,8 +64,17 @@ def check(path: str) -> None:
         state_ids = [c.id for c in summary.channels.values() if c.topic == "/state"]
         if not any(counts.get(i, 0) > 0 for i in state_ids):
             raise SystemExit(f"{path}: /state is empty")
-        if events != jumps_on_state:
-            raise SystemExit(f"{path}: {events} /events messages but j advanced {jumps_on_state} times on /state")
+        # A sampled controller's samples advance j too (docs/model.md §6.5), one every 1 / rate s
+        # after t = 0 and before the end, without an /events entry.
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+        sampling = json.loads(meta.get("scenario", {}).get("parameters", "{}")).get("sampling")
+        samples = 0
+        if sampling is not None and last_state is not None:
+            t_end = last_state[0] * 1e-9
+            samples = math.ceil(t_end * sampling["rate"] - 1e-9) - 1
+        if events + samples != jumps_on_state:
+            raise SystemExit(f"{path}: {events} /events messages and {samples} samples but j advanced "
+                             f"{jumps_on_state} times on /state")
 
         names = [m.name for m in reader.iter_metadata()]
         if "scenario" not in names:

@@ -70,6 +70,8 @@ BAD_SCENARIOS = [
      + 'motion = { kind = "linear", velocity = [0.0, 1.0], rate = 0.1 }\n'),
     ("unknown integrator method", BASE_SCENARIO + '\n[integrator]\nmethod = "euler"\n'),
     ("sampling without a rate", BASE_SCENARIO + '\n[sampling]\nj_noise = 0.1\n'),
+    ("a dither table without its noise", BASE_SCENARIO + '\n[dither]\nseed = 3\n'),
+    ("an unknown dither key", BASE_SCENARIO + '\n[dither]\nphase_noise = 1.0\nkind = "ou"\n'),
     ("an unknown sampling key", BASE_SCENARIO + '\n[sampling]\nrate = 20.0\njitter = 0.1\n'),
     ("a noise level as a string", BASE_SCENARIO + '\n[sampling]\nrate = 20.0\nj_noise = "low"\n'),
     ("an unknown robot preset", BASE_SCENARIO.replace("start = [-0.5, 0.5]", 'start = [-0.5, 0.5]\npreset = "roomba"')),

@@ -594,7 +594,7 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
     }
 
     #[inline]
-    fn position(&self, x: &State<N>) -> Vec2 {
+    fn position(&self, _t: f64, x: &State<N>) -> Vec2 {
         Vec2::new(x[0], x[1])
     }
 

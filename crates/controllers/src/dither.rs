@@ -1,5 +1,7 @@
 //! The dither (sin wt, cos wt) of the extremum-seeking laws, without a sin or cos per stage.
 
+use crate::gaussian;
+use hybrid_core::param::{non_negative, positive, ParamError};
 use hybrid_core::Integrator;
 use std::f64::consts::TAU;
 
@@ -14,6 +16,66 @@ pub struct Dither {
     inv_quantum: f64,
     inv_len: f64,
     table: Vec<(f64, f64)>,
+}
+
+/// Brownian phase noise (docs/model.md §6.6, (6.12)): sigma B(t), with the standard Brownian
+/// motion B drawn on a grid of spacing dt from (seed, k) and joined by straight lines.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseNoise {
+    sigma: f64,
+    inv_dt: f64,
+    path: Vec<f64>,
+}
+
+/// Most grid points of a phase-noise path (32 MB of f64).
+pub const MAX_NOISE_POINTS: usize = 1 << 22;
+
+impl PhaseNoise {
+    /// sigma B(t) for t in [0, t_final] on a grid of spacing `dt` (widened so that the path has
+    /// at most [`MAX_NOISE_POINTS`] points); None for sigma = 0 (the sinusoid, to the bit).
+    pub fn new(sigma: f64, seed: u64, t_final: f64, dt: f64) -> Result<Option<Self>, ParamError> {
+        non_negative("phase_noise", sigma)?;
+        positive("t_final", t_final)?;
+        positive("dt", dt)?;
+        if sigma == 0.0 {
+            return Ok(None);
+        }
+        let dt = dt.max(t_final / (MAX_NOISE_POINTS - 2) as f64);
+        let n = (t_final / dt).ceil() as usize + 2;
+        let step = dt.sqrt();
+        let mut path = Vec::with_capacity(n);
+        let mut b = 0.0;
+        for k in 0..n {
+            path.push(b);
+            b += step * gaussian(seed, k as u64, 3);
+        }
+        Ok(Some(Self {
+            sigma,
+            inv_dt: 1.0 / dt,
+            path,
+        }))
+    }
+
+    /// The grid spacing (s).
+    pub fn dt(&self) -> f64 {
+        1.0 / self.inv_dt
+    }
+
+    /// sin and cos of the phase w t + sigma B(t) (6.12), with w t first reduced to [0, 2 pi).
+    #[inline]
+    pub fn sin_cos(&self, omega: f64, t: f64) -> (f64, f64) {
+        let phase = omega * t;
+        (phase - TAU * (phase / TAU).floor() + self.at(t)).sin_cos()
+    }
+
+    /// sigma B(t), linear between grid points (held at the last point beyond t_final).
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        let u = (t.max(0.0) * self.inv_dt).min((self.path.len() - 1) as f64);
+        let k = (u as usize).min(self.path.len() - 2);
+        let f = u - k as f64;
+        self.sigma * (self.path[k] + f * (self.path[k + 1] - self.path[k]))
+    }
 }
 
 impl Dither {
@@ -79,6 +141,35 @@ impl Dither {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_phase_noise_is_a_brownian_path_by_seed() {
+        let dt = 1e-3;
+        let n = PhaseNoise::new(2.0, 9, 100.0, dt).unwrap().unwrap();
+        assert_eq!(n.at(0.0), 0.0);
+        // Increments over dt: mean 0, variance sigma^2 dt.
+        let inc: Vec<f64> = (0..100_000)
+            .map(|k| n.at((k + 1) as f64 * dt) - n.at(k as f64 * dt))
+            .collect();
+        let mean = inc.iter().sum::<f64>() / inc.len() as f64;
+        let var = inc.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / inc.len() as f64;
+        assert!(
+            mean.abs() < 5e-4 && (var / (4.0 * dt) - 1.0).abs() < 0.02,
+            "{mean} {var}"
+        );
+        // Linear between grid points; the same seed, the same path; another, another.
+        let mid = n.at(10.5 * dt);
+        assert!((mid - 0.5 * (n.at(10.0 * dt) + n.at(11.0 * dt))).abs() < 1e-12);
+        let again = PhaseNoise::new(2.0, 9, 100.0, dt).unwrap().unwrap();
+        assert_eq!(again, n);
+        let other = PhaseNoise::new(2.0, 10, 100.0, dt).unwrap().unwrap();
+        assert_ne!(other.at(50.0), n.at(50.0));
+        // sigma = 0 is the sinusoid itself.
+        assert!(PhaseNoise::new(0.0, 9, 100.0, dt).unwrap().is_none());
+        // A long run at a fine step is held to the cap.
+        let big = PhaseNoise::new(1.0, 1, 2500.0, 1e-5).unwrap().unwrap();
+        assert!(big.path.len() <= MAX_NOISE_POINTS && big.dt() > 1e-5);
+    }
 
     #[test]
     fn table_and_direct_values_agree() {

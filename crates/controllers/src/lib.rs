@@ -53,7 +53,7 @@ pub use des::{
     check_richness, grid, weights_for_order, with_des_law, Acceleration, BarrierModel, DesError,
     DesLaw, DesParams, PoorData, WithDesLaw, MAX_ORDER,
 };
-pub use dither::Dither;
+pub use dither::{Dither, PhaseNoise, MAX_NOISE_POINTS};
 pub use environment::{Obstacle, Signal, DEFAULT_RADIUS, DEFAULT_TARGET};
 pub use expr::{Expr, ExprError};
 pub use hybrid_core::ParamError;
@@ -61,11 +61,11 @@ pub use logic::{Detection, Hysteresis, JumpKind, Logic, Mode, ObstacleId, Sensor
 pub use motion::{Motion, Polyline};
 pub use outcome::{JumpCounts, Outcome, OutcomeObserver, OutcomeParams, Status};
 pub use perturbation::{Entry, Perturbation, Shape};
-pub use point_mass::{PointMassEsc, PointMassParams};
+pub use point_mass::{PointMassEsc, PointMassParams, StochasticPointMassEsc};
 pub use sampling::{gaussian, Held, Limits, Sampling};
 pub use snapshot::{Snapshot, Snapshotter, MAX_EXTRA};
 pub use system::{run, FlowLaw, HybridController, Localization, Setting};
-pub use unicycle::{UnicycleEsc, UnicycleParams, DEFAULT_HEADING};
+pub use unicycle::{StochasticUnicycleEsc, UnicycleEsc, UnicycleParams, DEFAULT_HEADING};
 
 /// A point or vector of the plane.
 pub type Vec2 = nalgebra::Vector2<f64>;

@@ -203,7 +203,7 @@ impl<'a, L> OutcomeObserver<'a, L> {
     where
         L: FlowLaw<N>,
     {
-        let last_pos = self.ctrl.law.position(&sol.x);
+        let last_pos = self.ctrl.law.position(sol.time.t, &sol.x);
         let mean = if self.weight > 0.0 && sol.termination == Termination::TFinal {
             self.weighted_sum / self.weight
         } else {
@@ -243,11 +243,11 @@ impl<'a, L> OutcomeObserver<'a, L> {
 
 impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObserver<'_, L> {
     fn on_start(&mut self, s: Sample<'_, N, Logic>) {
-        self.visit(s.time.t, self.ctrl.law.position(s.x));
+        self.visit(s.time.t, self.ctrl.law.position(s.time.t, s.x));
     }
     #[inline]
     fn on_step(&mut self, s: Sample<'_, N, Logic>) -> ControlFlow<()> {
-        self.visit(s.time.t, self.ctrl.law.position(s.x));
+        self.visit(s.time.t, self.ctrl.law.position(s.time.t, s.x));
         ControlFlow::Continue(())
     }
     fn on_jump(&mut self, _b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, e: &JumpKind) {

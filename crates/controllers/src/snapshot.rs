@@ -96,7 +96,7 @@ impl<'a, L> Snapshotter<'a, L> {
         L: FlowLaw<N>,
     {
         let setting = &self.ctrl.setting;
-        let pos = self.ctrl.law.position(x);
+        let pos = self.ctrl.law.position(time.t, x);
         let mut extra = [0.0; MAX_EXTRA];
         for (slot, &i) in extra.iter_mut().zip(&self.extra_idx) {
             *slot = x[i];

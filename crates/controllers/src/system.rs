@@ -398,8 +398,9 @@ impl Setting {
 pub trait FlowLaw<const N: usize> {
     /// The flow map of the continuous state, with the logic state held constant.
     fn flow_map(&self, t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N>;
-    /// The vehicle's position (where J is measured).
-    fn position(&self, x: &State<N>) -> Vec2;
+    /// The vehicle's position at time t (where J is measured): part of the state, or with a
+    /// stochastic dither the state's mean position plus the dither (docs/model.md §6.6).
+    fn position(&self, t: f64, x: &State<N>) -> Vec2;
     /// The vehicle's heading in radians (0 for vehicles without one).
     fn heading(&self, _x: &State<N>) -> f64 {
         0.0
@@ -458,11 +459,11 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
 
     #[inline]
     fn sets(&self, t: f64, x: &State<N>, d: &Logic) -> Sets {
-        self.setting.sets(t, &self.law.position(x), d)
+        self.setting.sets(t, &self.law.position(t, x), d)
     }
 
     fn jump_map(&self, t: f64, x: &State<N>, d: &Logic) -> (State<N>, Logic, JumpKind) {
-        let pos = self.law.position(x);
+        let pos = self.law.position(t, x);
         // Called only on D, so a kind exists; D2 is the last resort of the priority order.
         let kind = self.setting.jump_kind(t, &pos, d).unwrap_or(JumpKind::D2);
         let mut next = self.setting.jump(t, kind, &pos, d);

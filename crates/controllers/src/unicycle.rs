@@ -4,7 +4,7 @@
 //! seeking with constant turning (Zhang, Arnold, Ghods, Siranosian and Krstic, Systems & Control
 //! Letters 2007), written for minimisation.
 
-use crate::{Dither, FlowLaw, Held, Logic, Setting, Vec2};
+use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting, Vec2};
 use hybrid_core::param::{finite, positive, ParamError};
 use hybrid_core::{Integrator, State};
 
@@ -94,6 +94,11 @@ impl UnicycleEsc {
         })
     }
 
+    /// The law with the stochastic dither w t + `noise` (docs/model.md §6.6).
+    pub fn with_phase_noise(self, noise: PhaseNoise) -> StochasticUnicycleEsc {
+        StochasticUnicycleEsc { law: self, noise }
+    }
+
     /// The gains.
     pub fn params(&self) -> &UnicycleParams {
         &self.params
@@ -104,7 +109,7 @@ impl UnicycleEsc {
     /// sin and cos of the heading theta(t) = theta0 + w0 t, with the turn rate w0 = w / k1 or
     /// its saturation (docs/model.md (6.9)), and that rate. Unsaturated, by the angle sum from
     /// the table of w0 t: no sin/cos per stage.
-    #[inline]
+    #[inline(always)]
     fn heading_at(&self, t: f64, setting: &Setting) -> ((f64, f64), f64) {
         let p = &self.params;
         let w0 = p.omega / p.k1;
@@ -126,17 +131,22 @@ impl UnicycleEsc {
     }
 
     /// The forward speed -c_g (J_q - nu) sin wt + a w cos wt, saturated.
-    #[inline]
+    #[inline(always)]
     fn speed(&self, t: f64, x: &State<4>, jq: f64, setting: &Setting) -> f64 {
+        self.speed_with(self.dither.sin_cos(t), x, jq, setting)
+    }
+
+    /// The forward speed for the dither's (sin, cos).
+    #[inline(always)]
+    fn speed_with(&self, (s, c): (f64, f64), x: &State<4>, jq: f64, setting: &Setting) -> f64 {
         let p = &self.params;
-        let (s, c) = self.dither.sin_cos(t);
         setting
             .limits
             .speed(-p.c_g * (jq - x[3]) * s + p.a * p.omega * c)
     }
 
     /// The vehicle at forward speed u under the perturbation e, the washout driven by J_q.
-    #[inline]
+    #[inline(always)]
     fn rates(&self, t: f64, x: &State<4>, u: f64, jq: f64, e: Vec2, setting: &Setting) -> State<4> {
         // x[2] integrates the same heading, for the log.
         let ((sh, ch), rate) = self.heading_at(t, setting);
@@ -176,7 +186,7 @@ impl FlowLaw<4> for UnicycleEsc {
     }
 
     #[inline]
-    fn position(&self, x: &State<4>) -> Vec2 {
+    fn position(&self, _t: f64, x: &State<4>) -> Vec2 {
         Vec2::new(x[0], x[1])
     }
 
@@ -193,5 +203,42 @@ impl FlowLaw<4> for UnicycleEsc {
 
     fn state_names(&self) -> Vec<&'static str> {
         vec!["x", "y", "heading", "nu"]
+    }
+}
+
+/// The unicycle law with a stochastic dither (docs/model.md §6.6): (6.3) with the phase
+/// phi(t) = w t + sigma B(t) in place of w t, in both the forward speed's dither and the
+/// demodulation. Its own type, so that the sinusoidal law's hot loop has no branch for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StochasticUnicycleEsc {
+    law: UnicycleEsc,
+    noise: PhaseNoise,
+}
+
+impl FlowLaw<4> for StochasticUnicycleEsc {
+    #[inline]
+    fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
+        let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
+        let sc = self.noise.sin_cos(self.law.params.omega, t);
+        let u = self.law.speed_with(sc, x, jq, setting);
+        self.law.rates(t, x, u, jq, e, setting)
+    }
+
+    #[inline]
+    fn position(&self, t: f64, x: &State<4>) -> Vec2 {
+        self.law.position(t, x)
+    }
+
+    #[inline]
+    fn heading(&self, x: &State<4>) -> f64 {
+        self.law.heading(x)
+    }
+
+    fn initial_state(&self, start: &Vec2, setting: &Setting) -> State<4> {
+        self.law.initial_state(start, setting)
+    }
+
+    fn state_names(&self) -> Vec<&'static str> {
+        self.law.state_names()
     }
 }

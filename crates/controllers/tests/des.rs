@@ -49,7 +49,8 @@ impl<const N: usize> Run<N> {
         self.rec
             .states
             .iter()
-            .map(|x| self.ctrl.law.position(x))
+            .zip(&self.rec.times)
+            .map(|(x, time)| self.ctrl.law.position(time.t, x))
             .collect()
     }
 }
@@ -173,4 +174,31 @@ fn momentum_adds_a_velocity_to_the_state_and_checks_its_gains() {
         ..p
     };
     assert_eq!(bad.validate().unwrap_err().field, "damping");
+}
+
+/// The heavy ball (6.7) reduces to the first-order flow (6.4) when it is stiff and damped at
+/// c = k_m^2 / kappa: v then relaxes to kappa times the force in kappa / k_m^2 seconds. Quadratic
+/// basis, no obstacle, 3 s, against the plain flow.
+#[test]
+fn a_stiff_heavy_ball_damped_at_k_squared_over_kappa_is_the_first_order_flow() {
+    let end = |r: &Run<8>| r.ctrl.law.position(3.0, r.rec.states.last().unwrap());
+    let plain = simulate::<8>(2, vec![], 3.0);
+    let gap = |stiffness: f64| {
+        let p = DesParams {
+            order: 2,
+            acceleration: Acceleration::HeavyBall,
+            stiffness,
+            damping: Some(stiffness * stiffness / DesParams::default().kappa),
+            ..DesParams::default()
+        };
+        let r: Run<10> = simulate_with(p, vec![], 3.0);
+        (r.ctrl.law.position(3.0, r.rec.states.last().unwrap()) - end(&plain)).norm()
+    };
+    let (soft, stiff, stiffer) = (gap(5.0), gap(50.0), gap(500.0));
+    // The lag kappa / k_m^2 shrinks a hundredfold from one to the next; so does the gap.
+    assert!(
+        stiffer < 1e-3 && stiffer < stiff && stiff < soft,
+        "{soft} {stiff} {stiffer}"
+    );
+    assert!(soft > 10.0 * stiffer, "{soft} {stiffer}");
 }

@@ -59,6 +59,24 @@ fn every_invalid_value_names_its_line_and_key() {
             "at t = 0",
         ),
         (
+            "t_final = 10.0\n[dither]\nphase_noise = -1.0\n",
+            3,
+            "dither.phase_noise",
+            ">= 0",
+        ),
+        (
+            "t_final = 10.0\n[controller]\nkind = \"des\"\n[dither]\nphase_noise = 1.0\n",
+            5,
+            "dither.phase_noise",
+            "DES has no dither",
+        ),
+        (
+            "t_final = 10.0\n[dither]\nphase_noise = 1.0\n[sampling]\nrate = 20.0\n",
+            3,
+            "dither.phase_noise",
+            "continuous time",
+        ),
+        (
             "t_final = 10.0\n[sensor]\neta = 1.5\n",
             3,
             "sensor.eta",

@@ -6,6 +6,7 @@ use controllers::{
     check_richness, grid, DesParams, Localization, Mode, ParamError, PointMassEsc, PointMassParams,
     UnicycleEsc, UnicycleParams, Vec2,
 };
+use controllers::{PhaseNoise, StochasticPointMassEsc, StochasticUnicycleEsc};
 use hybrid_core::param::{finite, positive};
 use hybrid_core::Integrator;
 use serde::de::DeserializeOwned;
@@ -19,8 +20,30 @@ pub enum Controller {
     PointMass(PointMassEsc),
     /// The unicycle ESC of docs/model.md §6.2.
     Unicycle(UnicycleEsc),
+    /// The point-mass ESC with a stochastic dither (docs/model.md §6.6).
+    StochasticPointMass(StochasticPointMassEsc),
+    /// The unicycle ESC with a stochastic dither (docs/model.md §6.6).
+    StochasticUnicycle(StochasticUnicycleEsc),
     /// The DES law of docs/model.md §6.3 with its recorded points.
     Des(DesParams, Vec<Vec2>),
+}
+
+impl Controller {
+    /// The law with the stochastic dither of `[dither]` (docs/model.md §6.6); DES, which has
+    /// no dither, refuses it.
+    pub fn with_phase_noise(self, noise: Option<PhaseNoise>) -> Result<Self, ParamError> {
+        let Some(n) = noise else {
+            return Ok(self);
+        };
+        match self {
+            Controller::PointMass(l) => Ok(Controller::StochasticPointMass(l.with_phase_noise(n))),
+            Controller::Unicycle(l) => Ok(Controller::StochasticUnicycle(l.with_phase_noise(n))),
+            _ => Err(ParamError::new(
+                "dither.phase_noise",
+                "applies to hybrid_esc and smooth_esc: DES has no dither",
+            )),
+        }
+    }
 }
 
 /// The keys of the DES recorded data, beside the law's gains.

@@ -43,6 +43,9 @@ pub struct ScenarioFile {
     /// `[perturbation]`.
     #[serde(default)]
     pub perturbation: Perturbation,
+    /// `[dither]`: a stochastic phase on the dither (none by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dither: Option<DitherTable>,
     /// `[sampling]`: sampled-data control and sensor noise (none by default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampling: Option<Sampling>,
@@ -148,6 +151,17 @@ impl VehicleTable {
             ..limits
         })
     }
+}
+
+/// `[dither]`: the stochastic dither of docs/model.md §6.6.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DitherTable {
+    /// sigma (rad per square-root second): the phase is w t + sigma B(t); 0 is the sinusoid.
+    pub phase_noise: f64,
+    /// Seed of the Brownian path (default 0).
+    #[serde(default)]
+    pub seed: u64,
 }
 
 /// Which law.

@@ -15,7 +15,7 @@ pub use file::{
 pub use locate::{toml_error, Locator};
 
 use crate::Error;
-use controllers::{Mode, OutcomeParams, ParamError, Setting, Vec2};
+use controllers::{Mode, OutcomeParams, ParamError, PhaseNoise, Setting, Vec2};
 use hybrid_core::SimConfig;
 use std::path::{Path, PathBuf};
 
@@ -188,6 +188,29 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
         }
     }
     let controller = gains.law(&sim.integrator, v.heading)?;
+    let controller = match &file.dither {
+        None => controller,
+        Some(d)
+            if d.phase_noise > 0.0
+                && (file.sampling.is_some() || v.limits()? != Default::default()) =>
+        {
+            return Err(ParamError::new(
+                "dither.phase_noise",
+                "a stochastic dither runs in continuous time without vehicle limits: not with \
+                 [sampling], vehicle.max_speed or vehicle.max_turn_rate",
+            ));
+        }
+        Some(d) => {
+            // The Brownian path on the RK4 grid (for dopri5, 32 points a dither period).
+            let dt = match sim.integrator {
+                hybrid_core::Integrator::Rk4 { h } => h,
+                _ => std::f64::consts::TAU / gains.omega().unwrap_or(1.0) / 32.0,
+            };
+            let noise = PhaseNoise::new(d.phase_noise, d.seed, file.t_final, dt)
+                .map_err(|e| e.within("dither"))?;
+            controller.with_phase_noise(noise)?
+        }
+    };
     let setting = Setting {
         signal: file.signal,
         obstacles: file.obstacles.clone(),
