@@ -7,23 +7,14 @@ Run from the repository root after `cargo build --release`: python3 scripts/robo
 Writes the tables between the <!-- robot:begin --> and <!-- robot:end --> markers of
 docs/open-questions.md."""
 
-import csv
 import json
 import os
-import statistics
 import subprocess
 
-from study_page import write_between
+from study_page import success_cell, sweep, write_between
 
 HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/robot"
-
-
-def sweep(name):
-    out = f"{OUT}/{name}"
-    subprocess.run([HSIM, "sweep", f"sweeps/{name}.toml", "--out", out, "--resume"],
-                   check=True, stdout=subprocess.DEVNULL)
-    return list(csv.DictReader(open(f"{out}/summary.csv")))
 
 
 def arrival(r):
@@ -34,7 +25,7 @@ def gains_table():
     thesis = json.loads(subprocess.run(
         [HSIM, "run", "scenarios/nh_two_obstacles.toml", "--no-log", "--json"],
         check=True, capture_output=True, text=True).stdout)["outcome"]
-    rows = sweep("turtlebot_gains")
+    rows = sweep(HSIM, "turtlebot_gains", OUT)
     omegas = sorted({float(r["controller.omega"]) for r in rows})
     gains = sorted({float(r["controller.c_g"]) for r in rows})
     lines = ["| c_g | " + " | ".join(f"w = {w:g} rad/s (a w = {0.01 * w:g} m/s, w / k1 = {w / 8:g} rad/s)"
@@ -58,7 +49,7 @@ def gains_table():
 
 
 def noise_table(name, vehicle):
-    rows = sweep(name)
+    rows = sweep(HSIM, name, OUT)
     rates = sorted({float(r["sampling.rate"]) for r in rows})
     levels = []
     for r in rows:
@@ -71,14 +62,8 @@ def noise_table(name, vehicle):
     for lv in levels:
         cells = []
         for f in rates:
-            cell = [r for r in rows if float(r["sampling.rate"]) == f
-                    and (float(r["sampling.j_noise"]), float(r["sampling.range_noise"])) == lv]
-            ok = sum(r["success"] == "true" for r in cell)
-            times = [arrival(r) for r in cell if arrival(r) is not None]
-            med = f"{statistics.median(times):.0f} s" if times else "never"
-            fails = sorted({r["status"] for r in cell if r["success"] != "true"})
-            why = f" ({', '.join(fails)})" if fails else ""
-            cells.append(f"{ok}/{len(cell)}{why}, {med}")
+            cells.append(success_cell([r for r in rows if float(r["sampling.rate"]) == f and (
+                float(r["sampling.j_noise"]), float(r["sampling.range_noise"])) == lv]))
         lines.append(f"| {lv[0]:g}, {lv[1]:g} | " + " | ".join(cells) + " |")
     return lines
 

@@ -8,34 +8,16 @@ python3 scripts/stochastic.py. Writes the table between the <!-- stochastic:begi
 <!-- stochastic:end --> markers of docs/open-questions.md and the figures
 docs/figures/stochastic_pm.svg and docs/figures/stochastic_nh.svg."""
 
-import csv
 import os
-import statistics
 import subprocess
 
-from study_page import write_between
+from study_page import success_cell, sweep, write_between
 
 HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/stochastic"
 CASES = [("stochastic_pm", "point mass, two obstacles"),
          ("stochastic_nh", "unicycle, two obstacles"),
          ("stochastic_line_pm", "point mass, line-holding perturbation at epsilon = 0.1")]
-
-
-def sweep(name):
-    out = f"{OUT}/{name}"
-    subprocess.run([HSIM, "sweep", f"sweeps/{name}.toml", "--out", out, "--resume"],
-                   check=True, stdout=subprocess.DEVNULL)
-    return list(csv.DictReader(open(f"{out}/summary.csv")))
-
-
-def cell(rows):
-    ok = sum(r["success"] == "true" for r in rows)
-    times = [float(r["first_arrival"]) for r in rows if r["first_arrival"]]
-    med = f"{statistics.median(times):.0f} s" if times else "never"
-    fails = sorted({r["status"] for r in rows if r["success"] != "true"})
-    why = f" ({', '.join(fails)})" if fails else ""
-    return f"{ok}/{len(rows)}{why}, {med}"
 
 
 def figure(base, sigma, out, title):
@@ -53,13 +35,13 @@ def figure(base, sigma, out, title):
 
 def main():
     os.makedirs(OUT, exist_ok=True)
-    results = {name: sweep(name) for name, _ in CASES}
+    results = {name: sweep(HSIM, name, OUT) for name, _ in CASES}
     sigmas = sorted({float(r["dither.phase_noise"]) for r in results[CASES[0][0]]})
     lines = ["| sigma (rad/sqrt(s)) | phase spread a period (rad) | "
              + " | ".join(f"{label}: success, median first arrival" for _, label in CASES) + " |",
              "|---|---|" + "---|" * len(CASES)]
     for s in sigmas:
-        cells = [cell([r for r in results[name] if float(r["dither.phase_noise"]) == s])
+        cells = [success_cell([r for r in results[name] if float(r["dither.phase_noise"]) == s])
                  for name, _ in CASES]
         spread = s * (2 * 3.141592653589793 / 1000) ** 0.5
         lines.append(f"| {s:g} | {spread:.2g} | " + " | ".join(cells) + " |")
