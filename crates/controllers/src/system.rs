@@ -300,10 +300,13 @@ impl Setting {
         }
     }
 
-    /// Whether the sample after `h` is due at t.
+    /// Whether a sampled controller's next sample is due at t (never in continuous time).
     #[inline]
-    fn sample_due(&self, t: f64, h: &Held) -> bool {
-        self.sampling.is_some_and(|s| t >= s.time(h.k + 1))
+    fn sample_due(&self, t: f64, logic: &Logic) -> bool {
+        match (&logic.held, &self.sampling) {
+            (Some(h), Some(s)) => t >= s.time(h.k + 1),
+            _ => false,
+        }
     }
 
     /// Where and when the sensing logic looks: the last sample's (t_k, sensed position) with
@@ -330,7 +333,7 @@ impl Setting {
     /// controller holds.
     #[inline]
     pub fn jump_kind(&self, t: f64, x: &Vec2, logic: &Logic) -> Option<JumpKind> {
-        if logic.held.as_ref().is_some_and(|h| self.sample_due(t, h)) {
+        if self.sample_due(t, logic) {
             return Some(JumpKind::Sample);
         }
         let (ts, xs) = self.sensing_point(t, x, logic);
@@ -346,7 +349,7 @@ impl Setting {
     /// With sampled-data control, C also ends and D begins at the next sample time.
     #[inline]
     pub fn sets(&self, t: f64, x: &Vec2, logic: &Logic) -> Sets {
-        let due = logic.held.as_ref().is_some_and(|h| self.sample_due(t, h));
+        let due = self.sample_due(t, logic);
         let (ts, xs) = self.sensing_point(t, x, logic);
         if due || sensing_jump(ts, xs, logic, &self.sensor, &self.obstacles).is_some() {
             return Sets {
