@@ -19,9 +19,10 @@ def write_between(tag, lines, page=PAGE):
 
 
 def sweep(hsim, name, out):
-    """Runs sweeps/<name>.toml into <out>/<name> (resuming) and returns its summary's rows."""
+    """Runs sweeps/<name>.toml into <out>/<name> and returns its summary's rows. Never with
+    --resume: a summary left by an earlier binary would be taken for this one's."""
     folder = f"{out}/{name}"
-    subprocess.run([hsim, "sweep", f"sweeps/{name}.toml", "--out", folder, "--resume"],
+    subprocess.run([hsim, "sweep", f"sweeps/{name}.toml", "--out", folder],
                    check=True, stdout=subprocess.DEVNULL)
     return list(csv.DictReader(open(f"{folder}/summary.csv")))
 
