@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """The stochastic-dither study of docs/open-questions.md: the point mass and the unicycle with the
-phase w t + sigma B(t) (docs/model.md §6.6) past the two obstacles of the thesis, and the point
-mass under the line-holding perturbation, five seeds per sigma (sweeps/stochastic_pm.toml,
-sweeps/stochastic_nh.toml, sweeps/stochastic_line_pm.toml); and the paths of the deterministic
+phase w t + sigma B(t) (docs/model.md §6.6) past the two obstacles of the thesis and under the
+line-holding perturbation, five seeds per sigma (sweeps/stochastic_pm.toml,
+sweeps/stochastic_nh.toml, sweeps/stochastic_line_pm.toml, sweeps/stochastic_line_nh.toml); and the paths of the deterministic
 and a stochastic run drawn together. Run from the repository root after `cargo build --release`:
 python3 scripts/stochastic.py. Writes the table between the <!-- stochastic:begin --> and
 <!-- stochastic:end --> markers of docs/open-questions.md and the figures
@@ -17,7 +17,8 @@ HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/stochastic"
 CASES = [("stochastic_pm", "point mass, two obstacles"),
          ("stochastic_nh", "unicycle, two obstacles"),
-         ("stochastic_line_pm", "point mass, line-holding perturbation at epsilon = 0.1")]
+         ("stochastic_line_pm", "point mass, line-holding perturbation at epsilon = 0.1"),
+         ("stochastic_line_nh", "unicycle, line-holding perturbation at epsilon = 0.1")]
 
 
 def figure(base, sigma, out, title):
@@ -49,8 +50,8 @@ def main():
               "convergence without collision."]
     figure("pm_two_obstacles", 3000.0, "docs/figures/stochastic_pm.svg",
            "point mass: sinusoidal dither and a Brownian phase (sigma = 3000, seed 1)")
-    figure("nh_two_obstacles", 30.0, "docs/figures/stochastic_nh.svg",
-           "unicycle: sinusoidal dither and a Brownian phase (sigma = 30, seed 1)")
+    figure("nh_two_obstacles", 3000.0, "docs/figures/stochastic_nh.svg",
+           "unicycle: sinusoidal dither and a Brownian phase (sigma = 3000, seed 1)")
     write_between("stochastic", lines)
 
 

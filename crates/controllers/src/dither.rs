@@ -68,6 +68,13 @@ impl PhaseNoise {
         (phase - TAU * (phase / TAU).floor() + self.at(t)).sin_cos()
     }
 
+    /// The phase w t + sigma B(t) itself, unreduced (the stochastic unicycle's heading turns
+    /// at a fraction of it).
+    #[inline]
+    pub fn phase(&self, omega: f64, t: f64) -> f64 {
+        omega * t + self.at(t)
+    }
+
     /// sigma B(t), linear between grid points (held at the last point beyond t_final).
     #[inline]
     pub fn at(&self, t: f64) -> f64 {

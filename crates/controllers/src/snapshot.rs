@@ -104,7 +104,7 @@ impl<'a, L> Snapshotter<'a, L> {
         Snapshot {
             time,
             position: pos,
-            heading: self.ctrl.law.heading(x),
+            heading: self.ctrl.law.heading(time.t, x),
             q: d.q,
             stored: d.stored,
             c: d.c,

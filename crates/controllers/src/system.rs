@@ -404,8 +404,8 @@ pub trait FlowLaw<const N: usize> {
     /// The vehicle's position at time t (where J is measured): part of the state, or with a
     /// stochastic dither the state's mean position plus the dither (docs/model.md §6.6).
     fn position(&self, t: f64, x: &State<N>) -> Vec2;
-    /// The vehicle's heading in radians (0 for vehicles without one).
-    fn heading(&self, _x: &State<N>) -> f64 {
+    /// The vehicle's heading in radians at time t (0 for vehicles without one).
+    fn heading(&self, _t: f64, _x: &State<N>) -> f64 {
         0.0
     }
     /// The initial continuous state for a vehicle starting at `start`.

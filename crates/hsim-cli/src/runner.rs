@@ -132,7 +132,7 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
         Controller::PointMass(law) => run_law::<4, _>(sc, law.clone(), opts),
         Controller::Unicycle(law) => run_law::<4, _>(sc, law.clone(), opts),
         Controller::StochasticPointMass(law) => run_law::<4, _>(sc, law.clone(), opts),
-        Controller::StochasticUnicycle(law) => run_law::<4, _>(sc, law.clone(), opts),
+        Controller::StochasticUnicycle(law) => run_law::<3, _>(sc, law.clone(), opts),
         Controller::Des(params, data) => {
             struct Des<'a>(&'a Scenario, RunOptions<'a>);
             impl WithDesLaw for Des<'_> {
