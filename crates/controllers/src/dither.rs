@@ -129,15 +129,20 @@ impl Dither {
     pub fn sin_cos(&self, t: f64) -> (f64, f64) {
         if !self.table.is_empty() && t >= 0.0 {
             // Nearest table point, with casts rather than round() and % (library calls and a
-            // division on baseline x86-64).
-            let k = (t * self.inv_quantum + 0.5) as u64;
+            // division on baseline x86-64), through i64, which x86-64 converts in one
+            // instruction each way (u64 takes a dozen).
+            let k = (t * self.inv_quantum + 0.5) as i64;
             if (t - k as f64 * self.quantum).abs() <= 1e-6 * self.quantum {
-                let n = self.table.len() as u64;
-                let mut i = k - (k as f64 * self.inv_len) as u64 * n;
+                let n = self.table.len() as i64;
+                let mut i = k - (k as f64 * self.inv_len) as i64 * n;
                 if i >= n {
                     i -= n;
+                } else if i < 0 {
+                    i += n;
                 }
-                return self.table[i as usize];
+                if let Some(v) = self.table.get(i as usize) {
+                    return *v;
+                }
             }
         }
         let phase = self.omega * t;

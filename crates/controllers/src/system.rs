@@ -252,11 +252,18 @@ impl Setting {
 
     /// (J_q, J_{3-q}) at x, or None where no switching applies (nothing stored, or the smooth
     /// law). With sampled-data control, as the controller measured them at its last sample.
-    #[inline]
+    #[inline(always)]
     fn both_modes(&self, t: f64, x: &Vec2, logic: &Logic) -> Option<(f64, f64)> {
+        // Nothing stored (most of a run): no call, no frame.
         if logic.stored.is_none() || self.localization == Localization::Smooth {
             return None;
         }
+        self.stored_modes(t, x, logic)
+    }
+
+    /// [`Setting::both_modes`] with an obstacle stored, out of line.
+    #[inline(never)]
+    fn stored_modes(&self, t: f64, x: &Vec2, logic: &Logic) -> Option<(f64, f64)> {
         let q = logic.q;
         Some(match &logic.held {
             None => (
