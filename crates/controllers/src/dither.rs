@@ -86,6 +86,12 @@ impl PhaseNoise {
 }
 
 impl Dither {
+    /// Whether `other` gives the same values at every t: the same frequency and table.
+    #[inline]
+    pub fn same_as(&self, other: &Dither) -> bool {
+        self.omega == other.omega && self.table.len() == other.table.len()
+    }
+
     /// A dither of frequency `omega` (rad/s) with a table of `points` values per period (0: no
     /// table). For RK4 at s steps per period, the stages fall on multiples of period / (2 s).
     pub fn new(omega: f64, points: usize) -> Self {

@@ -36,6 +36,8 @@ mod des;
 mod dither;
 mod environment;
 mod expr;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 mod logic;
 mod motion;
 mod outcome;
@@ -64,7 +66,10 @@ pub use perturbation::{Entry, Perturbation, Shape};
 pub use point_mass::{PointMassEsc, PointMassParams, StochasticPointMassEsc};
 pub use sampling::{gaussian, Held, Limits, Sampling};
 pub use snapshot::{Snapshot, Snapshotter, MAX_EXTRA};
-pub use system::{run, FlowLaw, HybridController, Localization, Setting};
+pub use system::{
+    run, run_lockstep, FlowLaw, HybridController, LaneCache, Localization, LockstepResult,
+    LockstepRun, Setting,
+};
 pub use unicycle::{StochasticUnicycleEsc, UnicycleEsc, UnicycleParams, DEFAULT_HEADING};
 
 /// A point or vector of the plane.

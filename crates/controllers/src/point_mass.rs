@@ -1,6 +1,11 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
-use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting, Vec2};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::{rk4_step4, Params4, L4};
+use crate::system::LaneCache;
+use crate::{
+    Dither, Entry, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting, Shape, Signal, Vec2,
+};
 use hybrid_core::param::{positive, ParamError};
 use hybrid_core::{Integrator, State};
 
@@ -130,6 +135,64 @@ impl FlowLaw<4> for PointMassEsc {
         self.rates(self.dither.sin_cos(t), x, held.u, jq, e)
     }
 
+    /// One RK4 step of K point-mass runs at once (docs/model.md §1.4), the state's components
+    /// as columns across the lanes (structure of arrays) so that (6.1)-(6.2), J and the
+    /// perturbation run in SIMD registers, in the scalar code's operations; one dither value
+    /// for the lanes at lane 0's time, and a stored obstacle's barrier added lane by lane.
+    /// Lanes the columns do not cover (sampled, saturated, another signal or entry point, an
+    /// expression) make the batch step lane by lane.
+    #[inline(always)]
+    fn rk4_lanes<const K: usize>(
+        cache: &mut LaneCache,
+        c: &[&HybridController<Self>; K],
+        t: &[f64; K],
+        x: &[State<4>; K],
+        d: &[&Logic; K],
+        h: &[f64; K],
+    ) -> [State<4>; K] {
+        #[cfg(target_arch = "x86_64")]
+        if K == 4 && std::is_x86_feature_detected!("avx2") {
+            let four = |i: usize| i % 4;
+            let c4: [&HybridController<Self>; 4] = std::array::from_fn(|i| c[i]);
+            let (t4, x4, h4): (L4, [State<4>; 4], L4) = (
+                std::array::from_fn(|i| t[i]),
+                std::array::from_fn(|i| x[i]),
+                std::array::from_fn(|i| h[i]),
+            );
+            let d4: [&Logic; 4] = std::array::from_fn(|i| d[i]);
+            if let Some(out) = step_avx2(cache, &c4, &t4, &x4, &d4, &h4) {
+                return std::array::from_fn(|i| out[four(i)]);
+            }
+        }
+        let _ = cache;
+        let Some(cols) = Columns::gather(c, d) else {
+            return hybrid_core::lanes_step(c, t, x, d, h);
+        };
+        let half: [f64; K] = std::array::from_fn(|i| 0.5 * h[i]);
+        let t_half: [f64; K] = std::array::from_fn(|i| t[i] + half[i]);
+        let t_end: [f64; K] = std::array::from_fn(|i| t[i] + h[i]);
+        let x0: Soa<K> = std::array::from_fn(|j| std::array::from_fn(|i| x[i][j]));
+        // The dither at the three stage times (the second and third stages share theirs).
+        let (sc1, sc2, sc4) = (
+            cols.dither(c, t),
+            cols.dither(c, &t_half),
+            cols.dither(c, &t_end),
+        );
+        let k1 = cols.flow(c, d, t, &x0, &sc1);
+        let k2 = cols.flow(c, d, &t_half, &axpy(&x0, &k1, &half), &sc2);
+        let k3 = cols.flow(c, d, &t_half, &axpy(&x0, &k2, &half), &sc2);
+        let k4 = cols.flow(c, d, &t_end, &axpy(&x0, &k3, h), &sc4);
+        // x + (k1 + (k2 + k3) * 2 + k4) * (h / 6), as rk4_step.
+        let mut out = [State::<4>::zeros(); K];
+        for (i, o) in out.iter_mut().enumerate() {
+            let w = h[i] / 6.0;
+            for j in 0..4 {
+                o[j] = x0[j][i] + (k1[j][i] + (k2[j][i] + k3[j][i]) * 2.0 + k4[j][i]) * w;
+            }
+        }
+        out
+    }
+
     /// The dithered position: the state's first two components.
     #[inline]
     fn position(&self, _t: f64, x: &State<4>) -> Vec2 {
@@ -191,6 +254,277 @@ impl FlowLaw<4> for StochasticPointMassEsc {
     fn state_names(&self) -> Vec<&'static str> {
         vec!["m_x", "m_y", "xi_x", "xi_y"]
     }
+}
+
+/// The four components of the point mass's state (x1, x2, xi1, xi2), each a column across K
+/// lanes.
+type Soa<const K: usize> = [[f64; K]; 4];
+
+/// x + k * w, component by component and lane by lane (nalgebra's `x + k * w`).
+#[inline(always)]
+fn axpy<const K: usize>(x: &Soa<K>, k: &Soa<K>, w: &[f64; K]) -> Soa<K> {
+    std::array::from_fn(|j| std::array::from_fn(|i| x[j][i] + k[j][i] * w[i]))
+}
+
+/// The parameters of K point-mass lanes as columns, for [`PointMassEsc`]'s lockstep step: the
+/// law's gains as the scalar code combines them, the quadratic signal's source and the
+/// perturbation's window as thresholds (below).
+struct Columns<const K: usize> {
+    /// a w, its negative, 2 / a, -wbar and k.
+    aw: [f64; K],
+    neg_aw: [f64; K],
+    two_over_a: [f64; K],
+    neg_wbar: [f64; K],
+    k: [f64; K],
+    target: [[f64; K]; 2],
+    epsilon: [f64; K],
+    center: [[f64; K]; 2],
+    /// The window of (5.1)-(5.3) as four half-widths, so that the perturbation is four compares
+    /// on every lane: s1 = dx1 where |dx1| <= w1 and |dx2| <= w2_for_1, s2 = dx2 where
+    /// |dx2| <= w2 and |dx1| <= w1_for_2. Per axis: (h1, inf, h2, inf); box: (h1, h2, h2, h1);
+    /// line: (-1, -, h2, inf). With epsilon = 0 every half-width is -1: no lane is inside.
+    w1: [f64; K],
+    w2_for_1: [f64; K],
+    w2: [f64; K],
+    w1_for_2: [f64; K],
+    /// The lane has a stored obstacle, and its barrier; some lane has.
+    stored: [bool; K],
+    any_stored: bool,
+    /// Some lane's dither is not lane 0's.
+    other_dither: bool,
+}
+
+impl<const K: usize> Columns<K> {
+    /// The columns, or None if a lane is outside what they cover.
+    #[inline(always)]
+    fn gather(c: &[&HybridController<PointMassEsc>; K], d: &[&Logic; K]) -> Option<Self> {
+        let mut cols = Columns {
+            aw: [0.0; K],
+            neg_aw: [0.0; K],
+            two_over_a: [0.0; K],
+            neg_wbar: [0.0; K],
+            k: [0.0; K],
+            target: [[0.0; K]; 2],
+            epsilon: [0.0; K],
+            center: [[0.0; K]; 2],
+            w1: [0.0; K],
+            w2_for_1: [0.0; K],
+            w2: [0.0; K],
+            w1_for_2: [0.0; K],
+            stored: [false; K],
+            any_stored: false,
+            other_dither: false,
+        };
+        for i in 0..K {
+            let (law, st) = (&c[i].law.params, &c[i].setting);
+            let p = &st.perturbation;
+            let Signal::Quadratic { target } = st.signal else {
+                return None;
+            };
+            let covered = d[i].held.is_none()
+                && st.limits.max_speed.is_none()
+                && p.enters == Entry::Velocity
+                && p.shape != Shape::Expression;
+            if !covered {
+                return None;
+            }
+            let aw = law.a * law.omega;
+            (cols.aw[i], cols.neg_aw[i]) = (aw, -aw);
+            cols.two_over_a[i] = 2.0 / law.a;
+            (cols.neg_wbar[i], cols.k[i]) = (-law.omega_bar, law.k);
+            for j in 0..2 {
+                cols.target[j][i] = target[j];
+                cols.center[j][i] = p.center[j];
+            }
+            cols.epsilon[i] = p.epsilon;
+            let (h1, h2, inf) = (p.half_width[0], p.half_width[1], f64::INFINITY);
+            let w = match p.shape {
+                _ if p.epsilon == 0.0 => [-1.0; 4],
+                Shape::PerAxis => [h1, inf, h2, inf],
+                Shape::Box => [h1, h2, h2, h1],
+                _ => [-1.0, inf, h2, inf],
+            };
+            [cols.w1[i], cols.w2_for_1[i], cols.w2[i], cols.w1_for_2[i]] = w;
+            cols.stored[i] = d[i].stored.is_some();
+            cols.any_stored |= cols.stored[i];
+            cols.other_dither |= !c[i].law.dither.same_as(&c[0].law.dither);
+        }
+        Some(cols)
+    }
+
+    /// (sin, cos) of the dither of every lane at its time t[i]: one value for the lanes at lane
+    /// 0's time when the lanes share a dither.
+    #[inline(always)]
+    fn dither(&self, c: &[&HybridController<PointMassEsc>; K], t: &[f64; K]) -> [[f64; K]; 2] {
+        let shared = c[0].law.dither.sin_cos(t[0]);
+        let mut sc = [[shared.0; K], [shared.1; K]];
+        let own = (1..K).fold(self.other_dither, |a, i| a | (t[i] != t[0]));
+        if own {
+            for i in 1..K {
+                (sc[0][i], sc[1][i]) = c[i].law.dither.sin_cos(t[i]);
+            }
+        }
+        sc
+    }
+
+    /// The flow map (6.1)-(6.2) of every lane at its time t[i] with the dither `sc`, as
+    /// `PointMassEsc::flow_map` computes it: J = |x - target|^2 plus a stored obstacle's
+    /// barrier, the perturbation e = epsilon s(x) (zero, not 0 s, where it is off or outside
+    /// its window), the velocity and the filter.
+    #[inline(always)]
+    fn flow(
+        &self,
+        c: &[&HybridController<PointMassEsc>; K],
+        d: &[&Logic; K],
+        t: &[f64; K],
+        x: &Soa<K>,
+        sc: &[[f64; K]; 2],
+    ) -> Soa<K> {
+        let (s, co) = (&sc[0], &sc[1]);
+        let mut jq = [0.0; K];
+        for (i, j) in jq.iter_mut().enumerate() {
+            let (u, v) = (x[0][i] - self.target[0][i], x[1][i] - self.target[1][i]);
+            *j = u * u + v * v;
+        }
+        if self.any_stored {
+            for i in 0..K {
+                if self.stored[i] {
+                    let pos = Vec2::new(x[0][i], x[1][i]);
+                    jq[i] += c[i].setting.barrier_term(t[i], &pos, d[i].q, d[i]);
+                }
+            }
+        }
+        let mut out = [[0.0; K]; 4];
+        for i in 0..K {
+            let dx0 = x[0][i] - self.center[0][i];
+            let dx1 = x[1][i] - self.center[1][i];
+            let (a0, a1) = (dx0.abs(), dx1.abs());
+            let m0 = (a0 <= self.w1[i]) & (a1 <= self.w2_for_1[i]);
+            let m1 = (a1 <= self.w2[i]) & (a0 <= self.w1_for_2[i]);
+            let eps = self.epsilon[i];
+            let e0 = if m0 { dx0 * eps } else { 0.0 };
+            let e1 = if m1 { dx1 * eps } else { 0.0 };
+            let (xi0, xi1) = (x[2][i], x[3][i]);
+            let g = self.two_over_a[i] * jq[i];
+            out[0][i] = (self.aw[i] * co[i] - self.k[i] * xi0) - e0;
+            out[1][i] = (self.neg_aw[i] * s[i] - self.k[i] * xi1) - e1;
+            out[2][i] = self.neg_wbar[i] * (xi0 - g * s[i]);
+            out[3][i] = self.neg_wbar[i] * (xi1 - g * co[i]);
+        }
+        out
+    }
+}
+
+/// The point mass's lanes as the AVX2 step takes them ([`crate::lanes`]), kept from one
+/// lockstep step to the next while the same four controllers flow with the same obstacles
+/// stored, and the dither at the end of the last step (the next step's start).
+#[cfg(target_arch = "x86_64")]
+pub(crate) struct Cached {
+    keys: [usize; 4],
+    stored: [bool; 4],
+    params: Params4,
+    any_stored: bool,
+    other_dither: bool,
+    last: Option<(L4, [L4; 2])>,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Cached {
+    /// The lanes of `c`, or None if the columns do not cover one.
+    fn of(c: &[&HybridController<PointMassEsc>; 4], d: &[&Logic; 4]) -> Option<Cached> {
+        let cols = Columns::gather(c, d)?;
+        let params = Params4 {
+            aw: cols.aw,
+            neg_aw: cols.neg_aw,
+            two_over_a: cols.two_over_a,
+            neg_wbar: cols.neg_wbar,
+            k: cols.k,
+            target: cols.target,
+            epsilon: cols.epsilon,
+            center: cols.center,
+            w1: cols.w1,
+            w2_for_1: cols.w2_for_1,
+            w2: cols.w2,
+            w1_for_2: cols.w1_for_2,
+        };
+        Some(Cached {
+            keys: keys(c),
+            stored: cols.stored,
+            params,
+            any_stored: cols.any_stored,
+            other_dither: cols.other_dither,
+            last: None,
+        })
+    }
+
+    /// (sin, cos) of every lane's dither at t, as `Columns::dither`.
+    #[inline(always)]
+    fn dither(&self, c: &[&HybridController<PointMassEsc>; 4], t: &L4) -> [L4; 2] {
+        let shared = c[0].law.dither.sin_cos(t[0]);
+        let mut sc = [[shared.0; 4], [shared.1; 4]];
+        if self.other_dither || t[1] != t[0] || t[2] != t[0] || t[3] != t[0] {
+            for i in 1..4 {
+                (sc[0][i], sc[1][i]) = c[i].law.dither.sin_cos(t[i]);
+            }
+        }
+        sc
+    }
+}
+
+/// The controllers' addresses: which runs the lanes hold.
+#[cfg(target_arch = "x86_64")]
+fn keys(c: &[&HybridController<PointMassEsc>; 4]) -> [usize; 4] {
+    std::array::from_fn(|i| std::ptr::from_ref(c[i]) as usize)
+}
+
+/// One RK4 step of four point-mass lanes in AVX2 registers, the lanes' columns from `cache`
+/// (gathered anew when a lane or its stored obstacle changed); None where the columns do not
+/// cover a lane.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn step_avx2(
+    cache: &mut LaneCache,
+    c: &[&HybridController<PointMassEsc>; 4],
+    t: &L4,
+    x: &[State<4>; 4],
+    d: &[&Logic; 4],
+    h: &L4,
+) -> Option<[State<4>; 4]> {
+    let stored: [bool; 4] = std::array::from_fn(|i| d[i].stored.is_some());
+    let held = d.iter().any(|d| d.held.is_some());
+    let fresh = match &cache.point_mass {
+        Some(k) => held || k.keys != keys(c) || k.stored != stored,
+        None => true,
+    };
+    if fresh {
+        cache.point_mass = Cached::of(c, d);
+    }
+    let k = cache.point_mass.as_mut()?;
+    let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
+    let t_half: L4 = std::array::from_fn(|i| t[i] + half[i]);
+    let t_end: L4 = std::array::from_fn(|i| t[i] + h[i]);
+    let sc1 = match k.last {
+        Some((lt, sc)) if lt == *t => sc,
+        _ => k.dither(c, t),
+    };
+    let sc = [sc1, k.dither(c, &t_half), k.dither(c, &t_end)];
+    k.last = Some((t_end, sc[2]));
+    let times = [t, &t_half, &t_end];
+    let mut barrier = |n: usize, x0: &L4, x1: &L4| -> L4 {
+        std::array::from_fn(|i| match stored[i] {
+            true => {
+                let pos = Vec2::new(x0[i], x1[i]);
+                c[i].setting.barrier_term(times[n][i], &pos, d[i].q, d[i])
+            }
+            false => 0.0,
+        })
+    };
+    let xs: [L4; 4] = std::array::from_fn(|j| std::array::from_fn(|i| x[i][j]));
+    // SAFETY: the caller checked that the processor has AVX2.
+    let out = unsafe { rk4_step4(&k.params, &xs, h, &sc, k.any_stored, &mut barrier) };
+    Some(std::array::from_fn(|i| {
+        State::<4>::new(out[0][i], out[1][i], out[2][i], out[3][i])
+    }))
 }
 
 #[cfg(test)]

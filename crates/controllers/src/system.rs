@@ -8,7 +8,7 @@ use crate::{
     Vec2,
 };
 use hybrid_core::param::ParamError;
-use hybrid_core::{simulate, HybridSystem, Observer, Sets, SimConfig, Solution, State};
+use hybrid_core::{simulate, HybridSystem, LaneFlow, Observer, Sets, SimConfig, Solution, State};
 
 /// How the barrier enters the localization function.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -438,6 +438,25 @@ pub trait FlowLaw<const N: usize> {
     ) -> State<N> {
         self.flow_map(t, x, logic, setting)
     }
+    /// One RK4 step of K controllers of this law at once, for runs in lockstep
+    /// (docs/model.md §1.4): lane i must be `hybrid_core::rk4_step` of `lanes[i]` to the last
+    /// bit. The default steps them lane by lane; a law overrides it to step its lanes together,
+    /// across SIMD registers.
+    #[inline(always)]
+    fn rk4_lanes<const K: usize>(
+        cache: &mut LaneCache,
+        lanes: &[&HybridController<Self>; K],
+        t: &[f64; K],
+        x: &[State<N>; K],
+        d: &[&Logic; K],
+        h: &[f64; K],
+    ) -> [State<N>; K]
+    where
+        Self: Sized,
+    {
+        let _ = cache;
+        hybrid_core::lanes_step(lanes, t, x, d, h)
+    }
 }
 
 /// A flow law joined to the shared hybrid logic: a [`HybridSystem`] whose discrete state is
@@ -479,6 +498,30 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
         let mut next = self.setting.jump(t, kind, &pos, d);
         self.hold_command(t, x, &mut next);
         (*x, next, kind)
+    }
+}
+
+/// What a law keeps from one lockstep step to the next ([`FlowLaw::rk4_lanes`]): the point
+/// mass's lanes gathered into registers' columns, until a lane or its stored obstacle changes.
+#[derive(Default)]
+pub struct LaneCache {
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) point_mass: Option<crate::point_mass::Cached>,
+}
+
+impl<const N: usize, L: FlowLaw<N>> LaneFlow<N> for HybridController<L> {
+    type LaneCache = LaneCache;
+
+    #[inline(always)]
+    fn rk4_lanes<const K: usize>(
+        cache: &mut LaneCache,
+        lanes: &[&Self; K],
+        t: &[f64; K],
+        x: &[State<N>; K],
+        d: &[&Logic; K],
+        h: &[f64; K],
+    ) -> [State<N>; K] {
+        L::rk4_lanes(cache, lanes, t, x, d, h)
     }
 }
 
@@ -543,6 +586,58 @@ where
     let mut outcome = OutcomeObserver::new(ctrl, sim.t_final, *params);
     let sol = simulate(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
     Ok((outcome.finish(&sol), sol))
+}
+
+/// One run of a lockstep batch ([`run_lockstep`]): what [`run`] takes.
+pub struct LockstepRun<'a, L, O> {
+    /// The controller.
+    pub ctrl: &'a HybridController<L>,
+    /// The simulation configuration (RK4).
+    pub sim: &'a SimConfig,
+    /// How the outcome is judged.
+    pub params: OutcomeParams,
+    /// The run's own observer.
+    pub obs: O,
+}
+
+/// What [`run_lockstep`] hands back for each run: what [`run`] returns, and the run's observer.
+pub type LockstepResult<const N: usize, O> = Result<(Outcome, Solution<N, Logic>, O), ParamError>;
+
+/// Simulates `runs` in lockstep, K lanes at a time (docs/model.md §1.4), and hands each run's
+/// result to `done` with its index as it ends. Each result is the one [`run`] gives for that
+/// run, to the last bit.
+pub fn run_lockstep<'a, const N: usize, const K: usize, L, O, F>(
+    runs: impl IntoIterator<Item = LockstepRun<'a, L, O>>,
+    mut done: F,
+) where
+    L: FlowLaw<N> + 'a,
+    O: Observer<N, Logic, JumpKind>,
+    F: FnMut(usize, LockstepResult<N, O>),
+{
+    let mut jobs = Vec::new();
+    let mut ids = Vec::new();
+    for (id, r) in runs.into_iter().enumerate() {
+        if let Err(e) = r.params.validate() {
+            done(id, Err(e.within("outcome")));
+            continue;
+        }
+        let (x0, d0) = r.ctrl.initial::<N>();
+        let outcome = OutcomeObserver::new(r.ctrl, r.sim.t_final, r.params);
+        ids.push(id);
+        jobs.push(hybrid_core::Job {
+            sys: r.ctrl,
+            x0,
+            d0,
+            cfg: r.sim,
+            obs: (outcome, r.obs),
+        });
+    }
+    hybrid_core::simulate_lockstep::<N, K, _, _, _>(jobs, |i, r| {
+        done(
+            ids[i],
+            r.map(|(sol, (outcome, obs))| (outcome.finish(&sol), sol, obs)),
+        )
+    });
 }
 
 #[cfg(test)]

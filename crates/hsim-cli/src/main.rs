@@ -49,6 +49,10 @@ enum Command {
         #[arg(long, default_value_t = hsim::log::live::DEFAULT_SPEED, requires = "live",
               value_parser = positive_speed)]
         speed: f64,
+        /// With --no-log, run every point-mass scenario on its own rather than in lockstep
+        /// batches (the results are the same either way).
+        #[arg(long)]
+        scalar: bool,
     },
     /// Run a sweep: a base scenario over a grid of parameters, or a perturbation-limit search.
     Sweep {
@@ -69,6 +73,10 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Run every run on its own: no lockstep batches of point-mass runs (the results are
+        /// the same either way).
+        #[arg(long)]
+        scalar: bool,
     },
     /// Join shard summaries of a sweep; fails unless every run appears exactly once.
     Merge {
@@ -137,6 +145,9 @@ enum Command {
         /// Folder for the logs of the logging cases.
         #[arg(long, default_value = "out/bench")]
         out: PathBuf,
+        /// Only the figures of sweeps in lockstep (about a minute).
+        #[arg(long)]
+        lockstep: bool,
         /// Internal: run one case in this process and print its peak memory.
         #[arg(long, hide = true)]
         probe: Option<String>,
@@ -158,6 +169,7 @@ fn main() -> ExitCode {
             live,
             port,
             speed,
+            scalar,
         } => {
             let live = live.then_some(hsim::log::live::LiveOptions {
                 port,
@@ -169,6 +181,7 @@ fn main() -> ExitCode {
                 threads,
                 json,
                 live,
+                scalar,
             };
             commands::run(&scenarios, opts, out)
         }
@@ -179,6 +192,7 @@ fn main() -> ExitCode {
             resume,
             shard,
             threads,
+            scalar,
         } => {
             let opts = commands::SweepArgs {
                 dir,
@@ -186,6 +200,7 @@ fn main() -> ExitCode {
                 resume,
                 shard,
                 threads,
+                scalar,
             };
             commands::sweep(&sweep, opts, out)
         }
@@ -210,9 +225,10 @@ fn main() -> ExitCode {
             reps,
             quick,
             out: dir,
+            lockstep,
             probe,
             t_scale,
-        } => commands::bench(reps, quick, dir, probe, t_scale, out),
+        } => commands::bench(reps, quick, lockstep, dir, probe, t_scale, out),
     };
     commands::exit(result)
 }

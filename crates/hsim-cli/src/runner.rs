@@ -6,11 +6,12 @@ use crate::log::{with_background_log, Encoder, Header, McapSink, HSIM_VERSION};
 use crate::scenario::{Controller, Scenario};
 use crate::Error;
 use controllers::{
-    run, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, Logic, Outcome, Snapshotter,
-    Status, WithDesLaw,
+    run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, LockstepRun,
+    Logic, Outcome, Snapshotter, Status, WithDesLaw,
 };
 use hybrid_core::{Observer, Sample};
 use indicatif::ProgressBar;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
@@ -145,6 +146,137 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
                 .map_err(|e| Error::invalid(&sc.path, 0, "controller", e.to_string()))?
         }
     }
+}
+
+/// How many runs a lockstep batch advances together (docs/performance.md, "Sweeps in
+/// lockstep"): four f64 lanes, the width of an AVX2 register.
+pub const LANES: usize = 4;
+
+/// Whether `sc` can run in a lockstep batch: a point-mass law with the sinusoidal dither on the
+/// RK4 grid. (Batches write no logs: a log streams from its run's own thread.)
+pub fn lockstep_eligible(sc: &Scenario) -> bool {
+    matches!(sc.controller, Controller::PointMass(_))
+        && matches!(sc.sim.integrator, hybrid_core::Integrator::Rk4 { .. })
+}
+
+/// How many runs one task of the thread pool takes through lockstep batches: enough tasks to
+/// keep every thread busy, each at least one batch of lanes and at most eight.
+pub fn batch_size(runs: usize) -> usize {
+    runs.div_ceil(2 * rayon::current_num_threads())
+        .clamp(LANES, 8 * LANES)
+}
+
+/// Runs `scs` without logs on the current thread pool, stopped by `stop`, each advancing
+/// `bars[i]`: the runs [`lockstep_eligible`] accepts in lockstep batches (unless `scalar`), the
+/// others one by one. The reports in the order of `scs`, each the one [`run_scenario`] gives.
+pub fn run_all(
+    scs: &[&Scenario],
+    bars: &[Option<&ProgressBar>],
+    stop: Option<&AtomicBool>,
+    scalar: bool,
+) -> Vec<Result<RunReport, Error>> {
+    let one = |i: usize| {
+        let opts = RunOptions {
+            bar: bars.get(i).copied().flatten(),
+            stop,
+            ..RunOptions::QUIET
+        };
+        run_scenario(scs[i], opts)
+    };
+    let (mut batched, mut single): (Vec<usize>, Vec<usize>) =
+        (0..scs.len()).partition(|&i| !scalar && lockstep_eligible(scs[i]));
+    // One run alone in a batch would compute its lanes' copies for nothing.
+    if batched.len() < 2 {
+        single.append(&mut batched);
+    }
+    let mut reports: Vec<Option<Result<RunReport, Error>>> = scs.iter().map(|_| None).collect();
+    let singles: Vec<(usize, Result<RunReport, Error>)> =
+        single.par_iter().map(|&i| (i, one(i))).collect();
+    let batches: Vec<(usize, Result<RunReport, Error>)> = batched
+        .par_chunks(batch_size(batched.len()))
+        .flat_map_iter(|chunk| {
+            let mine: Vec<&Scenario> = chunk.iter().map(|&i| scs[i]).collect();
+            let my_bars: Vec<Option<&ProgressBar>> = chunk
+                .iter()
+                .map(|&i| bars.get(i).copied().flatten())
+                .collect();
+            chunk.iter().copied().zip(run_batch(&mine, &my_bars, stop))
+        })
+        .collect();
+    for (i, r) in singles.into_iter().chain(batches) {
+        reports[i] = Some(r);
+    }
+    reports
+        .into_iter()
+        .map(|r| r.expect("every run reports"))
+        .collect()
+}
+
+/// Runs `scs`, which must all be [`lockstep_eligible`] (otherwise, or if there is only one,
+/// they run one by one), in lockstep batches of [`LANES`] on this thread, without logs: the reports in the order of
+/// `scs`, each the one [`run_scenario`] gives for that scenario, to the last bit, except its
+/// wall time, which is the batch's shared out evenly.
+pub fn run_batch(
+    scs: &[&Scenario],
+    bars: &[Option<&ProgressBar>],
+    stop: Option<&AtomicBool>,
+) -> Vec<Result<RunReport, Error>> {
+    let laws: Option<Vec<_>> = scs
+        .iter()
+        .map(|sc| match &sc.controller {
+            Controller::PointMass(law) if lockstep_eligible(sc) => Some(law),
+            _ => None,
+        })
+        .collect();
+    let Some(laws) = laws.filter(|_| scs.len() >= 2) else {
+        return run_all(scs, bars, stop, true);
+    };
+    let started = Instant::now();
+    let mut reports: Vec<Option<Result<RunReport, Error>>> = scs.iter().map(|_| None).collect();
+    let mut ctrls = Vec::new();
+    let mut index = Vec::new();
+    for (i, (sc, law)) in scs.iter().zip(laws).enumerate() {
+        match HybridController::new(law.clone(), sc.setting.clone(), sc.start, sc.q0) {
+            Ok(c) => {
+                ctrls.push(c);
+                index.push(i);
+            }
+            Err(e) => reports[i] = Some(Err(Error::invalid(&sc.path, 0, e.field, e.reason))),
+        }
+    }
+    let runs = ctrls.iter().zip(&index).map(|(ctrl, &i)| LockstepRun {
+        ctrl,
+        sim: &scs[i].sim,
+        params: scs[i].outcome,
+        obs: Progress {
+            bar: bars.get(i).copied().flatten(),
+            stop,
+            next: 0.0,
+            steps: 0,
+        },
+    });
+    let mut outcomes = Vec::new();
+    run_lockstep::<4, LANES, _, _, _>(runs, |k, r| outcomes.push((index[k], r)));
+    let share = started.elapsed().as_secs_f64() / scs.len().max(1) as f64;
+    for (i, r) in outcomes {
+        let sc = scs[i];
+        if let Some(bar) = bars.get(i).copied().flatten() {
+            bar.finish_and_clear();
+        }
+        reports[i] = Some(
+            r.map(|(outcome, _, _)| RunReport {
+                name: sc.name.clone(),
+                outcome,
+                log: None,
+                wall_seconds: share,
+            })
+            .map_err(|e| Error::invalid(&sc.path, 0, e.field, e.reason)),
+        );
+    }
+    reports
+        .into_iter()
+        .map(|r| r.expect("every run of the batch reports"))
+        .collect()
 }
 
 fn run_law<const N: usize, L: FlowLaw<N> + Sync>(

@@ -291,6 +291,7 @@ fn opts(out: &Path, threads: usize) -> SweepOptions {
         resume: false,
         shard: None,
         threads: Some(threads),
+        scalar: false,
     }
 }
 
@@ -656,4 +657,49 @@ fn a_logged_turtlebot_run_keeps_its_limits() {
         bytes(&rep.log) == bytes(&rep2.log),
         "same seed, different logs"
     );
+}
+
+#[test]
+fn a_limit_search_in_lockstep_is_the_scalar_search() {
+    let d = dir("lockstep_limit");
+    let text = format!(
+        r#"
+name = "lockstep_limit"
+base = "{base}"
+[set]
+t_final = 60.0
+"controller.k" = 0.05
+[[axis]]
+key = "vehicle.start"
+values = [[-0.5, 0.1], [-0.5, 0.2], [-0.5, 0.0]]
+[limit]
+key = "perturbation.epsilon"
+low = 0.0
+high = 2.0
+tolerance = 0.05
+scan = 4
+"#,
+        base = scenarios().join("pm_one_obstacle.toml").display()
+    );
+    let s = write(&d, "limit.toml", &text);
+    let mut limits = Vec::new();
+    let mut rows = Vec::new();
+    for (tag, scalar) in [("lockstep", false), ("scalar", true)] {
+        let out = d.join(tag);
+        let printed = run_sweep(
+            &s,
+            &SweepOptions {
+                scalar,
+                ..opts(&out, 2)
+            },
+        )
+        .unwrap();
+        assert!(printed.contains("limit at point 0"), "{printed}");
+        limits.push(std::fs::read_to_string(out.join("limits.csv")).unwrap());
+        rows.push(rows_without_wall(&out.join("summary.csv")));
+    }
+    assert_eq!(limits[0], limits[1]);
+    assert_eq!(rows[0], rows[1]);
+    // Three points, each a scan of 4 and a bisection of at least 3 steps.
+    assert!(rows[0].len() >= 3 * 7, "{}", rows[0].len());
 }

@@ -114,29 +114,45 @@ where
 }
 
 /// The state of one solution while it is computed.
-struct Run<'a, const N: usize, S: HybridSystem<N>, I> {
-    sys: &'a S,
-    stepper: I,
-    cfg: &'a SimConfig,
-    t: f64,
-    j: u64,
-    x: State<N>,
-    d: S::Discrete,
-    rng: SplitMix64,
-    steps: u64,
-    jumps_here: u64,
+pub(crate) struct Run<'a, const N: usize, S: HybridSystem<N>, I> {
+    pub(crate) sys: &'a S,
+    pub(crate) stepper: I,
+    pub(crate) cfg: &'a SimConfig,
+    pub(crate) t: f64,
+    pub(crate) j: u64,
+    pub(crate) x: State<N>,
+    pub(crate) d: S::Discrete,
+    pub(crate) rng: SplitMix64,
+    pub(crate) steps: u64,
+    pub(crate) jumps_here: u64,
     /// (C, D) membership of the current point, when the last step already computed it.
-    known_sets: Option<crate::Sets>,
+    pub(crate) known_sets: Option<crate::Sets>,
 }
 
 /// What one iteration of the loop did.
-enum Next {
+pub(crate) enum Next {
     Continue,
     End(crate::Termination),
 }
 
+/// What the current point calls for, before any flow step.
+pub(crate) enum Decision {
+    /// A jump was taken.
+    Jumped,
+    /// The solution ends.
+    End(crate::Termination),
+    /// A flow step is due; entering D ends it when `stop_on_d`.
+    Flow { stop_on_d: bool },
+}
+
 impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
-    fn new(sys: &'a S, mut stepper: I, x0: State<N>, d0: S::Discrete, cfg: &'a SimConfig) -> Self {
+    pub(crate) fn new(
+        sys: &'a S,
+        mut stepper: I,
+        x0: State<N>,
+        d0: S::Discrete,
+        cfg: &'a SimConfig,
+    ) -> Self {
         stepper.reset(cfg.t0);
         let seed = match cfg.priority {
             Priority::Random { seed } => seed,
@@ -157,7 +173,7 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         }
     }
 
-    fn sample(&self) -> Sample<'_, N, S::Discrete> {
+    pub(crate) fn sample(&self) -> Sample<'_, N, S::Discrete> {
         Sample {
             time: HybridTime::new(self.t, self.j),
             x: &self.x,
@@ -175,6 +191,15 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
                 break t;
             }
         };
+        self.finish(termination, obs)
+    }
+
+    /// The end of the solution: the observers see it, and its last point is returned.
+    pub(crate) fn finish<O: Observer<N, S::Discrete, S::Event>>(
+        self,
+        termination: crate::Termination,
+        obs: &mut O,
+    ) -> Solution<N, S::Discrete> {
         obs.on_end(self.sample(), termination);
         Solution {
             time: HybridTime::new(self.t, self.j),
@@ -187,27 +212,44 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
 
     /// One jump or one flow step, or the reason to stop.
     #[inline(always)]
-    fn iterate<O: Observer<N, S::Discrete, S::Event>>(&mut self, obs: &mut O) -> Next {
+    pub(crate) fn iterate<O: Observer<N, S::Discrete, S::Event>>(&mut self, obs: &mut O) -> Next {
+        match self.decide(obs) {
+            Decision::Jumped => Next::Continue,
+            Decision::End(t) => Next::End(t),
+            Decision::Flow { stop_on_d } => match self.flow_step(stop_on_d) {
+                Err(()) => Next::End(crate::Termination::StepSizeUnderflow),
+                Ok(()) => self.observe_step(obs),
+            },
+        }
+    }
+
+    /// The end checks, the sets of the current point and the priority rule: a jump (taken
+    /// here), the end of the solution, or a flow step to take, and whether entering D ends it.
+    #[inline(always)]
+    pub(crate) fn decide<O: Observer<N, S::Discrete, S::Event>>(
+        &mut self,
+        obs: &mut O,
+    ) -> Decision {
         use crate::Termination as T;
         // A point whose sets the last step computed is known to be finite.
         if self.known_sets.is_none() && !is_finite(&self.x) {
-            return Next::End(T::NonFinite);
+            return Decision::End(T::NonFinite);
         }
         if self.t >= self.cfg.t_final {
-            return Next::End(T::TFinal);
+            return Decision::End(T::TFinal);
         }
         if self.j >= self.cfg.j_max {
-            return Next::End(T::JMax);
+            return Decision::End(T::JMax);
         }
         if self.steps >= self.cfg.max_steps {
-            return Next::End(T::StepLimit);
+            return Decision::End(T::StepLimit);
         }
         let sets = match self.known_sets.take() {
             Some(s) => s,
             None => self.sys.sets(self.t, &self.x, &self.d),
         };
         if !sets.flow && !sets.jump {
-            return Next::End(T::OutsideSets);
+            return Decision::End(T::OutsideSets);
         }
         let jump = sets.jump
             && match self.cfg.priority {
@@ -216,7 +258,10 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
                 Priority::Random { .. } => !sets.flow || self.rng.next_bool(),
             };
         if jump {
-            return self.jump(obs);
+            return match self.jump(obs) {
+                Next::Continue => Decision::Jumped,
+                Next::End(t) => Decision::End(t),
+            };
         }
         // Flow. Entering D ends a step under jump priority; under random priority only a step
         // that started outside D; under flow priority only leaving C (or D \ C) does.
@@ -225,10 +270,18 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
             Priority::Flow => false,
             Priority::Random { .. } => !sets.jump,
         };
-        match self.flow_step(stop_on_d) {
-            Err(()) => Next::End(T::StepSizeUnderflow),
-            Ok(()) if obs.on_step(self.sample()).is_break() => Next::End(T::Cancelled),
-            Ok(()) => Next::Continue,
+        Decision::Flow { stop_on_d }
+    }
+
+    /// The observers see the accepted step; one of them may stop the run.
+    #[inline(always)]
+    pub(crate) fn observe_step<O: Observer<N, S::Discrete, S::Event>>(
+        &mut self,
+        obs: &mut O,
+    ) -> Next {
+        match obs.on_step(self.sample()).is_break() {
+            true => Next::End(crate::Termination::Cancelled),
+            false => Next::Continue,
         }
     }
 
@@ -254,11 +307,19 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
     /// One integrator step, cut at the first event inside it.
     #[inline(always)]
     fn flow_step(&mut self, stop_on_d: bool) -> Result<(), ()> {
-        let (t, x) = (self.t, self.x);
-        let (mut t_new, mut x_new) = self
+        let (t_new, x_new) = self
             .stepper
-            .step(self.sys, t, &x, &self.d, self.cfg.t_final)
+            .step(self.sys, self.t, &self.x, &self.d, self.cfg.t_final)
             .map_err(|_| ())?;
+        self.accept(t_new, x_new, stop_on_d);
+        Ok(())
+    }
+
+    /// Takes the step from (self.t, self.x) to (t_new, x_new) that the stepper computed, cut at
+    /// the first event inside it.
+    #[inline(always)]
+    pub(crate) fn accept(&mut self, mut t_new: f64, mut x_new: State<N>, stop_on_d: bool) {
+        let (t, x) = (self.t, self.x);
         let fires = |s: crate::Sets| !s.flow || (stop_on_d && s.jump);
         let end_sets = is_finite(&x_new).then(|| self.sys.sets(t_new, &x_new, &self.d));
         self.known_sets = end_sets;
@@ -274,7 +335,6 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         self.x = x_new;
         self.steps += 1;
         self.jumps_here = 0;
-        Ok(())
     }
 
     /// Bisection inside the step of length `h` just taken from (self.t, self.x) for the first

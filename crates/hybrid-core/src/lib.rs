@@ -46,6 +46,7 @@
 mod config;
 mod engine;
 mod integrator;
+mod lockstep;
 mod observer;
 pub mod param;
 mod rng;
@@ -54,7 +55,10 @@ mod time;
 
 pub use config::{Priority, SimConfig, DEFAULT_MAX_STEPS};
 pub use engine::{simulate, simulate_with, Solution, Termination};
-pub use integrator::{rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepUnderflow, Stepper};
+pub use integrator::{
+    lanes_step, rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepUnderflow, Stepper,
+};
+pub use lockstep::{simulate_lockstep, Job, LaneFlow};
 pub use observer::{Observer, Recorder, Sample};
 pub use param::ParamError;
 pub use rng::SplitMix64;

@@ -27,6 +27,8 @@ pub struct BenchOptions {
     pub reps: usize,
     /// Horizons divided by 10, for a quick look.
     pub quick: bool,
+    /// Only the figures of sweeps in lockstep.
+    pub lockstep_only: bool,
     /// Folder for the logs of the logging cases.
     pub out: PathBuf,
 }
@@ -179,6 +181,9 @@ fn probe_child(case: &str, t_scale: f64, out: &Path) -> Option<u64> {
 pub fn bench(opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     let t_scale = if opts.quick { 0.1 } else { 1.0 };
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::write(&opts.out, e))?;
+    if opts.lockstep_only {
+        return lockstep_figures(opts, t_scale, out);
+    }
     let cases = cases(t_scale)?;
     outln!(
         out,
@@ -189,7 +194,8 @@ pub fn bench(opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     let medians = engine_cases(&cases, opts, t_scale, out)?;
     logging_figures(&medians, opts, out)?;
     memory_figures(&cases, opts, t_scale, out)?;
-    sweep_figures(opts, t_scale, out)
+    sweep_figures(opts, t_scale, out)?;
+    lockstep_figures(opts, t_scale, out)
 }
 
 /// Median wall times and step counts of every case, the reference's last.
@@ -370,5 +376,95 @@ fn sweep_figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Resu
         "sweep of 16 point-mass runs: 1 thread {m1:.3} s, {} threads {ma:.3} s, speed-up {:.2}",
         rayon::current_num_threads(),
         m1 / ma
+    )
+}
+
+/// The 64 runs of the lockstep figures: pm_two_obstacles cut to 250 s (times `t_scale`), eight
+/// perturbation sizes by eight starts (sweeps/lockstep_pm.toml).
+fn lockstep_runs(t_scale: f64) -> Result<Vec<Scenario>, Error> {
+    let eps = [0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];
+    let starts = [
+        [-0.5, 0.5],
+        [-0.5, 0.45],
+        [-0.5, 0.4],
+        [-0.45, 0.55],
+        [-0.55, 0.5],
+        [-0.5, 0.6],
+        [-0.4, 0.5],
+        [-0.6, 0.4],
+    ];
+    let mut runs = Vec::new();
+    for (i, e) in eps.iter().enumerate() {
+        for (j, st) in starts.iter().enumerate() {
+            let start = toml::Value::try_from(*st).unwrap_or(toml::Value::Float(0.0));
+            runs.push(scenario(
+                &format!("lockstep_{i}_{j}"),
+                PM_TWO_OBSTACLES,
+                t_scale * 0.1,
+                &[
+                    ("perturbation.epsilon", toml::Value::Float(*e)),
+                    ("vehicle.start", start),
+                ],
+            )?);
+        }
+    }
+    Ok(runs)
+}
+
+/// Sweeps in lockstep: 64 point-mass runs with two obstacles, scalar and in lockstep on one
+/// thread and in lockstep on all threads, interleaved; the runs per second, the ratios beside
+/// the targets, and whether every lockstep outcome is the scalar one.
+fn lockstep_figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Result<(), Error> {
+    use crate::runner::run_all;
+    let runs = lockstep_runs(t_scale)?;
+    let scs: Vec<&Scenario> = runs.iter().collect();
+    let pool1 = crate::progress::pool(Some(1))?;
+    let outcomes = |r: Vec<Result<RunReport, Error>>| {
+        r.into_iter()
+            .map(|r| r.map(|r| r.outcome))
+            .collect::<Result<Vec<_>, _>>()
+    };
+    let (mut scalar, mut lock1, mut lock_all) = (Vec::new(), Vec::new(), Vec::new());
+    let mut same = 0;
+    for _ in 0..opts.reps {
+        let t0 = Instant::now();
+        let a = outcomes(pool1.install(|| run_all(&scs, &[], None, true)))?;
+        scalar.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let b = outcomes(pool1.install(|| run_all(&scs, &[], None, false)))?;
+        lock1.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let c = outcomes(run_all(&scs, &[], None, false))?;
+        lock_all.push(t0.elapsed().as_secs_f64());
+        same = (0..a.len())
+            .filter(|&i| a[i] == b[i] && a[i] == c[i])
+            .count();
+    }
+    let (s, l1, la) = (
+        median(&mut scalar),
+        median(&mut lock1),
+        median(&mut lock_all),
+    );
+    let n = runs.len() as f64;
+    let t_final = runs.first().map_or(0.0, |r| r.sim.t_final);
+    outln!(
+        out,
+        "lockstep sweep of {n} point-mass runs, two obstacles, {t_final} s each ({} lanes): \
+         scalar 1 thread {s:.3} s ({:.2} runs/s), lockstep 1 thread {l1:.3} s ({:.2} runs/s), \
+         lockstep {} threads {la:.3} s ({:.2} runs/s)",
+        crate::runner::LANES,
+        n / s,
+        n / l1,
+        rayon::current_num_threads(),
+        n / la
+    )?;
+    outln!(
+        out,
+        "lockstep / scalar on 1 thread: {:.2}x (target >= 3, goal 6); lockstep on {} threads / \
+         on 1: {:.2}x (target >= 1.8); outcomes identical to the scalar runs: {same} of {}",
+        s / l1,
+        rayon::current_num_threads(),
+        l1 / la,
+        runs.len()
     )
 }

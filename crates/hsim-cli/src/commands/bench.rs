@@ -9,6 +9,7 @@ use std::path::PathBuf;
 pub fn bench(
     reps: usize,
     quick: bool,
+    lockstep: bool,
     dir: PathBuf,
     probe: Option<String>,
     t_scale: f64,
@@ -20,6 +21,7 @@ pub fn bench(
             &BenchOptions {
                 reps: reps.max(1),
                 quick,
+                lockstep_only: lockstep,
                 out: dir,
             },
             out,

@@ -3,7 +3,7 @@
 
 use super::{fail, stop_flag, Done, Outcome};
 use hsim::log::live::LiveOptions;
-use hsim::runner::{run_scenario, RunOptions, RunReport};
+use hsim::runner::{run_all, run_scenario, RunOptions, RunReport};
 use hsim::scenario::{self, Scenario};
 use hsim::{outln, progress, Error};
 use indicatif::{MultiProgress, ProgressBar};
@@ -65,6 +65,8 @@ pub struct RunArgs {
     pub json: bool,
     /// Serve the (single) run live.
     pub live: Option<LiveOptions>,
+    /// Never in lockstep batches.
+    pub scalar: bool,
 }
 
 /// `hsim run`.
@@ -74,6 +76,7 @@ pub fn run(files: &[PathBuf], args: RunArgs, out: &mut dyn Write) -> Outcome {
         threads,
         json,
         live,
+        scalar,
     } = args;
     let scenarios = load_all(files)?;
     if live.is_some() && scenarios.len() > 1 {
@@ -100,6 +103,12 @@ pub fn run(files: &[PathBuf], args: RunArgs, out: &mut dyn Write) -> Outcome {
         .collect();
     let stop = stop_flag();
     let results: Vec<Result<RunReport, Error>> = pool.install(|| {
+        if dir.is_none() && live.is_none() {
+            // No logs: point-mass runs go through lockstep batches (docs/sweeps.md).
+            let scs: Vec<&Scenario> = scenarios.iter().collect();
+            let bars: Vec<Option<&ProgressBar>> = bars.iter().map(Some).collect();
+            return run_all(&scs, &bars, Some(stop), scalar);
+        }
         scenarios
             .par_iter()
             .zip(bars.par_iter())

@@ -18,6 +18,8 @@ pub struct SweepArgs {
     pub shard: Option<String>,
     /// Worker threads.
     pub threads: Option<usize>,
+    /// No lockstep batches.
+    pub scalar: bool,
 }
 
 /// `hsim sweep`.
@@ -39,6 +41,7 @@ pub fn sweep(path: &Path, a: SweepArgs, out: &mut dyn Write) -> Outcome {
         resume: a.resume,
         shard,
         threads: a.threads,
+        scalar: a.scalar,
     };
     let end = match sweep::sweep(path, &opts, stop_flag(), out) {
         Err(Error::Interrupted) => return Ok(Done::Interrupted("nothing had run yet".into())),

@@ -34,6 +34,8 @@ struct Ctx<'a> {
     fatal: Mutex<Option<Error>>,
     stop: &'a AtomicBool,
     bar: ProgressBar,
+    /// Every run on its own, no lockstep batches.
+    scalar: bool,
 }
 
 impl Ctx<'_> {
@@ -54,14 +56,54 @@ impl Ctx<'_> {
 
     /// Runs `run` (or returns its row from an earlier, resumed, sweep). None once stopped.
     fn execute(&self, run: &Run) -> Option<Row> {
-        if let Some(r) = self.done.get(&run.spec.id) {
-            self.bar.inc(1);
-            return Some(r.clone());
+        if let Some(r) = self.resumed(run) {
+            return Some(r);
         }
         if self.stopped() {
             return None;
         }
         let result = self.run_once(run, self.sweep.mcap == McapMode::All);
+        self.record(run, result)
+    }
+
+    /// The row of `run` from an earlier, resumed, sweep.
+    fn resumed(&self, run: &Run) -> Option<Row> {
+        let r = self.done.get(&run.spec.id)?;
+        self.bar.inc(1);
+        Some(r.clone())
+    }
+
+    /// Runs `runs` on the worker threads, in lockstep batches where they can run so
+    /// (docs/sweeps.md): their rows in the order of `runs`, None for those not run (stopped).
+    fn execute_all(&self, runs: &[Run]) -> Vec<Option<Row>> {
+        let lockstep = !self.scalar && self.sweep.mcap != McapMode::All;
+        if !lockstep {
+            return runs.par_iter().map(|r| self.execute(r)).collect();
+        }
+        runs.par_chunks(crate::runner::batch_size(runs.len()))
+            .flat_map_iter(|chunk| self.execute_batch(chunk))
+            .collect()
+    }
+
+    /// The runs of `chunk` in lockstep batches (those that cannot be batched one by one).
+    fn execute_batch(&self, chunk: &[Run]) -> Vec<Option<Row>> {
+        let mut rows: Vec<Option<Row>> = chunk.iter().map(|r| self.resumed(r)).collect();
+        if self.stopped() {
+            return rows;
+        }
+        let todo: Vec<usize> = (0..chunk.len()).filter(|&i| rows[i].is_none()).collect();
+        let scs: Vec<&crate::scenario::Scenario> =
+            todo.iter().map(|&i| &chunk[i].scenario).collect();
+        let results = crate::runner::run_batch(&scs, &[], Some(self.stop));
+        for (&i, result) in todo.iter().zip(results) {
+            rows[i] = self.record(&chunk[i], result);
+        }
+        rows
+    }
+
+    /// The row of `run` from its `result`, rerun with a log if the sweep keeps the logs of
+    /// failed runs, appended to the summary. None once stopped.
+    fn record(&self, run: &Run, result: Result<crate::runner::RunReport, Error>) -> Option<Row> {
         let mut row = Row::of(&run.spec, &result);
         if self.stopped() && row.status == controllers::Status::Cancelled {
             return None;
@@ -95,91 +137,123 @@ impl Ctx<'_> {
         self.stop.store(true, Ordering::SeqCst);
     }
 
-    /// Whether the run of `p` at `v` succeeds; None once stopped.
-    fn succeeds(&self, p: &Point, v: f64) -> Result<Option<bool>, Error> {
-        let run = self.sweep.run(p, Some(v))?;
-        Ok(self.execute(&run).map(|r| r.success))
+    /// The limit search at every point of `points` together: the coarse scans (or the two
+    /// ends) of all points as one set of runs, then one bisection step of every point still
+    /// open as one set of runs, and so on, so that lockstep batches fill across points. The
+    /// rows of the points; None for those left open once stopped.
+    fn limits(
+        &self,
+        points: &[&Point],
+        spec: &super::LimitSpec,
+    ) -> Result<Vec<Option<LimitRow>>, Error> {
+        let mut rows: Vec<LimitRow> = points.iter().map(|p| new_row(p)).collect();
+        let vs = scan_values(spec);
+        let runs: Vec<Run> = points
+            .iter()
+            .flat_map(|p| vs.iter().map(move |&v| (p, v)))
+            .map(|(p, v)| self.sweep.run(p, Some(v)))
+            .collect::<Result<_, _>>()?;
+        let found = self.execute_all(&runs);
+        let mut open: Vec<Option<(f64, f64)>> = Vec::with_capacity(points.len());
+        for (k, row) in rows.iter_mut().enumerate() {
+            let ok: Option<Vec<bool>> = found[k * vs.len()..(k + 1) * vs.len()]
+                .iter()
+                .map(|r| r.as_ref().map(|r| r.success))
+                .collect();
+            let Some(ok) = ok else {
+                return Ok(points.iter().map(|_| None).collect());
+            };
+            row.runs = vs.len();
+            open.push(bracket(spec, &vs, &ok, row));
+        }
+        loop {
+            let active: Vec<usize> = (0..points.len())
+                .filter(|&k| open[k].is_some_and(|(lo, hi)| hi - lo > spec.tolerance))
+                .collect();
+            if active.is_empty() {
+                break;
+            }
+            let mids: Vec<f64> = active
+                .iter()
+                .map(|&k| open[k].map_or(0.0, |(lo, hi)| 0.5 * (lo + hi)))
+                .collect();
+            let runs: Vec<Run> = active
+                .iter()
+                .zip(&mids)
+                .map(|(&k, &m)| self.sweep.run(points[k], Some(m)))
+                .collect::<Result<_, _>>()?;
+            let found = self.execute_all(&runs);
+            if found.iter().any(Option::is_none) {
+                return Ok(points.iter().map(|_| None).collect());
+            }
+            for ((&k, &mid), r) in active.iter().zip(&mids).zip(found.into_iter().flatten()) {
+                rows[k].runs += 1;
+                if let Some((lo, hi)) = open[k].as_mut() {
+                    match r.success {
+                        true => *lo = mid,
+                        false => *hi = mid,
+                    }
+                }
+            }
+        }
+        for (row, o) in rows.iter_mut().zip(&open) {
+            if let (Some((lo, hi)), LimitResult::Bracketed) = (o, row.result) {
+                (row.lower, row.upper) = (Some(*lo), Some(*hi));
+            }
+        }
+        Ok(rows.into_iter().map(Some).collect())
     }
+}
 
-    /// The limit search at one grid point: a coarse scan (in parallel) or the two ends, then
-    /// bisection. None once stopped.
-    fn limit(&self, p: &Point, spec: &super::LimitSpec) -> Result<Option<LimitRow>, Error> {
-        let values = p
+/// The limit row of point `p` before any run.
+fn new_row(p: &Point) -> LimitRow {
+    LimitRow {
+        point: p.index,
+        values: p
             .assignments
             .iter()
             .map(|(_, v)| super::value_text(v))
-            .collect();
-        let mut row = LimitRow {
-            point: p.index,
-            values,
-            result: LimitResult::Bracketed,
-            lower: None,
-            upper: None,
-            monotone: None,
-            runs: 0,
-        };
-        let Some((mut lo, mut hi)) = self.bracket(p, spec, &mut row)? else {
-            return Ok(None);
-        };
-        if row.result != LimitResult::Bracketed {
-            return Ok(Some(row));
-        }
-        while hi - lo > spec.tolerance {
-            let mid = 0.5 * (lo + hi);
-            row.runs += 1;
-            match self.succeeds(p, mid)? {
-                Some(true) => lo = mid,
-                Some(false) => hi = mid,
-                None => return Ok(None),
-            }
-        }
-        (row.lower, row.upper) = (Some(lo), Some(hi));
-        Ok(Some(row))
+            .collect(),
+        result: LimitResult::Bracketed,
+        lower: None,
+        upper: None,
+        monotone: None,
+        runs: 0,
     }
+}
 
-    /// The first bracket [success, failure]: from a coarse scan over [low, high] (its runs in
-    /// parallel) or from the two ends. Where the limit lies outside, `row` says so. None once
-    /// stopped.
-    fn bracket(
-        &self,
-        p: &Point,
-        spec: &super::LimitSpec,
-        row: &mut LimitRow,
-    ) -> Result<Option<(f64, f64)>, Error> {
-        let vs: Vec<f64> = if spec.scan >= 2 {
-            let step = (spec.high - spec.low) / (spec.scan - 1) as f64;
-            (0..spec.scan).map(|k| spec.low + step * k as f64).collect()
-        } else {
-            vec![spec.low, spec.high]
-        };
-        let found: Vec<Option<bool>> = if spec.scan >= 2 {
-            vs.par_iter()
-                .map(|&v| self.succeeds(p, v))
-                .collect::<Result<_, _>>()?
-        } else {
-            vs.iter()
-                .map(|&v| self.succeeds(p, v))
-                .collect::<Result<_, _>>()?
-        };
-        row.runs = vs.len();
-        let Some(ok) = found.into_iter().collect::<Option<Vec<bool>>>() else {
-            return Ok(None);
-        };
-        let first_fail = ok.iter().position(|s| !s);
-        if spec.scan >= 2 {
-            row.monotone = Some(first_fail.is_none_or(|k| ok[k..].iter().all(|s| !s)));
+/// The values of the coarse scan over [low, high], or the two ends.
+fn scan_values(spec: &super::LimitSpec) -> Vec<f64> {
+    if spec.scan >= 2 {
+        let step = (spec.high - spec.low) / (spec.scan - 1) as f64;
+        (0..spec.scan).map(|k| spec.low + step * k as f64).collect()
+    } else {
+        vec![spec.low, spec.high]
+    }
+}
+
+/// The first bracket [success, failure] from the scan's successes `ok` at `vs`, or None where
+/// the limit lies outside [low, high] (and `row` says so).
+fn bracket(
+    spec: &super::LimitSpec,
+    vs: &[f64],
+    ok: &[bool],
+    row: &mut LimitRow,
+) -> Option<(f64, f64)> {
+    let first_fail = ok.iter().position(|s| !s);
+    if spec.scan >= 2 {
+        row.monotone = Some(first_fail.is_none_or(|k| ok[k..].iter().all(|s| !s)));
+    }
+    match first_fail {
+        None => {
+            (row.result, row.lower) = (LimitResult::AboveHigh, Some(spec.high));
+            None
         }
-        Ok(Some(match first_fail {
-            None => {
-                (row.result, row.lower) = (LimitResult::AboveHigh, Some(spec.high));
-                (spec.high, spec.high)
-            }
-            Some(0) => {
-                (row.result, row.upper) = (LimitResult::BelowLow, Some(spec.low));
-                (spec.low, spec.low)
-            }
-            Some(k) => (vs[k - 1], vs[k]),
-        }))
+        Some(0) => {
+            (row.result, row.upper) = (LimitResult::BelowLow, Some(spec.low));
+            None
+        }
+        Some(k) => Some((vs[k - 1], vs[k])),
     }
 }
 
@@ -251,14 +325,11 @@ fn run_points(
                 .iter()
                 .map(|p| sweep.run(p, None))
                 .collect::<Result<_, _>>()?;
-            let rows: Vec<Option<Row>> = runs.par_iter().map(|r| ctx.execute(r)).collect();
+            let rows = ctx.execute_all(&runs);
             Ok((rows.iter().all(Option::is_some), Vec::new()))
         }
         Some((_, spec)) => {
-            let found: Vec<Option<LimitRow>> = mine
-                .par_iter()
-                .map(|p| ctx.limit(p, spec))
-                .collect::<Result<_, _>>()?;
+            let found = ctx.limits(mine, spec)?;
             let limits: Vec<LimitRow> = found.into_iter().flatten().collect();
             Ok((limits.len() == mine.len() && !ctx.stopped(), limits))
         }
@@ -329,6 +400,7 @@ pub fn sweep(
         fatal: Mutex::new(None),
         stop,
         bar: progress::bar(total, template, "sweep"),
+        scalar: opts.scalar,
     };
     let (complete, mut limits) = run_points(&ctx, &mine, opts.threads)?;
     ctx.bar.finish_and_clear();

@@ -45,6 +45,8 @@ pub struct SweepOptions {
     pub shard: Option<(usize, usize)>,
     /// Worker threads (None: one per core).
     pub threads: Option<usize>,
+    /// Run every run on its own, never in lockstep batches (docs/sweeps.md).
+    pub scalar: bool,
 }
 
 /// Parses `i/N` or `auto`: SLURM_ARRAY_TASK_ID less SLURM_ARRAY_TASK_MIN (when set) of

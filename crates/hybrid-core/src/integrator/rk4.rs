@@ -20,6 +20,20 @@ pub fn rk4_step<const N: usize, S: HybridSystem<N>>(
     x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
 }
 
+/// One classical RK4 step for each of L lanes, lane i of size h[i] from (t[i], x[i]) with d[i]
+/// fixed, a stage's flow maps evaluated one lane after the other: each lane is [`rk4_step`] of
+/// its own system, operation for operation (the default of [`crate::LaneFlow::rk4_lanes`]).
+#[inline(always)]
+pub fn lanes_step<const N: usize, const L: usize, S: HybridSystem<N>>(
+    sys: &[&S; L],
+    t: &[f64; L],
+    x: &[State<N>; L],
+    d: &[&S::Discrete; L],
+    h: &[f64; L],
+) -> [State<N>; L] {
+    std::array::from_fn(|i| rk4_step(sys[i], t[i], &x[i], d[i], h[i]))
+}
+
 /// Fixed-step RK4 on the grid t0 + n h anchored at the first reset.
 #[derive(Debug, Clone)]
 pub struct Rk4 {
@@ -37,6 +51,27 @@ impl Rk4 {
             anchor: None,
             n: 0,
         }
+    }
+}
+
+impl Rk4 {
+    /// The end of the next step from t: the next grid point (skipping one closer than a
+    /// sliver, after an event), or t_end if that is closer than a sliver. Advances the grid.
+    #[inline(always)]
+    pub fn next_time(&mut self, t: f64, t_end: f64) -> f64 {
+        let anchor = self.anchor.unwrap_or(t);
+        self.n += 1;
+        let mut t_next = anchor + self.n as f64 * self.h;
+        // Back onto the grid after an event: skip a grid point closer than a sliver.
+        if t_next <= t + 1e-9 * self.h {
+            self.n += 1;
+            t_next = anchor + self.n as f64 * self.h;
+        }
+        // Do not leave a sliver of a step before t_end.
+        if t_next >= t_end - 1e-9 * self.h {
+            t_next = t_end;
+        }
+        t_next
     }
 }
 
@@ -60,18 +95,7 @@ impl<const N: usize> Stepper<N> for Rk4 {
         d: &S::Discrete,
         t_end: f64,
     ) -> Result<(f64, State<N>), StepUnderflow> {
-        let anchor = self.anchor.unwrap_or(t);
-        self.n += 1;
-        let mut t_next = anchor + self.n as f64 * self.h;
-        // Back onto the grid after an event: skip a grid point closer than a sliver.
-        if t_next <= t + 1e-9 * self.h {
-            self.n += 1;
-            t_next = anchor + self.n as f64 * self.h;
-        }
-        // Do not leave a sliver of a step before t_end.
-        if t_next >= t_end - 1e-9 * self.h {
-            t_next = t_end;
-        }
+        let t_next = self.next_time(t, t_end);
         Ok((t_next, rk4_step(sys, t, x, d, t_next - t)))
     }
 

@@ -1,0 +1,129 @@
+//! Runs in lockstep (docs/model.md §1.4) are the scalar engine's runs, to the last bit: the same
+//! status, the same jumps at the same instants, the same final state, whatever the lanes a run
+//! shared its batch with.
+
+mod common;
+
+use controllers::{
+    run, run_lockstep, HybridController, JumpKind, LockstepRun, Logic, Mode, Motion, Obstacle,
+    OutcomeParams, Perturbation, PointMassEsc, PointMassParams, Status, Vec2,
+};
+use hybrid_core::{Observer, Sample, SimConfig, State};
+use std::collections::BTreeSet;
+use std::ops::ControlFlow;
+
+/// Every jump (t, j, kind) and every hundredth accepted step (t, x) of a run.
+#[derive(Default, Debug, PartialEq)]
+struct Trace {
+    jumps: Vec<(f64, u64, JumpKind)>,
+    steps: Vec<(f64, State<4>)>,
+    n: u64,
+}
+
+impl Observer<4, Logic, JumpKind> for Trace {
+    fn on_step(&mut self, s: Sample<'_, 4, Logic>) -> ControlFlow<()> {
+        if self.n.is_multiple_of(100) {
+            self.steps.push((s.time.t, *s.x));
+        }
+        self.n += 1;
+        ControlFlow::Continue(())
+    }
+    fn on_jump(&mut self, b: Sample<'_, 4, Logic>, _a: Sample<'_, 4, Logic>, e: &JumpKind) {
+        self.jumps.push((b.time.t, b.time.j, *e));
+    }
+}
+
+/// An obstacle crossing the straight path at x = 1 downwards at `speed`, on it at t = 6 s.
+fn crossing(speed: f64) -> Obstacle {
+    Obstacle {
+        center: Vec2::new(1.0, 0.054),
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(0.0, -speed),
+            at: 6.0,
+        },
+    }
+}
+
+/// The controllers of the test: ten times Table A.1's descent past the thesis's two obstacles,
+/// with and without the per-axis perturbation at several sizes and starts, and past an
+/// obstacle that crosses the path at several speeds.
+fn controllers() -> Vec<HybridController<PointMassEsc>> {
+    let sim = common::rk4(60.0);
+    let law = || {
+        let p = PointMassParams {
+            k: 0.05,
+            ..Default::default()
+        };
+        PointMassEsc::new(p, &sim.integrator).unwrap()
+    };
+    let mut out = Vec::new();
+    for eps in [0.0, 0.3, 4.0] {
+        for start in [[-0.4, 0.45], [-0.45, 0.5], [0.5, 0.9]] {
+            let mut setting = common::setting(common::two_obstacles());
+            setting.perturbation = Perturbation {
+                epsilon: eps,
+                ..Default::default()
+            };
+            let start = Vec2::new(start[0], start[1]);
+            out.push(HybridController::new(law(), setting, start, Mode::Below).unwrap());
+        }
+    }
+    for speed in [0.02, 0.5, 2.0] {
+        let setting = common::setting(vec![crossing(speed)]);
+        let start = Vec2::new(-0.5, 0.1);
+        out.push(HybridController::new(law(), setting, start, Mode::Below).unwrap());
+    }
+    out
+}
+
+#[test]
+fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
+    let ctrls = controllers();
+    // The Zeno guard at one jump per instant ends the runs whose first detection is followed
+    // by a switch at the same instant; the others run to t_final.
+    let sims: Vec<SimConfig> = (0..ctrls.len())
+        .map(|i| {
+            let sim = common::rk4(60.0);
+            match i % 2 {
+                0 => sim.with_max_jumps_per_instant(1),
+                _ => sim,
+            }
+        })
+        .collect();
+    let params = OutcomeParams::default();
+    let mut lockstep: Vec<Option<_>> = (0..ctrls.len()).map(|_| None).collect();
+    let runs = ctrls.iter().zip(&sims).map(|(ctrl, sim)| LockstepRun {
+        ctrl,
+        sim,
+        params,
+        obs: Trace::default(),
+    });
+    run_lockstep::<4, 4, _, _, _>(runs, |i, r| lockstep[i] = Some(r.unwrap()));
+    let mut statuses = BTreeSet::new();
+    for (i, (ctrl, sim)) in ctrls.iter().zip(&sims).enumerate() {
+        let mut trace = Trace::default();
+        let (outcome, sol) = run::<4, _, _>(ctrl, sim, &params, &mut trace).unwrap();
+        let (lo, lsol, ltrace) = lockstep[i].take().expect("every run ends");
+        assert_eq!(lo, outcome, "run {i}");
+        assert_eq!(
+            (lsol.time, lsol.x, lsol.steps),
+            (sol.time, sol.x, sol.steps)
+        );
+        assert_eq!(ltrace, trace, "run {i}");
+        statuses.insert(format!("{:?}", outcome.status));
+    }
+    // The batch saw runs that converge, that do not, that the Zeno guard stops and that
+    // diverge (the crossing obstacle's box closing over the vehicle).
+    for s in [
+        Status::Converged,
+        Status::NotConverged,
+        Status::Zeno,
+        Status::Diverged,
+    ] {
+        assert!(
+            statuses.contains(&format!("{s:?}")),
+            "{s:?} not in {statuses:?}"
+        );
+    }
+}

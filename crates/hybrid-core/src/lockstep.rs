@@ -1,0 +1,342 @@
+//! Many solutions in lockstep (docs/model.md §1.4): the runs of a sweep advance one RK4 step at
+//! a time together, and the flow map is evaluated for all of them at once, so that a system can
+//! compute its lanes in SIMD registers (structure of arrays).
+//!
+//! Everything else is each lane's own, and exactly the scalar engine's: the end checks, the
+//! sets, the jump priority, the jumps, and a step that contains an event, which is located by
+//! bisection on that lane's own interpolant and cut there; the lane then takes its partial step
+//! back onto the grid in the next round. A lane that ends is refilled from the queue at once. As
+//! long as [`LaneFlow::flow_map_lanes`] is, bit for bit, the flow map of each lane, every
+//! solution is the scalar engine's to the last bit, whatever the lanes it shared a batch with.
+
+use crate::engine::{Decision, Next, Run};
+use crate::{
+    lanes_step, HybridSystem, Integrator, Observer, ParamError, Rk4, SimConfig, Solution, State,
+};
+
+/// A hybrid system that can take one RK4 step of several copies at once.
+pub trait LaneFlow<const N: usize>: HybridSystem<N> {
+    /// What the system keeps from one lockstep step to the next (for example its lanes'
+    /// parameters gathered into columns); the driver holds one for the batch.
+    type LaneCache: Default;
+
+    /// One classical RK4 step of L lanes, each its own system: lane i of size h[i] from
+    /// (t[i], x[i]) with d[i] fixed. Lane i must be [`crate::rk4_step`] of `lanes[i]` to the
+    /// last bit, whatever `cache` holds. The default is that, with the flow maps of a stage
+    /// evaluated one lane after the other; a system overrides it to compute its lanes together
+    /// (structure of arrays).
+    #[inline(always)]
+    fn rk4_lanes<const L: usize>(
+        cache: &mut Self::LaneCache,
+        lanes: &[&Self; L],
+        t: &[f64; L],
+        x: &[State<N>; L],
+        d: &[&Self::Discrete; L],
+        h: &[f64; L],
+    ) -> [State<N>; L]
+    where
+        Self: Sized,
+    {
+        let _ = cache;
+        lanes_step(lanes, t, x, d, h)
+    }
+}
+
+/// One solution to compute: what [`crate::simulate`] takes, with the integrator RK4.
+pub struct Job<'a, const N: usize, S: HybridSystem<N>, O> {
+    /// The system.
+    pub sys: &'a S,
+    /// Initial continuous state.
+    pub x0: State<N>,
+    /// Initial discrete state.
+    pub d0: S::Discrete,
+    /// The configuration; its integrator must be RK4.
+    pub cfg: &'a SimConfig,
+    /// Its observer.
+    pub obs: O,
+}
+
+struct Lane<'a, const N: usize, S: HybridSystem<N>, O> {
+    id: usize,
+    run: Run<'a, N, S, Rk4>,
+    obs: O,
+    /// The flow step this lane takes in the current round, and whether entering D ends it.
+    stop_on_d: Option<bool>,
+}
+
+/// Computes the solutions of `jobs` in lockstep, L lanes at a time, and hands each to `done`
+/// (with its index in `jobs` and its observer) as it ends; a job whose configuration is invalid
+/// or whose integrator is not RK4 gets its error there, and runs not at all. The order in which
+/// solutions end depends on the batch; each solution does not.
+pub fn simulate_lockstep<'a, const N: usize, const L: usize, S, O, F>(
+    jobs: impl IntoIterator<Item = Job<'a, N, S, O>>,
+    mut done: F,
+) where
+    S: LaneFlow<N> + 'a,
+    O: Observer<N, S::Discrete, S::Event>,
+    F: FnMut(usize, Result<(Solution<N, S::Discrete>, O), ParamError>),
+{
+    let mut queue = jobs.into_iter().enumerate();
+    let mut lanes: [Option<Lane<'a, N, S, O>>; L] = std::array::from_fn(|_| None);
+    let mut cache = S::LaneCache::default();
+    loop {
+        for slot in lanes.iter_mut() {
+            prepare(slot, &mut queue, &mut done);
+        }
+        if lanes.iter().all(Option::is_none) {
+            return;
+        }
+        let planned = step_lanes(&mut lanes, &mut cache);
+        for (slot, &target) in lanes.iter_mut().zip(&planned) {
+            let Some(lane) = slot else { continue };
+            if lane.stop_on_d.take().is_none() {
+                continue;
+            }
+            let mut next = lane.run.observe_step(&mut lane.obs);
+            // A step cut at an event: the lane jumps and steps back to the grid point it was
+            // heading for in scalar code, so that it stays in step with the batch.
+            while let Next::Continue = next {
+                if lane.run.t >= target {
+                    break;
+                }
+                next = lane.run.iterate(&mut lane.obs);
+            }
+            if let Next::End(t) = next {
+                end(slot, t, &mut done);
+            }
+        }
+    }
+}
+
+/// Brings the lane in `slot` to its next flow step: its jumps are taken, and a lane that ends
+/// is handed to `done` and replaced from `queue` until one flows or the queue is empty.
+fn prepare<'a, const N: usize, S, O, F>(
+    slot: &mut Option<Lane<'a, N, S, O>>,
+    queue: &mut impl Iterator<Item = (usize, Job<'a, N, S, O>)>,
+    done: &mut F,
+) where
+    S: LaneFlow<N> + 'a,
+    O: Observer<N, S::Discrete, S::Event>,
+    F: FnMut(usize, Result<(Solution<N, S::Discrete>, O), ParamError>),
+{
+    loop {
+        let Some(lane) = slot else {
+            match start(queue, done) {
+                Some(l) => *slot = Some(l),
+                None => return,
+            }
+            continue;
+        };
+        match lane.run.decide(&mut lane.obs) {
+            Decision::Jumped => {}
+            Decision::Flow { stop_on_d } => {
+                lane.stop_on_d = Some(stop_on_d);
+                return;
+            }
+            Decision::End(t) => end(slot, t, done),
+        }
+    }
+}
+
+/// The next job of `queue` that can run, started; those that cannot are handed to `done` with
+/// their error.
+fn start<'a, const N: usize, S, O, F>(
+    queue: &mut impl Iterator<Item = (usize, Job<'a, N, S, O>)>,
+    done: &mut F,
+) -> Option<Lane<'a, N, S, O>>
+where
+    S: LaneFlow<N> + 'a,
+    O: Observer<N, S::Discrete, S::Event>,
+    F: FnMut(usize, Result<(Solution<N, S::Discrete>, O), ParamError>),
+{
+    for (id, mut job) in queue.by_ref() {
+        let h = match (job.cfg.validate(), job.cfg.integrator) {
+            (Err(e), _) => {
+                done(id, Err(e));
+                continue;
+            }
+            (Ok(()), Integrator::Rk4 { h }) => h,
+            (Ok(()), Integrator::Dopri5(_)) => {
+                let reason = "lockstep runs need the fixed-step RK4 integrator";
+                done(id, Err(ParamError::new("integrator", reason)));
+                continue;
+            }
+        };
+        let run = Run::new(job.sys, Rk4::new(h), job.x0, job.d0, job.cfg);
+        job.obs.on_start(run.sample());
+        return Some(Lane {
+            id,
+            run,
+            obs: job.obs,
+            stop_on_d: None,
+        });
+    }
+    None
+}
+
+/// The lane in `slot` ends with `termination`: its solution goes to `done`, the slot is freed.
+fn end<'a, const N: usize, S, O, F>(
+    slot: &mut Option<Lane<'a, N, S, O>>,
+    termination: crate::Termination,
+    done: &mut F,
+) where
+    S: LaneFlow<N> + 'a,
+    O: Observer<N, S::Discrete, S::Event>,
+    F: FnMut(usize, Result<(Solution<N, S::Discrete>, O), ParamError>),
+{
+    if let Some(mut lane) = slot.take() {
+        let solution = lane.run.finish(termination, &mut lane.obs);
+        done(lane.id, Ok((solution, lane.obs)));
+    }
+}
+
+/// One RK4 step for every lane that flows, the flow maps evaluated together; each lane then
+/// accepts its step as the scalar engine does (sets at the end, an event located and cut).
+/// A lane that does not flow computes a copy of one that does, and the copy is dropped.
+/// Returns the end of the step each lane planned (0 for lanes that did not flow).
+#[inline(always)]
+fn step_lanes<'a, const N: usize, const L: usize, S, O>(
+    lanes: &mut [Option<Lane<'a, N, S, O>>; L],
+    cache: &mut S::LaneCache,
+) -> [f64; L]
+where
+    S: LaneFlow<N> + 'a,
+{
+    let mut t_next = [0.0; L];
+    let mut flows = [false; L];
+    let mut any = None;
+    for (i, slot) in lanes.iter_mut().enumerate() {
+        if let Some(l) = slot.as_mut().filter(|l| l.stop_on_d.is_some()) {
+            t_next[i] = l.run.stepper.next_time(l.run.t, l.run.cfg.t_final);
+            flows[i] = true;
+            any.get_or_insert(i);
+        }
+    }
+    let Some(any) = any else {
+        return t_next;
+    };
+    let x_new = {
+        let run = |i: usize| match &lanes[if flows[i] { i } else { any }] {
+            Some(l) => &l.run,
+            None => unreachable!("a lane that flows"),
+        };
+        let first = run(any);
+        let mut sys = [first.sys; L];
+        let mut t = [first.t; L];
+        let mut h = [t_next[any] - first.t; L];
+        let mut x = [first.x; L];
+        let mut d = [&first.d; L];
+        for i in (0..L).filter(|&i| flows[i]) {
+            let r = run(i);
+            (sys[i], t[i], h[i], x[i], d[i]) = (r.sys, r.t, t_next[i] - r.t, r.x, &r.d);
+        }
+        S::rk4_lanes(cache, &sys, &t, &x, &d, &h)
+    };
+    for (i, slot) in lanes.iter_mut().enumerate() {
+        if let Some(l) = slot.as_mut() {
+            if let Some(stop_on_d) = l.stop_on_d {
+                l.run.accept(t_next[i], x_new[i], stop_on_d);
+            }
+        }
+    }
+    t_next
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{simulate, Recorder, Sets, Termination};
+
+    /// A bouncing ball whose floor restitution `k` differs between lanes; below a bounce
+    /// speed of `stop` it leaves C and D (an `outside_c_and_d` end, early).
+    struct Ball {
+        k: f64,
+        stop: f64,
+    }
+    impl HybridSystem<2> for Ball {
+        type Discrete = u32;
+        type Event = ();
+        fn flow_map(&self, _t: f64, x: &State<2>, _d: &u32) -> State<2> {
+            State::<2>::new(x[1], -9.81 - 0.1 * x[1])
+        }
+        fn sets(&self, _t: f64, x: &State<2>, _d: &u32) -> Sets {
+            let slow = x[0] <= 0.0 && x[1].abs() < self.stop;
+            Sets {
+                flow: x[0] >= 0.0 && !slow,
+                jump: x[0] <= 0.0 && x[1] < 0.0 && !slow,
+            }
+        }
+        fn jump_map(&self, _t: f64, x: &State<2>, d: &u32) -> (State<2>, u32, ()) {
+            (State::<2>::new(0.0, -self.k * x[1]), d + 1, ())
+        }
+    }
+    impl LaneFlow<2> for Ball {
+        type LaneCache = ();
+    }
+
+    #[test]
+    fn lockstep_solutions_are_the_scalar_ones_to_the_bit() {
+        let balls: Vec<Ball> = (0..11)
+            .map(|i| Ball {
+                k: 0.5 + 0.04 * i as f64,
+                stop: 0.5,
+            })
+            .collect();
+        let cfg = SimConfig::new(6.0, Integrator::Rk4 { h: 1e-3 });
+        let start = |i: usize| State::<2>::new(0.5 + 0.1 * i as f64, 0.0);
+        let jobs = balls.iter().enumerate().map(|(i, sys)| Job {
+            sys,
+            x0: start(i),
+            d0: 0,
+            cfg: &cfg,
+            obs: Recorder::<2, u32, ()>::default(),
+        });
+        let mut got = Vec::new();
+        simulate_lockstep::<2, 4, _, _, _>(jobs, |i, r| got.push((i, r.unwrap())));
+        assert_eq!(got.len(), balls.len());
+        let mut ends = std::collections::BTreeSet::new();
+        for (i, (sol, rec)) in got {
+            let mut want = Recorder::<2, u32, ()>::default();
+            let s = simulate(&balls[i], start(i), 0, &cfg, &mut want).unwrap();
+            assert_eq!(
+                (sol.time, sol.x, sol.d, sol.steps),
+                (s.time, s.x, s.d, s.steps)
+            );
+            assert_eq!(sol.termination, s.termination);
+            assert_eq!(rec.jumps, want.jumps, "lane {i}");
+            assert_eq!(rec.times, want.times, "lane {i}");
+            assert_eq!(rec.states, want.states, "lane {i}");
+            assert_eq!(rec.discrete, want.discrete, "lane {i}");
+            ends.insert(format!("{:?}", s.termination));
+        }
+        // Some lanes end early (and are refilled), some at t_final.
+        assert!(
+            ends.contains(&format!("{:?}", Termination::OutsideSets)),
+            "{ends:?}"
+        );
+        assert!(
+            ends.contains(&format!("{:?}", Termination::TFinal)),
+            "{ends:?}"
+        );
+    }
+
+    #[test]
+    fn lockstep_refuses_an_adaptive_integrator() {
+        let ball = Ball { k: 0.8, stop: 0.1 };
+        let cfg = SimConfig::new(1.0, Integrator::Dopri5(Default::default()));
+        let job = Job {
+            sys: &ball,
+            x0: State::<2>::new(1.0, 0.0),
+            d0: 0,
+            cfg: &cfg,
+            obs: (),
+        };
+        let mut errors = Vec::new();
+        simulate_lockstep::<2, 4, _, _, _>([job], |i, r| errors.push((i, r.err())));
+        assert_eq!(errors.len(), 1);
+        assert_eq!(
+            errors[0].1.as_ref().map(|e| e.field.as_str()),
+            Some("integrator")
+        );
+    }
+}
