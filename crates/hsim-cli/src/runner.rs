@@ -190,19 +190,23 @@ pub fn run_all(
         single.append(&mut batched);
     }
     let mut reports: Vec<Option<Result<RunReport, Error>>> = scs.iter().map(|_| None).collect();
-    let singles: Vec<(usize, Result<RunReport, Error>)> =
-        single.par_iter().map(|&i| (i, one(i))).collect();
-    let batches: Vec<(usize, Result<RunReport, Error>)> = batched
-        .par_chunks(batch_size(batched.len()))
-        .flat_map_iter(|chunk| {
-            let mine: Vec<&Scenario> = chunk.iter().map(|&i| scs[i]).collect();
-            let my_bars: Vec<Option<&ProgressBar>> = chunk
-                .iter()
-                .map(|&i| bars.get(i).copied().flatten())
-                .collect();
-            chunk.iter().copied().zip(run_batch(&mine, &my_bars, stop))
-        })
-        .collect();
+    type Reports = Vec<(usize, Result<RunReport, Error>)>;
+    let (singles, batches): (Reports, Reports) = rayon::join(
+        || single.par_iter().map(|&i| (i, one(i))).collect(),
+        || {
+            batched
+                .par_chunks(batch_size(batched.len()))
+                .flat_map_iter(|chunk| {
+                    let mine: Vec<&Scenario> = chunk.iter().map(|&i| scs[i]).collect();
+                    let my_bars: Vec<Option<&ProgressBar>> = chunk
+                        .iter()
+                        .map(|&i| bars.get(i).copied().flatten())
+                        .collect();
+                    chunk.iter().copied().zip(run_batch(&mine, &my_bars, stop))
+                })
+                .collect()
+        },
+    );
     for (i, r) in singles.into_iter().chain(batches) {
         reports[i] = Some(r);
     }

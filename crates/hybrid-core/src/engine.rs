@@ -119,14 +119,14 @@ pub(crate) struct Run<'a, const N: usize, S: HybridSystem<N>, I> {
     pub(crate) stepper: I,
     pub(crate) cfg: &'a SimConfig,
     pub(crate) t: f64,
-    pub(crate) j: u64,
+    j: u64,
     pub(crate) x: State<N>,
     pub(crate) d: S::Discrete,
-    pub(crate) rng: SplitMix64,
-    pub(crate) steps: u64,
-    pub(crate) jumps_here: u64,
+    rng: SplitMix64,
+    steps: u64,
+    jumps_here: u64,
     /// (C, D) membership of the current point, when the last step already computed it.
-    pub(crate) known_sets: Option<crate::Sets>,
+    known_sets: Option<crate::Sets>,
 }
 
 /// What one iteration of the loop did.
