@@ -152,7 +152,6 @@ impl FlowLaw<4> for PointMassEsc {
     ) -> [State<4>; K] {
         #[cfg(target_arch = "x86_64")]
         if K == 4 && std::is_x86_feature_detected!("avx2") {
-            let four = |i: usize| i % 4;
             let c4: [&HybridController<Self>; 4] = std::array::from_fn(|i| c[i]);
             let (t4, x4, h4): (L4, [State<4>; 4], L4) = (
                 std::array::from_fn(|i| t[i]),
@@ -161,7 +160,8 @@ impl FlowLaw<4> for PointMassEsc {
             );
             let d4: [&Logic; 4] = std::array::from_fn(|i| d[i]);
             if let Some(out) = step_avx2(cache, &c4, &t4, &x4, &d4, &h4) {
-                return std::array::from_fn(|i| out[four(i)]);
+                // K is 4 here: i % 4 is i.
+                return std::array::from_fn(|i| out[i % 4]);
             }
         }
         let _ = cache;

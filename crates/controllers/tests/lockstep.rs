@@ -77,6 +77,38 @@ fn controllers() -> Vec<HybridController<PointMassEsc>> {
     out
 }
 
+/// Every run of `ctrls` in lockstep batches of L lanes (four: the AVX2 step where the
+/// processor has it; two and eight: the columns in plain code), against the scalar run; the
+/// statuses seen.
+fn check_lanes<const L: usize>(
+    ctrls: &[HybridController<PointMassEsc>],
+    sims: &[SimConfig],
+) -> BTreeSet<String> {
+    let params = OutcomeParams::default();
+    let mut lockstep: Vec<Option<_>> = (0..ctrls.len()).map(|_| None).collect();
+    let runs = ctrls.iter().zip(sims).map(|(ctrl, sim)| LockstepRun {
+        ctrl,
+        sim,
+        params,
+        obs: Trace::default(),
+    });
+    run_lockstep::<4, L, _, _, _>(runs, |i, r| lockstep[i] = Some(r.unwrap()));
+    let mut statuses = BTreeSet::new();
+    for (i, (ctrl, sim)) in ctrls.iter().zip(sims).enumerate() {
+        let mut trace = Trace::default();
+        let (outcome, sol) = run::<4, _, _>(ctrl, sim, &params, &mut trace).unwrap();
+        let (lo, lsol, ltrace) = lockstep[i].take().expect("every run ends");
+        assert_eq!(lo, outcome, "run {i}, {L} lanes");
+        assert_eq!(
+            (lsol.time, lsol.x, lsol.steps),
+            (sol.time, sol.x, sol.steps)
+        );
+        assert_eq!(ltrace, trace, "run {i}, {L} lanes");
+        statuses.insert(format!("{:?}", outcome.status));
+    }
+    statuses
+}
+
 #[test]
 fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
     let ctrls = controllers();
@@ -91,28 +123,9 @@ fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
             }
         })
         .collect();
-    let params = OutcomeParams::default();
-    let mut lockstep: Vec<Option<_>> = (0..ctrls.len()).map(|_| None).collect();
-    let runs = ctrls.iter().zip(&sims).map(|(ctrl, sim)| LockstepRun {
-        ctrl,
-        sim,
-        params,
-        obs: Trace::default(),
-    });
-    run_lockstep::<4, 4, _, _, _>(runs, |i, r| lockstep[i] = Some(r.unwrap()));
-    let mut statuses = BTreeSet::new();
-    for (i, (ctrl, sim)) in ctrls.iter().zip(&sims).enumerate() {
-        let mut trace = Trace::default();
-        let (outcome, sol) = run::<4, _, _>(ctrl, sim, &params, &mut trace).unwrap();
-        let (lo, lsol, ltrace) = lockstep[i].take().expect("every run ends");
-        assert_eq!(lo, outcome, "run {i}");
-        assert_eq!(
-            (lsol.time, lsol.x, lsol.steps),
-            (sol.time, sol.x, sol.steps)
-        );
-        assert_eq!(ltrace, trace, "run {i}");
-        statuses.insert(format!("{:?}", outcome.status));
-    }
+    let statuses = check_lanes::<4>(&ctrls, &sims);
+    assert_eq!(check_lanes::<2>(&ctrls, &sims), statuses);
+    assert_eq!(check_lanes::<8>(&ctrls, &sims), statuses);
     // The batch saw runs that converge, that do not, that the Zeno guard stops and that
     // diverge (the crossing obstacle's box closing over the vehicle).
     for s in [

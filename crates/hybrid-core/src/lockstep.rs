@@ -1,13 +1,14 @@
 //! Many solutions in lockstep (docs/model.md §1.4): the runs of a sweep advance one RK4 step at
-//! a time together, and the flow map is evaluated for all of them at once, so that a system can
-//! compute its lanes in SIMD registers (structure of arrays).
+//! a time together, and the system computes the step of all of them at once, so that it can
+//! hold its lanes in SIMD registers (structure of arrays).
 //!
 //! Everything else is each lane's own, and exactly the scalar engine's: the end checks, the
 //! sets, the jump priority, the jumps, and a step that contains an event, which is located by
-//! bisection on that lane's own interpolant and cut there; the lane then takes its partial step
-//! back onto the grid in the next round. A lane that ends is refilled from the queue at once. As
-//! long as [`LaneFlow::flow_map_lanes`] is, bit for bit, the flow map of each lane, every
-//! solution is the scalar engine's to the last bit, whatever the lanes it shared a batch with.
+//! bisection on that lane's own interpolant and cut there; the lane then jumps and takes its
+//! partial step back onto the grid in scalar code within the same round. A lane that ends is
+//! refilled from the queue at once. As long as [`LaneFlow::rk4_lanes`] is, bit for bit, each
+//! lane's RK4 step, every solution is the scalar engine's to the last bit, whatever the lanes it
+//! shared a batch with.
 
 use crate::engine::{Decision, Next, Run};
 use crate::{
