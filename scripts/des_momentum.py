@@ -47,7 +47,7 @@ def main():
                 cells.append(f"{t}, {r['status']}")
             lines.append(f"| {o} | {m} | " + " | ".join(cells) + " |")
     out = f"{OUT}/limit"
-    subprocess.run([HSIM, "sweep", "sweeps/des_momentum_limit.toml", "--out", out, "--resume"],
+    subprocess.run([HSIM, "sweep", "sweeps/des_momentum_limit.toml", "--out", out],
                    check=True, stdout=subprocess.DEVNULL)
     lines += ["", "| acceleration | limit, line-holding reading (one obstacle on the axis) |", "|---|---|"]
     for r in csv.DictReader(open(f"{out}/limits.csv")):

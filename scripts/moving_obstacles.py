@@ -38,7 +38,7 @@ def variant(name, speed, at):
 def main():
     os.makedirs(OUT, exist_ok=True)
     sweep = f"{OUT}/sweep"
-    subprocess.run([HSIM, "sweep", "sweeps/moving_crossing.toml", "--out", sweep, "--resume"],
+    subprocess.run([HSIM, "sweep", "sweeps/moving_crossing.toml", "--out", sweep],
                    check=True, stdout=subprocess.DEVNULL)
     rows = list(csv.DictReader(open(f"{sweep}/summary.csv")))
     speeds, ats = [], []

@@ -2,7 +2,8 @@
 """Runs the perturbation-limit sweeps of docs/reproduction.md ("Perturbation limits") and writes
 their tables into that page between the <!-- limits:begin --> and <!-- limits:end --> markers.
 Run from the repository root after `cargo build --release`: python3 scripts/perturbation_limits.py
-(about fifteen minutes on two cores). Each table row comes from the sweep's limits.csv and
+(about fifteen minutes on two cores; `--resume` continues an interrupted call from the summaries
+already in out/limits/, which is right only with the same binary). Each table row comes from the sweep's limits.csv and
 summary.csv in out/limits/<sweep>/, and each sweep's picture (`hsim plot` of its folder) goes to
 docs/figures/sweeps/<sweep>.svg."""
 
@@ -32,8 +33,9 @@ def sweep(name):
     """Runs sweeps/NAME.toml, draws its picture into docs/figures/sweeps/NAME.svg, and returns
     its limit rows and summary rows."""
     out = f"{OUT}/{name}"
-    # --resume reuses the runs of an earlier, interrupted call.
-    subprocess.run([HSIM, "sweep", f"sweeps/{name}.toml", "--out", out, "--resume"], check=True,
+    # Only when asked: a summary left by an earlier binary would be taken for this one's.
+    resume = ["--resume"] if "--resume" in sys.argv[1:] else []
+    subprocess.run([HSIM, "sweep", f"sweeps/{name}.toml", "--out", out, *resume], check=True,
                    stdout=subprocess.DEVNULL)
     os.makedirs(FIGURES, exist_ok=True)
     subprocess.run([HSIM, "plot", out, "-o", f"{FIGURES}/{name}.svg", "--title", name], check=True)
