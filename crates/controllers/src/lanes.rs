@@ -10,20 +10,7 @@ use std::arch::x86_64::*;
 pub(crate) type L4 = [f64; 4];
 
 /// The parameters of four point-mass lanes, as `Columns` gathers them.
-pub(crate) struct Params4 {
-    pub aw: L4,
-    pub neg_aw: L4,
-    pub two_over_a: L4,
-    pub neg_wbar: L4,
-    pub k: L4,
-    pub target: [L4; 2],
-    pub epsilon: L4,
-    pub center: [L4; 2],
-    pub w1: L4,
-    pub w2_for_1: L4,
-    pub w2: L4,
-    pub w1_for_2: L4,
-}
+pub(crate) type Params4 = crate::point_mass::LaneParams<4>;
 
 /// The four state components of four lanes, as registers.
 #[derive(Clone, Copy)]

@@ -1,7 +1,7 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
 #[cfg(target_arch = "x86_64")]
-use crate::lanes::{rk4_step4, Params4, L4};
+use crate::lanes::{rk4_step4, L4};
 use crate::system::LaneCache;
 use crate::{
     Dither, Entry, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting, Shape, Signal, Vec2,
@@ -266,27 +266,32 @@ fn axpy<const K: usize>(x: &Soa<K>, k: &Soa<K>, w: &[f64; K]) -> Soa<K> {
     std::array::from_fn(|j| std::array::from_fn(|i| x[j][i] + k[j][i] * w[i]))
 }
 
-/// The parameters of K point-mass lanes as columns, for [`PointMassEsc`]'s lockstep step: the
-/// law's gains as the scalar code combines them, the quadratic signal's source and the
-/// perturbation's window as thresholds (below).
-struct Columns<const K: usize> {
+/// The parameters of K point-mass lanes as columns: the law's gains as the scalar code combines
+/// them, the quadratic signal's source and the perturbation's window as thresholds (below).
+pub(crate) struct LaneParams<const K: usize> {
     /// a w, its negative, 2 / a, -wbar and k.
-    aw: [f64; K],
-    neg_aw: [f64; K],
-    two_over_a: [f64; K],
-    neg_wbar: [f64; K],
-    k: [f64; K],
-    target: [[f64; K]; 2],
-    epsilon: [f64; K],
-    center: [[f64; K]; 2],
+    pub aw: [f64; K],
+    pub neg_aw: [f64; K],
+    pub two_over_a: [f64; K],
+    pub neg_wbar: [f64; K],
+    pub k: [f64; K],
+    pub target: [[f64; K]; 2],
+    pub epsilon: [f64; K],
+    pub center: [[f64; K]; 2],
     /// The window of (5.1)-(5.3) as four half-widths, so that the perturbation is four compares
     /// on every lane: s1 = dx1 where |dx1| <= w1 and |dx2| <= w2_for_1, s2 = dx2 where
     /// |dx2| <= w2 and |dx1| <= w1_for_2. Per axis: (h1, inf, h2, inf); box: (h1, h2, h2, h1);
     /// line: (-1, -, h2, inf). With epsilon = 0 every half-width is -1: no lane is inside.
-    w1: [f64; K],
-    w2_for_1: [f64; K],
-    w2: [f64; K],
-    w1_for_2: [f64; K],
+    pub w1: [f64; K],
+    pub w2_for_1: [f64; K],
+    pub w2: [f64; K],
+    pub w1_for_2: [f64; K],
+}
+
+/// K point-mass lanes for [`PointMassEsc`]'s lockstep step: their parameters, and what their
+/// logic states and dithers say about the batch.
+struct Columns<const K: usize> {
+    p: LaneParams<K>,
     /// The lane has a stored obstacle, and its barrier; some lane has.
     stored: [bool; K],
     any_stored: bool,
@@ -298,19 +303,22 @@ impl<const K: usize> Columns<K> {
     /// The columns, or None if a lane is outside what they cover.
     #[inline(always)]
     fn gather(c: &[&HybridController<PointMassEsc>; K], d: &[&Logic; K]) -> Option<Self> {
+        let zero = [0.0; K];
         let mut cols = Columns {
-            aw: [0.0; K],
-            neg_aw: [0.0; K],
-            two_over_a: [0.0; K],
-            neg_wbar: [0.0; K],
-            k: [0.0; K],
-            target: [[0.0; K]; 2],
-            epsilon: [0.0; K],
-            center: [[0.0; K]; 2],
-            w1: [0.0; K],
-            w2_for_1: [0.0; K],
-            w2: [0.0; K],
-            w1_for_2: [0.0; K],
+            p: LaneParams {
+                aw: zero,
+                neg_aw: zero,
+                two_over_a: zero,
+                neg_wbar: zero,
+                k: zero,
+                target: [zero; 2],
+                epsilon: zero,
+                center: [zero; 2],
+                w1: zero,
+                w2_for_1: zero,
+                w2: zero,
+                w1_for_2: zero,
+            },
             stored: [false; K],
             any_stored: false,
             other_dither: false,
@@ -329,14 +337,14 @@ impl<const K: usize> Columns<K> {
                 return None;
             }
             let aw = law.a * law.omega;
-            (cols.aw[i], cols.neg_aw[i]) = (aw, -aw);
-            cols.two_over_a[i] = 2.0 / law.a;
-            (cols.neg_wbar[i], cols.k[i]) = (-law.omega_bar, law.k);
+            (cols.p.aw[i], cols.p.neg_aw[i]) = (aw, -aw);
+            cols.p.two_over_a[i] = 2.0 / law.a;
+            (cols.p.neg_wbar[i], cols.p.k[i]) = (-law.omega_bar, law.k);
             for j in 0..2 {
-                cols.target[j][i] = target[j];
-                cols.center[j][i] = p.center[j];
+                cols.p.target[j][i] = target[j];
+                cols.p.center[j][i] = p.center[j];
             }
-            cols.epsilon[i] = p.epsilon;
+            cols.p.epsilon[i] = p.epsilon;
             let (h1, h2, inf) = (p.half_width[0], p.half_width[1], f64::INFINITY);
             let w = match p.shape {
                 _ if p.epsilon == 0.0 => [-1.0; 4],
@@ -344,7 +352,12 @@ impl<const K: usize> Columns<K> {
                 Shape::Box => [h1, h2, h2, h1],
                 _ => [-1.0, inf, h2, inf],
             };
-            [cols.w1[i], cols.w2_for_1[i], cols.w2[i], cols.w1_for_2[i]] = w;
+            [
+                cols.p.w1[i],
+                cols.p.w2_for_1[i],
+                cols.p.w2[i],
+                cols.p.w1_for_2[i],
+            ] = w;
             cols.stored[i] = d[i].stored.is_some();
             cols.any_stored |= cols.stored[i];
             cols.other_dither |= !c[i].law.dither.same_as(&c[0].law.dither);
@@ -383,7 +396,7 @@ impl<const K: usize> Columns<K> {
         let (s, co) = (&sc[0], &sc[1]);
         let mut jq = [0.0; K];
         for (i, j) in jq.iter_mut().enumerate() {
-            let (u, v) = (x[0][i] - self.target[0][i], x[1][i] - self.target[1][i]);
+            let (u, v) = (x[0][i] - self.p.target[0][i], x[1][i] - self.p.target[1][i]);
             *j = u * u + v * v;
         }
         if self.any_stored {
@@ -396,20 +409,20 @@ impl<const K: usize> Columns<K> {
         }
         let mut out = [[0.0; K]; 4];
         for i in 0..K {
-            let dx0 = x[0][i] - self.center[0][i];
-            let dx1 = x[1][i] - self.center[1][i];
+            let dx0 = x[0][i] - self.p.center[0][i];
+            let dx1 = x[1][i] - self.p.center[1][i];
             let (a0, a1) = (dx0.abs(), dx1.abs());
-            let m0 = (a0 <= self.w1[i]) & (a1 <= self.w2_for_1[i]);
-            let m1 = (a1 <= self.w2[i]) & (a0 <= self.w1_for_2[i]);
-            let eps = self.epsilon[i];
+            let m0 = (a0 <= self.p.w1[i]) & (a1 <= self.p.w2_for_1[i]);
+            let m1 = (a1 <= self.p.w2[i]) & (a0 <= self.p.w1_for_2[i]);
+            let eps = self.p.epsilon[i];
             let e0 = if m0 { dx0 * eps } else { 0.0 };
             let e1 = if m1 { dx1 * eps } else { 0.0 };
             let (xi0, xi1) = (x[2][i], x[3][i]);
-            let g = self.two_over_a[i] * jq[i];
-            out[0][i] = (self.aw[i] * co[i] - self.k[i] * xi0) - e0;
-            out[1][i] = (self.neg_aw[i] * s[i] - self.k[i] * xi1) - e1;
-            out[2][i] = self.neg_wbar[i] * (xi0 - g * s[i]);
-            out[3][i] = self.neg_wbar[i] * (xi1 - g * co[i]);
+            let g = self.p.two_over_a[i] * jq[i];
+            out[0][i] = (self.p.aw[i] * co[i] - self.p.k[i] * xi0) - e0;
+            out[1][i] = (self.p.neg_aw[i] * s[i] - self.p.k[i] * xi1) - e1;
+            out[2][i] = self.p.neg_wbar[i] * (xi0 - g * s[i]);
+            out[3][i] = self.p.neg_wbar[i] * (xi1 - g * co[i]);
         }
         out
     }
@@ -421,54 +434,8 @@ impl<const K: usize> Columns<K> {
 #[cfg(target_arch = "x86_64")]
 pub(crate) struct Cached {
     keys: [usize; 4],
-    stored: [bool; 4],
-    params: Params4,
-    any_stored: bool,
-    other_dither: bool,
+    cols: Columns<4>,
     last: Option<(L4, [L4; 2])>,
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Cached {
-    /// The lanes of `c`, or None if the columns do not cover one.
-    fn of(c: &[&HybridController<PointMassEsc>; 4], d: &[&Logic; 4]) -> Option<Cached> {
-        let cols = Columns::gather(c, d)?;
-        let params = Params4 {
-            aw: cols.aw,
-            neg_aw: cols.neg_aw,
-            two_over_a: cols.two_over_a,
-            neg_wbar: cols.neg_wbar,
-            k: cols.k,
-            target: cols.target,
-            epsilon: cols.epsilon,
-            center: cols.center,
-            w1: cols.w1,
-            w2_for_1: cols.w2_for_1,
-            w2: cols.w2,
-            w1_for_2: cols.w1_for_2,
-        };
-        Some(Cached {
-            keys: keys(c),
-            stored: cols.stored,
-            params,
-            any_stored: cols.any_stored,
-            other_dither: cols.other_dither,
-            last: None,
-        })
-    }
-
-    /// (sin, cos) of every lane's dither at t, as `Columns::dither`.
-    #[inline(always)]
-    fn dither(&self, c: &[&HybridController<PointMassEsc>; 4], t: &L4) -> [L4; 2] {
-        let shared = c[0].law.dither.sin_cos(t[0]);
-        let mut sc = [[shared.0; 4], [shared.1; 4]];
-        if self.other_dither || t[1] != t[0] || t[2] != t[0] || t[3] != t[0] {
-            for i in 1..4 {
-                (sc[0][i], sc[1][i]) = c[i].law.dither.sin_cos(t[i]);
-            }
-        }
-        sc
-    }
 }
 
 /// The controllers' addresses: which runs the lanes hold.
@@ -493,11 +460,15 @@ fn step_avx2(
     let stored: [bool; 4] = std::array::from_fn(|i| d[i].stored.is_some());
     let held = d.iter().any(|d| d.held.is_some());
     let fresh = match &cache.point_mass {
-        Some(k) => held || k.keys != keys(c) || k.stored != stored,
+        Some(k) => held || k.keys != keys(c) || k.cols.stored != stored,
         None => true,
     };
     if fresh {
-        cache.point_mass = Cached::of(c, d);
+        cache.point_mass = Columns::gather(c, d).map(|cols| Cached {
+            keys: keys(c),
+            cols,
+            last: None,
+        });
     }
     let k = cache.point_mass.as_mut()?;
     let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
@@ -505,9 +476,9 @@ fn step_avx2(
     let t_end: L4 = std::array::from_fn(|i| t[i] + h[i]);
     let sc1 = match k.last {
         Some((lt, sc)) if lt == *t => sc,
-        _ => k.dither(c, t),
+        _ => k.cols.dither(c, t),
     };
-    let sc = [sc1, k.dither(c, &t_half), k.dither(c, &t_end)];
+    let sc = [sc1, k.cols.dither(c, &t_half), k.cols.dither(c, &t_end)];
     k.last = Some((t_end, sc[2]));
     let times = [t, &t_half, &t_end];
     let mut barrier = |n: usize, x0: &L4, x1: &L4| -> L4 {
@@ -521,7 +492,7 @@ fn step_avx2(
     };
     let xs: [L4; 4] = std::array::from_fn(|j| std::array::from_fn(|i| x[i][j]));
     // SAFETY: the caller checked that the processor has AVX2.
-    let out = unsafe { rk4_step4(&k.params, &xs, h, &sc, k.any_stored, &mut barrier) };
+    let out = unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, k.cols.any_stored, &mut barrier) };
     Some(std::array::from_fn(|i| {
         State::<4>::new(out[0][i], out[1][i], out[2][i], out[3][i])
     }))
