@@ -45,9 +45,22 @@ fn crossing(speed: f64) -> Obstacle {
     }
 }
 
+/// Known sensing that keeps the first obstacle it stored (a margin larger than the scene), with
+/// a standing obstacle nearest at the start and a second one that crosses the path at `speed`:
+/// the crossing obstacle is never stored, so no barrier keeps the vehicle out of it.
+fn blind_to(speed: f64) -> controllers::Setting {
+    let mut setting = common::setting(vec![
+        Obstacle::fixed(Vec2::new(-0.5, 0.35), 0.1),
+        crossing(speed),
+    ]);
+    setting.sensor.mode = controllers::SensorMode::Known;
+    setting.sensor.margin = 100.0;
+    setting
+}
+
 /// The controllers of the test: ten times Table A.1's descent past the thesis's two obstacles,
-/// with and without the per-axis perturbation at several sizes and starts, and past an
-/// obstacle that crosses the path at several speeds.
+/// with and without the per-axis perturbation at several sizes and starts, past an obstacle
+/// that crosses the path at several speeds, and into one that the sensing never stores.
 fn controllers() -> Vec<HybridController<PointMassEsc>> {
     let sim = common::rk4(60.0);
     let law = || {
@@ -73,6 +86,10 @@ fn controllers() -> Vec<HybridController<PointMassEsc>> {
         let setting = common::setting(vec![crossing(speed)]);
         let start = Vec2::new(-0.5, 0.1);
         out.push(HybridController::new(law(), setting, start, Mode::Below).unwrap());
+    }
+    for speed in [0.5, 2.0] {
+        let start = Vec2::new(-0.5, 0.1);
+        out.push(HybridController::new(law(), blind_to(speed), start, Mode::Below).unwrap());
     }
     out
 }
@@ -126,13 +143,15 @@ fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
     let statuses = check_lanes::<4>(&ctrls, &sims);
     assert_eq!(check_lanes::<2>(&ctrls, &sims), statuses);
     assert_eq!(check_lanes::<8>(&ctrls, &sims), statuses);
-    // The batch saw runs that converge, that do not, that the Zeno guard stops and that
-    // diverge (the crossing obstacle's box closing over the vehicle).
+    // The batch saw runs that converge, that do not, that the Zeno guard stops, that diverge
+    // (the crossing obstacle's box closing over the vehicle) and that collide (with the
+    // obstacle the sensing does not store).
     for s in [
         Status::Converged,
         Status::NotConverged,
         Status::Zeno,
         Status::Diverged,
+        Status::Collided,
     ] {
         assert!(
             statuses.contains(&format!("{s:?}")),
