@@ -15,6 +15,8 @@ pub struct Dither {
     quantum: f64,
     inv_quantum: f64,
     inv_len: f64,
+    /// The table's length less one when it is a power of two (an index modulo it is a mask).
+    mask: Option<i64>,
     table: Vec<(f64, f64)>,
 }
 
@@ -109,6 +111,7 @@ impl Dither {
             quantum,
             inv_quantum: 1.0 / quantum,
             inv_len: 1.0 / points.max(1) as f64,
+            mask: points.is_power_of_two().then(|| points as i64 - 1),
             table,
         }
     }
@@ -133,26 +136,63 @@ impl Dither {
     /// (sin wt, cos wt).
     #[inline]
     pub fn sin_cos(&self, t: f64) -> (f64, f64) {
-        if !self.table.is_empty() && t >= 0.0 {
-            // Nearest table point, with casts rather than round() and % (library calls and a
-            // division on baseline x86-64), through i64, which x86-64 converts in one
-            // instruction each way (u64 takes a dozen).
-            let k = (t * self.inv_quantum + 0.5) as i64;
-            if (t - k as f64 * self.quantum).abs() <= 1e-6 * self.quantum {
-                let n = self.table.len() as i64;
-                let mut i = k - (k as f64 * self.inv_len) as i64 * n;
-                if i >= n {
-                    i -= n;
-                } else if i < 0 {
-                    i += n;
-                }
-                if let Some(v) = self.table.get(i as usize) {
-                    return *v;
-                }
-            }
+        match self.grid_index(t).and_then(|k| self.tabulated(k)) {
+            Some(v) => v,
+            None => self.computed(t),
         }
+    }
+
+    /// The index k of t on the table's grid (t = k period / points to a millionth of the
+    /// spacing), or None without a table, before 0 or off the grid. Through i64, which x86-64
+    /// converts in one instruction each way (u64 takes a dozen), and with a cast rather than
+    /// round() (a library call on baseline x86-64).
+    #[inline(always)]
+    pub(crate) fn grid_index(&self, t: f64) -> Option<i64> {
+        if self.table.is_empty() || t < 0.0 {
+            return None;
+        }
+        let k = (t * self.inv_quantum + 0.5) as i64;
+        ((t - k as f64 * self.quantum).abs() <= 1e-6 * self.quantum).then_some(k)
+    }
+
+    /// The table's value at grid index k >= 0 (k modulo the table's length: a mask for a power
+    /// of two, otherwise without %, a division).
+    #[inline(always)]
+    pub(crate) fn tabulated(&self, k: i64) -> Option<(f64, f64)> {
+        if let Some(m) = self.mask {
+            return self.table.get((k & m) as usize).copied();
+        }
+        let n = self.table.len() as i64;
+        let mut i = k - (k as f64 * self.inv_len) as i64 * n;
+        if i >= n {
+            i -= n;
+        } else if i < 0 {
+            i += n;
+        }
+        self.table.get(i as usize).copied()
+    }
+
+    /// sin and cos of w t computed, the phase first reduced to [0, 2 pi).
+    #[inline]
+    pub(crate) fn computed(&self, t: f64) -> (f64, f64) {
         let phase = self.omega * t;
         (phase - TAU * (phase / TAU).floor()).sin_cos()
+    }
+
+    /// Whether `other` has a table on the same grid, so that one [`Dither::grid_index`] serves
+    /// both.
+    #[inline]
+    pub(crate) fn same_grid(&self, other: &Dither) -> bool {
+        !self.table.is_empty() && !other.table.is_empty() && self.quantum == other.quantum
+    }
+
+    /// The same grid with every tabulated (sin, cos) mapped by `f` (for example an angle added
+    /// by the angle sum, so that the sum is taken once per point rather than once per stage).
+    pub(crate) fn map_table(&self, f: impl Fn((f64, f64)) -> (f64, f64)) -> Dither {
+        Dither {
+            table: self.table.iter().map(|&v| f(v)).collect(),
+            ..self.clone()
+        }
     }
 }
 

@@ -68,9 +68,13 @@ pub struct UnicycleEsc {
     params: UnicycleParams,
     theta0: f64,
     dither: Dither,
-    /// (sin, cos) of w0 t, tabulated like the dither: the heading turns at the constant rate
-    /// w0 = w / k1 and no jump changes it, so theta(t) = theta0 + w0 t (docs/model.md §6.2).
-    turn: Dither,
+    /// (sin, cos) of the heading theta(t) = theta0 + w0 t, tabulated like the dither: the
+    /// heading turns at the constant rate w0 = w / k1 and no jump changes it (docs/model.md
+    /// §6.2). The table holds theta0 + w0 t_k by the angle sum from w0 t_k; off the grid the
+    /// sum is taken of the computed sin and cos of w0 t.
+    heading: Dither,
+    /// The heading's table lies on the dither's grid: one grid index serves both.
+    shared_grid: bool,
     /// (sin theta0, cos theta0).
     start_heading: (f64, f64),
 }
@@ -85,12 +89,17 @@ impl UnicycleEsc {
     ) -> Result<Self, ParamError> {
         params.validate()?;
         finite("heading", &[theta0])?;
+        let start_heading = theta0.sin_cos();
+        let dither = Dither::for_integrator(params.omega, integrator);
+        let heading = Dither::for_integrator(params.omega / params.k1, integrator)
+            .map_table(|sc| angle_sum(start_heading, sc));
         Ok(Self {
             params,
             theta0,
-            dither: Dither::for_integrator(params.omega, integrator),
-            turn: Dither::for_integrator(params.omega / params.k1, integrator),
-            start_heading: theta0.sin_cos(),
+            shared_grid: dither.same_grid(&heading),
+            dither,
+            heading,
+            start_heading,
         })
     }
 
@@ -107,10 +116,10 @@ impl UnicycleEsc {
 
 impl UnicycleEsc {
     /// sin and cos of the heading theta(t) = theta0 + w0 t, with the turn rate w0 = w / k1 or
-    /// its saturation (docs/model.md (6.9)), and that rate. Unsaturated, by the angle sum from
-    /// the table of w0 t: no sin/cos per stage.
+    /// its saturation (docs/model.md (6.9)), and that rate. Unsaturated, from the heading's
+    /// table, at the dither's grid index `k` when the grids are one: no sin/cos per stage.
     #[inline(always)]
-    fn heading_at(&self, t: f64, setting: &Setting) -> ((f64, f64), f64) {
+    fn heading_at(&self, t: f64, k: Option<i64>, setting: &Setting) -> ((f64, f64), f64) {
         let p = &self.params;
         let w0 = p.omega / p.k1;
         if let Some(m) = setting.limits.max_turn_rate {
@@ -119,21 +128,29 @@ impl UnicycleEsc {
                 return (self.saturated_heading(t, rate), rate);
             }
         }
-        let (sw, cw) = self.turn.sin_cos(t);
-        let (s0, c0) = self.start_heading;
-        ((s0 * cw + c0 * sw, c0 * cw - s0 * sw), w0)
+        let k = match self.shared_grid {
+            true => k,
+            false => self.heading.grid_index(t),
+        };
+        match k.and_then(|k| self.heading.tabulated(k)) {
+            Some(sc) => (sc, w0),
+            None => (angle_sum(self.start_heading, self.heading.computed(t)), w0),
+        }
+    }
+
+    /// (sin wt, cos wt) from the table at grid index `k`, or computed.
+    #[inline(always)]
+    fn dither_at(&self, t: f64, k: Option<i64>) -> (f64, f64) {
+        match k.and_then(|k| self.dither.tabulated(k)) {
+            Some(sc) => sc,
+            None => self.dither.computed(t),
+        }
     }
 
     /// sin and cos of theta0 + rate t, out of line: the unsaturated flow map keeps no frame for it.
     #[inline(never)]
     fn saturated_heading(&self, t: f64, rate: f64) -> (f64, f64) {
         (self.theta0 + rate * t).sin_cos()
-    }
-
-    /// The forward speed -c_g (J_q - nu) sin wt + a w cos wt, saturated.
-    #[inline(always)]
-    fn speed(&self, t: f64, x: &State<4>, jq: f64, setting: &Setting) -> f64 {
-        self.speed_with(self.dither.sin_cos(t), x, jq, setting)
     }
 
     /// The forward speed for the dither's (sin, cos).
@@ -145,11 +162,18 @@ impl UnicycleEsc {
             .speed(-p.c_g * (jq - x[3]) * s + p.a * p.omega * c)
     }
 
-    /// The vehicle at forward speed u under the perturbation e, the washout driven by J_q.
+    /// The vehicle at forward speed u along the heading whose (sin, cos) and rate are `heading`,
+    /// under the perturbation e, the washout driven by J_q.
     #[inline(always)]
-    fn rates(&self, t: f64, x: &State<4>, u: f64, jq: f64, e: Vec2, setting: &Setting) -> State<4> {
+    fn rates(
+        &self,
+        ((sh, ch), rate): ((f64, f64), f64),
+        x: &State<4>,
+        u: f64,
+        jq: f64,
+        e: Vec2,
+    ) -> State<4> {
         // x[2] integrates the same heading, for the log.
-        let ((sh, ch), rate) = self.heading_at(t, setting);
         State::<4>::new(
             u * ch - e[0],
             u * sh - e[1],
@@ -163,12 +187,13 @@ impl FlowLaw<4> for UnicycleEsc {
     #[inline]
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
         let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
-        let u = self.speed(t, x, jq, setting);
-        self.rates(t, x, u, jq, e, setting)
+        let k = self.dither.grid_index(t);
+        let u = self.speed_with(self.dither_at(t, k), x, jq, setting);
+        self.rates(self.heading_at(t, k, setting), x, u, jq, e)
     }
 
     fn command(&self, t: f64, x: &State<4>, jq: f64, setting: &Setting) -> Vec2 {
-        Vec2::new(self.speed(t, x, jq, setting), 0.0)
+        Vec2::new(self.speed_with(self.dither.sin_cos(t), x, jq, setting), 0.0)
     }
 
     /// Between samples: the held forward speed along the turning heading, and the washout
@@ -182,7 +207,8 @@ impl FlowLaw<4> for UnicycleEsc {
         setting: &Setting,
     ) -> State<4> {
         let (jq, e) = setting.held_measure(t, &Vec2::new(x[0], x[1]), logic, held);
-        self.rates(t, x, held.u[0], jq, e, setting)
+        let heading = self.heading_at(t, self.dither.grid_index(t), setting);
+        self.rates(heading, x, held.u[0], jq, e)
     }
 
     #[inline]
@@ -204,6 +230,12 @@ impl FlowLaw<4> for UnicycleEsc {
     fn state_names(&self) -> Vec<&'static str> {
         vec!["x", "y", "heading", "nu"]
     }
+}
+
+/// sin and cos of theta0 + phi from those of theta0 and of phi.
+#[inline(always)]
+fn angle_sum((s0, c0): (f64, f64), (s, c): (f64, f64)) -> (f64, f64) {
+    (s0 * c + c0 * s, c0 * c - s0 * s)
 }
 
 /// The unicycle law with a stochastic dither (docs/model.md §6.6, (6.14)): the phase
