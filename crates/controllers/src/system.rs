@@ -226,7 +226,13 @@ impl Setting {
     /// J_q at the point `m` itself at time t, with no perturbation (used for recorded data).
     #[inline]
     pub fn localization_at(&self, t: f64, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
-        self.signal.value(m) + self.barrier_term(t, m, q, logic)
+        // Nothing stored: J itself, not J + 0 (the same number, as no signal gives -0, but one
+        // dependent add less on the stage's path).
+        let j = self.signal.value(m);
+        match self.stored(logic) {
+            Some(o) => j + self.stored_barrier(t, m, q, o),
+            None => j,
+        }
     }
 
     /// The barrier part [p >= 1] B(d_q(m; r)) of the localization function at `m`: the wedge of
