@@ -162,6 +162,32 @@ impl UnicycleEsc {
             .speed(-p.c_g * (jq - x[3]) * s + p.a * p.omega * c)
     }
 
+    /// The rates at the unsaturated forward speed u = (J_q - nu) g + a w cos wt, g = -c_g sin wt,
+    /// with the heading's (sin, cos) and rate `heading`: u (cos theta, sin theta) is distributed
+    /// as (J_q - nu) (g cos theta) + a w cos wt cos theta, so that J_q, the end of the stage's
+    /// chain of dependent operations, reaches the rate through one multiply and one add (the
+    /// rest depends on t alone and is computed beside it; docs/performance.md).
+    #[inline(always)]
+    fn unsaturated_rates(
+        &self,
+        (s, c): (f64, f64),
+        ((sh, ch), rate): ((f64, f64), f64),
+        x: &State<4>,
+        jq: f64,
+        e: Vec2,
+    ) -> State<4> {
+        let p = &self.params;
+        let g = -p.c_g * s;
+        let base = p.a * p.omega * c;
+        let dj = jq - x[3];
+        State::<4>::new(
+            dj * (g * ch) + (base * ch - e[0]),
+            dj * (g * sh) + (base * sh - e[1]),
+            rate,
+            p.h * dj,
+        )
+    }
+
     /// The vehicle at forward speed u along the heading whose (sin, cos) and rate are `heading`,
     /// under the perturbation e, the washout driven by J_q.
     #[inline(always)]
@@ -188,8 +214,12 @@ impl FlowLaw<4> for UnicycleEsc {
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
         let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);
         let k = self.dither.grid_index(t);
-        let u = self.speed_with(self.dither_at(t, k), x, jq, setting);
-        self.rates(self.heading_at(t, k, setting), x, u, jq, e)
+        let sc = self.dither_at(t, k);
+        if setting.limits.max_speed.is_some() {
+            let u = self.speed_with(sc, x, jq, setting);
+            return self.rates(self.heading_at(t, k, setting), x, u, jq, e);
+        }
+        self.unsaturated_rates(sc, self.heading_at(t, k, setting), x, jq, e)
     }
 
     fn command(&self, t: f64, x: &State<4>, jq: f64, setting: &Setting) -> Vec2 {
