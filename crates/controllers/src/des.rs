@@ -546,6 +546,9 @@ const WEIGHT_NAMES: [&str; MAX_WEIGHTS] = [
 ];
 
 impl<const N: usize> FlowLaw<N> for DesLaw<N> {
+    /// The position is (x1, x2) of the state.
+    const POSITION_IS_STATE: bool = true;
+
     #[inline]
     fn flow_map(&self, t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N> {
         let p = &self.params;

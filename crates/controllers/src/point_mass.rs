@@ -110,6 +110,9 @@ impl PointMassEsc {
 }
 
 impl FlowLaw<4> for PointMassEsc {
+    /// The position is (x1, x2) of the state.
+    const POSITION_IS_STATE: bool = true;
+
     #[inline]
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
         let sc = self.dither.sin_cos(t);

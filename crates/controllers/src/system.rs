@@ -3,12 +3,14 @@
 
 use crate::logic::{sensing_jump, sensing_update};
 use crate::{
-    barrier, Barrier, Entry, Held, Hysteresis, JumpKind, Limits, Logic, Mode, Obstacle, ObstacleId,
-    Outcome, OutcomeObserver, OutcomeParams, Perturbation, Sampling, Sensor, SensorMode, Signal,
-    Vec2,
+    barrier, Barrier, Entry, Held, Hysteresis, JumpKind, Limits, Logic, Mode, Motion, Obstacle,
+    ObstacleId, Outcome, OutcomeObserver, OutcomeParams, Perturbation, Sampling, Sensor,
+    SensorMode, Signal, Vec2,
 };
 use hybrid_core::param::ParamError;
-use hybrid_core::{simulate, HybridSystem, LaneFlow, Observer, Sets, SimConfig, Solution, State};
+use hybrid_core::{
+    simulate, HybridSystem, LaneFlow, Observer, QuietRegion, Sets, SimConfig, Solution, State,
+};
 
 /// How the barrier enters the localization function.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -398,6 +400,32 @@ impl Setting {
         }
     }
 
+    /// The radius of the disc around the position `pos` in which the sets cannot change while
+    /// `logic` does not (docs/model.md (1.2)): with range sensing, nothing stored, no sampled
+    /// data and every obstacle standing still, the sets are those of flow until the detection
+    /// set (3.1) gains a member, so the disc reaches 0.999 of the way to the nearest detection
+    /// circle |x - r_i| = c + b_i, less 1e-9 m: far more than the rounding of (3.1)'s test at
+    /// any point inside. None where that does not apply, or no disc is left.
+    #[inline(never)]
+    pub fn quiet_radius(&self, pos: &Vec2, logic: &Logic) -> Option<f64> {
+        let applies = logic.stored.is_none()
+            && logic.held.is_none()
+            && self.sampling.is_none()
+            && self.sensor.mode == SensorMode::Range;
+        if !applies {
+            return None;
+        }
+        let mut gap = f64::INFINITY;
+        for o in &self.obstacles {
+            if o.motion != Motion::Static {
+                return None;
+            }
+            gap = gap.min((pos - o.center).norm() - (logic.c + o.radius));
+        }
+        let r = 0.999 * gap - 1e-9;
+        (r > 0.0).then_some(r)
+    }
+
     /// Smallest clearance at time t from `x` to any obstacle's surface (infinity without
     /// obstacles).
     #[inline]
@@ -417,6 +445,10 @@ pub trait FlowLaw<const N: usize> {
     /// The vehicle's position at time t (where J is measured): part of the state, or with a
     /// stochastic dither the state's mean position plus the dither (docs/model.md §6.6).
     fn position(&self, t: f64, x: &State<N>) -> Vec2;
+    /// Whether [`FlowLaw::position`] is the state's first two components at every t, so that
+    /// a region of positions is a region of states (the sets' quiet region, docs/model.md
+    /// (1.2)).
+    const POSITION_IS_STATE: bool = false;
     /// The vehicle's heading in radians at time t (0 for vehicles without one).
     fn heading(&self, _t: f64, _x: &State<N>) -> f64 {
         0.0
@@ -495,6 +527,28 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
     #[inline]
     fn sets(&self, t: f64, x: &State<N>, d: &Logic) -> Sets {
         self.setting.sets(t, &self.law.position(t, x), d)
+    }
+
+    /// The sets and, while nothing is stored and no obstacle is in range, the disc of positions
+    /// in which that stays so (docs/model.md (1.2), [`Setting::quiet_radius`]).
+    #[inline(always)]
+    fn sets_with_region(&self, t: f64, x: &State<N>, d: &Logic) -> (Sets, Option<QuietRegion<N>>) {
+        let sets = self.sets(t, x, d);
+        let flowing = Sets {
+            flow: true,
+            jump: false,
+        };
+        if !L::POSITION_IS_STATE || sets != flowing {
+            return (sets, None);
+        }
+        let region = self.setting.quiet_radius(&Vec2::new(x[0], x[1]), d);
+        let region = region.map(|r| QuietRegion {
+            center: *x,
+            weights: State::<N>::from_fn(|i, _| if i < 2 { 1.0 } else { 0.0 }),
+            radius_sq: r * r,
+            sets,
+        });
+        (sets, region)
     }
 
     fn jump_map(&self, t: f64, x: &State<N>, d: &Logic) -> (State<N>, Logic, JumpKind) {

@@ -210,6 +210,9 @@ impl UnicycleEsc {
 }
 
 impl FlowLaw<4> for UnicycleEsc {
+    /// The position is (x1, x2) of the state.
+    const POSITION_IS_STATE: bool = true;
+
     #[inline]
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
         let (jq, e) = setting.measure(t, &Vec2::new(x[0], x[1]), logic);

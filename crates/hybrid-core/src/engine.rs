@@ -127,6 +127,8 @@ pub(crate) struct Run<'a, const N: usize, S: HybridSystem<N>, I> {
     jumps_here: u64,
     /// (C, D) membership of the current point, when the last step already computed it.
     known_sets: Option<crate::Sets>,
+    /// Where the sets are known not to change until the next jump (docs/model.md (1.2)).
+    quiet: Option<crate::QuietRegion<N>>,
 }
 
 /// What one iteration of the loop did.
@@ -170,6 +172,7 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
             steps: 0,
             jumps_here: 0,
             known_sets: None,
+            quiet: None,
         }
     }
 
@@ -246,7 +249,7 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         }
         let sets = match self.known_sets.take() {
             Some(s) => s,
-            None => self.sys.sets(self.t, &self.x, &self.d),
+            None => self.sets_at(self.t, self.x),
         };
         if !sets.flow && !sets.jump {
             return Decision::End(T::OutsideSets);
@@ -300,6 +303,7 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         self.d = d_new;
         self.j += 1;
         self.jumps_here += 1;
+        self.quiet = None;
         self.stepper.reset(self.t);
         Next::Continue
     }
@@ -321,7 +325,7 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
     pub(crate) fn accept(&mut self, mut t_new: f64, mut x_new: State<N>, stop_on_d: bool) {
         let (t, x) = (self.t, self.x);
         let fires = |s: crate::Sets| !s.flow || (stop_on_d && s.jump);
-        let end_sets = is_finite(&x_new).then(|| self.sys.sets(t_new, &x_new, &self.d));
+        let end_sets = is_finite(&x_new).then(|| self.sets_at(t_new, x_new));
         self.known_sets = end_sets;
         if end_sets.is_none_or(fires) {
             if let Some(tau) = self.locate(t_new - t, fires) {
@@ -335,6 +339,18 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         self.x = x_new;
         self.steps += 1;
         self.jumps_here = 0;
+    }
+
+    /// The sets at (t, x): those of the quiet region where x lies in it, otherwise evaluated
+    /// (and the system's new region kept).
+    #[inline(always)]
+    fn sets_at(&mut self, t: f64, x: State<N>) -> crate::Sets {
+        if let Some(q) = self.quiet.as_ref().filter(|q| q.contains(&x)) {
+            return q.sets;
+        }
+        let (sets, region) = self.sys.sets_with_region(t, &x, &self.d);
+        self.quiet = region;
+        sets
     }
 
     /// Bisection inside the step of length `h` just taken from (self.t, self.x) for the first

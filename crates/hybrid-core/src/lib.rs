@@ -62,7 +62,7 @@ pub use lockstep::{simulate_lockstep, Job, LaneFlow};
 pub use observer::{Observer, Recorder, Sample};
 pub use param::ParamError;
 pub use rng::SplitMix64;
-pub use system::{HybridSystem, Sets};
+pub use system::{HybridSystem, QuietRegion, Sets};
 pub use time::HybridTime;
 
 /// The continuous state type used throughout: a stack-allocated vector of `N` reals.

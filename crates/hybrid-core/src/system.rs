@@ -9,6 +9,36 @@ pub struct Sets {
     pub jump: bool,
 }
 
+/// A region around a point in which a system's sets are known to stay what they are there, as
+/// long as its discrete state does not change (docs/model.md §1.3, (1.2)): every x' with
+/// sum_i weights[i] (x'_i - center_i)^2 < radius_sq has the sets `sets`, at any time. The
+/// engine checks the points of later steps against it instead of evaluating the sets, and
+/// forgets it at the next jump.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuietRegion<const N: usize> {
+    /// The point where the region was computed.
+    pub center: State<N>,
+    /// Which components count, and how much (for example 1 for a position's, 0 for the rest).
+    pub weights: State<N>,
+    /// The squared radius of the region, in the weighted norm.
+    pub radius_sq: f64,
+    /// The sets at every point of the region.
+    pub sets: Sets,
+}
+
+impl<const N: usize> QuietRegion<N> {
+    /// Whether `x` lies inside the region.
+    #[inline(always)]
+    pub fn contains(&self, x: &State<N>) -> bool {
+        let mut sum = 0.0;
+        for i in 0..N {
+            let u = x[i] - self.center[i];
+            sum += self.weights[i] * u * u;
+        }
+        sum < self.radius_sq
+    }
+}
+
 /// A hybrid system H = (C, F, D, G) over a continuous state `x` in R^N and a discrete state `d`
 /// (docs/model.md §1, (1.1)):
 ///
@@ -39,6 +69,19 @@ pub trait HybridSystem<const N: usize> {
         x: &State<N>,
         d: &Self::Discrete,
     ) -> (State<N>, Self::Discrete, Self::Event);
+
+    /// The sets at (t, x, d), with, where the system can bound one, a [`QuietRegion`] around x
+    /// in which they stay the same until the next jump. The default: the sets, and no region.
+    /// A region must be sound: the engine does not evaluate the sets inside it.
+    #[inline(always)]
+    fn sets_with_region(
+        &self,
+        t: f64,
+        x: &State<N>,
+        d: &Self::Discrete,
+    ) -> (Sets, Option<QuietRegion<N>>) {
+        (self.sets(t, x, d), None)
+    }
 
     /// Membership in the flow set C.
     fn flow_set(&self, t: f64, x: &State<N>, d: &Self::Discrete) -> bool {
