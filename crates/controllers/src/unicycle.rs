@@ -75,6 +75,10 @@ pub struct UnicycleEsc {
     heading: Dither,
     /// The heading's table lies on the dither's grid: one grid index serves both.
     shared_grid: bool,
+    /// The turn rate w0 = w / k1 and the dither's speed amplitude a w, computed once (the same
+    /// numbers the stages would compute).
+    w0: f64,
+    aw: f64,
     /// (sin theta0, cos theta0).
     start_heading: (f64, f64),
 }
@@ -97,6 +101,8 @@ impl UnicycleEsc {
             params,
             theta0,
             shared_grid: dither.same_grid(&heading),
+            w0: params.omega / params.k1,
+            aw: params.a * params.omega,
             dither,
             heading,
             start_heading,
@@ -120,8 +126,7 @@ impl UnicycleEsc {
     /// table, at the dither's grid index `k` when the grids are one: no sin/cos per stage.
     #[inline(always)]
     fn heading_at(&self, t: f64, k: Option<i64>, setting: &Setting) -> ((f64, f64), f64) {
-        let p = &self.params;
-        let w0 = p.omega / p.k1;
+        let w0 = self.w0;
         if let Some(m) = setting.limits.max_turn_rate {
             if w0.abs() > m {
                 let rate = setting.limits.turn_rate(w0);
@@ -157,9 +162,7 @@ impl UnicycleEsc {
     #[inline(always)]
     fn speed_with(&self, (s, c): (f64, f64), x: &State<4>, jq: f64, setting: &Setting) -> f64 {
         let p = &self.params;
-        setting
-            .limits
-            .speed(-p.c_g * (jq - x[3]) * s + p.a * p.omega * c)
+        setting.limits.speed(-p.c_g * (jq - x[3]) * s + self.aw * c)
     }
 
     /// The rates at the unsaturated forward speed u = (J_q - nu) g + a w cos wt, g = -c_g sin wt,
@@ -178,7 +181,7 @@ impl UnicycleEsc {
     ) -> State<4> {
         let p = &self.params;
         let g = -p.c_g * s;
-        let base = p.a * p.omega * c;
+        let base = self.aw * c;
         let dj = jq - x[3];
         State::<4>::new(
             dj * (g * ch) + (base * ch - e[0]),
