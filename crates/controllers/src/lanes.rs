@@ -41,19 +41,22 @@ fn axpy(x: &State4, k: &State4, w: __m256d) -> State4 {
     }))
 }
 
-/// The flow map of four lanes with the dither (s, co) and the stored obstacles' barrier
-/// `barrier` (0 in lanes without one), as `PointMassEsc::flow_map` computes it.
+/// The flow map of four lanes with the dither (s, co) and, where some lane has a stored
+/// obstacle, the barriers `barrier` (0 in lanes without one), as `PointMassEsc::flow_map`
+/// computes it.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn flow(p: &Params4, x: &State4, s: __m256d, co: __m256d, barrier: __m256d) -> State4 {
+fn flow(p: &Params4, x: &State4, s: __m256d, co: __m256d, barrier: Option<__m256d>) -> State4 {
     let [x0, x1, xi0, xi1] = x.0;
     let u = _mm256_sub_pd(x0, load(&p.target[0]));
     let v = _mm256_sub_pd(x1, load(&p.target[1]));
-    // J + B: J + 0 = J where nothing is stored, as the scalar code adds its 0.
-    let j = _mm256_add_pd(
-        _mm256_add_pd(_mm256_mul_pd(u, u), _mm256_mul_pd(v, v)),
-        barrier,
-    );
+    // J, or J + B; J + 0 is J in a lane without a stored obstacle (J is never -0), as the
+    // scalar code takes J itself there.
+    let j = _mm256_add_pd(_mm256_mul_pd(u, u), _mm256_mul_pd(v, v));
+    let j = match barrier {
+        Some(b) => _mm256_add_pd(j, b),
+        None => j,
+    };
     let dx0 = _mm256_sub_pd(x0, load(&p.center[0]));
     let dx1 = _mm256_sub_pd(x1, load(&p.center[1]));
     let sign = _mm256_set1_pd(-0.0);
@@ -94,13 +97,8 @@ pub(crate) fn rk4_step4(
     let x = State4(std::array::from_fn(|j| load(&x[j])));
     let h_v = load(h);
     let half = _mm256_mul_pd(_mm256_set1_pd(0.5), h_v);
-    let zero = _mm256_setzero_pd();
     let mut stage = |n: usize, at: &State4, dither: &[L4; 2]| {
-        let b = if stored {
-            load(&barrier(n, &store(at.0[0]), &store(at.0[1])))
-        } else {
-            zero
-        };
+        let b = stored.then(|| load(&barrier(n, &store(at.0[0]), &store(at.0[1]))));
         flow(p, at, load(&dither[0]), load(&dither[1]), b)
     };
     let k1 = stage(0, &x, &sc[0]);
