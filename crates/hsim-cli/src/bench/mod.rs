@@ -294,6 +294,11 @@ fn engine_cases(
          (target <= 1.3)",
         ns(1) / ns(reference)
     )?;
+    outln!(
+        out,
+        "unicycle with two obstacles: {:.1} ns per step (target <= 60)",
+        ns(2)
+    )?;
     Ok(t.walls)
 }
 
