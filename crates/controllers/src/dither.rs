@@ -14,6 +14,8 @@ pub struct Dither {
     omega: f64,
     quantum: f64,
     inv_quantum: f64,
+    /// How far from a grid point a time may be and still read the table: 1e-6 of the spacing.
+    tolerance: f64,
     inv_len: f64,
     /// The table's length less one when it is a power of two (an index modulo it is a mask).
     mask: Option<i64>,
@@ -110,6 +112,7 @@ impl Dither {
             omega,
             quantum,
             inv_quantum: 1.0 / quantum,
+            tolerance: 1e-6 * quantum,
             inv_len: 1.0 / points.max(1) as f64,
             mask: points.is_power_of_two().then(|| points as i64 - 1),
             table,
@@ -152,7 +155,7 @@ impl Dither {
             return None;
         }
         let k = (t * self.inv_quantum + 0.5) as i64;
-        ((t - k as f64 * self.quantum).abs() <= 1e-6 * self.quantum).then_some(k)
+        ((t - k as f64 * self.quantum).abs() <= self.tolerance).then_some(k)
     }
 
     /// The table's value at grid index k >= 0 (k modulo the table's length: a mask for a power
