@@ -4,8 +4,8 @@
 mod common;
 
 use controllers::{
-    HybridController, JumpKind, Logic, Mode, Motion, Obstacle, PointMassEsc, PointMassParams,
-    SensorMode, UnicycleEsc, UnicycleParams, Vec2,
+    FlowLaw, HybridController, JumpKind, Logic, Mode, Motion, Obstacle, PointMassEsc,
+    PointMassParams, SensorMode, UnicycleEsc, UnicycleParams, Vec2,
 };
 use hybrid_core::{simulate, HybridSystem, Observer, QuietRegion, Sample, Sets, SimConfig, State};
 use std::ops::ControlFlow;
@@ -151,13 +151,15 @@ impl<const N: usize> Observer<N, Logic, JumpKind> for Trace {
     }
 }
 
-fn same_with_and_without<const N: usize, S>(sys: &S, x0: State<N>, d0: Logic, sim: &SimConfig)
-where
-    S: HybridSystem<N, Discrete = Logic, Event = JumpKind>,
-{
+/// The run of `law` from (-0.5, 0.5) past the two obstacles of the thesis, with quiet regions
+/// and with them hidden from the engine: the same, jump for jump and state for state.
+fn same_with_and_without<const N: usize, L: FlowLaw<N>>(law: L, sim: &SimConfig) {
+    let setting = common::setting(common::two_obstacles());
+    let ctrl = HybridController::new(law, setting, Vec2::new(-0.5, 0.5), Mode::Below).unwrap();
+    let (x0, d0) = ctrl.initial::<N>();
     let (mut a, mut b) = (Trace::default(), Trace::default());
-    let with = simulate(sys, x0, d0, sim, &mut a).unwrap();
-    let without = simulate(&EverySet(sys), x0, d0, sim, &mut b).unwrap();
+    let with = simulate(&ctrl, x0, d0, sim, &mut a).unwrap();
+    let without = simulate(&EverySet(&ctrl), x0, d0, sim, &mut b).unwrap();
     assert_eq!(
         (with.time, with.x, with.steps),
         (without.time, without.x, without.steps)
@@ -170,34 +172,15 @@ where
 #[test]
 fn runs_with_the_region_are_the_runs_without_it_to_the_bit() {
     let sim = common::rk4(40.0);
-    // Ten times Table A.1's descent, past the two obstacles of the thesis.
+    // Ten times Table A.1's descent (k) and the unicycle's gradient gain (c_g).
     let p = PointMassParams {
         k: 0.02,
         ..Default::default()
     };
-    let law = PointMassEsc::new(p, &sim.integrator).unwrap();
-    let start = Vec2::new(-0.5, 0.5);
-    let ctrl = HybridController::new(
-        law,
-        common::setting(common::two_obstacles()),
-        start,
-        Mode::Below,
-    )
-    .unwrap();
-    let (x0, d0) = ctrl.initial::<4>();
-    same_with_and_without(&ctrl, x0, d0, &sim);
+    same_with_and_without(PointMassEsc::new(p, &sim.integrator).unwrap(), &sim);
     let u = UnicycleParams {
         c_g: 8.0,
         ..Default::default()
     };
-    let law = UnicycleEsc::new(u, 0.1, &sim.integrator).unwrap();
-    let ctrl = HybridController::new(
-        law,
-        common::setting(common::two_obstacles()),
-        start,
-        Mode::Below,
-    )
-    .unwrap();
-    let (x0, d0) = ctrl.initial::<4>();
-    same_with_and_without(&ctrl, x0, d0, &sim);
+    same_with_and_without(UnicycleEsc::new(u, 0.1, &sim.integrator).unwrap(), &sim);
 }
