@@ -73,7 +73,17 @@ struct Progress<'a> {
     steps: u32,
 }
 
-impl Progress<'_> {
+impl<'a> Progress<'a> {
+    /// Before the run's first step.
+    fn new(bar: Option<&'a ProgressBar>, stop: Option<&'a AtomicBool>) -> Self {
+        Self {
+            bar,
+            stop,
+            next: 0.0,
+            steps: 0,
+        }
+    }
+
     fn stopped(&self) -> ControlFlow<()> {
         match self.stop {
             Some(stop) if stop.load(Ordering::Relaxed) => ControlFlow::Break(()),
@@ -245,19 +255,14 @@ pub fn run_batch(
                 ctrls.push(c);
                 index.push(i);
             }
-            Err(e) => reports[i] = Some(Err(Error::invalid(&sc.path, 0, e.field, e.reason))),
+            Err(e) => reports[i] = Some(Err(param_error(sc, e))),
         }
     }
     let runs = ctrls.iter().zip(&index).map(|(ctrl, &i)| LockstepRun {
         ctrl,
         sim: &scs[i].sim,
         params: scs[i].outcome,
-        obs: Progress {
-            bar: bars.get(i).copied().flatten(),
-            stop,
-            next: 0.0,
-            steps: 0,
-        },
+        obs: Progress::new(bars.get(i).copied().flatten(), stop),
     });
     let mut outcomes = Vec::new();
     run_lockstep::<4, LANES, _, _, _>(runs, |k, r| outcomes.push((index[k], r)));
@@ -274,7 +279,7 @@ pub fn run_batch(
                 log: None,
                 wall_seconds: share,
             })
-            .map_err(|e| Error::invalid(&sc.path, 0, e.field, e.reason)),
+            .map_err(|e| param_error(sc, e)),
         );
     }
     reports
@@ -283,20 +288,20 @@ pub fn run_batch(
         .collect()
 }
 
+/// A parameter `sc`'s controller or outcome refused, as the user's error in its file.
+fn param_error(sc: &Scenario, e: hybrid_core::ParamError) -> Error {
+    Error::invalid(&sc.path, 0, e.field, e.reason)
+}
+
 fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
     sc: &Scenario,
     law: L,
     opts: RunOptions<'_>,
 ) -> Result<RunReport, Error> {
     let ctrl = HybridController::new(law, sc.setting.clone(), sc.start, sc.q0)
-        .map_err(|e| Error::invalid(&sc.path, 0, e.field, e.reason))?;
+        .map_err(|e| param_error(sc, e))?;
     let started = Instant::now();
-    let mut progress = Progress {
-        bar: opts.bar,
-        stop: opts.stop,
-        next: 0.0,
-        steps: 0,
-    };
+    let mut progress = Progress::new(opts.bar, opts.stop);
     let (outcome, log) = match opts.out_dir {
         None if opts.live.is_none() => (simulate(sc, &ctrl, &mut progress)?, None),
         None => (write_log(sc, &ctrl, None, opts.live, &mut progress)?, None),
@@ -339,7 +344,7 @@ fn simulate<const N: usize, L: FlowLaw<N>, O: Observer<N, Logic, JumpKind>>(
 ) -> Result<Outcome, Error> {
     run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, obs)
         .map(|(o, _)| o)
-        .map_err(|e| Error::invalid(&sc.path, 0, e.field, e.reason))
+        .map_err(|e| param_error(sc, e))
 }
 
 /// Runs `sc` with its messages written to `tmp_path` (when given) and served live (when
