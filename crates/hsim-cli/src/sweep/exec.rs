@@ -166,12 +166,32 @@ impl Ctx<'_> {
             row.runs = vs.len();
             open.push(bracket(spec, &vs, &ok, row));
         }
+        if !self.bisect(points, spec, &mut rows, &mut open)? {
+            return Ok(points.iter().map(|_| None).collect());
+        }
+        for (row, o) in rows.iter_mut().zip(&open) {
+            if let (Some((lo, hi)), LimitResult::Bracketed) = (o, row.result) {
+                (row.lower, row.upper) = (Some(*lo), Some(*hi));
+            }
+        }
+        Ok(rows.into_iter().map(Some).collect())
+    }
+
+    /// Bisects every bracket of `open` (one per point) down to the tolerance, one step of every
+    /// point still open as one set of runs, counting the runs in `rows`. False once stopped.
+    fn bisect(
+        &self,
+        points: &[&Point],
+        spec: &super::LimitSpec,
+        rows: &mut [LimitRow],
+        open: &mut [Option<(f64, f64)>],
+    ) -> Result<bool, Error> {
         loop {
             let active: Vec<usize> = (0..points.len())
                 .filter(|&k| open[k].is_some_and(|(lo, hi)| hi - lo > spec.tolerance))
                 .collect();
             if active.is_empty() {
-                break;
+                return Ok(true);
             }
             let mids: Vec<f64> = active
                 .iter()
@@ -184,7 +204,7 @@ impl Ctx<'_> {
                 .collect::<Result<_, _>>()?;
             let found = self.execute_all(&runs);
             if found.iter().any(Option::is_none) {
-                return Ok(points.iter().map(|_| None).collect());
+                return Ok(false);
             }
             for ((&k, &mid), r) in active.iter().zip(&mids).zip(found.into_iter().flatten()) {
                 rows[k].runs += 1;
@@ -196,12 +216,6 @@ impl Ctx<'_> {
                 }
             }
         }
-        for (row, o) in rows.iter_mut().zip(&open) {
-            if let (Some((lo, hi)), LimitResult::Bracketed) = (o, row.result) {
-                (row.lower, row.upper) = (Some(*lo), Some(*hi));
-            }
-        }
-        Ok(rows.into_iter().map(Some).collect())
     }
 }
 
