@@ -65,7 +65,7 @@ pub struct Solution<const N: usize, D> {
     pub steps: u64,
 }
 
-fn is_finite<const N: usize>(x: &State<N>) -> bool {
+pub(crate) fn is_finite<const N: usize>(x: &State<N>) -> bool {
     x.iter().all(|v| v.is_finite())
 }
 
@@ -339,6 +339,42 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         self.x = x_new;
         self.steps += 1;
         self.jumps_here = 0;
+    }
+
+    /// The current point's quiet region where its sets are those of flow alone (docs/model.md
+    /// (1.2)): a flow step that ends finite inside it fires nothing and needs no sets.
+    #[inline(always)]
+    pub(crate) fn quiet_flow(&self) -> Option<crate::QuietRegion<N>> {
+        let flowing = crate::Sets {
+            flow: true,
+            jump: false,
+        };
+        self.quiet
+            .filter(|q| q.sets == flowing && q.contains(&self.x))
+    }
+
+    /// [`Run::accept`] for a step that ends finite inside the quiet region `q` of the point it
+    /// starts from: the end's sets are the region's, nothing fires, nothing is located.
+    #[inline(always)]
+    pub(crate) fn accept_quiet(&mut self, t_new: f64, x_new: State<N>, q: &crate::QuietRegion<N>) {
+        self.known_sets = Some(q.sets);
+        self.t = t_new;
+        self.x = x_new;
+        self.steps += 1;
+        self.jumps_here = 0;
+    }
+
+    /// The jump counter j of the current point.
+    #[inline(always)]
+    pub(crate) fn j(&self) -> u64 {
+        self.j
+    }
+
+    /// Whether the end checks let the solution take another flow step with the sets it has:
+    /// t before t_final and fewer than `max_steps` steps (j does not change while it flows).
+    #[inline(always)]
+    pub(crate) fn may_step(&self) -> bool {
+        self.t < self.cfg.t_final && self.steps < self.cfg.max_steps
     }
 
     /// The sets at (t, x): those of the quiet region where x lies in it, otherwise evaluated

@@ -9,6 +9,11 @@
 //! refilled from the queue at once. As long as [`LaneFlow::rk4_lanes`] is, bit for bit, each
 //! lane's RK4 step, every solution is the scalar engine's to the last bit, whatever the lanes it
 //! shared a batch with.
+//!
+//! While every lane flows, the driver runs rounds with the lanes' systems and discrete states
+//! gathered once, and a lane whose step ends inside its quiet region (docs/model.md (1.2))
+//! accepts it with no sets, end checks or priority: it would pass them all. The rounds end at
+//! the first jump, end or t_final of a lane.
 
 use crate::engine::{Decision, Next, Run};
 use crate::{
@@ -87,24 +92,142 @@ pub fn simulate_lockstep<'a, const N: usize, const L: usize, S, O, F>(
         if lanes.iter().all(Option::is_none) {
             return;
         }
+        if lanes
+            .iter()
+            .all(|s| s.as_ref().is_some_and(|l| l.stop_on_d.is_some()))
+        {
+            let ends = rounds(&mut lanes, &mut cache);
+            for (slot, e) in lanes.iter_mut().zip(ends) {
+                if let Some(t) = e {
+                    end(slot, t, &mut done);
+                }
+            }
+            continue;
+        }
         let planned = step_lanes(&mut lanes, &mut cache);
         for (slot, &target) in lanes.iter_mut().zip(&planned) {
             let Some(lane) = slot else { continue };
             if lane.stop_on_d.take().is_none() {
                 continue;
             }
-            let mut next = lane.run.observe_step(&mut lane.obs);
-            // A step cut at an event: the lane jumps and steps back to the grid point it was
-            // heading for in scalar code, so that it stays in step with the batch.
-            while let Next::Continue = next {
-                if lane.run.t >= target {
-                    break;
-                }
-                next = lane.run.iterate(&mut lane.obs);
-            }
-            if let Next::End(t) = next {
+            if let Next::End(t) = lane.settle(target) {
                 end(slot, t, &mut done);
             }
+        }
+    }
+}
+
+impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> Lane<'_, N, S, O> {
+    /// The lane's step of a round of [`rounds`] to (t_new, x_new): without sets where it ends
+    /// finite inside the lane's quiet `region`, otherwise accepted, settled and followed by the
+    /// next decision (and `region` renewed). Returns whether the lane can take the next round
+    /// with the discrete state it had, and how it ended if it did.
+    #[inline(always)]
+    fn round_step(
+        &mut self,
+        t_new: f64,
+        x_new: State<N>,
+        region: &mut Option<crate::QuietRegion<N>>,
+    ) -> (bool, Option<crate::Termination>) {
+        let inside =
+            |q: &crate::QuietRegion<N>| crate::engine::is_finite(&x_new) && q.contains(&x_new);
+        if let Some(q) = region.filter(inside) {
+            self.run.accept_quiet(t_new, x_new, &q);
+            return match self.run.observe_step(&mut self.obs) {
+                Next::End(e) => (false, Some(e)),
+                Next::Continue => (self.run.may_step(), None),
+            };
+        }
+        let j = self.run.j();
+        self.run
+            .accept(t_new, x_new, self.stop_on_d.unwrap_or(true));
+        let next = match self.settle(t_new) {
+            Next::Continue if self.run.j() == j => self.decide_flow(),
+            next => next,
+        };
+        match next {
+            Next::End(e) => (false, Some(e)),
+            // A lane that jumped (its discrete state is no longer the gathered one) or does not
+            // flow next: the caller takes it on.
+            Next::Continue if self.stop_on_d.is_none() || self.run.j() != j => (false, None),
+            Next::Continue => {
+                *region = self.run.quiet_flow();
+                (true, None)
+            }
+        }
+    }
+
+    /// The lane's next decision, where it is to flow (then `stop_on_d` is set) or to end; a
+    /// jump leaves `stop_on_d` unset for the caller.
+    #[inline(always)]
+    fn decide_flow(&mut self) -> Next {
+        self.stop_on_d = None;
+        match self.run.decide(&mut self.obs) {
+            Decision::Jumped => Next::Continue,
+            Decision::Flow { stop_on_d } => {
+                self.stop_on_d = Some(stop_on_d);
+                Next::Continue
+            }
+            Decision::End(t) => Next::End(t),
+        }
+    }
+
+    /// After the lane's flow step towards `target` was accepted: the observers see it, and a
+    /// step cut at an event is followed by the lane's jumps and its partial step back to the
+    /// grid point it was heading for, in scalar code, so that it stays in step with the batch.
+    #[inline(always)]
+    fn settle(&mut self, target: f64) -> Next {
+        let mut next = self.run.observe_step(&mut self.obs);
+        while let Next::Continue = next {
+            if self.run.t >= target {
+                break;
+            }
+            next = self.run.iterate(&mut self.obs);
+        }
+        next
+    }
+}
+
+/// Rounds of lockstep steps while every lane flows and keeps its discrete state, with the
+/// lanes' systems and discrete states gathered once. A lane that flows inside its quiet region
+/// (docs/model.md (1.2)) and whose step ends finite inside it accepts the step without sets,
+/// end checks or priority, all of which it would pass (the region's sets are flow alone, j
+/// does not change); every other lane accepts its step and decides its next one as ever. The
+/// rounds stop after one in which a lane jumps, ends, or reaches t_final or its step limit; the
+/// caller then takes the lanes on as usual. Returns how each lane that ended did.
+fn rounds<'a, const N: usize, const L: usize, S, O>(
+    lanes: &mut [Option<Lane<'a, N, S, O>>; L],
+    cache: &mut S::LaneCache,
+) -> [Option<crate::Termination>; L]
+where
+    S: LaneFlow<N> + 'a,
+    O: Observer<N, S::Discrete, S::Event>,
+{
+    let mut ends = [None; L];
+    let mut ls = lanes.each_mut().map(|s| match s {
+        Some(l) => l,
+        None => unreachable!("every lane flows"),
+    });
+    let sys: [&S; L] = std::array::from_fn(|i| ls[i].run.sys);
+    let d: [S::Discrete; L] = std::array::from_fn(|i| ls[i].run.d.clone());
+    let d: [&S::Discrete; L] = std::array::from_fn(|i| &d[i]);
+    let mut regions = ls.each_ref().map(|l| l.run.quiet_flow());
+    loop {
+        let (mut t, mut h, mut t_next) = ([0.0; L], [0.0; L], [0.0; L]);
+        let mut x = [State::<N>::zeros(); L];
+        for (i, l) in ls.iter_mut().enumerate() {
+            let r = &mut l.run;
+            t_next[i] = r.stepper.next_time(r.t, r.cfg.t_final);
+            (t[i], h[i], x[i]) = (r.t, t_next[i] - r.t, r.x);
+        }
+        let x_new = S::rk4_lanes(cache, &sys, &t, &x, &d, &h);
+        let mut go_on = true;
+        for (i, l) in ls.iter_mut().enumerate() {
+            let (more, end) = l.round_step(t_next[i], x_new[i], &mut regions[i]);
+            (go_on, ends[i]) = (go_on && more, end);
+        }
+        if !go_on {
+            return ends;
         }
     }
 }
