@@ -75,8 +75,7 @@ impl Barrier {
 }
 
 /// B(d) = (d - rho)^2 ln(rho / d) for 0 < d <= rho, 0 for d > rho, +infinity for d <= 0
-/// (docs/model.md §4, (4.1)). C^1 at d = rho. The logarithm is hsim's own ([`crate::ln::ln`]),
-/// which the lockstep lanes take four at a time and round the same.
+/// (docs/model.md §4, (4.1)). C^1 at d = rho.
 #[inline]
 pub fn barrier(d: f64, rho: f64) -> f64 {
     if d <= 0.0 {
@@ -84,7 +83,7 @@ pub fn barrier(d: f64, rho: f64) -> f64 {
     } else if d > rho {
         0.0
     } else {
-        (d - rho) * (d - rho) * crate::ln::ln(rho / d)
+        (d - rho) * (d - rho) * (rho / d).ln()
     }
 }
 

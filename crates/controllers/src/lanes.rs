@@ -81,95 +81,24 @@ fn flow(p: &Params4, x: &State4, s: __m256d, co: __m256d, barrier: Option<__m256
     ])
 }
 
-/// The stored obstacles' barriers of four lanes at a stage.
-pub(crate) enum Barriers4<'a> {
-    /// No lane has an obstacle stored.
-    None,
-    /// Every stored obstacle's wedge barrier is in these columns.
-    Wedges(&'a Wedges4),
-    /// Lane by lane: `f(stage, x1, x2)`, 0 in lanes without a stored obstacle.
-    Each(&'a mut dyn FnMut(usize, &L4, &L4) -> L4),
-}
-
-/// The wedge barriers B(d_q(x; r)) of four lanes' standing stored obstacles (docs/model.md §4,
-/// (4.1)-(4.2)) as columns: the obstacle's r1; the wedge's vertex height, r2 - delta in mode 1
-/// and r2 + delta in mode 2; whether the lane is in mode 1; rho; and whether the lane has an
-/// obstacle stored (the masks all ones or all zeros).
-#[derive(Default)]
-pub(crate) struct Wedges4 {
-    pub r1: L4,
-    pub vertex: L4,
-    pub below: L4,
-    pub rho: L4,
-    pub stored: L4,
-}
-
-/// The mask of a lane: all ones where `on`.
-pub(crate) fn mask(on: bool) -> f64 {
-    f64::from_bits(if on { u64::MAX } else { 0 })
-}
-
-/// [`crate::barrier::Barrier::value`] of four lanes at the positions (x0, x1), as the scalar
-/// `wedge_distance` and `barrier` compute it (with [`crate::ln::ln4`]), and 0 in lanes without
-/// a stored obstacle.
-#[inline]
-#[target_feature(enable = "avx2")]
-fn wedge_barriers(w: &Wedges4, x0: __m256d, x1: __m256d) -> __m256d {
-    let sign = _mm256_set1_pd(-0.0);
-    let u = _mm256_sub_pd(x0, load(&w.r1));
-    let vertex = load(&w.vertex);
-    let v = _mm256_blendv_pd(
-        _mm256_sub_pd(vertex, x1),
-        _mm256_sub_pd(x1, vertex),
-        load(&w.below),
-    );
-    let au = _mm256_andnot_pd(sign, u);
-    let inside = _mm256_cmp_pd::<_CMP_GE_OQ>(v, au);
-    let beyond = _mm256_cmp_pd::<_CMP_LE_OQ>(v, _mm256_xor_pd(sign, au));
-    let round = _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(u, u), _mm256_mul_pd(v, v)));
-    let side = _mm256_mul_pd(
-        _mm256_sub_pd(au, v),
-        _mm256_set1_pd(std::f64::consts::FRAC_1_SQRT_2),
-    );
-    let d = _mm256_blendv_pd(side, round, beyond);
-    let d = _mm256_blendv_pd(d, _mm256_setzero_pd(), inside);
-    let rho = load(&w.rho);
-    let zero = _mm256_setzero_pd();
-    let at_or_below = _mm256_cmp_pd::<_CMP_LE_OQ>(d, zero);
-    let past = _mm256_cmp_pd::<_CMP_GT_OQ>(d, rho);
-    let valid = _mm256_and_pd(
-        _mm256_cmp_pd::<_CMP_GT_OQ>(d, zero),
-        _mm256_cmp_pd::<_CMP_LE_OQ>(d, rho),
-    );
-    let ratio = _mm256_blendv_pd(_mm256_set1_pd(1.0), _mm256_div_pd(rho, d), valid);
-    let gap = _mm256_sub_pd(d, rho);
-    let b = _mm256_mul_pd(_mm256_mul_pd(gap, gap), crate::ln::ln4(ratio));
-    let b = _mm256_blendv_pd(b, zero, past);
-    let b = _mm256_blendv_pd(b, _mm256_set1_pd(f64::INFINITY), at_or_below);
-    _mm256_and_pd(b, load(&w.stored))
-}
-
 /// One RK4 step of four lanes from the state columns `x` (x[j][i]: component j of lane i) with
 /// steps `h`, the dither `sc[stage]` = (sin, cos) at the stage times t, t + h/2 and t + h, and
-/// the stored obstacles' barriers `barriers`, as `hybrid_core::rk4_step` computes each lane.
+/// `barrier(stage, x1, x2)` the stored obstacles' barriers at a stage (called only when
+/// `stored`), as `hybrid_core::rk4_step` computes each lane.
 #[target_feature(enable = "avx2")]
 pub(crate) fn rk4_step4(
     p: &Params4,
     x: &[L4; 4],
     h: &L4,
     sc: &[[L4; 2]; 3],
-    barriers: Barriers4<'_>,
+    stored: bool,
+    barrier: &mut dyn FnMut(usize, &L4, &L4) -> L4,
 ) -> [L4; 4] {
     let x = State4(std::array::from_fn(|j| load(&x[j])));
     let h_v = load(h);
     let half = _mm256_mul_pd(_mm256_set1_pd(0.5), h_v);
-    let mut barriers = barriers;
     let mut stage = |n: usize, at: &State4, dither: &[L4; 2]| {
-        let b = match &mut barriers {
-            Barriers4::None => None,
-            Barriers4::Wedges(w) => Some(wedge_barriers(w, at.0[0], at.0[1])),
-            Barriers4::Each(f) => Some(load(&f(n, &store(at.0[0]), &store(at.0[1])))),
-        };
+        let b = stored.then(|| load(&barrier(n, &store(at.0[0]), &store(at.0[1]))));
         flow(p, at, load(&dither[0]), load(&dither[1]), b)
     };
     let k1 = stage(0, &x, &sc[0]);
@@ -185,66 +114,4 @@ pub(crate) fn rk4_step4(
         );
         store(_mm256_add_pd(x.0[j], _mm256_mul_pd(sum, w)))
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::{Barrier, Mode, Vec2};
-
-    /// The lanes' wedge barriers are `Barrier::value` lane for lane, to the bit: inside the
-    /// wedge (infinite), beyond rho (zero), on the round and the straight parts of the distance,
-    /// and 0 in lanes without a stored obstacle.
-    #[test]
-    fn wedge_barriers_are_the_scalar_barrier_to_the_bit() {
-        if !std::is_x86_feature_detected!("avx2") {
-            return;
-        }
-        let mut rng = hybrid_core::SplitMix64::new(3);
-        let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        let mut seen = [0; 3];
-        for _ in 0..20_000 {
-            let mut w = Wedges4::default();
-            let (mut x0, mut x1, mut want) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-            for i in 0..4 {
-                let b = Barrier {
-                    rho: 0.2 + unit(),
-                    delta: 0.05 + 0.2 * unit(),
-                    ..Default::default()
-                };
-                let r = Vec2::new(4.0 * unit() - 2.0, 4.0 * unit() - 2.0);
-                let q = if unit() < 0.5 {
-                    Mode::Below
-                } else {
-                    Mode::Above
-                };
-                let x = r + Vec2::new(3.0 * unit() - 1.5, 3.0 * unit() - 1.5);
-                let stored = unit() < 0.8;
-                (x0[i], x1[i]) = (x[0], x[1]);
-                w.r1[i] = r[0];
-                (w.vertex[i], w.below[i]) = match q {
-                    Mode::Below => (r[1] - b.delta, mask(true)),
-                    Mode::Above => (r[1] + b.delta, mask(false)),
-                };
-                (w.rho[i], w.stored[i]) = (b.rho, mask(stored));
-                want[i] = if stored { b.value(&x, &r, q) } else { 0.0 };
-                let kind = match want[i] {
-                    v if v.is_infinite() => 0,
-                    0.0 => 1,
-                    _ => 2,
-                };
-                seen[kind] += 1;
-            }
-            // SAFETY: AVX2 is present.
-            let got = unsafe { store(wedge_barriers(&w, load(&x0), load(&x1))) };
-            for i in 0..4 {
-                assert_eq!(
-                    got[i].to_bits(),
-                    want[i].to_bits(),
-                    "lane {i}: {x0:?} {x1:?}"
-                );
-            }
-        }
-        assert!(seen.iter().all(|&n| n > 1000), "{seen:?}");
-    }
 }

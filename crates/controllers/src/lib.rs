@@ -38,7 +38,6 @@ mod environment;
 mod expr;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
-mod ln;
 mod logic;
 mod motion;
 mod outcome;

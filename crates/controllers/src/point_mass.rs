@@ -1,10 +1,8 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
 #[cfg(target_arch = "x86_64")]
-use crate::lanes::{mask, rk4_step4, Barriers4, Wedges4, L4};
+use crate::lanes::{rk4_step4, L4};
 use crate::system::LaneCache;
-#[cfg(target_arch = "x86_64")]
-use crate::{system::Localization, DistanceKind, Mode, Motion};
 use crate::{
     Dither, Entry, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting, Shape, Signal, Vec2,
 };
@@ -486,7 +484,7 @@ fn step_avx2(
     let sc = [sc1, k.cols.dither(c, &t_half), k.cols.dither(c, &t_end)];
     k.last = Some((t_end, sc[2]));
     let times = [t, &t_half, &t_end];
-    let mut each = |n: usize, x0: &L4, x1: &L4| -> L4 {
+    let mut barrier = |n: usize, x0: &L4, x1: &L4| -> L4 {
         std::array::from_fn(|i| match stored[i] {
             true => {
                 let pos = Vec2::new(x0[i], x1[i]);
@@ -495,44 +493,12 @@ fn step_avx2(
             false => 0.0,
         })
     };
-    let wedges = k.cols.any_stored.then(|| wedges(c, d)).flatten();
-    let barriers = match (&wedges, k.cols.any_stored) {
-        (Some(w), _) => Barriers4::Wedges(w),
-        (None, true) => Barriers4::Each(&mut each),
-        (None, false) => Barriers4::None,
-    };
     let xs: [L4; 4] = std::array::from_fn(|j| std::array::from_fn(|i| x[i][j]));
     // SAFETY: the caller checked that the processor has AVX2.
-    let out = unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, barriers) };
+    let out = unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, k.cols.any_stored, &mut barrier) };
     Some(std::array::from_fn(|i| {
         State::<4>::new(out[0][i], out[1][i], out[2][i], out[3][i])
     }))
-}
-
-/// The stored obstacles of four lanes as wedge columns for the lanes' barrier, or None where a
-/// stored obstacle moves or its barrier is not the hybrid wedge (those go lane by lane).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn wedges(c: &[&HybridController<PointMassEsc>; 4], d: &[&Logic; 4]) -> Option<Wedges4> {
-    let mut w = Wedges4::default();
-    for i in 0..4 {
-        let s = &c[i].setting;
-        let Some(o) = s.stored(d[i]) else { continue };
-        let wedge = s.localization == Localization::Hybrid
-            && s.barrier.distance == DistanceKind::Wedge
-            && o.motion == Motion::Static;
-        if !wedge {
-            return None;
-        }
-        let (r, delta) = (o.center, s.barrier.delta);
-        w.r1[i] = r[0];
-        (w.vertex[i], w.below[i]) = match d[i].q {
-            Mode::Below => (r[1] - delta, mask(true)),
-            Mode::Above => (r[1] + delta, mask(false)),
-        };
-        (w.rho[i], w.stored[i]) = (s.barrier.rho, mask(true));
-    }
-    Some(w)
 }
 
 #[cfg(test)]
