@@ -141,6 +141,8 @@ pub struct Outcome {
 pub struct OutcomeObserver<'a, L> {
     ctrl: &'a HybridController<L>,
     params: OutcomeParams,
+    /// The tolerance squared, for the arrival test.
+    tolerance_sq: f64,
     window_start: f64,
     target: Vec2,
     min_clearance: f64,
@@ -157,6 +159,7 @@ impl<'a, L> OutcomeObserver<'a, L> {
         Self {
             ctrl,
             params,
+            tolerance_sq: params.tolerance * params.tolerance,
             window_start: t_final - params.window,
             target: ctrl.setting.signal.target(),
             min_clearance: f64::INFINITY,
@@ -182,9 +185,7 @@ impl<'a, L> OutcomeObserver<'a, L> {
                 }
             }
         }
-        if self.first_arrival.is_none()
-            && (pos - self.target).norm_squared() <= self.params.tolerance * self.params.tolerance
-        {
+        if self.first_arrival.is_none() && (pos - self.target).norm_squared() <= self.tolerance_sq {
             self.first_arrival = Some(t);
         }
         if let Some((t_prev, p_prev)) = self.last {

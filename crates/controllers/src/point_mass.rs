@@ -383,6 +383,24 @@ impl<const K: usize> Columns<K> {
         sc
     }
 
+    /// [`Columns::dither`] at a stage of lanes that, when `shared`, share their dither, their
+    /// time and their step (so the stage's time as well): one value for all, without the test.
+    #[inline(always)]
+    fn stage_dither(
+        &self,
+        c: &[&HybridController<PointMassEsc>; K],
+        t: &[f64; K],
+        shared: bool,
+    ) -> [[f64; K]; 2] {
+        match shared {
+            true => {
+                let (s, co) = c[0].law.dither.sin_cos(t[0]);
+                [[s; K], [co; K]]
+            }
+            false => self.dither(c, t),
+        }
+    }
+
     /// The flow map (6.1)-(6.2) of every lane at its time t[i] with the dither `sc`, as
     /// `PointMassEsc::flow_map` computes it: J = |x - target|^2 plus a stored obstacle's
     /// barrier, the perturbation e = epsilon s(x) (zero, not 0 s, where it is off or outside
@@ -477,25 +495,38 @@ fn step_avx2(
     let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
     let t_half: L4 = std::array::from_fn(|i| t[i] + half[i]);
     let t_end: L4 = std::array::from_fn(|i| t[i] + h[i]);
+    // Lanes that share a dither, a time and a step share every stage's dither value: the
+    // columns' own test, once for the step.
+    let shared = !k.cols.other_dither && (1..4).all(|i| t[i] == t[0] && h[i] == h[0]);
     let sc1 = match k.last {
         Some((lt, sc)) if lt == *t => sc,
-        _ => k.cols.dither(c, t),
+        _ => k.cols.stage_dither(c, t, shared),
     };
-    let sc = [sc1, k.cols.dither(c, &t_half), k.cols.dither(c, &t_end)];
+    let sc = [
+        sc1,
+        k.cols.stage_dither(c, &t_half, shared),
+        k.cols.stage_dither(c, &t_end, shared),
+    ];
     k.last = Some((t_end, sc[2]));
-    let times = [t, &t_half, &t_end];
-    let mut barrier = |n: usize, x0: &L4, x1: &L4| -> L4 {
-        std::array::from_fn(|i| match stored[i] {
-            true => {
-                let pos = Vec2::new(x0[i], x1[i]);
-                c[i].setting.barrier_term(times[n][i], &pos, d[i].q, d[i])
-            }
-            false => 0.0,
-        })
-    };
     let xs: [L4; 4] = std::array::from_fn(|j| std::array::from_fn(|i| x[i][j]));
-    // SAFETY: the caller checked that the processor has AVX2.
-    let out = unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, k.cols.any_stored, &mut barrier) };
+    let out = match k.cols.any_stored {
+        true => {
+            let times = [t, &t_half, &t_end];
+            let mut barrier = |n: usize, x0: &L4, x1: &L4| -> L4 {
+                std::array::from_fn(|i| match stored[i] {
+                    true => {
+                        let pos = Vec2::new(x0[i], x1[i]);
+                        c[i].setting.barrier_term(times[n][i], &pos, d[i].q, d[i])
+                    }
+                    false => 0.0,
+                })
+            };
+            // SAFETY: the caller checked that the processor has AVX2.
+            unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, true, &mut barrier) }
+        }
+        // SAFETY: as above.
+        false => unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, false, &mut |_, _, _| [0.0; 4]) },
+    };
     Some(std::array::from_fn(|i| {
         State::<4>::new(out[0][i], out[1][i], out[2][i], out[3][i])
     }))

@@ -38,9 +38,13 @@ pub fn lanes_step<const N: usize, const L: usize, S: HybridSystem<N>>(
 #[derive(Debug, Clone)]
 pub struct Rk4 {
     h: f64,
+    /// 1e-9 h: a step shorter than this is a sliver.
+    sliver: f64,
     anchor: Option<f64>,
-    /// Index of the last grid point at or before the current time.
-    n: u64,
+    /// Index of the last grid point at or before the current time (an i64, which converts to
+    /// f64 in one instruction where a u64 takes several; the grid has far fewer than 2^53
+    /// points).
+    n: i64,
 }
 
 impl Rk4 {
@@ -48,6 +52,7 @@ impl Rk4 {
     pub fn new(h: f64) -> Self {
         Self {
             h,
+            sliver: 1e-9 * h,
             anchor: None,
             n: 0,
         }
@@ -63,12 +68,12 @@ impl Rk4 {
         self.n += 1;
         let mut t_next = anchor + self.n as f64 * self.h;
         // Back onto the grid after an event: skip a grid point closer than a sliver.
-        if t_next <= t + 1e-9 * self.h {
+        if t_next <= t + self.sliver {
             self.n += 1;
             t_next = anchor + self.n as f64 * self.h;
         }
         // Do not leave a sliver of a step before t_end.
-        if t_next >= t_end - 1e-9 * self.h {
+        if t_next >= t_end - self.sliver {
             t_next = t_end;
         }
         t_next
@@ -82,7 +87,7 @@ impl<const N: usize> Stepper<N> for Rk4 {
                 self.anchor = Some(t);
                 self.n = 0;
             }
-            Some(a) => self.n = ((t - a) / self.h).floor().max(0.0) as u64,
+            Some(a) => self.n = ((t - a) / self.h).floor().max(0.0) as i64,
         }
     }
 
