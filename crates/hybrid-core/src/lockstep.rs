@@ -118,17 +118,21 @@ pub fn simulate_lockstep<'a, const N: usize, const L: usize, S, O, F>(
 }
 
 impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> Lane<'_, N, S, O> {
-    /// The lane's step of a round of [`rounds`] to (t_new, x_new): without sets where it ends
-    /// finite inside the lane's quiet `region`, otherwise accepted, settled and followed by the
-    /// next decision (and `region` renewed). Returns whether the lane can take the next round
-    /// with the discrete state it had, and how it ended if it did.
+    /// The lane's step of a round of [`rounds`] to (t_new, x_new), planned with `stop_on_d`:
+    /// without sets where it ends finite inside the lane's quiet `region` (its next decision,
+    /// the same flow, is left to be taken), otherwise accepted, settled and followed by the next
+    /// decision (`stop_on_d` and `region` renewed). Returns whether the lane can take the next
+    /// round with the discrete state it had, and how it ended if it did.
     #[inline(always)]
     fn round_step(
         &mut self,
         t_new: f64,
         x_new: State<N>,
+        stop_on_d: &mut bool,
         region: &mut Option<crate::QuietRegion<N>>,
     ) -> (bool, Option<crate::Termination>) {
+        // Undecided, until the lane decides below.
+        self.stop_on_d = None;
         let inside =
             |q: &crate::QuietRegion<N>| crate::engine::is_finite(&x_new) && q.contains(&x_new);
         if let Some(q) = region.filter(inside) {
@@ -139,8 +143,7 @@ impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> 
             };
         }
         let j = self.run.j();
-        self.run
-            .accept(t_new, x_new, self.stop_on_d.unwrap_or(true));
+        self.run.accept(t_new, x_new, *stop_on_d);
         let next = match self.settle(t_new) {
             Next::Continue if self.run.j() == j => self.decide_flow(),
             next => next,
@@ -149,11 +152,13 @@ impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> 
             Next::End(e) => (false, Some(e)),
             // A lane that jumped (its discrete state is no longer the gathered one) or does not
             // flow next: the caller takes it on.
-            Next::Continue if self.stop_on_d.is_none() || self.run.j() != j => (false, None),
-            Next::Continue => {
-                *region = self.run.quiet_flow();
-                (true, None)
-            }
+            Next::Continue => match self.stop_on_d {
+                Some(s) if self.run.j() == j => {
+                    (*stop_on_d, *region) = (s, self.run.quiet_flow());
+                    (true, None)
+                }
+                _ => (false, None),
+            },
         }
     }
 
@@ -212,6 +217,10 @@ where
     let d: [S::Discrete; L] = std::array::from_fn(|i| ls[i].run.d.clone());
     let d: [&S::Discrete; L] = std::array::from_fn(|i| &d[i]);
     let mut regions = ls.each_ref().map(|l| l.run.quiet_flow());
+    let mut stops = ls.each_ref().map(|l| match l.stop_on_d {
+        Some(s) => s,
+        None => unreachable!("every lane flows"),
+    });
     loop {
         let (mut t, mut h, mut t_next) = ([0.0; L], [0.0; L], [0.0; L]);
         let mut x = [State::<N>::zeros(); L];
@@ -223,7 +232,7 @@ where
         let x_new = S::rk4_lanes(cache, &sys, &t, &x, &d, &h);
         let mut go_on = true;
         for (i, l) in ls.iter_mut().enumerate() {
-            let (more, end) = l.round_step(t_next[i], x_new[i], &mut regions[i]);
+            let (more, end) = l.round_step(t_next[i], x_new[i], &mut stops[i], &mut regions[i]);
             (go_on, ends[i]) = (go_on && more, end);
         }
         if !go_on {
@@ -233,7 +242,9 @@ where
 }
 
 /// Brings the lane in `slot` to its next flow step: its jumps are taken, and a lane that ends
-/// is handed to `done` and replaced from `queue` until one flows or the queue is empty.
+/// is handed to `done` and replaced from `queue` until one flows or the queue is empty. A lane
+/// that has decided its flow step already (`stop_on_d` set) is left as it is: deciding again
+/// would evaluate its sets again and, under random priority, draw again.
 fn prepare<'a, const N: usize, S, O, F>(
     slot: &mut Option<Lane<'a, N, S, O>>,
     queue: &mut impl Iterator<Item = (usize, Job<'a, N, S, O>)>,
@@ -251,6 +262,9 @@ fn prepare<'a, const N: usize, S, O, F>(
             }
             continue;
         };
+        if lane.stop_on_d.is_some() {
+            return;
+        }
         match lane.run.decide(&mut lane.obs) {
             Decision::Jumped => {}
             Decision::Flow { stop_on_d } => {
@@ -373,9 +387,24 @@ mod tests {
 
     /// A bouncing ball whose floor restitution `k` differs between lanes; below a bounce
     /// speed of `stop` it leaves C and D (an `outside_c_and_d` end, early).
+    /// With `quiet`, the ball bounds a quiet region above the floor (heights in (0, 2 x1): no
+    /// set changes there), and counts its sets' evaluations.
     struct Ball {
         k: f64,
         stop: f64,
+        quiet: bool,
+        evaluations: std::cell::Cell<u64>,
+    }
+    impl Ball {
+        fn new(k: f64, stop: f64, quiet: bool) -> Self {
+            let evaluations = std::cell::Cell::new(0);
+            Ball {
+                k,
+                stop,
+                quiet,
+                evaluations,
+            }
+        }
     }
     impl HybridSystem<2> for Ball {
         type Discrete = u32;
@@ -390,6 +419,22 @@ mod tests {
                 jump: x[0] <= 0.0 && x[1] < 0.0 && !slow,
             }
         }
+        fn sets_with_region(
+            &self,
+            t: f64,
+            x: &State<2>,
+            d: &u32,
+        ) -> (Sets, Option<crate::QuietRegion<2>>) {
+            self.evaluations.set(self.evaluations.get() + 1);
+            let sets = self.sets(t, x, d);
+            let region = (self.quiet && x[0] > 0.0).then(|| crate::QuietRegion {
+                center: *x,
+                weights: State::<2>::new(1.0, 0.0),
+                radius_sq: x[0] * x[0],
+                sets,
+            });
+            (sets, region)
+        }
         fn jump_map(&self, _t: f64, x: &State<2>, d: &u32) -> (State<2>, u32, ()) {
             (State::<2>::new(0.0, -self.k * x[1]), d + 1, ())
         }
@@ -400,11 +445,9 @@ mod tests {
 
     #[test]
     fn lockstep_solutions_are_the_scalar_ones_to_the_bit() {
+        // Every other ball with a quiet region, so that batches mix lanes with and without.
         let balls: Vec<Ball> = (0..11)
-            .map(|i| Ball {
-                k: 0.5 + 0.04 * i as f64,
-                stop: 0.5,
-            })
+            .map(|i| Ball::new(0.5 + 0.04 * i as f64, 0.5, i % 2 == 0))
             .collect();
         let cfg = SimConfig::new(6.0, Integrator::Rk4 { h: 1e-3 });
         let start = |i: usize| State::<2>::new(0.5 + 0.1 * i as f64, 0.0);
@@ -420,8 +463,18 @@ mod tests {
         assert_eq!(got.len(), balls.len());
         let mut ends = std::collections::BTreeSet::new();
         for (i, (sol, rec)) in got {
+            let in_lockstep = balls[i].evaluations.replace(0);
             let mut want = Recorder::<2, u32, ()>::default();
             let s = simulate(&balls[i], start(i), 0, &cfg, &mut want).unwrap();
+            // The same sets evaluated: where the region answers, neither evaluates them.
+            assert_eq!(in_lockstep, balls[i].evaluations.get(), "lane {i}");
+            if balls[i].quiet {
+                assert!(
+                    in_lockstep * 10 < s.steps,
+                    "lane {i}: {in_lockstep} of {}",
+                    s.steps
+                );
+            }
             assert_eq!(
                 (sol.time, sol.x, sol.d, sol.steps),
                 (s.time, s.x, s.d, s.steps)
@@ -446,7 +499,7 @@ mod tests {
 
     #[test]
     fn lockstep_refuses_an_adaptive_integrator() {
-        let ball = Ball { k: 0.8, stop: 0.1 };
+        let ball = Ball::new(0.8, 0.1, false);
         let cfg = SimConfig::new(1.0, Integrator::Dopri5(Default::default()));
         let job = Job {
             sys: &ball,
