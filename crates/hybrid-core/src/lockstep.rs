@@ -10,10 +10,11 @@
 //! lane's RK4 step, every solution is the scalar engine's to the last bit, whatever the lanes it
 //! shared a batch with.
 //!
-//! While every lane flows, the driver runs rounds with the lanes' systems and discrete states
+//! Between the lanes' jumps the driver runs rounds with the lanes' systems and discrete states
 //! gathered once, and a lane whose step ends inside its quiet region (docs/model.md (1.2))
 //! accepts it with no sets, end checks or priority: it would pass them all. The rounds end at
-//! the first jump, end or t_final of a lane.
+//! the first jump, end or t_final of a lane. A slot the queue can no longer fill computes a copy
+//! of another lane's step, which is dropped.
 
 use crate::engine::{Decision, Next, Run};
 use crate::{
@@ -92,25 +93,9 @@ pub fn simulate_lockstep<'a, const N: usize, const L: usize, S, O, F>(
         if lanes.iter().all(Option::is_none) {
             return;
         }
-        if lanes
-            .iter()
-            .all(|s| s.as_ref().is_some_and(|l| l.stop_on_d.is_some()))
-        {
-            let ends = rounds(&mut lanes, &mut cache);
-            for (slot, e) in lanes.iter_mut().zip(ends) {
-                if let Some(t) = e {
-                    end(slot, t, &mut done);
-                }
-            }
-            continue;
-        }
-        let planned = step_lanes(&mut lanes, &mut cache);
-        for (slot, &target) in lanes.iter_mut().zip(&planned) {
-            let Some(lane) = slot else { continue };
-            if lane.stop_on_d.take().is_none() {
-                continue;
-            }
-            if let Next::End(t) = lane.settle(target) {
+        let ends = rounds(&mut lanes, &mut cache);
+        for (slot, e) in lanes.iter_mut().zip(ends) {
+            if let Some(t) = e {
                 end(slot, t, &mut done);
             }
         }
@@ -199,7 +184,8 @@ impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> 
 /// end checks or priority, all of which it would pass (the region's sets are flow alone, j
 /// does not change); every other lane accepts its step and decides its next one as ever. The
 /// rounds stop after one in which a lane jumps, ends, or reaches t_final or its step limit; the
-/// caller then takes the lanes on as usual. Returns how each lane that ended did.
+/// caller then takes the lanes on as usual. An empty slot computes a copy of the first lane's
+/// step, which is dropped. Returns how each lane that ended did.
 fn rounds<'a, const N: usize, const L: usize, S, O>(
     lanes: &mut [Option<Lane<'a, N, S, O>>; L],
     cache: &mut S::LaneCache,
@@ -209,31 +195,48 @@ where
     O: Observer<N, S::Discrete, S::Event>,
 {
     let mut ends = [None; L];
-    let mut ls = lanes.each_mut().map(|s| match s {
+    let mut ls = lanes.each_mut().map(Option::as_mut);
+    // An empty slot (the queue is done) computes a copy of the first lane, which is dropped.
+    let Some(first) = ls.iter().position(Option::is_some) else {
+        return ends;
+    };
+    let pick = |i: usize| match ls[if ls[i].is_some() { i } else { first }].as_deref() {
         Some(l) => l,
-        None => unreachable!("every lane flows"),
-    });
-    let sys: [&S; L] = std::array::from_fn(|i| ls[i].run.sys);
-    let d: [S::Discrete; L] = std::array::from_fn(|i| ls[i].run.d.clone());
+        None => unreachable!("the first lane is there"),
+    };
+    let sys: [&S; L] = std::array::from_fn(|i| pick(i).run.sys);
+    let d: [S::Discrete; L] = std::array::from_fn(|i| pick(i).run.d.clone());
     let d: [&S::Discrete; L] = std::array::from_fn(|i| &d[i]);
-    let mut regions = ls.each_ref().map(|l| l.run.quiet_flow());
-    let mut stops = ls.each_ref().map(|l| match l.stop_on_d {
-        Some(s) => s,
-        None => unreachable!("every lane flows"),
-    });
+    let mut regions = ls
+        .each_ref()
+        .map(|l| l.as_ref().and_then(|l| l.run.quiet_flow()));
+    let mut stops = ls
+        .each_ref()
+        .map(|l| match l.as_ref().map(|l| l.stop_on_d) {
+            Some(Some(s)) => s,
+            Some(None) => unreachable!("every lane flows"),
+            None => false,
+        });
     loop {
         let (mut t, mut h, mut t_next) = ([0.0; L], [0.0; L], [0.0; L]);
         let mut x = [State::<N>::zeros(); L];
         for (i, l) in ls.iter_mut().enumerate() {
-            let r = &mut l.run;
-            t_next[i] = r.stepper.next_time(r.t, r.cfg.t_final);
-            (t[i], h[i], x[i]) = (r.t, t_next[i] - r.t, r.x);
+            if let Some(l) = l {
+                let r = &mut l.run;
+                t_next[i] = r.stepper.next_time(r.t, r.cfg.t_final);
+                (t[i], h[i], x[i]) = (r.t, t_next[i] - r.t, r.x);
+            }
+        }
+        for i in (0..L).filter(|&i| ls[i].is_none()) {
+            (t[i], h[i], x[i]) = (t[first], h[first], x[first]);
         }
         let x_new = S::rk4_lanes(cache, &sys, &t, &x, &d, &h);
         let mut go_on = true;
         for (i, l) in ls.iter_mut().enumerate() {
-            let (more, end) = l.round_step(t_next[i], x_new[i], &mut stops[i], &mut regions[i]);
-            (go_on, ends[i]) = (go_on && more, end);
+            if let Some(l) = l {
+                let (more, end) = l.round_step(t_next[i], x_new[i], &mut stops[i], &mut regions[i]);
+                (go_on, ends[i]) = (go_on && more, end);
+            }
         }
         if !go_on {
             return ends;
@@ -326,58 +329,6 @@ fn end<'a, const N: usize, S, O, F>(
         let solution = lane.run.finish(termination, &mut lane.obs);
         done(lane.id, Ok((solution, lane.obs)));
     }
-}
-
-/// One RK4 step for every lane that flows, the flow maps evaluated together; each lane then
-/// accepts its step as the scalar engine does (sets at the end, an event located and cut).
-/// A lane that does not flow computes a copy of one that does, and the copy is dropped.
-/// Returns the end of the step each lane planned (0 for lanes that did not flow).
-#[inline(always)]
-fn step_lanes<'a, const N: usize, const L: usize, S, O>(
-    lanes: &mut [Option<Lane<'a, N, S, O>>; L],
-    cache: &mut S::LaneCache,
-) -> [f64; L]
-where
-    S: LaneFlow<N> + 'a,
-{
-    let mut t_next = [0.0; L];
-    let mut flows = [false; L];
-    let mut any = None;
-    for (i, slot) in lanes.iter_mut().enumerate() {
-        if let Some(l) = slot.as_mut().filter(|l| l.stop_on_d.is_some()) {
-            t_next[i] = l.run.stepper.next_time(l.run.t, l.run.cfg.t_final);
-            flows[i] = true;
-            any.get_or_insert(i);
-        }
-    }
-    let Some(any) = any else {
-        return t_next;
-    };
-    let x_new = {
-        let run = |i: usize| match &lanes[if flows[i] { i } else { any }] {
-            Some(l) => &l.run,
-            None => unreachable!("a lane that flows"),
-        };
-        let first = run(any);
-        let mut sys = [first.sys; L];
-        let mut t = [first.t; L];
-        let mut h = [t_next[any] - first.t; L];
-        let mut x = [first.x; L];
-        let mut d = [&first.d; L];
-        for i in (0..L).filter(|&i| flows[i]) {
-            let r = run(i);
-            (sys[i], t[i], h[i], x[i], d[i]) = (r.sys, r.t, t_next[i] - r.t, r.x, &r.d);
-        }
-        S::rk4_lanes(cache, &sys, &t, &x, &d, &h)
-    };
-    for (i, slot) in lanes.iter_mut().enumerate() {
-        if let Some(l) = slot.as_mut() {
-            if let Some(stop_on_d) = l.stop_on_d {
-                l.run.accept(t_next[i], x_new[i], stop_on_d);
-            }
-        }
-    }
-    t_next
 }
 
 #[cfg(test)]
