@@ -67,7 +67,8 @@ struct Lane<'a, const N: usize, S: HybridSystem<N>, O> {
     id: usize,
     run: Run<'a, N, S, Rk4>,
     obs: O,
-    /// The flow step this lane takes in the current round, and whether entering D ends it.
+    /// Set once the lane has decided to flow (to whether entering D ends its step), until it
+    /// takes the step: a lane is decided once per step.
     stop_on_d: Option<bool>,
 }
 
@@ -268,13 +269,11 @@ fn prepare<'a, const N: usize, S, O, F>(
         if lane.stop_on_d.is_some() {
             return;
         }
-        match lane.run.decide(&mut lane.obs) {
-            Decision::Jumped => {}
-            Decision::Flow { stop_on_d } => {
-                lane.stop_on_d = Some(stop_on_d);
-                return;
-            }
-            Decision::End(t) => end(slot, t, done),
+        match lane.decide_flow() {
+            Next::End(t) => end(slot, t, done),
+            // Flows: decided; otherwise it jumped, and decides again.
+            Next::Continue if lane.stop_on_d.is_some() => return,
+            Next::Continue => {}
         }
     }
 }
