@@ -373,10 +373,7 @@ impl Setting {
             };
         }
         match self.both_modes(t, x, logic) {
-            None => Sets {
-                flow: true,
-                jump: false,
-            },
+            None => Sets::FLOW,
             Some((jq, jo)) => Sets {
                 flow: jq <= self.hysteresis.mu * jo + self.hysteresis.band,
                 jump: self.switch_due((jq, jo)),
@@ -534,11 +531,7 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
     #[inline(always)]
     fn sets_with_region(&self, t: f64, x: &State<N>, d: &Logic) -> (Sets, Option<QuietRegion<N>>) {
         let sets = self.sets(t, x, d);
-        let flowing = Sets {
-            flow: true,
-            jump: false,
-        };
-        if !L::POSITION_IS_STATE || sets != flowing {
+        if !L::POSITION_IS_STATE || sets != Sets::FLOW {
             return (sets, None);
         }
         let region = self.setting.quiet_radius(&Vec2::new(x[0], x[1]), d);

@@ -335,6 +335,12 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
                 self.known_sets = None;
             }
         }
+        self.advance(t_new, x_new);
+    }
+
+    /// Moves the solution to the end (t_new, x_new) of an accepted flow step.
+    #[inline(always)]
+    fn advance(&mut self, t_new: f64, x_new: State<N>) {
         self.t = t_new;
         self.x = x_new;
         self.steps += 1;
@@ -345,12 +351,8 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
     /// (1.2)): a flow step that ends finite inside it fires nothing and needs no sets.
     #[inline(always)]
     pub(crate) fn quiet_flow(&self) -> Option<crate::QuietRegion<N>> {
-        let flowing = crate::Sets {
-            flow: true,
-            jump: false,
-        };
         self.quiet
-            .filter(|q| q.sets == flowing && q.contains(&self.x))
+            .filter(|q| q.sets == crate::Sets::FLOW && q.contains(&self.x))
     }
 
     /// [`Run::accept`] for a step that ends finite inside the quiet region `q` of the point it
@@ -358,10 +360,7 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
     #[inline(always)]
     pub(crate) fn accept_quiet(&mut self, t_new: f64, x_new: State<N>, q: &crate::QuietRegion<N>) {
         self.known_sets = Some(q.sets);
-        self.t = t_new;
-        self.x = x_new;
-        self.steps += 1;
-        self.jumps_here = 0;
+        self.advance(t_new, x_new);
     }
 
     /// The jump counter j of the current point.

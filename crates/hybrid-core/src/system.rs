@@ -9,6 +9,14 @@ pub struct Sets {
     pub jump: bool,
 }
 
+impl Sets {
+    /// In C and not in D: flow alone.
+    pub const FLOW: Sets = Sets {
+        flow: true,
+        jump: false,
+    };
+}
+
 /// A region around a point in which a system's sets are known to stay what they are there, as
 /// long as its discrete state does not change (docs/model.md §1.3, (1.2)): every x' with
 /// sum_i weights[i] (x'_i - center_i)^2 < radius_sq has the sets `sets`, at any time. The
