@@ -98,6 +98,13 @@ pub fn wedge_distance(x: &Vec2, r: &Vec2, delta: f64, q: Mode) -> f64 {
         Mode::Below => x[1] - (r[1] - delta),
         Mode::Above => (r[1] + delta) - x[1],
     };
+    wedge_distance_uv(u, v)
+}
+
+/// [`wedge_distance`] from the offsets to the wedge's vertex: u across the wedge's axis, v
+/// along it (positive towards its inside).
+#[inline(always)]
+pub(crate) fn wedge_distance_uv(u: f64, v: f64) -> f64 {
     let au = u.abs();
     if v >= au {
         0.0

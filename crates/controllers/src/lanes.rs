@@ -81,30 +81,60 @@ fn flow(p: &Params4, x: &State4, s: __m256d, co: __m256d, barrier: Option<__m256
     ])
 }
 
+/// The dither (sin, cos) of four lanes at the three stage times t, t + h/2 and t + h of a step:
+/// one value per stage for lanes that share it, or each lane's own.
+#[derive(Clone, Copy)]
+pub(crate) enum StageDither {
+    Shared([(f64, f64); 3]),
+    Own([[L4; 2]; 3]),
+}
+
+impl StageDither {
+    /// The dither at the step's end (the next step's start), in the same form.
+    pub(crate) fn end(&self) -> EndDither {
+        match self {
+            StageDither::Shared(v) => EndDither::Shared(v[2]),
+            StageDither::Own(v) => EndDither::Own(v[2]),
+        }
+    }
+}
+
+/// The dither of four lanes at one time, as [`StageDither`] holds it.
+#[derive(Clone, Copy)]
+pub(crate) enum EndDither {
+    Shared((f64, f64)),
+    Own([L4; 2]),
+}
+
 /// One RK4 step of four lanes from the state columns `x` (x[j][i]: component j of lane i) with
-/// steps `h`, the dither `sc[stage]` = (sin, cos) at the stage times t, t + h/2 and t + h, and
-/// `barrier(stage, x1, x2)` the stored obstacles' barriers at a stage (called only when
-/// `stored`), as `hybrid_core::rk4_step` computes each lane.
+/// steps `h`, the dither `sc` at the stage times, and `barrier(stage, x1, x2)` the stored
+/// obstacles' barriers at a stage (called only when `stored`), as `hybrid_core::rk4_step`
+/// computes each lane.
 #[target_feature(enable = "avx2")]
 pub(crate) fn rk4_step4(
     p: &Params4,
     x: &[L4; 4],
     h: &L4,
-    sc: &[[L4; 2]; 3],
+    sc: &StageDither,
     stored: bool,
     barrier: &mut dyn FnMut(usize, &L4, &L4) -> L4,
 ) -> [L4; 4] {
     let x = State4(std::array::from_fn(|j| load(&x[j])));
     let h_v = load(h);
     let half = _mm256_mul_pd(_mm256_set1_pd(0.5), h_v);
-    let mut stage = |n: usize, at: &State4, dither: &[L4; 2]| {
-        let b = stored.then(|| load(&barrier(n, &store(at.0[0]), &store(at.0[1]))));
-        flow(p, at, load(&dither[0]), load(&dither[1]), b)
+    let dither = |n: usize| match sc {
+        StageDither::Shared(v) => (_mm256_set1_pd(v[n].0), _mm256_set1_pd(v[n].1)),
+        StageDither::Own(v) => (load(&v[n][0]), load(&v[n][1])),
     };
-    let k1 = stage(0, &x, &sc[0]);
-    let k2 = stage(1, &axpy(&x, &k1, half), &sc[1]);
-    let k3 = stage(1, &axpy(&x, &k2, half), &sc[1]);
-    let k4 = stage(2, &axpy(&x, &k3, h_v), &sc[2]);
+    let mut stage = |n: usize, at: &State4| {
+        let b = stored.then(|| load(&barrier(n, &store(at.0[0]), &store(at.0[1]))));
+        let (s, co) = dither(n);
+        flow(p, at, s, co, b)
+    };
+    let k1 = stage(0, &x);
+    let k2 = stage(1, &axpy(&x, &k1, half));
+    let k3 = stage(1, &axpy(&x, &k2, half));
+    let k4 = stage(2, &axpy(&x, &k3, h_v));
     let w = _mm256_div_pd(h_v, _mm256_set1_pd(6.0));
     let two = _mm256_set1_pd(2.0);
     std::array::from_fn(|j| {

@@ -1,8 +1,12 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
 #[cfg(target_arch = "x86_64")]
-use crate::lanes::{rk4_step4, L4};
+use crate::lanes::{rk4_step4, EndDither, StageDither, L4};
 use crate::system::LaneCache;
+#[cfg(target_arch = "x86_64")]
+use crate::{
+    barrier, barrier::wedge_distance_uv, DistanceKind, Localization, Mode, Motion, ObstacleId,
+};
 use crate::{
     Dither, Entry, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting, Shape, Signal, Vec2,
 };
@@ -383,24 +387,6 @@ impl<const K: usize> Columns<K> {
         sc
     }
 
-    /// [`Columns::dither`] at a stage of lanes that, when `shared`, share their dither, their
-    /// time and their step (so the stage's time as well): one value for all, without the test.
-    #[inline(always)]
-    fn stage_dither(
-        &self,
-        c: &[&HybridController<PointMassEsc>; K],
-        t: &[f64; K],
-        shared: bool,
-    ) -> [[f64; K]; 2] {
-        match shared {
-            true => {
-                let (s, co) = c[0].law.dither.sin_cos(t[0]);
-                [[s; K], [co; K]]
-            }
-            false => self.dither(c, t),
-        }
-    }
-
     /// The flow map (6.1)-(6.2) of every lane at its time t[i] with the dither `sc`, as
     /// `PointMassEsc::flow_map` computes it: J = |x - target|^2 plus a stored obstacle's
     /// barrier, the perturbation e = epsilon s(x) (zero, not 0 s, where it is off or outside
@@ -455,8 +441,131 @@ impl<const K: usize> Columns<K> {
 #[cfg(target_arch = "x86_64")]
 pub(crate) struct Cached {
     keys: [usize; 4],
+    stored: [Option<ObstacleId>; 4],
     cols: Columns<4>,
-    last: Option<(L4, [L4; 2])>,
+    barriers: [LaneBarrier; 4],
+    /// The last step's times and steps, and its dither at the end (the next step's start).
+    last: Option<(L4, L4, EndDither)>,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Cached {
+    /// The dither at the end of the last step where this step starts there (every lane's
+    /// t[i] is its last t[i] + h[i], the sum the last step's stage took).
+    #[inline(always)]
+    fn start_dither(&self, t: &L4) -> Option<EndDither> {
+        let (lt, lh, end) = self.last?;
+        (0..4).all(|i| lt[i] + lh[i] == t[i]).then_some(end)
+    }
+
+    /// The stage dithers of lanes that share a dither, the time t and the step h.
+    #[inline(always)]
+    fn shared_dither(
+        &self,
+        c: &[&HybridController<PointMassEsc>; 4],
+        t: f64,
+        h: f64,
+    ) -> [(f64, f64); 3] {
+        let dither = &c[0].law.dither;
+        let first = match self.start_dither(&[t; 4]) {
+            Some(EndDither::Shared(v)) => v,
+            Some(EndDither::Own(v)) => (v[0][0], v[1][0]),
+            None => dither.sin_cos(t),
+        };
+        [first, dither.sin_cos(t + 0.5 * h), dither.sin_cos(t + h)]
+    }
+
+    /// The stage dithers of lanes at their own times and steps.
+    #[inline(always)]
+    fn own_dither(&self, c: &[&HybridController<PointMassEsc>; 4], t: &L4, h: &L4) -> [[L4; 2]; 3] {
+        let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
+        let t_half: L4 = std::array::from_fn(|i| t[i] + half[i]);
+        let t_end: L4 = std::array::from_fn(|i| t[i] + h[i]);
+        let first = match self.start_dither(t) {
+            Some(EndDither::Own(v)) => v,
+            Some(EndDither::Shared((s, co))) => [[s; 4], [co; 4]],
+            None => self.cols.dither(c, t),
+        };
+        [
+            first,
+            self.cols.dither(c, &t_half),
+            self.cols.dither(c, &t_end),
+        ]
+    }
+}
+
+/// A lane's stored obstacle as the AVX2 step evaluates its barrier: for a static obstacle with
+/// the hybrid localization and the wedge distance, from the wedge's vertex computed once, in
+/// the operations of [`crate::Barrier::value`]; otherwise through
+/// [`Setting::barrier_term`] itself (docs/model.md §4, (4.1)-(4.3)).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+enum LaneBarrier {
+    /// Nothing stored: no barrier.
+    None,
+    /// u = x1 - r1, and v = x2 - (r2 - delta) in mode 1, (r2 + delta) - x2 in mode 2: the
+    /// vertices of the two wedges.
+    Wedge {
+        r1: f64,
+        below: f64,
+        above: f64,
+        rho: f64,
+    },
+    /// Any other barrier.
+    Other,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl LaneBarrier {
+    fn of(c: &HybridController<PointMassEsc>, d: &Logic) -> Self {
+        let st = &c.setting;
+        let Some(o) = st.stored(d) else {
+            return LaneBarrier::None;
+        };
+        let wedge = st.localization == Localization::Hybrid
+            && st.barrier.distance == DistanceKind::Wedge
+            && matches!(o.motion, Motion::Static);
+        if !wedge {
+            return LaneBarrier::Other;
+        }
+        // A static obstacle's position at every t is its centre.
+        let (r, delta) = (o.center, st.barrier.delta);
+        LaneBarrier::Wedge {
+            r1: r[0],
+            below: r[1] - delta,
+            above: r[1] + delta,
+            rho: st.barrier.rho,
+        }
+    }
+
+    /// The barrier term of J_q at position (x1, x2) and time t, as
+    /// [`Setting::barrier_term`] computes it for the lane's controller `c` and logic `d`.
+    #[inline(always)]
+    fn value(
+        &self,
+        c: &HybridController<PointMassEsc>,
+        d: &Logic,
+        t: f64,
+        x1: f64,
+        x2: f64,
+    ) -> f64 {
+        match *self {
+            LaneBarrier::None => 0.0,
+            LaneBarrier::Wedge {
+                r1,
+                below,
+                above,
+                rho,
+            } => {
+                let v = match d.q {
+                    Mode::Below => x2 - below,
+                    Mode::Above => above - x2,
+                };
+                barrier(wedge_distance_uv(x1 - r1, v), rho)
+            }
+            LaneBarrier::Other => c.setting.barrier_term(t, &Vec2::new(x1, x2), d.q, d),
+        }
+    }
 }
 
 /// The controllers' addresses: which runs the lanes hold.
@@ -478,48 +587,40 @@ fn step_avx2(
     d: &[&Logic; 4],
     h: &L4,
 ) -> Option<[State<4>; 4]> {
-    let stored: [bool; 4] = std::array::from_fn(|i| d[i].stored.is_some());
+    let stored: [Option<ObstacleId>; 4] = std::array::from_fn(|i| d[i].stored);
     let held = d.iter().any(|d| d.held.is_some());
     let fresh = match &cache.point_mass {
-        Some(k) => held || k.keys != keys(c) || k.cols.stored != stored,
+        Some(k) => held || k.keys != keys(c) || k.stored != stored,
         None => true,
     };
     if fresh {
         cache.point_mass = Columns::gather(c, d).map(|cols| Cached {
             keys: keys(c),
+            stored,
             cols,
+            barriers: std::array::from_fn(|i| LaneBarrier::of(c[i], d[i])),
             last: None,
         });
     }
     let k = cache.point_mass.as_mut()?;
-    let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
-    let t_half: L4 = std::array::from_fn(|i| t[i] + half[i]);
-    let t_end: L4 = std::array::from_fn(|i| t[i] + h[i]);
     // Lanes that share a dither, a time and a step share every stage's dither value: the
     // columns' own test, once for the step.
     let shared = !k.cols.other_dither && (1..4).all(|i| t[i] == t[0] && h[i] == h[0]);
-    let sc1 = match k.last {
-        Some((lt, sc)) if lt == *t => sc,
-        _ => k.cols.stage_dither(c, t, shared),
+    let sc = match shared {
+        true => StageDither::Shared(k.shared_dither(c, t[0], h[0])),
+        false => StageDither::Own(k.own_dither(c, t, h)),
     };
-    let sc = [
-        sc1,
-        k.cols.stage_dither(c, &t_half, shared),
-        k.cols.stage_dither(c, &t_end, shared),
-    ];
-    k.last = Some((t_end, sc[2]));
+    k.last = Some((*t, *h, sc.end()));
     let xs: [L4; 4] = std::array::from_fn(|j| std::array::from_fn(|i| x[i][j]));
     let out = match k.cols.any_stored {
         true => {
+            let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
+            let t_half: L4 = std::array::from_fn(|i| t[i] + half[i]);
+            let t_end: L4 = std::array::from_fn(|i| t[i] + h[i]);
             let times = [t, &t_half, &t_end];
+            let barriers = &k.barriers;
             let mut barrier = |n: usize, x0: &L4, x1: &L4| -> L4 {
-                std::array::from_fn(|i| match stored[i] {
-                    true => {
-                        let pos = Vec2::new(x0[i], x1[i]);
-                        c[i].setting.barrier_term(times[n][i], &pos, d[i].q, d[i])
-                    }
-                    false => 0.0,
-                })
+                std::array::from_fn(|i| barriers[i].value(c[i], d[i], times[n][i], x0[i], x1[i]))
             };
             // SAFETY: the caller checked that the processor has AVX2.
             unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, true, &mut barrier) }
