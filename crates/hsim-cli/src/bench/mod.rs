@@ -21,6 +21,11 @@ const NH_TWO_OBSTACLES: &str = include_str!("../../../../scenarios/nh_two_obstac
 const DES_TWO_OBSTACLES: &str =
     include_str!("../../../../scenarios/des_quadratic_two_obstacles.toml");
 
+/// The unicycle's target of the performance issue, in ns per step on the machine it was set on.
+const UNICYCLE_TARGET_NS: f64 = 60.0;
+/// The plain loop of the point mass beside which that target was set, ns per step.
+const PLAIN_LOOP_NS: f64 = 26.6;
+
 /// Settings of a benchmark run.
 pub struct BenchOptions {
     /// Repetitions per case (the median is reported).
@@ -294,10 +299,15 @@ fn engine_cases(
          (target <= 1.3)",
         ns(1) / ns(reference)
     )?;
+    // The issue set 60 ns where its plain loop of the point mass took 26.6 ns: on another
+    // machine the same target is that ratio to the reference measured beside it.
     outln!(
         out,
-        "unicycle with two obstacles: {:.1} ns per step (target <= 60)",
-        ns(2)
+        "unicycle with two obstacles: {:.1} ns per step (target <= 60), {:.3} of the reference \
+         (the target's 60 ns against the 26.6 ns of the plain loop it was set beside: <= {:.2})",
+        ns(2),
+        ns(2) / ns(reference),
+        UNICYCLE_TARGET_NS / PLAIN_LOOP_NS
     )?;
     Ok(t.walls)
 }
