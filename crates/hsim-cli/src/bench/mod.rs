@@ -299,12 +299,13 @@ fn engine_cases(
          (target <= 1.3)",
         ns(1) / ns(reference)
     )?;
-    // The issue set 60 ns where its plain loop of the point mass took 26.6 ns: on another
-    // machine the same target is that ratio to the reference measured beside it.
+    // On another machine than the issue's, the same target is its ratio to the plain loop,
+    // against the reference measured beside the unicycle.
     outln!(
         out,
-        "unicycle with two obstacles: {:.1} ns per step (target <= 60), {:.3} of the reference \
-         (the target's 60 ns against the 26.6 ns of the plain loop it was set beside: <= {:.2})",
+        "unicycle with two obstacles: {:.1} ns per step (target <= {UNICYCLE_TARGET_NS}), {:.3} \
+         of the reference (the target's {UNICYCLE_TARGET_NS} ns against the {PLAIN_LOOP_NS} ns \
+         of the plain loop it was set beside: <= {:.2})",
         ns(2),
         ns(2) / ns(reference),
         UNICYCLE_TARGET_NS / PLAIN_LOOP_NS
