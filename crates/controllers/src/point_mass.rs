@@ -478,9 +478,7 @@ impl Cached {
     /// The stage dithers of lanes at their own times and steps.
     #[inline(always)]
     fn own_dither(&self, c: &[&HybridController<PointMassEsc>; 4], t: &L4, h: &L4) -> [[L4; 2]; 3] {
-        let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
-        let t_half: L4 = std::array::from_fn(|i| t[i] + half[i]);
-        let t_end: L4 = std::array::from_fn(|i| t[i] + h[i]);
+        let [_, t_half, t_end] = stage_times(t, h);
         let first = match self.start_dither(t) {
             Some(EndDither::Own(v)) => v,
             Some(EndDither::Shared((s, co))) => [[s; 4], [co; 4]],
@@ -492,6 +490,18 @@ impl Cached {
             self.cols.dither(c, &t_end),
         ]
     }
+}
+
+/// The stage times t, t + h/2 and t + h of four lanes, each as `hybrid_core::rk4_step` sums it.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn stage_times(t: &L4, h: &L4) -> [L4; 3] {
+    let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
+    [
+        *t,
+        std::array::from_fn(|i| t[i] + half[i]),
+        std::array::from_fn(|i| t[i] + h[i]),
+    ]
 }
 
 /// A lane's stored obstacle as the AVX2 step evaluates its barrier: for a static obstacle with
@@ -614,10 +624,7 @@ fn step_avx2(
     let xs: [L4; 4] = std::array::from_fn(|j| std::array::from_fn(|i| x[i][j]));
     let out = match k.cols.any_stored {
         true => {
-            let half: L4 = std::array::from_fn(|i| 0.5 * h[i]);
-            let t_half: L4 = std::array::from_fn(|i| t[i] + half[i]);
-            let t_end: L4 = std::array::from_fn(|i| t[i] + h[i]);
-            let times = [t, &t_half, &t_end];
+            let times = stage_times(t, h);
             let barriers = &k.barriers;
             let mut barrier = |n: usize, x0: &L4, x1: &L4| -> L4 {
                 std::array::from_fn(|i| barriers[i].value(c[i], d[i], times[n][i], x0[i], x1[i]))
