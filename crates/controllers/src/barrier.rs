@@ -94,11 +94,18 @@ pub fn barrier(d: f64, rho: f64) -> f64 {
 #[inline]
 pub fn wedge_distance(x: &Vec2, r: &Vec2, delta: f64, q: Mode) -> f64 {
     let u = x[0] - r[0];
-    let v = match q {
-        Mode::Below => x[1] - (r[1] - delta),
-        Mode::Above => (r[1] + delta) - x[1],
-    };
-    wedge_distance_uv(u, v)
+    wedge_distance_uv(u, wedge_axis(x[1], r[1] - delta, r[1] + delta, q))
+}
+
+/// The offset along the axis of the wedge W_q, positive towards its inside, at height `x2`:
+/// x2 - below for W_1 (vertex height `below` = r2 - delta), above - x2 for W_2 (`above` =
+/// r2 + delta).
+#[inline(always)]
+pub(crate) fn wedge_axis(x2: f64, below: f64, above: f64, q: Mode) -> f64 {
+    match q {
+        Mode::Below => x2 - below,
+        Mode::Above => above - x2,
+    }
 }
 
 /// [`wedge_distance`] from the offsets to the wedge's vertex: u across the wedge's axis, v

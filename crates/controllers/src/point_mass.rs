@@ -5,7 +5,9 @@ use crate::lanes::{rk4_step4, EndDither, StageDither, L4};
 use crate::system::LaneCache;
 #[cfg(target_arch = "x86_64")]
 use crate::{
-    barrier, barrier::wedge_distance_uv, DistanceKind, Localization, Mode, Motion, ObstacleId,
+    barrier,
+    barrier::{wedge_axis, wedge_distance_uv},
+    DistanceKind, Localization, Motion, ObstacleId,
 };
 use crate::{
     Dither, Entry, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting, Shape, Signal, Vec2,
@@ -566,13 +568,10 @@ impl LaneBarrier {
                 below,
                 above,
                 rho,
-            } => {
-                let v = match d.q {
-                    Mode::Below => x2 - below,
-                    Mode::Above => above - x2,
-                };
-                barrier(wedge_distance_uv(x1 - r1, v), rho)
-            }
+            } => barrier(
+                wedge_distance_uv(x1 - r1, wedge_axis(x2, below, above, d.q)),
+                rho,
+            ),
             LaneBarrier::Other => c.setting.barrier_term(t, &Vec2::new(x1, x2), d.q, d),
         }
     }
