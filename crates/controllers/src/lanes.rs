@@ -106,12 +106,39 @@ pub(crate) enum EndDither {
     Own([L4; 2]),
 }
 
+/// Proof that the processor runs AVX2 instructions: made only by [`Avx2::detect`], so a
+/// function that takes one needs no check of its own and no `unsafe` at its call.
+#[derive(Clone, Copy)]
+pub(crate) struct Avx2(());
+
+impl Avx2 {
+    /// The proof, where the processor has AVX2.
+    pub(crate) fn detect() -> Option<Self> {
+        std::is_x86_feature_detected!("avx2").then_some(Avx2(()))
+    }
+}
+
 /// One RK4 step of four lanes from the state columns `x` (x[j][i]: component j of lane i) with
 /// steps `h`, the dither `sc` at the stage times, and `barrier(stage, x1, x2)` the stored
 /// obstacles' barriers at a stage (called only when `stored`), as `hybrid_core::rk4_step`
 /// computes each lane.
-#[target_feature(enable = "avx2")]
+#[inline]
 pub(crate) fn rk4_step4(
+    _: Avx2,
+    p: &Params4,
+    x: &[L4; 4],
+    h: &L4,
+    sc: &StageDither,
+    stored: bool,
+    barrier: &mut dyn FnMut(usize, &L4, &L4) -> L4,
+) -> [L4; 4] {
+    // SAFETY: the `Avx2` token proves that the processor has AVX2.
+    unsafe { rk4_step4_avx2(p, x, h, sc, stored, barrier) }
+}
+
+/// [`rk4_step4`] compiled for AVX2.
+#[target_feature(enable = "avx2")]
+fn rk4_step4_avx2(
     p: &Params4,
     x: &[L4; 4],
     h: &L4,

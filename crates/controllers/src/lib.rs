@@ -31,6 +31,10 @@
 //! # Ok::<(), controllers::ParamError>(())
 //! ```
 
+// Unsafe code lives only in the SIMD lanes (lanes.rs), each block with its SAFETY argument; a
+// function whose safety rests on a processor check takes the check's proof (`lanes::Avx2`).
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
+
 mod barrier;
 mod des;
 mod dither;

@@ -1,7 +1,7 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
 #[cfg(target_arch = "x86_64")]
-use crate::lanes::{rk4_step4, EndDither, StageDither, L4};
+use crate::lanes::{rk4_step4, Avx2, EndDither, StageDither, L4};
 use crate::system::LaneCache;
 #[cfg(target_arch = "x86_64")]
 use crate::{
@@ -160,7 +160,7 @@ impl FlowLaw<4> for PointMassEsc {
         h: &[f64; K],
     ) -> [State<4>; K] {
         #[cfg(target_arch = "x86_64")]
-        if K == 4 && std::is_x86_feature_detected!("avx2") {
+        if let (4, Some(avx2)) = (K, Avx2::detect()) {
             let c4: [&HybridController<Self>; 4] = std::array::from_fn(|i| c[i]);
             let (t4, x4, h4): (L4, [State<4>; 4], L4) = (
                 std::array::from_fn(|i| t[i]),
@@ -168,7 +168,7 @@ impl FlowLaw<4> for PointMassEsc {
                 std::array::from_fn(|i| h[i]),
             );
             let d4: [&Logic; 4] = std::array::from_fn(|i| d[i]);
-            if let Some(out) = step_avx2(cache, &c4, &t4, &x4, &d4, &h4) {
+            if let Some(out) = step_avx2(avx2, cache, &c4, &t4, &x4, &d4, &h4) {
                 // K is 4 here: i % 4 is i.
                 return std::array::from_fn(|i| out[i % 4]);
             }
@@ -589,6 +589,7 @@ fn keys(c: &[&HybridController<PointMassEsc>; 4]) -> [usize; 4] {
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn step_avx2(
+    avx2: Avx2,
     cache: &mut LaneCache,
     c: &[&HybridController<PointMassEsc>; 4],
     t: &L4,
@@ -628,11 +629,9 @@ fn step_avx2(
             let mut barrier = |n: usize, x0: &L4, x1: &L4| -> L4 {
                 std::array::from_fn(|i| barriers[i].value(c[i], d[i], times[n][i], x0[i], x1[i]))
             };
-            // SAFETY: the caller checked that the processor has AVX2.
-            unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, true, &mut barrier) }
+            rk4_step4(avx2, &k.cols.p, &xs, h, &sc, true, &mut barrier)
         }
-        // SAFETY: as above.
-        false => unsafe { rk4_step4(&k.cols.p, &xs, h, &sc, false, &mut |_, _, _| [0.0; 4]) },
+        false => rk4_step4(avx2, &k.cols.p, &xs, h, &sc, false, &mut |_, _, _| [0.0; 4]),
     };
     Some(std::array::from_fn(|i| {
         State::<4>::new(out[0][i], out[1][i], out[2][i], out[3][i])

@@ -10,6 +10,9 @@
 //! The numerics live in the `hybrid-core` (engine) and `controllers` (laws and obstacle logic)
 //! crates; this crate adds files, logs, sweeps and figures.
 
+// Files, logs and sweeps need no unsafe code, and a change that adds some does not build.
+#![forbid(unsafe_code)]
+
 pub mod bench;
 mod error;
 pub mod keys;

@@ -2,6 +2,9 @@
 //! dispatch only; the work is in the `hsim` library (one module per subcommand under
 //! `commands/`).
 
+// The binary needs no unsafe code.
+#![forbid(unsafe_code)]
+
 mod commands;
 
 use clap::{CommandFactory, Parser, Subcommand};

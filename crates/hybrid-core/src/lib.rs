@@ -43,6 +43,9 @@
 //! assert_eq!(first.j, 0);
 //! ```
 
+// The engine needs no unsafe code, and a change that adds some does not build.
+#![forbid(unsafe_code)]
+
 mod config;
 mod engine;
 mod integrator;
