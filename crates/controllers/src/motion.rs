@@ -113,17 +113,15 @@ impl Polyline {
         self.cumulative[self.cumulative.len() - 1]
     }
 
-    /// The point at arc length s (any s: the loop repeats).
+    /// The point at arc length s (any finite s: the loop repeats), (2.5).
     #[inline]
     pub fn at(&self, s: f64) -> Vec2 {
-        let len = self.length();
-        let s = s - len * (s / len).floor();
-        // The segment k with cumulative[k] <= s < cumulative[k + 1]; few waypoints, so a scan.
+        // s modulo the length, exactly (fmod), in [0, length].
+        let s = s.rem_euclid(self.length());
+        // The last segment k < n with cumulative[k] <= s, by bisection over the cumulative
+        // lengths: a long path costs log2(n) comparisons a position.
         let n = self.waypoints.len();
-        let mut k = 0;
-        while k + 1 < n && self.cumulative[k + 1] <= s {
-            k += 1;
-        }
+        let k = self.cumulative[1..n].partition_point(|&c| c <= s);
         let (a, b) = (self.waypoints[k], self.waypoints[(k + 1) % n]);
         let seg = self.cumulative[k + 1] - self.cumulative[k];
         if seg <= 0.0 {

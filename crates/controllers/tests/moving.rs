@@ -124,3 +124,52 @@ fn a_run_detects_a_moving_obstacle_on_the_moving_edge_of_the_sensor() {
     // The obstacle started 0.7 above the sensor's reach: seen well after t = 0, while moving.
     assert!(t > 1.0 && t < 8.0, "t = {t}");
 }
+
+#[test]
+fn a_long_path_is_where_a_scan_of_its_segments_says() {
+    // 60,000 waypoints round a circle of radius 1, unevenly spaced, with repeated points.
+    let n = 60_000;
+    let mut w: Vec<Vec2> = (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * (k as f64 / n as f64).powi(2);
+            Vec2::new(a.cos(), a.sin())
+        })
+        .collect();
+    w[7] = w[6];
+    w[n - 1] = w[n - 2];
+    let p = controllers::Polyline::new(w.clone(), 1.0, 0.0).unwrap();
+    // The segment containing s by a scan over the cumulative lengths.
+    let mut cum = vec![0.0];
+    for k in 0..n {
+        cum.push(cum[k] + (w[(k + 1) % n] - w[k]).norm());
+    }
+    let len = cum[n];
+    let scan = |s: f64| {
+        let s = s.rem_euclid(len);
+        let mut k = 0;
+        while k + 1 < n && cum[k + 1] <= s {
+            k += 1;
+        }
+        let seg = cum[k + 1] - cum[k];
+        if seg <= 0.0 {
+            return w[k];
+        }
+        w[k] + (w[(k + 1) % n] - w[k]) * ((s - cum[k]) / seg)
+    };
+    let mut probes: Vec<f64> = (0..2000)
+        .map(|i| len * (i as f64 / 1999.0) * 3.0 - len)
+        .collect();
+    probes.extend([
+        0.0,
+        cum[7],
+        cum[8],
+        cum[n - 1],
+        len,
+        -len,
+        1e-300,
+        len - 1e-12,
+    ]);
+    for s in probes {
+        assert_eq!(p.at(s), scan(s), "s = {s}");
+    }
+}
