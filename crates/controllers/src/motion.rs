@@ -211,7 +211,8 @@ impl Motion {
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum MotionTable {
     /// Does not move (the default).
-    Static,
+    // A struct variant: serde checks its keys (it has none) as it does the other kinds'.
+    Static {},
     /// At a constant velocity, through the obstacle's `center` at t = `at`.
     Linear {
         /// Velocity (m/s).
@@ -255,7 +256,7 @@ pub enum MotionTable {
 impl From<MotionTable> for Motion {
     fn from(t: MotionTable) -> Self {
         match t {
-            MotionTable::Static => Motion::Static,
+            MotionTable::Static {} => Motion::Static,
             MotionTable::Linear { velocity, at } => Motion::Linear { velocity, at },
             MotionTable::Orbit {
                 center,
@@ -281,7 +282,7 @@ impl From<MotionTable> for Motion {
 impl From<&Motion> for MotionTable {
     fn from(m: &Motion) -> Self {
         match m {
-            Motion::Static => MotionTable::Static,
+            Motion::Static => MotionTable::Static {},
             Motion::Linear { velocity, at } => MotionTable::Linear {
                 velocity: *velocity,
                 at: *at,

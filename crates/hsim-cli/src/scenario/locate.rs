@@ -8,7 +8,7 @@ use std::path::Path;
 pub struct Locator<'a> {
     path: &'a Path,
     text: &'a str,
-    doc: Option<toml::Spanned<toml::de::DeValue<'a>>>,
+    doc: Option<Value<'a>>,
 }
 
 impl<'a> Locator<'a> {
@@ -28,29 +28,88 @@ impl<'a> Locator<'a> {
 
     /// The line of the deepest existing element along `path` (1 if none).
     pub fn line_at(&self, path: &[Seg]) -> usize {
-        let Some(doc) = &self.doc else { return 0 };
-        let mut cur = doc;
-        let mut span = None;
+        if self.doc.is_none() {
+            return 0;
+        }
+        self.along(path)
+            .last()
+            .map_or(1, |v| keys::line_of(self.text, v.span().start))
+    }
+
+    /// The elements along `path` that exist, from the first step on.
+    fn along(&self, path: &[Seg]) -> Vec<&Value<'a>> {
+        let mut out = Vec::new();
+        let Some(mut cur) = self.doc.as_ref() else {
+            return out;
+        };
         for seg in path {
             let next = match seg {
                 Seg::Key(k) => cur.get_ref().get(k.as_str()),
                 Seg::Idx(i) => cur.get_ref().get(*i),
             };
-            match next {
-                Some(v) => {
-                    span = Some(v.span());
-                    cur = v;
-                }
-                None => break,
-            }
+            let Some(v) = next else { break };
+            out.push(v);
+            cur = v;
         }
-        span.map_or(1, |s| keys::line_of(self.text, s.start))
+        out
     }
 
     /// An error at `key`.
     pub fn error(&self, key: &str, message: impl Into<String>) -> Error {
         Error::invalid(self.path, self.line(key), key, message)
     }
+
+    /// The dotted key of the innermost value whose text holds `offset` (None without a parsed
+    /// document or such a value). Arrays are entered only where they hold arrays or tables, so
+    /// that a point [x, y] is named as a whole (`obstacles[0].motion.waypoints[2]`).
+    fn key_of(&self, offset: usize) -> Option<Vec<Seg>> {
+        let doc = self.doc.as_ref()?;
+        let mut path = path_to(doc, offset)?;
+        path.reverse();
+        Some(path)
+    }
+}
+
+type Value<'a> = toml::Spanned<toml::de::DeValue<'a>>;
+
+/// The path (innermost step first) from `v` to the innermost value holding `offset`. Tables
+/// are searched whatever their own spans (a `[[name]]` table's span is its header's).
+fn path_to(v: &Value<'_>, offset: usize) -> Option<Vec<Seg>> {
+    use toml::de::DeValue;
+    let holds = |c: &Value<'_>| c.span().contains(&offset);
+    match v.get_ref() {
+        DeValue::Table(t) => t.iter().find_map(|(k, c)| {
+            let mut p = path_to(c, offset)
+                .or_else(|| (holds(c) || k.span().contains(&offset)).then(Vec::new))?;
+            p.push(Seg::Key(k.get_ref().to_string()));
+            Some(p)
+        }),
+        DeValue::Array(a) => a.iter().enumerate().find_map(|(i, c)| {
+            if !matches!(c.get_ref(), DeValue::Table(_) | DeValue::Array(_)) {
+                return None;
+            }
+            let mut p = path_to(c, offset).or_else(|| holds(c).then(Vec::new))?;
+            p.push(Seg::Idx(i));
+            Some(p)
+        }),
+        _ => None,
+    }
+}
+
+/// `path` as a dotted key: `obstacles[0].motion.rate`.
+fn dotted(path: &[Seg]) -> String {
+    let mut key = String::new();
+    for seg in path {
+        match seg {
+            Seg::Key(k) if key.is_empty() => key.push_str(k),
+            Seg::Key(k) => {
+                key.push('.');
+                key.push_str(k);
+            }
+            Seg::Idx(i) => key.push_str(&format!("[{i}]")),
+        }
+    }
+    key
 }
 
 /// The dotted key on the line of a TOML error: the table header in force plus the key before
@@ -93,11 +152,36 @@ fn key_at(text: &str, offset: usize) -> String {
     }
 }
 
-/// A TOML syntax or type error of `text`, with its line and key.
+/// A TOML syntax or type error of `text`, with its line and key. A type error (the text
+/// parses) names the key of the value it is about, inline tables included
+/// (`obstacles[0].motion.rate`), and an unknown field of a table the field itself; a syntax
+/// error, the key on its line.
 pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
-    let (line, key) = match e.span() {
-        Some(span) => (keys::line_of(text, span.start), key_at(text, span.start)),
-        None => (0, String::new()),
+    let message = e.message().trim().to_string();
+    let Some(span) = e.span() else {
+        return Error::invalid(path, 0, "", message);
     };
-    Error::invalid(path, line, key, e.message().trim().to_string())
+    let loc = Locator::new(path, text);
+    let key = match loc.key_of(span.start) {
+        Some(mut p) => {
+            // An internally tagged table (`motion`) reports its unknown fields at itself.
+            if let Some(field) = unknown_field(&message) {
+                p.push(Seg::Key(field.to_string()));
+                if loc.along(&p).len() < p.len() {
+                    p.pop();
+                }
+            }
+            dotted(&p)
+        }
+        None => key_at(text, span.start),
+    };
+    Error::invalid(path, keys::line_of(text, span.start), key, message)
+}
+
+/// The field of serde's "unknown field `name`, ..." message.
+fn unknown_field(message: &str) -> Option<&str> {
+    message
+        .strip_prefix("unknown field `")?
+        .split_once('`')
+        .map(|(f, _)| f)
 }
