@@ -162,6 +162,31 @@ fn default_radius() -> f64 {
     DEFAULT_RADIUS
 }
 
+/// Largest size (m) of a coordinate of an obstacle's centre at any time of a run. A double
+/// resolves 1.2e-7 m at 1e9 m, so clearances to discs of centimetres keep their precision, and
+/// squared distances stay far from overflow.
+pub const MAX_POSITION: f64 = 1e9;
+
+/// Every coordinate of `p` finite and at most [`MAX_POSITION`] in size.
+pub(crate) fn within_plane(p: &Vec2) -> bool {
+    p.iter().all(|c| c.abs() <= MAX_POSITION)
+}
+
+/// `p`, the value of `field`, is finite and within [`MAX_POSITION`] of the origin in each
+/// coordinate.
+pub(crate) fn in_plane(field: &str, p: &Vec2) -> Result<(), ParamError> {
+    finite(field, p.as_slice())?;
+    if within_plane(p) {
+        return Ok(());
+    }
+    let m = format!(
+        "[{:?}, {:?}] lies more than {MAX_POSITION:e} m from the origin along an axis: at most \
+         that, so that distances to the obstacle keep their precision",
+        p[0], p[1]
+    );
+    Err(ParamError::new(field, m))
+}
+
 /// A disc the vehicle must not enter: centre r_i(t) and radius b_i (docs/model.md §2). The
 /// centre moves by `motion` ([`Motion::Static`] by default, the thesis) from `center`.
 #[derive(Debug, Clone, PartialEq)]
@@ -245,11 +270,23 @@ impl Obstacle {
         }
     }
 
-    /// A finite centre, a radius > 0 and a valid motion.
+    /// A centre in the plane of [`MAX_POSITION`], a radius > 0 and a valid motion, each error
+    /// naming its own field. An orbit or a path places the centre itself: its `center` is not
+    /// the user's, and a bad value is the motion's error (`motion.rate`).
     pub fn validate(&self) -> Result<(), ParamError> {
-        finite("center", self.center.as_slice())?;
+        if self.motion.start().is_none() {
+            in_plane("center", &self.center)?;
+        }
         positive("radius", self.radius)?;
         self.motion.validate().map_err(|e| e.within("motion"))
+    }
+
+    /// The centre finite and in the plane of [`MAX_POSITION`] at every time of a run from 0
+    /// to `t_final`, for a valid obstacle ([`Motion::validate_until`]).
+    pub fn validate_until(&self, t_final: f64) -> Result<(), ParamError> {
+        self.motion
+            .validate_until(self.center, t_final)
+            .map_err(|e| e.within("motion"))
     }
 
     /// Whether the obstacle moves.

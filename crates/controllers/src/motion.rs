@@ -2,6 +2,7 @@
 //! velocity, on a circular orbit, or round a closed polyline at a constant speed. Every motion is
 //! a known function of time, so the sets and the flow map stay functions of (t, x, d).
 
+use crate::environment::{in_plane, within_plane, MAX_POSITION};
 use crate::Vec2;
 use hybrid_core::param::{finite, non_negative, positive, ParamError};
 
@@ -72,7 +73,8 @@ impl Polyline {
         }
     }
 
-    /// At least two finite waypoints, a loop of length > 0, speed >= 0 and a finite start.
+    /// At least two waypoints in the plane of [`MAX_POSITION`], a loop of length > 0,
+    /// speed >= 0 and a finite start.
     pub fn validate(&self) -> Result<(), ParamError> {
         if self.waypoints.len() < 2 {
             return Err(ParamError::new(
@@ -81,7 +83,7 @@ impl Polyline {
             ));
         }
         for (k, w) in self.waypoints.iter().enumerate() {
-            finite(&format!("waypoints[{k}]"), w.as_slice())?;
+            in_plane(&format!("waypoints[{k}]"), w)?;
         }
         if self.length() <= 0.0 {
             return Err(ParamError::new(
@@ -132,7 +134,10 @@ impl Polyline {
 }
 
 impl Motion {
-    /// Every parameter finite; R > 0 for an orbit; a polyline as [`Polyline::validate`].
+    /// Every parameter finite, each named by its own field; R > 0 for an orbit, and the whole
+    /// circle in the plane of [`MAX_POSITION`]; a polyline as [`Polyline::validate`]. Where a
+    /// linear motion takes the centre, and whether an angle or an arc length overflows, depend
+    /// on the horizon: [`Motion::validate_until`].
     pub fn validate(&self) -> Result<(), ParamError> {
         match self {
             Motion::Static => Ok(()),
@@ -147,11 +152,57 @@ impl Motion {
                 rate,
                 phase,
             } => {
-                finite("center", center.as_slice())?;
+                in_plane("center", center)?;
                 positive("radius", *radius)?;
+                let reach = center.abs().max() + radius;
+                if reach > MAX_POSITION {
+                    let m = format!(
+                        "{radius:?} round [{:?}, {:?}] reaches {reach:e} m from the origin along \
+                         an axis: at most {MAX_POSITION:e} m, so that distances keep their \
+                         precision",
+                        center[0], center[1]
+                    );
+                    return Err(ParamError::new("radius", m));
+                }
                 finite("rate", &[*rate])?;
                 finite("phase", &[*phase])
             }
+        }
+    }
+
+    /// The centre stays finite and in the plane of [`MAX_POSITION`] over a run from 0 to
+    /// `t_final` (a valid motion, [`Motion::validate`], starting at `c0`): a linear motion at
+    /// both ends of the run (a segment is farthest out at an end), an orbit's angle
+    /// phi + w t and a path's arc length s + v t finite at its end (both are monotone in t).
+    pub fn validate_until(&self, c0: Vec2, t_final: f64) -> Result<(), ParamError> {
+        let overflow = |field: &str, what: &str| {
+            let m = format!("makes {what} overflow by t = {t_final} s, the end of the run");
+            Err(ParamError::new(field, m))
+        };
+        match self {
+            Motion::Static => Ok(()),
+            Motion::Linear { .. } => {
+                for t in [0.0, t_final] {
+                    let p = self.position(c0, t);
+                    if !within_plane(&p) {
+                        let m = format!(
+                            "takes the centre to [{:?}, {:?}] at t = {t} s: it must stay within \
+                             {MAX_POSITION:e} m of the origin along each axis, so that \
+                             distances keep their precision",
+                            p[0], p[1]
+                        );
+                        return Err(ParamError::new("", m));
+                    }
+                }
+                Ok(())
+            }
+            Motion::Orbit { rate, phase, .. } if !(phase + rate * t_final).is_finite() => {
+                overflow("rate", "the angle phase + rate t")
+            }
+            Motion::Path(p) if !(p.start + p.speed * t_final).is_finite() => {
+                overflow("speed", "the arc length start + speed t")
+            }
+            Motion::Orbit { .. } | Motion::Path(_) => Ok(()),
         }
     }
 

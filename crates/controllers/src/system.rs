@@ -89,6 +89,16 @@ impl Setting {
         self.validate_obstacles()
     }
 
+    /// Every obstacle's centre finite and in the plane of [`crate::MAX_POSITION`] over a run
+    /// from 0 to `t_final` ([`Obstacle::validate_until`]), for a valid setting.
+    pub fn validate_until(&self, t_final: f64) -> Result<(), ParamError> {
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate_until(t_final)
+                .map_err(|e| e.within(&format!("obstacles[{i}]")))?;
+        }
+        Ok(())
+    }
+
     /// sqrt(2) b_max <= delta < c0 + b_min (docs/model.md §4): each disc lies inside both wedges,
     /// and the box around an obstacle lies inside its detection circle, so that the obstacle is
     /// stored before the vehicle can enter the box, where both J_q are infinite.
@@ -623,7 +633,7 @@ impl<L> HybridController<L> {
 
 /// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
 /// docs/model.md §7 with the solution's end. Fails before anything runs if `sim` or `params` is
-/// invalid.
+/// invalid, or an obstacle leaves the plane of [`crate::MAX_POSITION`] within the horizon.
 pub fn run<const N: usize, L, O>(
     ctrl: &HybridController<L>,
     sim: &SimConfig,
@@ -635,6 +645,7 @@ where
     O: Observer<N, Logic, JumpKind>,
 {
     params.validate().map_err(|e| e.within("outcome"))?;
+    ctrl.setting.validate_until(sim.t_final)?;
     let (x0, d0) = ctrl.initial::<N>();
     let mut outcome = OutcomeObserver::new(ctrl, sim.t_final, *params);
     let sol = simulate(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
@@ -670,8 +681,9 @@ pub fn run_lockstep<'a, const N: usize, const K: usize, L, O, F>(
     let mut jobs = Vec::new();
     let mut ids = Vec::new();
     for (id, r) in runs.into_iter().enumerate() {
-        if let Err(e) = r.params.validate() {
-            done(id, Err(e.within("outcome")));
+        let valid = r.params.validate().map_err(|e| e.within("outcome"));
+        if let Err(e) = valid.and_then(|()| r.ctrl.setting.validate_until(r.sim.t_final)) {
+            done(id, Err(e));
             continue;
         }
         let (x0, d0) = r.ctrl.initial::<N>();

@@ -126,6 +126,55 @@ fn a_run_detects_a_moving_obstacle_on_the_moving_edge_of_the_sensor() {
 }
 
 #[test]
+fn a_run_refuses_an_obstacle_that_leaves_the_computable_plane() {
+    // At (1, 1) at t = 0 and 2e9 m away at t = 10: refused by the library's run, as by a
+    // scenario file.
+    let far = Obstacle {
+        center: Vec2::new(1.0, 1.0),
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(2e8, 0.0),
+            at: 0.0,
+        },
+    };
+    let sim = common::rk4(10.0);
+    let law = PointMassEsc::new(PointMassParams::default(), &sim.integrator).unwrap();
+    let ctrl = HybridController::new(
+        law,
+        common::setting(vec![far]),
+        Vec2::new(-0.5, 0.5),
+        Mode::Below,
+    )
+    .unwrap();
+    let e = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap_err();
+    assert_eq!(e.field, "obstacles[0].motion", "{e}");
+    assert!(e.reason.contains("1e9"), "{e}");
+}
+
+#[test]
+fn a_bad_orbit_names_its_own_field() {
+    // The orbit places the obstacle itself: its bad rate is the rate's error, not the centre's.
+    for (rate, radius, field) in [
+        (f64::NAN, 0.5, "motion.rate"),
+        (f64::INFINITY, 0.5, "motion.rate"),
+        (1.0, f64::NAN, "motion.radius"),
+    ] {
+        let motion = Motion::Orbit {
+            center: Vec2::new(1.0, 0.0),
+            radius,
+            rate,
+            phase: 0.0,
+        };
+        let o = Obstacle {
+            center: motion.position(Vec2::zeros(), 0.0),
+            radius: 0.1,
+            motion,
+        };
+        assert_eq!(o.validate().unwrap_err().field, field);
+    }
+}
+
+#[test]
 fn a_long_path_is_where_a_scan_of_its_segments_says() {
     // 60,000 waypoints round a circle of radius 1, unevenly spaced, with repeated points.
     let n = 60_000;

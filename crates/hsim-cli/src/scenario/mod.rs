@@ -223,6 +223,7 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
         sampling: file.sampling,
     };
     setting.validate()?;
+    setting.validate_until(file.t_final)?;
     setting.validate_start(&v.start)?;
     file.outcome.validate().map_err(|e| e.within("outcome"))?;
     check_log(&file.log, &sim)?;
