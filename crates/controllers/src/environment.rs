@@ -289,6 +289,36 @@ impl Obstacle {
             .map_err(|e| e.within("motion"))
     }
 
+    /// The smallest clearance between two steps of a run (docs/model.md §7): the vehicle
+    /// moving straight from `p0` at `t0` to `p1` at `t1` and the centre along its motion, as
+    /// the closest approach of their relative path to the centre. A linear motion makes that
+    /// path a segment; an orbit's or a path's course is taken as chords, each at most a
+    /// quarter of the radius long (at most [`MAX_CHORDS`] a step).
+    pub fn swept_clearance(&self, t0: f64, p0: &Vec2, t1: f64, p1: &Vec2) -> f64 {
+        let dt = t1 - t0;
+        let chords = match self.motion {
+            Motion::Static | Motion::Linear { .. } => 1,
+            // as usize saturates, and takes NaN to 0.
+            _ => ((4.0 * self.motion.speed() * dt / self.radius).ceil() as usize)
+                .clamp(1, MAX_CHORDS),
+        };
+        let relative = |k: usize| {
+            if k == chords {
+                return p1 - self.position(t1);
+            }
+            let f = k as f64 / chords as f64;
+            p0 + (p1 - p0) * f - self.position(t0 + dt * f)
+        };
+        let mut a = p0 - self.position(t0);
+        let mut nearest = f64::INFINITY;
+        for k in 1..=chords {
+            let b = relative(k);
+            nearest = nearest.min(distance_to_segment(&a, &b));
+            a = b;
+        }
+        nearest - self.radius
+    }
+
     /// Whether the obstacle moves.
     pub fn moves(&self) -> bool {
         self.motion.moves()
@@ -316,6 +346,21 @@ impl Obstacle {
     pub fn clearance(&self, t: f64, x: &Vec2) -> f64 {
         (x - self.position(t)).norm() - self.radius
     }
+}
+
+/// Most chords of an orbit's or a path's course in one step of [`Obstacle::swept_clearance`].
+pub const MAX_CHORDS: usize = 256;
+
+/// The distance from the origin to the segment from `a` to `b`.
+fn distance_to_segment(a: &Vec2, b: &Vec2) -> f64 {
+    let u = b - a;
+    let uu = u.norm_squared();
+    let s = if uu > 0.0 {
+        (-a.dot(&u) / uu).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + u * s).norm()
 }
 
 /// The schema of an obstacle is the schema of the entry as written.

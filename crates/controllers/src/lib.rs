@@ -56,7 +56,7 @@ pub use des::{
     DesLaw, DesParams, PoorData, WithDesLaw, MAX_ORDER,
 };
 pub use dither::{Dither, PhaseNoise, MAX_NOISE_POINTS};
-pub use environment::{Obstacle, Signal, DEFAULT_RADIUS, DEFAULT_TARGET, MAX_POSITION};
+pub use environment::{Obstacle, Signal, DEFAULT_RADIUS, DEFAULT_TARGET, MAX_CHORDS, MAX_POSITION};
 pub use expr::{Expr, ExprError};
 pub use hybrid_core::ParamError;
 pub use logic::{Detection, Hysteresis, JumpKind, Logic, Mode, ObstacleId, Sensor, SensorMode};

@@ -122,10 +122,11 @@ pub struct Outcome {
     pub final_distance: f64,
     /// final_distance <= tolerance at t_final.
     pub converged: bool,
-    /// The vehicle entered an obstacle at some integration step.
+    /// The vehicle entered an obstacle at some integration step, or a moving obstacle passed
+    /// over it between two steps.
     pub collided: bool,
-    /// Smallest distance to an obstacle's surface over all steps (negative: inside); null
-    /// without obstacles.
+    /// Smallest distance to an obstacle's surface over all steps, and the deepest point of a
+    /// moving obstacle's crossing between steps (negative: inside); null without obstacles.
     pub min_clearance: Option<f64>,
     /// Jumps by kind.
     pub jumps: JumpCounts,
@@ -151,6 +152,8 @@ pub struct OutcomeObserver<'a, L> {
     last: Option<(f64, Vec2)>,
     weighted_sum: Vec2,
     weight: f64,
+    /// Some obstacle moves: steps are also checked for crossings between them.
+    moving: bool,
 }
 
 impl<'a, L> OutcomeObserver<'a, L> {
@@ -168,6 +171,32 @@ impl<'a, L> OutcomeObserver<'a, L> {
             last: None,
             weighted_sum: Vec2::zeros(),
             weight: 0.0,
+            moving: ctrl.setting.obstacles_move(),
+        }
+    }
+
+    /// A moving obstacle can pass over the vehicle between two steps, at neither of which the
+    /// vehicle is inside it (docs/model.md §7): where the clearance at the step's end, less how
+    /// far the vehicle and the obstacle moved, could fall below the minimum and below 0, the
+    /// step is checked along its relative path ([`crate::Obstacle::swept_clearance`]), and a
+    /// crossing counts with its deepest point.
+    #[inline(never)]
+    fn between_steps(&mut self, t: f64, pos: Vec2) {
+        let Some((t0, p0)) = self.last else { return };
+        if t <= t0 {
+            return;
+        }
+        let moved = (pos - p0).norm();
+        for o in self.ctrl.setting.obstacles.iter().filter(|o| o.moves()) {
+            let floor = self.min_clearance.min(0.0);
+            let near = o.radius + moved + o.motion.speed() * (t - t0) + floor;
+            if near <= 0.0 || (pos - o.position(t)).norm_squared() >= near * near {
+                continue;
+            }
+            let cl = o.swept_clearance(t0, &p0, t, &pos);
+            if cl < floor {
+                self.min_clearance = cl;
+            }
         }
     }
 
@@ -184,6 +213,9 @@ impl<'a, L> OutcomeObserver<'a, L> {
                     self.min_clearance = cl;
                 }
             }
+        }
+        if self.moving {
+            self.between_steps(t, pos);
         }
         if self.first_arrival.is_none() && (pos - self.target).norm_squared() <= self.tolerance_sq {
             self.first_arrival = Some(t);

@@ -125,6 +125,74 @@ fn a_run_detects_a_moving_obstacle_on_the_moving_edge_of_the_sensor() {
     assert!(t > 1.0 && t < 8.0, "t = {t}");
 }
 
+/// h of `common::rk4`: 32 steps per period of a 1000 rad/s dither.
+const H: f64 = std::f64::consts::TAU / 1000.0 / 32.0;
+
+#[test]
+fn an_obstacle_that_crosses_the_vehicle_between_two_steps_is_a_collision() {
+    // Down through the vehicle's start at 1e4 m/s, 1.96 m a step: on the vehicle at t = 100.5 h,
+    // midway between two steps, so that at every step it is at least 0.98 m away.
+    let start = Vec2::new(-0.5, 0.5);
+    let fast = Obstacle {
+        center: start,
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(0.0, -1e4),
+            at: 100.5 * H,
+        },
+    };
+    let sim = common::rk4(0.05);
+    let law = PointMassEsc::new(PointMassParams::default(), &sim.integrator).unwrap();
+    let ctrl = HybridController::new(law, common::setting(vec![fast]), start, Mode::Below).unwrap();
+    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
+    assert!(o.collided, "{o:?}");
+    assert_eq!(o.status, controllers::Status::Collided);
+    // The vehicle stays within its dither's 0.01 m of the start: the centre passed that close.
+    let depth = o.min_clearance.unwrap();
+    assert!((-0.1..-0.08).contains(&depth), "{depth}");
+    // The sensor did not see it (it was in range between steps only): no jump.
+    assert_eq!(o.jumps.total(), 0);
+}
+
+#[test]
+fn a_fast_obstacle_that_passes_clear_of_the_vehicle_is_no_collision() {
+    // The same crossing 0.15 m to the side of the start, and an orbit and a path sweeping
+    // fast round it at 0.15 m from its surface: no collision, the clearance is the steps'.
+    let start = Vec2::new(-0.5, 0.5);
+    let beside = Obstacle {
+        center: start + Vec2::new(0.25, 0.0),
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(0.0, -1e4),
+            at: 100.5 * H,
+        },
+    };
+    let orbit = Obstacle {
+        center: Vec2::zeros(),
+        radius: 0.1,
+        motion: Motion::Orbit {
+            center: start,
+            radius: 0.5,
+            rate: 4e3,
+            phase: 0.0,
+        },
+    };
+    let square = [(-1.0, 0.0), (0.0, 0.0), (0.0, 1.0), (-1.0, 1.0)];
+    let waypoints = square.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+    let path = Obstacle {
+        center: Vec2::zeros(),
+        radius: 0.1,
+        motion: Motion::Path(controllers::Polyline::new(waypoints, 3e3, 0.0).unwrap()),
+    };
+    let sim = common::rk4(0.05);
+    let setting = common::setting(vec![beside, orbit, path]);
+    let law = PointMassEsc::new(PointMassParams::default(), &sim.integrator).unwrap();
+    let ctrl = HybridController::new(law, setting, start, Mode::Below).unwrap();
+    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
+    assert!(!o.collided, "{o:?}");
+    assert!(o.min_clearance.unwrap() > 0.1, "{o:?}");
+}
+
 #[test]
 fn a_run_refuses_an_obstacle_that_leaves_the_computable_plane() {
     // At (1, 1) at t = 0 and 2e9 m away at t = 10: refused by the library's run, as by a
