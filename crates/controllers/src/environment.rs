@@ -162,6 +162,31 @@ fn default_radius() -> f64 {
     DEFAULT_RADIUS
 }
 
+/// Largest size (m) of a coordinate of an obstacle's centre at any time of a run. A double
+/// resolves 1.2e-7 m at 1e9 m, so clearances to discs of centimetres keep their precision, and
+/// squared distances stay far from overflow.
+pub const MAX_POSITION: f64 = 1e9;
+
+/// Every coordinate of `p` finite and at most [`MAX_POSITION`] in size.
+pub(crate) fn within_plane(p: &Vec2) -> bool {
+    p.iter().all(|c| c.abs() <= MAX_POSITION)
+}
+
+/// `p`, the value of `field`, is finite and within [`MAX_POSITION`] of the origin in each
+/// coordinate.
+pub(crate) fn in_plane(field: &str, p: &Vec2) -> Result<(), ParamError> {
+    finite(field, p.as_slice())?;
+    if within_plane(p) {
+        return Ok(());
+    }
+    let m = format!(
+        "[{:?}, {:?}] lies more than {MAX_POSITION:e} m from the origin along an axis: at most \
+         that, so that distances to the obstacle keep their precision",
+        p[0], p[1]
+    );
+    Err(ParamError::new(field, m))
+}
+
 /// A disc the vehicle must not enter: centre r_i(t) and radius b_i (docs/model.md §2). The
 /// centre moves by `motion` ([`Motion::Static`] by default, the thesis) from `center`.
 #[derive(Debug, Clone, PartialEq)]
@@ -245,11 +270,53 @@ impl Obstacle {
         }
     }
 
-    /// A finite centre, a radius > 0 and a valid motion.
+    /// A centre in the plane of [`MAX_POSITION`], a radius > 0 and a valid motion, each error
+    /// naming its own field. An orbit or a path places the centre itself: its `center` is not
+    /// the user's, and a bad value is the motion's error (`motion.rate`).
     pub fn validate(&self) -> Result<(), ParamError> {
-        finite("center", self.center.as_slice())?;
+        if self.motion.start().is_none() {
+            in_plane("center", &self.center)?;
+        }
         positive("radius", self.radius)?;
         self.motion.validate().map_err(|e| e.within("motion"))
+    }
+
+    /// The centre finite and in the plane of [`MAX_POSITION`] at every time of a run from 0
+    /// to `t_final`, for a valid obstacle ([`Motion::validate_until`]).
+    pub fn validate_until(&self, t_final: f64) -> Result<(), ParamError> {
+        self.motion
+            .validate_until(self.center, t_final)
+            .map_err(|e| e.within("motion"))
+    }
+
+    /// The smallest clearance between two steps of a run (docs/model.md §7): the vehicle
+    /// moving straight from `p0` at `t0` to `p1` at `t1` and the centre along its motion, as
+    /// the closest approach of their relative path to the centre. A linear motion makes that
+    /// path a segment; an orbit's or a path's course is taken as chords, each at most a
+    /// quarter of the radius long (at most [`MAX_CHORDS`] a step).
+    pub fn swept_clearance(&self, t0: f64, p0: &Vec2, t1: f64, p1: &Vec2) -> f64 {
+        let dt = t1 - t0;
+        let chords = match self.motion {
+            Motion::Static | Motion::Linear { .. } => 1,
+            // as usize saturates, and takes NaN to 0.
+            _ => ((4.0 * self.motion.speed() * dt / self.radius).ceil() as usize)
+                .clamp(1, MAX_CHORDS),
+        };
+        let relative = |k: usize| {
+            if k == chords {
+                return p1 - self.position(t1);
+            }
+            let f = k as f64 / chords as f64;
+            p0 + (p1 - p0) * f - self.position(t0 + dt * f)
+        };
+        let mut a = p0 - self.position(t0);
+        let mut nearest = f64::INFINITY;
+        for k in 1..=chords {
+            let b = relative(k);
+            nearest = nearest.min(distance_to_segment(&a, &b));
+            a = b;
+        }
+        nearest - self.radius
     }
 
     /// Whether the obstacle moves.
@@ -279,6 +346,21 @@ impl Obstacle {
     pub fn clearance(&self, t: f64, x: &Vec2) -> f64 {
         (x - self.position(t)).norm() - self.radius
     }
+}
+
+/// Most chords of an orbit's or a path's course in one step of [`Obstacle::swept_clearance`].
+pub const MAX_CHORDS: usize = 256;
+
+/// The distance from the origin to the segment from `a` to `b`.
+fn distance_to_segment(a: &Vec2, b: &Vec2) -> f64 {
+    let u = b - a;
+    let uu = u.norm_squared();
+    let s = if uu > 0.0 {
+        (-a.dot(&u) / uu).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + u * s).norm()
 }
 
 /// The schema of an obstacle is the schema of the entry as written.

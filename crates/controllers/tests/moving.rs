@@ -124,3 +124,169 @@ fn a_run_detects_a_moving_obstacle_on_the_moving_edge_of_the_sensor() {
     // The obstacle started 0.7 above the sensor's reach: seen well after t = 0, while moving.
     assert!(t > 1.0 && t < 8.0, "t = {t}");
 }
+
+/// h of `common::rk4`: 32 steps per period of a 1000 rad/s dither.
+const H: f64 = std::f64::consts::TAU / 1000.0 / 32.0;
+
+#[test]
+fn an_obstacle_that_crosses_the_vehicle_between_two_steps_is_a_collision() {
+    // Down through the vehicle's start at 1e4 m/s, 1.96 m a step: on the vehicle at t = 100.5 h,
+    // midway between two steps, so that at every step it is at least 0.98 m away.
+    let start = Vec2::new(-0.5, 0.5);
+    let fast = Obstacle {
+        center: start,
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(0.0, -1e4),
+            at: 100.5 * H,
+        },
+    };
+    let sim = common::rk4(0.05);
+    let law = PointMassEsc::new(PointMassParams::default(), &sim.integrator).unwrap();
+    let ctrl = HybridController::new(law, common::setting(vec![fast]), start, Mode::Below).unwrap();
+    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
+    assert!(o.collided, "{o:?}");
+    assert_eq!(o.status, controllers::Status::Collided);
+    // The vehicle stays within its dither's 0.01 m of the start: the centre passed that close.
+    let depth = o.min_clearance.unwrap();
+    assert!((-0.1..-0.08).contains(&depth), "{depth}");
+    // The sensor did not see it (it was in range between steps only): no jump.
+    assert_eq!(o.jumps.total(), 0);
+}
+
+#[test]
+fn a_fast_obstacle_that_passes_clear_of_the_vehicle_is_no_collision() {
+    // The same crossing 0.15 m to the side of the start, and an orbit and a path sweeping
+    // fast round it at 0.15 m from its surface: no collision, the clearance is the steps'.
+    let start = Vec2::new(-0.5, 0.5);
+    let beside = Obstacle {
+        center: start + Vec2::new(0.25, 0.0),
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(0.0, -1e4),
+            at: 100.5 * H,
+        },
+    };
+    let orbit = Obstacle {
+        center: Vec2::zeros(),
+        radius: 0.1,
+        motion: Motion::Orbit {
+            center: start,
+            radius: 0.5,
+            rate: 4e3,
+            phase: 0.0,
+        },
+    };
+    let square = [(-1.0, 0.0), (0.0, 0.0), (0.0, 1.0), (-1.0, 1.0)];
+    let waypoints = square.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+    let path = Obstacle {
+        center: Vec2::zeros(),
+        radius: 0.1,
+        motion: Motion::Path(controllers::Polyline::new(waypoints, 3e3, 0.0).unwrap()),
+    };
+    let sim = common::rk4(0.05);
+    let setting = common::setting(vec![beside, orbit, path]);
+    let law = PointMassEsc::new(PointMassParams::default(), &sim.integrator).unwrap();
+    let ctrl = HybridController::new(law, setting, start, Mode::Below).unwrap();
+    let (o, _) = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
+    assert!(!o.collided, "{o:?}");
+    assert!(o.min_clearance.unwrap() > 0.1, "{o:?}");
+}
+
+#[test]
+fn a_run_refuses_an_obstacle_that_leaves_the_computable_plane() {
+    // At (1, 1) at t = 0 and 2e9 m away at t = 10: refused by the library's run, as by a
+    // scenario file.
+    let far = Obstacle {
+        center: Vec2::new(1.0, 1.0),
+        radius: 0.1,
+        motion: Motion::Linear {
+            velocity: Vec2::new(2e8, 0.0),
+            at: 0.0,
+        },
+    };
+    let sim = common::rk4(10.0);
+    let law = PointMassEsc::new(PointMassParams::default(), &sim.integrator).unwrap();
+    let ctrl = HybridController::new(
+        law,
+        common::setting(vec![far]),
+        Vec2::new(-0.5, 0.5),
+        Mode::Below,
+    )
+    .unwrap();
+    let e = run::<4, _, _>(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap_err();
+    assert_eq!(e.field, "obstacles[0].motion", "{e}");
+    assert!(e.reason.contains("1e9"), "{e}");
+}
+
+#[test]
+fn a_bad_orbit_names_its_own_field() {
+    // The orbit places the obstacle itself: its bad rate is the rate's error, not the centre's.
+    for (rate, radius, field) in [
+        (f64::NAN, 0.5, "motion.rate"),
+        (f64::INFINITY, 0.5, "motion.rate"),
+        (1.0, f64::NAN, "motion.radius"),
+    ] {
+        let motion = Motion::Orbit {
+            center: Vec2::new(1.0, 0.0),
+            radius,
+            rate,
+            phase: 0.0,
+        };
+        let o = Obstacle {
+            center: motion.position(Vec2::zeros(), 0.0),
+            radius: 0.1,
+            motion,
+        };
+        assert_eq!(o.validate().unwrap_err().field, field);
+    }
+}
+
+#[test]
+fn a_long_path_is_where_a_scan_of_its_segments_says() {
+    // 60,000 waypoints round a circle of radius 1, unevenly spaced, with repeated points.
+    let n = 60_000;
+    let mut w: Vec<Vec2> = (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * (k as f64 / n as f64).powi(2);
+            Vec2::new(a.cos(), a.sin())
+        })
+        .collect();
+    w[7] = w[6];
+    w[n - 1] = w[n - 2];
+    let p = controllers::Polyline::new(w.clone(), 1.0, 0.0).unwrap();
+    // The segment containing s by a scan over the cumulative lengths.
+    let mut cum = vec![0.0];
+    for k in 0..n {
+        cum.push(cum[k] + (w[(k + 1) % n] - w[k]).norm());
+    }
+    let len = cum[n];
+    let scan = |s: f64| {
+        let s = s.rem_euclid(len);
+        let mut k = 0;
+        while k + 1 < n && cum[k + 1] <= s {
+            k += 1;
+        }
+        let seg = cum[k + 1] - cum[k];
+        if seg <= 0.0 {
+            return w[k];
+        }
+        w[k] + (w[(k + 1) % n] - w[k]) * ((s - cum[k]) / seg)
+    };
+    let mut probes: Vec<f64> = (0..2000)
+        .map(|i| len * (i as f64 / 1999.0) * 3.0 - len)
+        .collect();
+    probes.extend([
+        0.0,
+        cum[7],
+        cum[8],
+        cum[n - 1],
+        len,
+        -len,
+        1e-300,
+        len - 1e-12,
+    ]);
+    for s in probes {
+        assert_eq!(p.at(s), scan(s), "s = {s}");
+    }
+}
