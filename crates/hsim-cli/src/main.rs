@@ -5,6 +5,7 @@
 mod commands;
 
 use clap::{CommandFactory, Parser, Subcommand};
+use hsim::log::live::{LiveOptions, Speed};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -45,9 +46,9 @@ enum Command {
         /// Port of the live view.
         #[arg(long, default_value_t = hsim::log::live::DEFAULT_PORT, requires = "live")]
         port: u16,
-        /// Simulated seconds per wall-clock second in the live view.
+        /// Simulated seconds per wall-clock second in the live view, from 1e-6 to 1e9.
         #[arg(long, default_value_t = hsim::log::live::DEFAULT_SPEED, requires = "live",
-              value_parser = positive_speed)]
+              allow_negative_numbers = true)]
         speed: f64,
         /// With --no-log, run every point-mass scenario on its own rather than in lockstep
         /// batches (the results are the same either way).
@@ -170,21 +171,24 @@ fn main() -> ExitCode {
             port,
             speed,
             scalar,
-        } => {
-            let live = live.then_some(hsim::log::live::LiveOptions {
-                port,
-                speed,
-                stop: None,
-            });
-            let opts = commands::RunArgs {
-                dir: (!no_log).then_some(dir),
-                threads,
-                json,
-                live,
-                scalar,
-            };
-            commands::run(&scenarios, opts, out)
-        }
+        } => match live.then(|| Speed::new(speed)).transpose() {
+            Ok(speed) => {
+                let live = speed.map(|speed| LiveOptions {
+                    port,
+                    speed,
+                    stop: None,
+                });
+                let opts = commands::RunArgs {
+                    dir: (!no_log).then_some(dir),
+                    threads,
+                    json,
+                    live,
+                    scalar,
+                };
+                commands::run(&scenarios, opts, out)
+            }
+            Err(e) => Err(commands::fail(e)),
+        },
         Command::Sweep {
             sweep,
             out: dir,
@@ -231,13 +235,4 @@ fn main() -> ExitCode {
         } => commands::bench(reps, quick, lockstep, dir, probe, t_scale, out),
     };
     commands::exit(result)
-}
-
-/// A speed ratio: a finite number above zero.
-fn positive_speed(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Ok(_) => Err("the speed must be a finite number above 0".into()),
-        Err(e) => Err(e.to_string()),
-    }
 }
