@@ -33,7 +33,7 @@ enum Command {
         /// Do not write logs; only print outcomes.
         #[arg(long)]
         no_log: bool,
-        /// Worker threads (default: all cores).
+        /// Worker threads (default: all cores; at most 8 per core, and 64 on any machine).
         #[arg(long)]
         threads: Option<usize>,
         /// Print each outcome as one JSON line instead of text.
@@ -71,7 +71,7 @@ enum Command {
         /// Run a deterministic share of the runs: i/N, or `auto` for a Slurm job array.
         #[arg(long)]
         shard: Option<String>,
-        /// Worker threads (default: all cores).
+        /// Worker threads (default: all cores; at most 8 per core, and 64 on any machine).
         #[arg(long)]
         threads: Option<usize>,
         /// Run every run on its own: no lockstep batches of point-mass runs (the results are

@@ -83,11 +83,11 @@ pub fn run(files: &[PathBuf], args: RunArgs, out: &mut dyn Write) -> Outcome {
         let m = "--live serves one run: give one scenario file".to_string();
         return Err(vec![Error::invalid(&scenarios[1].path, 0, "", m)]);
     }
+    let pool = progress::pool(threads).map_err(fail)?;
     if let Some(d) = &dir {
         std::fs::create_dir_all(d).map_err(|e| fail(Error::write(d, e)))?;
         remove_stale(d, &scenarios).map_err(fail)?;
     }
-    let pool = progress::pool(threads).map_err(fail)?;
     let multi = MultiProgress::with_draw_target(progress::target());
     let style = progress::style(
         "{prefix:>24} [{bar:40}] {pos}/{len} s simulated  {elapsed_precise} (eta {eta})",

@@ -330,10 +330,10 @@ fn prepare(sweep: &Sweep, opts: &SweepOptions, stem: &str) -> Result<Vec<Row>, E
 fn run_points(
     ctx: &Ctx<'_>,
     mine: &[&Point],
-    threads: Option<usize>,
+    pool: &rayon::ThreadPool,
 ) -> Result<(bool, Vec<LimitRow>), Error> {
     let sweep = ctx.sweep;
-    progress::pool(threads)?.install(|| match &sweep.limit {
+    pool.install(|| match &sweep.limit {
         None => {
             let runs: Vec<Run> = mine
                 .iter()
@@ -385,6 +385,8 @@ pub fn sweep(
     out: &mut dyn Write,
 ) -> Result<SweepEnd, Error> {
     let sweep = Sweep::load_until(path, stop)?;
+    // Before anything is written: a thread count far beyond the machine's is refused.
+    let pool = progress::pool(opts.threads)?;
     let points = sweep.points();
     let mine: Vec<&Point> = points
         .iter()
@@ -416,7 +418,7 @@ pub fn sweep(
         bar: progress::bar(total, template, "sweep"),
         scalar: opts.scalar,
     };
-    let (complete, mut limits) = run_points(&ctx, &mine, opts.threads)?;
+    let (complete, mut limits) = run_points(&ctx, &mine, &pool)?;
     ctx.bar.finish_and_clear();
     if let Some(e) = ctx.fatal.into_inner().ok().flatten() {
         return Err(e);
