@@ -126,8 +126,12 @@ enum Command {
         /// bash, zsh, fish, elvish or powershell.
         shell: clap_complete::Shell,
     },
-    /// Print hsim's man page (roff): `hsim man > hsim.1; man ./hsim.1`.
-    Man,
+    /// Print hsim's man page (roff): `hsim man > hsim.1; man ./hsim.1`; or a command's page
+    /// (hsim-run(1): `hsim man run`).
+    Man {
+        /// The command whose page to print (default: hsim's own).
+        command: Option<String>,
+    },
     /// Print the JSON Schema of the scenario or the sweep format (shipped in docs/schemas/; a
     /// `#:schema` directive in a file lets Taplo-based editors complete and check its keys).
     Schema {
@@ -159,8 +163,12 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return commands::exit(commands::clap_answer(e)),
+    };
     let out = &mut std::io::stdout().lock();
-    let result = match Cli::parse().command {
+    let result = match cli.command {
         Command::Run {
             scenarios,
             out: dir,
@@ -223,7 +231,7 @@ fn main() -> ExitCode {
         } => commands::plot(&inputs, &output, wedges, title, t_range, &dir),
         Command::Inspect { log, json } => commands::inspect(&log, json, out),
         Command::Completions { shell } => commands::completions(shell, Cli::command(), out),
-        Command::Man => commands::man(Cli::command(), out),
+        Command::Man { command } => commands::man(Cli::command(), command.as_deref(), out),
         Command::Schema { format } => commands::schema(format, out),
         Command::Bench {
             reps,

@@ -13,7 +13,7 @@ pub use inspect::inspect;
 pub use merge::merge;
 pub use plot::plot;
 pub use run::{run, RunArgs};
-pub use shell::{completions, man, schema};
+pub use shell::{clap_answer, completions, man, schema};
 pub use sweep::{sweep, SweepArgs};
 
 use hsim::Error;
