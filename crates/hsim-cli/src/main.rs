@@ -8,6 +8,7 @@
 mod commands;
 
 use clap::{CommandFactory, Parser, Subcommand};
+use hsim::log::live::{LiveOptions, Speed};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -35,7 +36,7 @@ enum Command {
         /// Do not write logs; only print outcomes.
         #[arg(long)]
         no_log: bool,
-        /// Worker threads (default: all cores).
+        /// Worker threads (default: all cores; at most 8 per core, and 64 on any machine).
         #[arg(long)]
         threads: Option<usize>,
         /// Print each outcome as one JSON line instead of text.
@@ -48,9 +49,9 @@ enum Command {
         /// Port of the live view.
         #[arg(long, default_value_t = hsim::log::live::DEFAULT_PORT, requires = "live")]
         port: u16,
-        /// Simulated seconds per wall-clock second in the live view.
+        /// Simulated seconds per wall-clock second in the live view, from 1e-6 to 1e9.
         #[arg(long, default_value_t = hsim::log::live::DEFAULT_SPEED, requires = "live",
-              value_parser = positive_speed)]
+              allow_negative_numbers = true)]
         speed: f64,
         /// With --no-log, run every point-mass scenario on its own rather than in lockstep
         /// batches (the results are the same either way).
@@ -73,7 +74,7 @@ enum Command {
         /// Run a deterministic share of the runs: i/N, or `auto` for a Slurm job array.
         #[arg(long)]
         shard: Option<String>,
-        /// Worker threads (default: all cores).
+        /// Worker threads (default: all cores; at most 8 per core, and 64 on any machine).
         #[arg(long)]
         threads: Option<usize>,
         /// Run every run on its own: no lockstep batches of point-mass runs (the results are
@@ -128,8 +129,12 @@ enum Command {
         /// bash, zsh, fish, elvish or powershell.
         shell: clap_complete::Shell,
     },
-    /// Print hsim's man page (roff): `hsim man > hsim.1; man ./hsim.1`.
-    Man,
+    /// Print hsim's man page (roff): `hsim man > hsim.1; man ./hsim.1`; or a command's page
+    /// (hsim-run(1): `hsim man run`).
+    Man {
+        /// The command whose page to print (default: hsim's own).
+        command: Option<String>,
+    },
     /// Print the JSON Schema of the scenario or the sweep format (shipped in docs/schemas/; a
     /// `#:schema` directive in a file lets Taplo-based editors complete and check its keys).
     Schema {
@@ -161,8 +166,12 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return commands::exit(commands::clap_answer(e)),
+    };
     let out = &mut std::io::stdout().lock();
-    let result = match Cli::parse().command {
+    let result = match cli.command {
         Command::Run {
             scenarios,
             out: dir,
@@ -173,21 +182,24 @@ fn main() -> ExitCode {
             port,
             speed,
             scalar,
-        } => {
-            let live = live.then_some(hsim::log::live::LiveOptions {
-                port,
-                speed,
-                stop: None,
-            });
-            let opts = commands::RunArgs {
-                dir: (!no_log).then_some(dir),
-                threads,
-                json,
-                live,
-                scalar,
-            };
-            commands::run(&scenarios, opts, out)
-        }
+        } => match live.then(|| Speed::new(speed)).transpose() {
+            Ok(speed) => {
+                let live = speed.map(|speed| LiveOptions {
+                    port,
+                    speed,
+                    stop: None,
+                });
+                let opts = commands::RunArgs {
+                    dir: (!no_log).then_some(dir),
+                    threads,
+                    json,
+                    live,
+                    scalar,
+                };
+                commands::run(&scenarios, opts, out)
+            }
+            Err(e) => Err(commands::fail(e)),
+        },
         Command::Sweep {
             sweep,
             out: dir,
@@ -222,7 +234,7 @@ fn main() -> ExitCode {
         } => commands::plot(&inputs, &output, wedges, title, t_range, &dir),
         Command::Inspect { log, json } => commands::inspect(&log, json, out),
         Command::Completions { shell } => commands::completions(shell, Cli::command(), out),
-        Command::Man => commands::man(Cli::command(), out),
+        Command::Man { command } => commands::man(Cli::command(), command.as_deref(), out),
         Command::Schema { format } => commands::schema(format, out),
         Command::Bench {
             reps,
@@ -234,13 +246,4 @@ fn main() -> ExitCode {
         } => commands::bench(reps, quick, lockstep, dir, probe, t_scale, out),
     };
     commands::exit(result)
-}
-
-/// A speed ratio: a finite number above zero.
-fn positive_speed(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Ok(_) => Err("the speed must be a finite number above 0".into()),
-        Err(e) => Err(e.to_string()),
-    }
 }
