@@ -4,7 +4,7 @@
 
 mod reference;
 
-pub use reference::reference_point_mass;
+pub use reference::{reference_point_mass, Reference};
 
 use crate::runner::{run_scenario, RunOptions, RunReport};
 use crate::scenario::{self, Scenario};
@@ -219,7 +219,7 @@ fn time_cases(
     let mut steps = vec![0u64; n];
     for _ in 0..opts.reps {
         let t0 = Instant::now();
-        steps[n - 1] = reference_point_mass(black_box(cases[0].1.sim.t_final), 32).1;
+        steps[n - 1] = reference_point_mass(black_box(cases[0].1.sim.t_final), 32).steps;
         walls[n - 1].push(t0.elapsed().as_secs_f64());
         for (i, (_, sc, log)) in cases.iter().enumerate() {
             let r = run_once(sc, *log, &opts.out)?;
