@@ -134,7 +134,7 @@ enum Command {
         #[arg(value_enum)]
         format: hsim::schema::Format,
     },
-    /// Print speed and memory figures of the engine against a plain reference loop, with targets.
+    /// Print speed and memory figures of the engine, measured beside a plain reference loop.
     Bench {
         /// Repetitions per case; medians are printed.
         #[arg(long, default_value_t = 5)]
@@ -145,7 +145,7 @@ enum Command {
         /// Folder for the logs of the logging cases.
         #[arg(long, default_value = "out/bench")]
         out: PathBuf,
-        /// Only the figures of sweeps in lockstep (about a minute).
+        /// Only the figures of the 16-run sweeps: lockstep against single runs.
         #[arg(long)]
         lockstep: bool,
         /// Internal: run one case in this process and print its peak memory.

@@ -1,5 +1,6 @@
-//! `hsim bench`: speed and memory figures of the engine, printed, never asserted (the machines
-//! are shared and noisy). Every case runs `reps` times, interleaved with its reference, and the
+//! `hsim bench`: speed and memory figures of the engine, measured and printed, never asserted
+//! (the machines are shared and noisy), and no figure to compare them with but the ones it
+//! measures beside them. Every case runs `reps` times, interleaved with its reference, and the
 //! medians are printed; peak memory is read from a child process per case.
 
 mod reference;
@@ -9,7 +10,6 @@ pub use reference::{reference_point_mass, Reference};
 use crate::runner::{run_scenario, RunOptions, RunReport};
 use crate::scenario::{self, Scenario};
 use crate::{keys, outln, Error};
-use rayon::prelude::*;
 use std::hint::black_box;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -20,11 +20,19 @@ const PM_TWO_OBSTACLES: &str = include_str!("../../../../scenarios/pm_two_obstac
 const NH_TWO_OBSTACLES: &str = include_str!("../../../../scenarios/nh_two_obstacles.toml");
 const DES_TWO_OBSTACLES: &str =
     include_str!("../../../../scenarios/des_quadratic_two_obstacles.toml");
-
-/// The unicycle's target of the performance issue, in ns per step on the machine it was set on.
-const UNICYCLE_TARGET_NS: f64 = 60.0;
-/// The plain loop of the point mass beside which that target was set, ns per step.
-const PLAIN_LOOP_NS: f64 = 26.6;
+/// The sweeps of the lockstep figures, each with its base scenario.
+const SWEEPS: [(&str, &str, &str); 2] = [
+    (
+        "bench16_pm",
+        include_str!("../../../../sweeps/bench16_pm.toml"),
+        PM_TWO_OBSTACLES,
+    ),
+    (
+        "bench16_nh",
+        include_str!("../../../../sweeps/bench16_nh.toml"),
+        NH_TWO_OBSTACLES,
+    ),
+];
 
 /// Settings of a benchmark run.
 pub struct BenchOptions {
@@ -32,14 +40,14 @@ pub struct BenchOptions {
     pub reps: usize,
     /// Horizons divided by 10, for a quick look.
     pub quick: bool,
-    /// Only the figures of sweeps in lockstep.
+    /// Only the figures of the sweeps (lockstep against single runs).
     pub lockstep_only: bool,
     /// Folder for the logs of the logging cases.
     pub out: PathBuf,
 }
 
-/// A shipped scenario named `name`, its horizon scaled by `t_scale` and `edits` (dotted key,
-/// value) applied.
+/// A shipped scenario named `name` with `edits` (dotted key, value) applied, then its horizon
+/// scaled by `t_scale`.
 fn scenario(
     name: &str,
     text: &str,
@@ -49,17 +57,62 @@ fn scenario(
     let origin = PathBuf::from(format!("{name}.toml"));
     let invalid = |key: &str, m: String| Error::invalid(&origin, 0, key, m);
     let mut table: toml::Table = toml::from_str(text).map_err(|e| invalid("", e.to_string()))?;
+    let mut set = |k: &str, v: toml::Value| keys::set(&mut table, k, v).map_err(|m| invalid(k, m));
+    set("name", toml::Value::String(name.into()))?;
+    for (k, v) in edits {
+        set(k, v.clone())?;
+    }
     let t_final = table
         .get("t_final")
         .and_then(toml::Value::as_float)
         .unwrap_or(1.0);
-    let mut set = |k: &str, v: toml::Value| keys::set(&mut table, k, v).map_err(|m| invalid(k, m));
-    set("name", toml::Value::String(name.into()))?;
-    set("t_final", toml::Value::Float(t_final * t_scale))?;
-    for (k, v) in edits {
-        set(k, v.clone())?;
-    }
+    keys::set(&mut table, "t_final", toml::Value::Float(t_final * t_scale))
+        .map_err(|m| invalid("t_final", m))?;
     scenario::from_table(table, &origin).map_err(|e| invalid(&e.field, e.reason))
+}
+
+/// The runs of a shipped sweep file (its `[set]` and its `[[axis]]` of `key` and `values`, the
+/// first axis varying slowest) over `base`, horizons scaled by `t_scale`.
+fn sweep_runs(name: &str, sweep: &str, base: &str, t_scale: f64) -> Result<Vec<Scenario>, Error> {
+    let origin = PathBuf::from(format!("sweeps/{name}.toml"));
+    let invalid = |key: &str, m: String| Error::invalid(&origin, 0, key, m);
+    let table: toml::Table = toml::from_str(sweep).map_err(|e| invalid("", e.to_string()))?;
+    let fixed: Vec<(String, toml::Value)> = table
+        .get("set")
+        .and_then(toml::Value::as_table)
+        .map(|t| t.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
+        .unwrap_or_default();
+    let mut points = vec![fixed];
+    let axes = table.get("axis").and_then(toml::Value::as_array);
+    for axis in axes.into_iter().flatten() {
+        let key = axis.get("key").and_then(toml::Value::as_str);
+        let values = axis.get("values").and_then(toml::Value::as_array);
+        let (Some(key), Some(values)) = (key, values) else {
+            return Err(invalid(
+                "axis",
+                "the bench reads axes of key and values only".into(),
+            ));
+        };
+        points = points
+            .iter()
+            .flat_map(|p| {
+                values.iter().map(move |v| {
+                    let mut p = p.clone();
+                    p.push((key.to_string(), v.clone()));
+                    p
+                })
+            })
+            .collect();
+    }
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let edits: Vec<(&str, toml::Value)> =
+                p.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+            scenario(&format!("{name}_{i}"), base, t_scale, &edits)
+        })
+        .collect()
 }
 
 /// Every engine case: (label, scenario, write a log).
@@ -186,21 +239,20 @@ fn probe_child(case: &str, t_scale: f64, out: &Path) -> Option<u64> {
 pub fn bench(opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     let t_scale = if opts.quick { 0.1 } else { 1.0 };
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::write(&opts.out, e))?;
-    if opts.lockstep_only {
-        return lockstep_figures(opts, t_scale, out);
-    }
-    let cases = cases(t_scale)?;
     outln!(
         out,
         "hsim bench: {} repetitions per case, medians; {} threads available; horizons x{t_scale}",
         opts.reps,
         rayon::current_num_threads()
     )?;
+    if opts.lockstep_only {
+        return sweep_figures(opts, t_scale, out);
+    }
+    let cases = cases(t_scale)?;
     let medians = engine_cases(&cases, opts, t_scale, out)?;
     logging_figures(&medians, opts, out)?;
     memory_figures(&cases, opts, t_scale, out)?;
-    sweep_figures(opts, t_scale, out)?;
-    lockstep_figures(opts, t_scale, out)
+    sweep_figures(opts, t_scale, out)
 }
 
 /// Median wall times and step counts of every case, the reference's last.
@@ -290,25 +342,11 @@ fn engine_cases(
     outln!(out)?;
     outln!(
         out,
-        "engine / reference, pm_no_obstacle (ns per step): {:.3} (target <= 1.15, goal 1.0)",
-        ns(0) / ns(reference)
-    )?;
-    outln!(
-        out,
-        "engine with two obstacles / reference without (cost of the hybrid logic): {:.3} \
-         (target <= 1.3)",
-        ns(1) / ns(reference)
-    )?;
-    // On another machine than the issue's, the same target is its ratio to the plain loop,
-    // against the reference measured beside the unicycle.
-    outln!(
-        out,
-        "unicycle with two obstacles: {:.1} ns per step (target <= {UNICYCLE_TARGET_NS}), {:.3} \
-         of the reference (the target's {UNICYCLE_TARGET_NS} ns against the {PLAIN_LOOP_NS} ns \
-         of the plain loop it was set beside: <= {:.2})",
-        ns(2),
-        ns(2) / ns(reference),
-        UNICYCLE_TARGET_NS / PLAIN_LOOP_NS
+        "ns per step against the reference loop (the point mass without obstacles): \
+         pm_no_obstacle {:.3}, pm_two_obstacles {:.3}, nh_two_obstacles {:.3}",
+        ns(0) / ns(reference),
+        ns(1) / ns(reference),
+        ns(2) / ns(reference)
     )?;
     Ok(t.walls)
 }
@@ -317,8 +355,8 @@ fn engine_cases(
 fn logging_figures(medians: &[f64], opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     outln!(
         out,
-        "logging at 100 /s adds {:+.1} % (target <= 15 %, goal 5 %), at 1000 /s {:+.1} % \
-         (target <= 100 %) (wall time against pm_two_obstacles unlogged)",
+        "logging at 100 /s adds {:+.1} %, at 1000 /s {:+.1} % (wall time against \
+         pm_two_obstacles unlogged)",
         (medians[5] / medians[1] - 1.0) * 100.0,
         (medians[6] / medians[1] - 1.0) * 100.0
     )?;
@@ -356,83 +394,19 @@ fn memory_figures(
     Ok(())
 }
 
-/// A sweep of 16 point-mass runs (starts moved along y), on 1 thread and on all threads.
-fn sweep_figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Result<(), Error> {
-    let sweep: Vec<Scenario> = (0..16)
-        .map(|i| {
-            let start = toml::Value::try_from([-0.5, 0.3 + 0.025 * i as f64])
-                .unwrap_or(toml::Value::Float(0.0));
-            scenario(
-                &format!("sweep_{i}"),
-                PM_TWO_OBSTACLES,
-                t_scale,
-                &[("vehicle.start", start)],
-            )
-        })
-        .collect::<Result<_, _>>()?;
-    let all_runs = || {
-        sweep
-            .par_iter()
-            .map(|s| run_once(s, false, &opts.out).map(|_| ()))
-            .collect::<Result<Vec<_>, _>>()
-    };
-    let pool1 = crate::progress::pool(Some(1))?;
-    let (mut one, mut all) = (Vec::new(), Vec::new());
-    for _ in 0..opts.reps {
-        let t0 = Instant::now();
-        pool1.install(all_runs)?;
-        one.push(t0.elapsed().as_secs_f64());
-        let t0 = Instant::now();
-        all_runs()?;
-        all.push(t0.elapsed().as_secs_f64());
-    }
-    let (m1, ma) = (median(&mut one), median(&mut all));
-    outln!(
-        out,
-        "sweep of 16 point-mass runs: 1 thread {m1:.3} s, {} threads {ma:.3} s, speed-up {:.2}",
-        rayon::current_num_threads(),
-        m1 / ma
-    )
+/// Median wall times of one sweep: its runs one by one and in lockstep on one thread, in
+/// lockstep on every thread.
+struct SweepTimes {
+    single: f64,
+    lockstep: f64,
+    lockstep_all: f64,
+    /// Runs whose outcome is the same in all three, field for field.
+    same: usize,
 }
 
-/// The 64 runs of the lockstep figures: pm_two_obstacles cut to 250 s (times `t_scale`), eight
-/// perturbation sizes by eight starts (sweeps/lockstep_pm.toml).
-fn lockstep_runs(t_scale: f64) -> Result<Vec<Scenario>, Error> {
-    let eps = [0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];
-    let starts = [
-        [-0.5, 0.5],
-        [-0.5, 0.45],
-        [-0.5, 0.4],
-        [-0.45, 0.55],
-        [-0.55, 0.5],
-        [-0.5, 0.6],
-        [-0.4, 0.5],
-        [-0.6, 0.4],
-    ];
-    let mut runs = Vec::new();
-    for (i, e) in eps.iter().enumerate() {
-        for (j, st) in starts.iter().enumerate() {
-            let start = toml::Value::try_from(*st).unwrap_or(toml::Value::Float(0.0));
-            runs.push(scenario(
-                &format!("lockstep_{i}_{j}"),
-                PM_TWO_OBSTACLES,
-                t_scale * 0.1,
-                &[
-                    ("perturbation.epsilon", toml::Value::Float(*e)),
-                    ("vehicle.start", start),
-                ],
-            )?);
-        }
-    }
-    Ok(runs)
-}
-
-/// Sweeps in lockstep: 64 point-mass runs with two obstacles, scalar and in lockstep on one
-/// thread and in lockstep on all threads, interleaved; the runs per second, the ratios beside
-/// the targets, and whether every lockstep outcome is the scalar one.
-fn lockstep_figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Result<(), Error> {
+/// One sweep's runs `reps` times in the three ways, interleaved.
+fn time_sweep(runs: &[Scenario], reps: usize) -> Result<SweepTimes, Error> {
     use crate::runner::run_all;
-    let runs = lockstep_runs(t_scale)?;
     let scs: Vec<&Scenario> = runs.iter().collect();
     let pool1 = crate::progress::pool(Some(1))?;
     let outcomes = |r: Vec<Result<RunReport, Error>>| {
@@ -440,47 +414,54 @@ fn lockstep_figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> R
             .map(|r| r.map(|r| r.outcome))
             .collect::<Result<Vec<_>, _>>()
     };
-    let (mut scalar, mut lock1, mut lock_all) = (Vec::new(), Vec::new(), Vec::new());
+    let mut walls: [Vec<f64>; 3] = Default::default();
     let mut same = 0;
-    for _ in 0..opts.reps {
+    for _ in 0..reps {
         let t0 = Instant::now();
         let a = outcomes(pool1.install(|| run_all(&scs, &[], None, true)))?;
-        scalar.push(t0.elapsed().as_secs_f64());
+        walls[0].push(t0.elapsed().as_secs_f64());
         let t0 = Instant::now();
         let b = outcomes(pool1.install(|| run_all(&scs, &[], None, false)))?;
-        lock1.push(t0.elapsed().as_secs_f64());
+        walls[1].push(t0.elapsed().as_secs_f64());
         let t0 = Instant::now();
         let c = outcomes(run_all(&scs, &[], None, false))?;
-        lock_all.push(t0.elapsed().as_secs_f64());
+        walls[2].push(t0.elapsed().as_secs_f64());
         same = (0..a.len())
             .filter(|&i| a[i] == b[i] && a[i] == c[i])
             .count();
     }
-    let (s, l1, la) = (
-        median(&mut scalar),
-        median(&mut lock1),
-        median(&mut lock_all),
-    );
-    let n = runs.len() as f64;
-    let t_final = runs.first().map_or(0.0, |r| r.sim.t_final);
-    outln!(
-        out,
-        "lockstep sweep of {n} point-mass runs, two obstacles, {t_final} s each ({} lanes): \
-         scalar 1 thread {s:.3} s ({:.2} runs/s), lockstep 1 thread {l1:.3} s ({:.2} runs/s), \
-         lockstep {} threads {la:.3} s ({:.2} runs/s)",
-        crate::runner::LANES,
-        n / s,
-        n / l1,
-        rayon::current_num_threads(),
-        n / la
-    )?;
-    outln!(
-        out,
-        "lockstep / scalar on 1 thread: {:.2}x (target >= 3, goal 6); lockstep on {} threads / \
-         on 1: {:.2}x (target >= 1.8); outcomes identical to the scalar runs: {same} of {}",
-        s / l1,
-        rayon::current_num_threads(),
-        l1 / la,
-        runs.len()
-    )
+    let [single, lockstep, lockstep_all] = walls.map(|mut w| median(&mut w));
+    Ok(SweepTimes {
+        single,
+        lockstep,
+        lockstep_all,
+        same,
+    })
+}
+
+/// The 16-run sweeps of the point mass and the unicycle past two obstacles
+/// (sweeps/bench16_pm.toml, sweeps/bench16_nh.toml): as 16 single runs and in lockstep on one
+/// thread, in lockstep on every thread; the ratios, and whether every lockstep outcome is the
+/// single run's.
+fn sweep_figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Result<(), Error> {
+    let threads = rayon::current_num_threads();
+    for (name, sweep, base) in SWEEPS {
+        let runs = sweep_runs(name, sweep, base, t_scale)?;
+        let t = time_sweep(&runs, opts.reps)?;
+        let n = runs.len();
+        let t_final = runs.first().map_or(0.0, |r| r.sim.t_final);
+        outln!(
+            out,
+            "{name}, {n} runs of {t_final} s: single runs 1 thread {:.3} s, lockstep 1 thread \
+             {:.3} s ({:.3} of the single runs), lockstep {threads} threads {:.3} s ({:.2}x \
+             1 thread); outcomes identical to the single runs: {} of {n}",
+            t.single,
+            t.lockstep,
+            t.lockstep / t.single,
+            t.lockstep_all,
+            t.lockstep / t.lockstep_all,
+            t.same
+        )?;
+    }
+    Ok(())
 }
