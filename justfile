@@ -15,8 +15,7 @@ run scenario="scenarios/pm_two_obstacles.toml":
 # Check logs with the official Python MCAP reader and its protobuf decoder
 # (pip install mcap mcap-protobuf-support foxglove-schemas-protobuf).
 check-logs +files="out/*.mcap":
-    python3 scripts/check_mcap.py {{files}}
-    python3 scripts/validate_logs.py {{files}}
+    python3 scripts/check_logs.py {{files}}
 
 # Watch a scenario live in Foxglove (Open connection: ws://localhost:8765).
 live scenario="scenarios/pm_two_obstacles.toml":
