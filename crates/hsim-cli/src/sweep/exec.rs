@@ -1,7 +1,7 @@
 //! Running a sweep: every run of this shard in parallel (a limit search bisects per grid
 //! point), rows appended as runs complete, resume from an earlier summary, stop on a signal.
 
-use super::plan::{Point, Run, Sweep};
+use super::plan::{Point, Points, Run, Sweep};
 use super::summary::{self, LimitResult, LimitRow, Row, RowLog};
 use super::{canonical, McapMode, SweepOptions};
 use crate::runner::{run_scenario, RunOptions};
@@ -143,10 +143,10 @@ impl Ctx<'_> {
     /// rows of the points; None for those left open once stopped.
     fn limits(
         &self,
-        points: &[&Point],
+        points: &[Point],
         spec: &super::LimitSpec,
     ) -> Result<Vec<Option<LimitRow>>, Error> {
-        let mut rows: Vec<LimitRow> = points.iter().map(|p| new_row(p)).collect();
+        let mut rows: Vec<LimitRow> = points.iter().map(new_row).collect();
         let vs = scan_values(spec);
         let runs: Vec<Run> = points
             .iter()
@@ -181,7 +181,7 @@ impl Ctx<'_> {
     /// point still open as one set of runs, counting the runs in `rows`. False once stopped.
     fn bisect(
         &self,
-        points: &[&Point],
+        points: &[Point],
         spec: &super::LimitSpec,
         rows: &mut [LimitRow],
         open: &mut [Option<(f64, f64)>],
@@ -200,7 +200,7 @@ impl Ctx<'_> {
             let runs: Vec<Run> = active
                 .iter()
                 .zip(&mids)
-                .map(|(&k, &m)| self.sweep.run(points[k], Some(m)))
+                .map(|(&k, &m)| self.sweep.run(&points[k], Some(m)))
                 .collect::<Result<_, _>>()?;
             let found = self.execute_all(&runs);
             if found.iter().any(Option::is_none) {
@@ -271,29 +271,23 @@ fn bracket(
     }
 }
 
-/// Prints the number of runs and the first few points; runs nothing.
-fn dry_run(
-    sweep: &Sweep,
-    points: &[Point],
-    mine: &[&Point],
-    out: &mut dyn Write,
-) -> Result<(), Error> {
+/// Prints the number of runs and the first few points of this shard, `mine`; runs nothing.
+fn dry_run(sweep: &Sweep, mine: Points<'_>, out: &mut dyn Write) -> Result<(), Error> {
+    let (total, n) = (sweep.point_count(), mine.len());
     match &sweep.limit {
-        None => outln!(out, "{}: {} runs ({} in this shard)", sweep.name, points.len(), mine.len())?,
+        None => outln!(out, "{}: {total} runs ({n} in this shard)", sweep.name)?,
         Some((k, l)) => outln!(
             out,
-            "{}: limit search on {k} in [{}, {}] to {} at {} grid points ({} in this shard), about {} runs each",
+            "{}: limit search on {k} in [{}, {}] to {} at {total} grid points ({n} in this shard), about {} runs each",
             sweep.name,
             l.low,
             l.high,
             l.tolerance,
-            points.len(),
-            mine.len(),
-            l.scan.max(2) + ((l.high - l.low) / l.tolerance).log2().ceil().max(0.0) as usize
+            sweep.runs_per_point()
         )?,
     }
-    for p in mine.iter().take(5) {
-        let spec = sweep.spec(p, sweep.limit.as_ref().map(|(_, l)| l.low));
+    for p in mine.take(5) {
+        let spec = sweep.spec(&p, sweep.limit.as_ref().map(|(_, l)| l.low));
         outln!(
             out,
             "  run {} point {}: {}",
@@ -302,8 +296,8 @@ fn dry_run(
             canonical(&spec.assignments)
         )?;
     }
-    if mine.len() > 5 {
-        outln!(out, "  ... {} more", mine.len() - 5)?;
+    if n > 5 {
+        outln!(out, "  ... {} more", n - 5)?;
     }
     Ok(())
 }
@@ -325,27 +319,49 @@ fn prepare(sweep: &Sweep, opts: &SweepOptions, stem: &str) -> Result<Vec<Row>, E
     Ok(previous)
 }
 
-/// Runs this shard's points on the worker threads: whether every one is done, and the limit
-/// rows of a limit search.
+/// The runs a shard starts together, a chunk of its points at a time: enough to fill the
+/// lockstep batches of every thread, few enough that their scenarios take little memory (a
+/// shard's points are never all expanded at once).
+const CHUNK_RUNS: usize = 4096;
+
+/// Runs this shard's points, `mine`, on the worker threads, a chunk of points at a time:
+/// whether every one is done, and the limit rows of a limit search.
 fn run_points(
     ctx: &Ctx<'_>,
-    mine: &[&Point],
+    mut mine: Points<'_>,
     threads: Option<usize>,
 ) -> Result<(bool, Vec<LimitRow>), Error> {
     let sweep = ctx.sweep;
-    progress::pool(threads)?.install(|| match &sweep.limit {
-        None => {
-            let runs: Vec<Run> = mine
-                .iter()
-                .map(|p| sweep.run(p, None))
-                .collect::<Result<_, _>>()?;
-            let rows = ctx.execute_all(&runs);
-            Ok((rows.iter().all(Option::is_some), Vec::new()))
-        }
-        Some((_, spec)) => {
-            let found = ctx.limits(mine, spec)?;
-            let limits: Vec<LimitRow> = found.into_iter().flatten().collect();
-            Ok((limits.len() == mine.len() && !ctx.stopped(), limits))
+    let scan = sweep
+        .limit
+        .as_ref()
+        .map_or(1, |(_, l)| scan_values(l).len());
+    let per_chunk = (CHUNK_RUNS / scan).max(1);
+    progress::pool(threads)?.install(|| {
+        let mut limits = Vec::new();
+        loop {
+            let chunk: Vec<Point> = mine.by_ref().take(per_chunk).collect();
+            if chunk.is_empty() {
+                return Ok((true, limits));
+            }
+            let done = match &sweep.limit {
+                None => {
+                    let runs: Vec<Run> = chunk
+                        .iter()
+                        .map(|p| sweep.run(p, None))
+                        .collect::<Result<_, _>>()?;
+                    ctx.execute_all(&runs).iter().all(Option::is_some)
+                }
+                Some((_, spec)) => {
+                    let found = ctx.limits(&chunk, spec)?;
+                    let done = found.iter().all(Option::is_some) && !ctx.stopped();
+                    limits.extend(found.into_iter().flatten());
+                    done
+                }
+            };
+            if !done {
+                return Ok((false, limits));
+            }
         }
     })
 }
@@ -384,14 +400,10 @@ pub fn sweep(
     stop: &AtomicBool,
     out: &mut dyn Write,
 ) -> Result<SweepEnd, Error> {
-    let sweep = Sweep::load_until(path, stop)?;
-    let points = sweep.points();
-    let mine: Vec<&Point> = points
-        .iter()
-        .filter(|p| opts.shard.is_none_or(|(i, n)| p.index % n == i))
-        .collect();
+    let sweep = Sweep::load_shard(path, opts.shard, stop)?;
+    let mine = sweep.shard_points(opts.shard);
     if opts.dry_run {
-        dry_run(&sweep, &points, &mine, out)?;
+        dry_run(&sweep, mine, out)?;
         return Ok(SweepEnd::Complete);
     }
     let (stem, _) = summary::file_names(opts.shard);
@@ -416,7 +428,7 @@ pub fn sweep(
         bar: progress::bar(total, template, "sweep"),
         scalar: opts.scalar,
     };
-    let (complete, mut limits) = run_points(&ctx, &mine, opts.threads)?;
+    let (complete, mut limits) = run_points(&ctx, mine, opts.threads)?;
     ctx.bar.finish_and_clear();
     if let Some(e) = ctx.fatal.into_inner().ok().flatten() {
         return Err(e);

@@ -62,40 +62,35 @@ fn check_complete(
             dup.len()
         ));
     }
-    let points = sweep.points();
+    let total = sweep.point_count();
     if sweep.limit.is_some() {
-        let mut per_point = vec![0usize; points.len()];
-        for l in limits {
-            if let Some(c) = per_point.get_mut(l.point) {
-                *c += 1;
-            }
+        let mut per_point: HashMap<usize, usize> = HashMap::new();
+        for l in limits.iter().filter(|l| l.point < total) {
+            *per_point.entry(l.point).or_default() += 1;
         }
-        return match per_point.iter().enumerate().find(|(_, c)| **c != 1) {
-            Some((p, c)) => fail(format!(
-                "grid point {p} has {c} limit results (need exactly 1)"
+        let count = |p: usize| per_point.get(&p).copied().unwrap_or(0);
+        return match (0..total).find(|&p| count(p) != 1) {
+            Some(p) => fail(format!(
+                "grid point {p} has {} limit results (need exactly 1)",
+                count(p)
             )),
             None => Ok(()),
         };
     }
-    // Ids come from the assignments alone: no scenario is built.
-    let expected: Vec<String> = points.iter().map(|p| sweep.spec(p, None).id).collect();
-    let missing: Vec<&String> = expected
-        .iter()
-        .filter(|id| !seen.contains_key(id.as_str()))
-        .collect();
-    if let Some(first) = missing.first() {
+    // Ids come from the assignments alone: no scenario is built, and the points are computed
+    // one at a time.
+    let mut missing = sweep
+        .points()
+        .map(|p| sweep.spec(&p, None).id)
+        .filter(|id| !seen.contains_key(id.as_str()));
+    if let Some(first) = missing.next() {
         return fail(format!(
-            "{} of {} runs are missing, e.g. {first}",
-            missing.len(),
-            expected.len()
+            "{} of {total} runs are missing, e.g. {first}",
+            1 + missing.count(),
         ));
     }
-    if rows.len() != expected.len() {
-        return fail(format!(
-            "{} rows for a sweep of {} runs",
-            rows.len(),
-            expected.len()
-        ));
+    if rows.len() != total {
+        return fail(format!("{} rows for a sweep of {total} runs", rows.len()));
     }
     Ok(())
 }
@@ -107,7 +102,10 @@ pub fn merge(
     out: &Path,
     stdout: &mut dyn Write,
 ) -> Result<(), Error> {
-    let sweep = Sweep::load(sweep_path)?;
+    // The merged summary is held whole: refused, as a sweep on one machine is, where it cannot
+    // fit.
+    let sweep = Sweep::open(sweep_path)?;
+    sweep.fits(None)?;
     let (mut rows, mut limits) = read_shards(dirs)?;
     check_complete(&sweep, &rows, &limits, out)?;
     std::fs::create_dir_all(out).map_err(|e| Error::write(out, e))?;

@@ -3,13 +3,16 @@
 //! (what runs) is apart from the execution (running them) and the summary (what they gave).
 
 mod exec;
+mod memory;
 mod merge;
 mod plan;
 mod summary;
 
 pub use exec::{sweep, SweepEnd};
 pub use merge::merge;
-pub use plan::{canonical, value_text, Axis, LimitSpec, Point, Run, RunSpec, Sweep};
+pub use plan::{
+    canonical, value_text, Axis, LimitSpec, Point, Points, Run, RunSpec, Sweep, ROW_BYTES,
+};
 pub use summary::{csv_header, csv_line, read_limits, read_rows, LimitResult, LimitRow, Row};
 
 use serde::Deserialize;

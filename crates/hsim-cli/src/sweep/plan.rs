@@ -9,6 +9,7 @@ use crate::Error;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A sweep file as written (docs/sweeps.md).
 #[derive(Debug, Deserialize, schemars::JsonSchema)]
@@ -30,6 +31,10 @@ pub(crate) struct RawSweep {
 
 /// The default bound on a sweep's grid points (`max_runs` in the sweep file raises it).
 pub const DEFAULT_MAX_RUNS: usize = 100_000;
+
+/// What one summary row is reckoned to cost in memory while a sweep runs and writes its summary
+/// (the row, its copy for the final summary, and its CSV and JSON lines), in bytes.
+pub const ROW_BYTES: usize = 2048;
 
 fn default_max_runs() -> usize {
     DEFAULT_MAX_RUNS
@@ -62,8 +67,44 @@ struct RawLimit {
 pub struct Axis {
     /// Dotted keys.
     pub keys: Vec<String>,
+    /// The values, computed point by point for a range.
+    values: Values,
+}
+
+/// The values of an axis: a list as written, or a range whose k-th value is computed when it
+/// is needed (so that a long range takes no memory).
+#[derive(Debug, Clone)]
+enum Values {
     /// Each point gives one value per key.
-    pub points: Vec<Vec<toml::Value>>,
+    List(Vec<Vec<toml::Value>>),
+    /// `n` values from a to b, evenly or (log) geometrically spaced; one key.
+    Range { a: f64, b: f64, n: usize, log: bool },
+}
+
+impl Axis {
+    /// The number of points on the axis.
+    pub fn len(&self) -> usize {
+        match &self.values {
+            Values::List(v) => v.len(),
+            Values::Range { n, .. } => *n,
+        }
+    }
+
+    /// Never true: an axis has at least one point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The `k`-th point's (key, value) pairs, appended to `out`.
+    fn assign(&self, k: usize, out: &mut Vec<(String, toml::Value)>) {
+        match &self.values {
+            Values::List(v) => out.extend(self.keys.iter().cloned().zip(v[k].iter().cloned())),
+            &Values::Range { a, b, n, log } => out.push((
+                self.keys[0].clone(),
+                toml::Value::Float(spaced_value((a, b, n), log, k)),
+            )),
+        }
+    }
 }
 
 /// A search for the largest value of the limit key whose run converges without collision.
@@ -94,6 +135,8 @@ pub struct Sweep {
     set: Vec<String>,
     /// The axes, first varying slowest.
     pub axes: Vec<Axis>,
+    /// The number of grid points, at most `max_runs`.
+    count: usize,
     /// The limit key and search, if any.
     pub limit: Option<(String, LimitSpec)>,
     /// Which runs write logs.
@@ -108,6 +151,38 @@ pub struct Point {
     /// (key, value) for every axis key.
     pub assignments: Vec<(String, toml::Value)>,
 }
+
+/// The points of a sweep or of one shard, in index order, each computed when it is reached.
+#[derive(Debug, Clone)]
+pub struct Points<'a> {
+    sweep: &'a Sweep,
+    next: usize,
+    step: usize,
+}
+
+impl Iterator for Points<'_> {
+    type Item = Point;
+
+    fn next(&mut self) -> Option<Point> {
+        if self.next >= self.sweep.count {
+            return None;
+        }
+        let p = self.sweep.point(self.next);
+        self.next = self.next.saturating_add(self.step);
+        Some(p)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self
+            .sweep
+            .count
+            .saturating_sub(self.next)
+            .div_ceil(self.step);
+        (n, Some(n))
+    }
+}
+
+impl ExactSizeIterator for Points<'_> {}
 
 /// A run: its point, its assignments and its id.
 #[derive(Debug, Clone)]
@@ -166,14 +241,28 @@ pub fn value_text(v: &toml::Value) -> String {
     }
 }
 
-/// `n` values from a to b, evenly or (log) geometrically spaced; at most `max` of them.
+/// The `k`-th of `n` values from a to b, evenly or (log) geometrically spaced.
+fn spaced_value((a, b, n): (f64, f64, usize), log: bool, k: usize) -> f64 {
+    let f = if n == 1 {
+        0.0
+    } else {
+        k as f64 / (n - 1) as f64
+    };
+    if log {
+        (a.ln() + f * (b.ln() - a.ln())).exp()
+    } else {
+        a + f * (b - a)
+    }
+}
+
+/// A range of `n` values from a to b, checked: at most `max` of them.
 fn spaced(
     path: &Path,
     akey: &str,
     (a, b, n): (f64, f64, usize),
     log: bool,
     max: usize,
-) -> Result<Vec<toml::Value>, Error> {
+) -> Result<Values, Error> {
     if n > max {
         let m = format!("{n} values; a sweep has at most max_runs = {max} points");
         return Err(Error::invalid(path, 0, akey, m));
@@ -186,23 +275,7 @@ fn spaced(
             "a range needs finite ends (positive for logspace) and a count >= 1",
         ));
     }
-    let at = |k: usize| {
-        if n == 1 {
-            0.0
-        } else {
-            k as f64 / (n - 1) as f64
-        }
-    };
-    Ok((0..n)
-        .map(|k| {
-            let f = at(k);
-            toml::Value::Float(if log {
-                (a.ln() + f * (b.ln() - a.ln())).exp()
-            } else {
-                a + f * (b - a)
-            })
-        })
-        .collect())
+    Ok(Values::Range { a, b, n, log })
 }
 
 /// `[start, stop, count]`: exactly three numbers, the count a whole number.
@@ -236,7 +309,7 @@ fn axis(path: &Path, i: usize, a: &RawAxis, max: usize) -> Result<Axis, Error> {
         }
     };
     let values = match (&a.values, &a.linspace, &a.logspace) {
-        (Some(v), None, None) => v.clone(),
+        (Some(v), None, None) => list(path, &akey, keys.len(), v)?,
         (None, Some(r), None) => spaced(path, &akey, range(path, &akey, r)?, false, max)?,
         (None, None, Some(r)) => spaced(path, &akey, range(path, &akey, r)?, true, max)?,
         _ => {
@@ -244,27 +317,39 @@ fn axis(path: &Path, i: usize, a: &RawAxis, max: usize) -> Result<Axis, Error> {
             return Err(Error::invalid(path, 0, &akey, m));
         }
     };
+    if let (Values::Range { a, b, n, log }, true) = (&values, keys.len() > 1) {
+        let first = toml::Value::Float(spaced_value((*a, *b, *n), *log, 0));
+        return Err(zip_error(path, &akey, keys.len(), &first));
+    }
+    Ok(Axis { keys, values })
+}
+
+/// The values of a `values` list, each a list of one value per key for a zip.
+fn list(path: &Path, akey: &str, keys: usize, values: &[toml::Value]) -> Result<Values, Error> {
     if values.is_empty() {
-        return Err(Error::invalid(path, 0, &akey, "no values"));
+        return Err(Error::invalid(path, 0, akey, "no values"));
     }
     let points = values
-        .into_iter()
+        .iter()
         .map(|v| match v {
-            v if keys.len() == 1 => Ok(vec![v]),
-            toml::Value::Array(a) if a.len() == keys.len() => Ok(a),
-            other => Err(Error::invalid(
-                path,
-                0,
-                &akey,
-                format!(
-                    "a zip of {n} keys needs each value to be a list of {n} (got {})",
-                    value_text(&other),
-                    n = keys.len()
-                ),
-            )),
+            v if keys == 1 => Ok(vec![v.clone()]),
+            toml::Value::Array(a) if a.len() == keys => Ok(a.clone()),
+            other => Err(zip_error(path, akey, keys, other)),
         })
         .collect::<Result<_, _>>()?;
-    Ok(Axis { keys, points })
+    Ok(Values::List(points))
+}
+
+fn zip_error(path: &Path, akey: &str, keys: usize, got: &toml::Value) -> Error {
+    Error::invalid(
+        path,
+        0,
+        akey,
+        format!(
+            "a zip of {keys} keys needs each value to be a list of {keys} (got {})",
+            value_text(got)
+        ),
+    )
 }
 
 /// The `[limit]` table, checked against the axes.
@@ -295,11 +380,30 @@ impl Sweep {
     /// Reads and validates a sweep file and its base scenario, and checks every grid point
     /// (both ends of a limit search) before anything runs.
     pub fn load(path: &Path) -> Result<Self, Error> {
-        Self::load_until(path, &std::sync::atomic::AtomicBool::new(false))
+        Self::load_until(path, &AtomicBool::new(false))
     }
 
     /// As [`Sweep::load`], stopping with [`Error::Interrupted`] once `stop` is set.
-    pub fn load_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Result<Self, Error> {
+    pub fn load_until(path: &Path, stop: &AtomicBool) -> Result<Self, Error> {
+        Self::load_shard(path, None, stop)
+    }
+
+    /// As [`Sweep::load_until`] for the points of `shard` (i, N) alone: refuses a shard whose
+    /// rows cannot fit in memory ([`Sweep::fits`]), then checks the shard's points.
+    pub fn load_shard(
+        path: &Path,
+        shard: Option<(usize, usize)>,
+        stop: &AtomicBool,
+    ) -> Result<Self, Error> {
+        let sweep = Self::open(path)?;
+        sweep.fits(shard)?;
+        sweep.check_points(shard, stop)?;
+        Ok(sweep)
+    }
+
+    /// Reads and validates a sweep file and its base scenario and counts the grid points, but
+    /// builds no run's scenario (what `hsim merge` needs: the run ids).
+    pub fn open(path: &Path) -> Result<Self, Error> {
         let text = scenario::read_text(path)?;
         // Errors of the sweep file's own keys get the key's line.
         let loc = scenario::Locator::new(path, &text);
@@ -309,14 +413,10 @@ impl Sweep {
             }
             e => e,
         };
-        Self::parse(path, text.clone(), stop).map_err(located)
+        Self::parse(path, text.clone()).map_err(located)
     }
 
-    fn parse(
-        path: &Path,
-        text: String,
-        stop: &std::sync::atomic::AtomicBool,
-    ) -> Result<Self, Error> {
+    fn parse(path: &Path, text: String) -> Result<Self, Error> {
         let raw: RawSweep =
             toml::from_str(&text).map_err(|e| scenario::toml_error(path, &text, &e))?;
         let base_path = path.parent().unwrap_or(Path::new(".")).join(&raw.base);
@@ -339,20 +439,18 @@ impl Sweep {
             .enumerate()
             .map(|(i, a)| axis(path, i, a, raw.max_runs))
             .collect::<Result<Vec<_>, _>>()?;
-        // The product is counted before anything is expanded.
-        let points = axes
-            .iter()
-            .try_fold(1usize, |n, a| n.checked_mul(a.points.len()));
-        if points.is_none_or(|n| n > raw.max_runs) {
-            let n = axes.iter().map(|a| a.points.len() as f64).product::<f64>();
+        // The product is counted; points are computed one at a time when they are needed.
+        let count = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.len()));
+        let Some(count) = count.filter(|&n| n <= raw.max_runs) else {
+            let n = axes.iter().map(|a| a.len() as f64).product::<f64>();
             let m = format!(
                 "{n:.0} grid points, more than max_runs = {}; raise max_runs if that is intended",
                 raw.max_runs
             );
             return Err(Error::invalid(path, 0, "axis", m));
-        }
+        };
         let limit = raw.limit.map(|l| limit(path, l, &axes)).transpose()?;
-        let sweep = Sweep {
+        Ok(Sweep {
             path: path.to_path_buf(),
             text,
             name,
@@ -361,43 +459,109 @@ impl Sweep {
             base,
             set: raw.set.keys().cloned().collect(),
             axes,
+            count,
             limit,
             mcap: raw.mcap.unwrap_or(McapMode::None),
-        };
-        for p in sweep.points() {
-            if stop.load(std::sync::atomic::Ordering::Relaxed) {
+        })
+    }
+
+    /// Builds and checks the scenario of every point of `shard` (every point without one; both
+    /// ends of a limit search), stopping with [`Error::Interrupted`] once `stop` is set.
+    pub fn check_points(
+        &self,
+        shard: Option<(usize, usize)>,
+        stop: &AtomicBool,
+    ) -> Result<(), Error> {
+        for p in self.shard_points(shard) {
+            if stop.load(Ordering::Relaxed) {
                 return Err(Error::Interrupted);
             }
-            match &sweep.limit {
-                None => drop(sweep.run(&p, None)?),
+            match &self.limit {
+                None => drop(self.run(&p, None)?),
                 Some((_, l)) => {
-                    sweep.run(&p, Some(l.low))?;
-                    sweep.run(&p, Some(l.high))?;
+                    self.run(&p, Some(l.low))?;
+                    self.run(&p, Some(l.high))?;
                 }
             }
         }
-        Ok(sweep)
+        Ok(())
     }
 
-    /// The product of the axes, first axis slowest.
-    pub fn points(&self) -> Vec<Point> {
-        let mut out = vec![Vec::new()];
-        for axis in &self.axes {
-            out = out
-                .iter()
-                .flat_map(|prefix: &Vec<(String, toml::Value)>| {
-                    axis.points.iter().map(move |vals| {
-                        let mut a = prefix.clone();
-                        a.extend(axis.keys.iter().cloned().zip(vals.iter().cloned()));
-                        a
-                    })
-                })
-                .collect();
+    /// Refuses a shard (the whole sweep without one) whose summary rows would not fit in the
+    /// memory this process may still use (docs/sweeps.md, "Sharding"): an error at `max_runs`
+    /// that says how many shards would fit.
+    pub fn fits(&self, shard: Option<(usize, usize)>) -> Result<(), Error> {
+        let Some(free) = super::memory::available() else {
+            return Ok(());
+        };
+        let mine = self.shard_points(shard).len();
+        let rows = mine as f64 * self.runs_per_point() as f64;
+        let need = rows * ROW_BYTES as f64;
+        if need <= free as f64 {
+            return Ok(());
         }
-        out.into_iter()
-            .enumerate()
-            .map(|(index, assignments)| Point { index, assignments })
-            .collect()
+        let (which, n) = match shard {
+            Some((i, n)) => (format!(", {mine} in shard {i}/{n}"), n),
+            None => (String::new(), 1),
+        };
+        let shards = (need / free as f64 * n as f64).ceil();
+        let m = format!(
+            "{} grid points{which}: their {rows:.0} summary rows need about {:.1} GB, more than \
+             the {:.1} GB of memory available; run them in at least {shards:.0} shards \
+             (--shard i/N)",
+            self.count,
+            need / 1e9,
+            free as f64 / 1e9
+        );
+        Err(scenario::Locator::new(&self.path, &self.text).error("max_runs", m))
+    }
+
+    /// The most runs a grid point takes: one, or a limit search's scan (or its two ends) and
+    /// its bisection down to the tolerance.
+    pub fn runs_per_point(&self) -> usize {
+        match &self.limit {
+            None => 1,
+            Some((_, l)) => {
+                let halvings = ((l.high - l.low) / l.tolerance).log2().ceil().max(0.0);
+                l.scan.max(2) + halvings as usize
+            }
+        }
+    }
+
+    /// The number of grid points (the product of the axes' lengths).
+    pub fn point_count(&self) -> usize {
+        self.count
+    }
+
+    /// Every point of the product of the axes, first axis slowest, each computed as it is
+    /// reached.
+    pub fn points(&self) -> Points<'_> {
+        self.shard_points(None)
+    }
+
+    /// The points of shard (i, N), those whose index is i modulo N (all points without one).
+    pub fn shard_points(&self, shard: Option<(usize, usize)>) -> Points<'_> {
+        let (i, n) = shard.unwrap_or((0, 1));
+        Points {
+            sweep: self,
+            next: i,
+            step: n.max(1),
+        }
+    }
+
+    /// Point `index` of the product of the axes (first axis slowest): its digits in the mixed
+    /// radix of the axes' lengths pick each axis's value.
+    pub fn point(&self, index: usize) -> Point {
+        let mut digits = vec![0; self.axes.len()];
+        let mut rest = index;
+        for (d, axis) in digits.iter_mut().zip(&self.axes).rev() {
+            (*d, rest) = (rest % axis.len(), rest / axis.len());
+        }
+        let mut assignments = Vec::new();
+        for (axis, &k) in self.axes.iter().zip(&digits) {
+            axis.assign(k, &mut assignments);
+        }
+        Point { index, assignments }
     }
 
     /// The swept keys, in column order (the limit key last).
@@ -498,5 +662,47 @@ mod tests {
         assert_eq!(fnv1a(&canonical(&a)), fnv1a(&canonical(&a.clone())));
         assert_ne!(fnv1a(&canonical(&a)), fnv1a(&canonical(&b)));
         assert_eq!(value_text(&toml::Value::Float(1.0)), "1.0");
+    }
+
+    /// The product of the axes as it was built before points were computed one at a time.
+    fn expanded(sweep: &Sweep) -> Vec<Vec<(String, toml::Value)>> {
+        let mut out = vec![Vec::new()];
+        for axis in &sweep.axes {
+            out = out
+                .iter()
+                .flat_map(|prefix: &Vec<(String, toml::Value)>| {
+                    (0..axis.len()).map(move |k| {
+                        let mut a = prefix.clone();
+                        axis.assign(k, &mut a);
+                        a
+                    })
+                })
+                .collect();
+        }
+        out
+    }
+
+    #[test]
+    fn points_computed_one_at_a_time_are_the_product_in_order() {
+        let dir = std::env::temp_dir().join(format!("hsim-plan-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let base =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/pm_two_obstacles.toml");
+        let text = format!(
+            "base = \"{}\"\n[[axis]]\nkey = \"perturbation.epsilon\"\nlinspace = [0.0, 0.1, 7]\n[[axis]]\nzip = [\"vehicle.start\", \"controller.q0\"]\nvalues = [[[-0.4, 0.45], 1], [[-0.4, 0.47], 2]]\n[[axis]]\nkey = \"controller.k\"\nlogspace = [0.001, 0.01, 5]\n",
+            base.display()
+        );
+        let path = dir.join("grid.toml");
+        std::fs::write(&path, text).unwrap();
+        let sweep = Sweep::open(&path).unwrap();
+        let all = expanded(&sweep);
+        assert_eq!((sweep.point_count(), sweep.points().len()), (70, 70));
+        for (p, a) in sweep.points().zip(&all) {
+            assert_eq!(canonical(&p.assignments), canonical(a), "point {}", p.index);
+        }
+        let shard: Vec<usize> = sweep.shard_points(Some((3, 4))).map(|p| p.index).collect();
+        assert_eq!(shard, (3..70).step_by(4).collect::<Vec<_>>());
+        assert_eq!(sweep.shard_points(Some((3, 4))).len(), shard.len());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
