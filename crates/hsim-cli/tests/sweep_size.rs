@@ -1,6 +1,6 @@
 //! How big a sweep may be: points are computed one at a time and a shard computes only its
-//! own, so `max_runs` may be raised far; what cannot fit in memory is refused before anything
-//! is allocated or run.
+//! own, so `max_runs` may be raised far; what cannot fit in memory, or a search that could not
+//! end, is refused before anything is allocated or run.
 
 mod common;
 
@@ -91,4 +91,31 @@ fn run_ids_and_points_of_a_shard_are_those_of_the_whole_grid() {
   run c81710457bc3bb78 point 7: perturbation.epsilon=0.05;vehicle.start=[-0.35, 0.42];controller.q0=2
 ";
     assert_eq!(text(&o.stdout), expected);
+}
+
+#[test]
+fn a_limit_search_that_could_not_end_is_refused() {
+    let d = tmpdir("size", "limit");
+    let limit = |low: &str, high: &str, tolerance: &str| {
+        let text = format!(
+            "base = \"{}\"\n[limit]\nkey = \"perturbation.epsilon\"\nlow = {low}\nhigh = {high}\ntolerance = {tolerance}\n",
+            scenarios().join("pm_one_obstacle.toml").display()
+        );
+        match sweep::Sweep::load(&write(&d, "limit.toml", &text)) {
+            Err(Error::Invalid { at, message }) => (at.line, at.key, message),
+            Err(e) => panic!("not a sweep error: {e}"),
+            Ok(_) => panic!("accepted: {text}"),
+        }
+    };
+    // Bisection cannot split [0, 2000] below the spacing of doubles near 2000: it never ended.
+    let (line, key, message) = limit("0.0", "2000.0", "1e-300");
+    assert_eq!((line, key.as_str()), (6, "limit.tolerance"), "{message}");
+    assert!(
+        message.contains("finer than doubles can split"),
+        "{message}"
+    );
+    // The sum of two ends near the largest double is not a number.
+    let (line, key, message) = limit("0.0", "1.7e308", "1e300");
+    assert_eq!((line, key.as_str()), (2, "limit"), "{message}");
+    assert!(message.contains("must lie within"), "{message}");
 }

@@ -352,6 +352,10 @@ fn zip_error(path: &Path, akey: &str, keys: usize, got: &toml::Value) -> Error {
     )
 }
 
+/// The largest magnitude of a limit search's ends: the sum of two values of the bracket stays
+/// finite.
+const LIMIT_REACH: f64 = f64::MAX / 4.0;
+
 /// The `[limit]` table, checked against the axes.
 fn limit(path: &Path, l: RawLimit, axes: &[Axis]) -> Result<(String, LimitSpec), Error> {
     let err = |key: &str, m: &str| Error::invalid(path, 0, key, m);
@@ -360,6 +364,21 @@ fn limit(path: &Path, l: RawLimit, axes: &[Axis]) -> Result<(String, LimitSpec),
     }
     if !(l.tolerance > 0.0 && l.tolerance.is_finite()) {
         return Err(err("limit.tolerance", "must be > 0"));
+    }
+    // The bisection adds the ends of its bracket, and halves it only while doubles lie
+    // between them: bounded ends and a tolerance above the doubles' spacing end it.
+    let reach = l.low.abs().max(l.high.abs());
+    if reach > LIMIT_REACH {
+        let m = format!("low and high must lie within +-{LIMIT_REACH:e}");
+        return Err(err("limit", &m));
+    }
+    let spacing = 2.0 * f64::EPSILON * reach;
+    if l.tolerance < spacing {
+        let m = format!(
+            "{} is finer than doubles can split [{}, {}] (at least {spacing:e})",
+            l.tolerance, l.low, l.high
+        );
+        return Err(err("limit.tolerance", &m));
     }
     if l.scan == 1 {
         return Err(err("limit.scan", "a scan needs 0 or at least 2 points"));
