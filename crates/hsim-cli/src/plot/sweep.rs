@@ -251,27 +251,41 @@ fn status_color(s: Status) -> RGBColor {
         Status::Converged => RGBColor(44, 160, 44),
         Status::NotConverged => RGBColor(255, 127, 14),
         Status::Collided => RGBColor(214, 39, 40),
+        Status::Diverged => RGBColor(148, 103, 189),
         _ => RGBColor(120, 120, 120),
     }
 }
 
-/// The final distance against the one axis, each run a dot in its status's colour.
+/// The final distance of a row on a log scale (at least 1e-12), none for a run without one.
+fn distance(r: &Row) -> Option<f64> {
+    r.final_distance.map(|d| d.max(1e-12))
+}
+
+/// The least and the largest of `v`, or None for none.
+fn extent(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// The final distance against the one axis, each run a dot in its status's colour; a run
+/// without a final distance (diverged) a cross at the top.
 fn draw_line(root: &Area<'_>, rows: &[Row], key: &str, title: &str) -> Result<(), String> {
     root.fill(&WHITE).map_err(draw_err)?;
     let labels: Vec<String> = rows.iter().map(|r| r.values.join(", ")).collect();
     let (xs, numeric) = positions(&labels);
-    let d = |r: &Row| r.final_distance.max(1e-12);
-    let (lo, hi) = rows
-        .iter()
-        .map(d)
-        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = extent(rows.iter().filter_map(distance)).unwrap_or((1.0, 1.0));
+    let (y0, y1) = (lo / 2.0, hi * 2.0);
     let (x0, x1) = x_range(&xs, numeric);
+    let caption = match rows.iter().any(|r| r.final_distance.is_none()) {
+        true => format!("{title} (a cross at the top: no final distance, diverged)"),
+        false => title.to_string(),
+    };
     let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 20))
+        .caption(caption, ("sans-serif", 20))
         .margin(14)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, (lo / 2.0..hi * 2.0).log_scale())
+        .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
         .map_err(draw_err)?;
     chart
         .configure_mesh()
@@ -280,13 +294,18 @@ fn draw_line(root: &Area<'_>, rows: &[Row], key: &str, title: &str) -> Result<()
         .draw()
         .map_err(draw_err)?;
     for (r, &x) in rows.iter().zip(&xs) {
-        let dot = Circle::new((x, d(r)), 5, status_color(r.status).filled());
-        chart.draw_series([dot]).map_err(draw_err)?;
+        let color = status_color(r.status);
+        match distance(r) {
+            Some(d) => chart.draw_series([Circle::new((x, d), 5, color.filled())]),
+            None => chart.draw_series([Cross::new((x, y1), 6, color.stroke_width(2))]),
+        }
+        .map_err(draw_err)?;
     }
     Ok(())
 }
 
-/// Two heat maps over the two axes: the status, and log10 of the final distance.
+/// Two heat maps over the two axes: the status, and log10 of the final distance (grey for a
+/// run without one).
 fn draw_heat_maps(
     root: &Area<'_>,
     rows: &[Row],
@@ -311,17 +330,23 @@ fn draw_heat_maps(
         x: axis(0),
         y: axis(1),
     };
-    let logd = |r: &Row| r.final_distance.max(1e-12).log10();
-    let (dmin, dmax) = rows
-        .iter()
-        .map(logd)
-        .fold((f64::MAX, f64::MIN), |(p, q), v| (p.min(v), q.max(v)));
-    let status = "status (green converged, orange not, red collided, grey other)";
+    let logd = |r: &Row| distance(r).map(f64::log10);
+    let (dmin, dmax) = extent(rows.iter().filter_map(logd)).unwrap_or((0.0, 0.0));
+    let status = match rows.iter().any(|r| r.status == Status::Diverged) {
+        true => "status (green converged, orange not, red collided, purple diverged, grey other)",
+        false => "status (green converged, orange not, red collided, grey other)",
+    };
     grid.draw(&a, status, &|r| status_color(r.status))?;
-    let scale = format!("log10 final distance: {dmin:.1} (blue) to {dmax:.1} (yellow)");
+    let mut scale = format!("log10 final distance: {dmin:.1} (blue) to {dmax:.1} (yellow)");
+    if rows.iter().any(|r| r.final_distance.is_none()) {
+        scale.push_str(", grey: none (diverged)");
+    }
     grid.draw(&b, &scale, &|r| {
+        let Some(d) = logd(r) else {
+            return RGBColor(200, 200, 200);
+        };
         let f = if dmax > dmin {
-            (logd(r) - dmin) / (dmax - dmin)
+            (d - dmin) / (dmax - dmin)
         } else {
             0.0
         };

@@ -23,8 +23,9 @@ pub struct Row {
     pub status: Status,
     /// Converged without collision.
     pub success: bool,
-    /// Final distance to the source.
-    pub final_distance: f64,
+    /// Final distance to the source; none where the run has no finite one (it diverged, or it
+    /// could not run): `null` in JSON, an empty CSV field.
+    pub final_distance: Option<f64>,
     /// Minimum clearance (none without obstacles).
     pub min_clearance: Option<f64>,
     /// First time within the outcome's tolerance of the source (none if never).
@@ -39,10 +40,12 @@ pub struct Row {
     /// D3 jumps.
     pub d3: u64,
     /// Simulated time at the end.
+    #[serde(deserialize_with = "number_or_nan")]
     pub t_end: f64,
     /// Integrator steps.
     pub steps: u64,
     /// Wall time of the run (s).
+    #[serde(deserialize_with = "number_or_nan")]
     pub wall_seconds: f64,
     /// Error message of a run that could not complete.
     pub error: Option<String>,
@@ -62,7 +65,7 @@ impl Row {
             values,
             status: Status::Error,
             success: false,
-            final_distance: f64::NAN,
+            final_distance: None,
             min_clearance: None,
             first_arrival: None,
             d1a: 0,
@@ -79,7 +82,7 @@ impl Row {
                 let o = &rep.outcome;
                 row.status = o.status;
                 row.success = o.converged && !o.collided;
-                row.final_distance = o.final_distance;
+                row.final_distance = Some(o.final_distance).filter(|d| d.is_finite());
                 row.min_clearance = o.min_clearance;
                 row.first_arrival = o.first_arrival;
                 (row.d1a, row.d1b, row.d2, row.d3) =
@@ -92,6 +95,11 @@ impl Row {
         }
         row
     }
+}
+
+/// A number as JSON writes it: a number, or `null` for one that is not finite (NaN on reading).
+fn number_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// What a limit search found at one grid point.
@@ -191,7 +199,7 @@ pub fn csv_line(r: &Row) -> String {
     f.extend([
         r.status.as_str().to_string(),
         r.success.to_string(),
-        format!("{}", r.final_distance),
+        opt(r.final_distance),
         opt(r.min_clearance),
         opt(r.first_arrival),
         r.d1a.to_string(),
@@ -257,29 +265,47 @@ impl RowLog {
     }
 }
 
-/// Reads the complete rows of a JSON-lines summary (a torn last line is skipped).
+/// Reads the rows of a JSON-lines summary. Only the last line can be torn (by a hard kill while
+/// it was appended; it then has no line end) and it is dropped; any other line that is not a
+/// row is an error naming the file and the line.
 pub fn read_rows(path: &Path) -> Result<Vec<Row>, Error> {
     let f = match File::open(path) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
         Err(e) => return Err(Error::read(path, e)),
     };
-    let mut rows = Vec::new();
-    for line in BufReader::new(f).lines() {
-        let line = line.map_err(|e| Error::read(path, e))?;
-        if let Ok(r) = serde_json::from_str::<Row>(&line) {
-            rows.push(r);
+    let mut reader = BufReader::new(f);
+    let (mut rows, mut line, mut number) = (Vec::new(), String::new(), 0);
+    loop {
+        line.clear();
+        if reader
+            .read_line(&mut line)
+            .map_err(|e| Error::read(path, e))?
+            == 0
+        {
+            return Ok(rows);
+        }
+        number += 1;
+        let whole = line.ends_with('\n');
+        match serde_json::from_str::<Row>(line.trim_end()) {
+            Ok(r) => rows.push(r),
+            Err(_) if !whole => return Ok(rows),
+            Err(e) => return Err(not_a_row(path, number, "summary row", &e)),
         }
     }
-    Ok(rows)
 }
 
-/// Reads a JSON-lines file of limit rows.
+fn not_a_row(path: &Path, line: usize, what: &str, e: &serde_json::Error) -> Error {
+    Error::invalid(path, line, "", format!("not a {what}: {e}"))
+}
+
+/// Reads a JSON-lines file of limit rows (every line one; the file is written whole).
 pub fn read_limits(path: &Path) -> Result<Vec<LimitRow>, Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
     text.lines()
-        .map(|line| {
-            serde_json::from_str(line).map_err(|e| Error::invalid(path, 0, "", e.to_string()))
+        .enumerate()
+        .map(|(i, line)| {
+            serde_json::from_str(line).map_err(|e| not_a_row(path, i + 1, "limit row", &e))
         })
         .collect()
 }
