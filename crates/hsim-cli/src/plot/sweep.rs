@@ -31,43 +31,106 @@ fn keys(dir: &Path) -> Result<Vec<String>, Error> {
     }
 }
 
-/// Draws the sweep in `dir` into the SVG `out`.
+/// Draws the sweep in `dir` into the SVG `out`, written whole once drawn.
 pub fn plot_sweep(dir: &Path, out: &Path, title: Option<&str>) -> Result<(), Error> {
-    let keys = keys(dir)?;
-    let rows = read_rows(&dir.join("summary.jsonl"))?;
-    let limits_path = dir.join("limits.jsonl");
     let fail = |reason: String| Error::Plot {
         path: out.to_path_buf(),
         reason,
     };
-    if rows.is_empty() {
+    let keys = keys(dir)?;
+    let rows_path = dir.join("summary.jsonl");
+    let rows = read_rows(&rows_path)?;
+    if let Some((i, r)) = rows
+        .iter()
+        .enumerate()
+        .find(|(_, r)| r.values.len() != keys.len())
+    {
         return Err(fail(format!(
-            "{}: the sweep has no runs yet",
-            dir.display()
+            "{}:{}: run {} has {} swept values, the header of summary.csv names {} ({})",
+            rows_path.display(),
+            i + 1,
+            r.run_id,
+            r.values.len(),
+            keys.len(),
+            keys.join(", ")
         )));
     }
+    let limits_path = dir.join("limits.jsonl");
+    let limits = match limits_path.exists() {
+        true => Some(read_limits(&limits_path)?),
+        false => None,
+    };
+    let picture = match limits {
+        Some(l) if l.is_empty() => {
+            let m = format!(
+                "{}: no limit results, nothing to draw",
+                limits_path.display()
+            );
+            return Err(fail(m));
+        }
+        Some(l) => match l.iter().position(|l| l.values.len() + 1 != keys.len()) {
+            Some(i) => {
+                return Err(fail(format!(
+                    "{}:{}: {} values of the other axes, the header of summary.csv names {}",
+                    limits_path.display(),
+                    i + 1,
+                    l[i].values.len(),
+                    keys.len().saturating_sub(1)
+                )))
+            }
+            None => Picture::Limits(l),
+        },
+        None if rows.is_empty() => {
+            return Err(fail(format!(
+                "{}: the sweep has no runs yet",
+                dir.display()
+            )))
+        }
+        None => match grouped(&keys, &rows) {
+            (names, rows) if (1..=2).contains(&names.len()) => Picture::Grid(names, rows),
+            (names, _) => {
+                return Err(fail(format!(
+                    "a grid over {} axes: hsim draws one or two (or the limits of a limit search)",
+                    names.len()
+                )))
+            }
+        },
+    };
     let name = dir
         .file_name()
         .map_or(String::new(), |n| n.to_string_lossy().into_owned());
-    let title = title.unwrap_or(&name);
-    let root = SVGBackend::new(out, (1100, 560)).into_drawing_area();
-    let drawn = if limits_path.exists() {
-        let limits = read_limits(&limits_path)?;
-        let (outer, key) = keys.split_at(keys.len().saturating_sub(1));
-        draw_limits(&root, &limits, outer, &key.join(""), title)
-    } else {
-        let (names, rows) = grouped(&keys, &rows);
-        match names.len() {
-            1 => draw_line(&root, &rows, &names[0], title),
-            2 => draw_heat_maps(&root, &rows, &names, title),
-            n => Err(format!(
-                "a grid over {n} axes: hsim draws one or two (or the limits of a limit search)"
-            )),
+    let svg = draw(&picture, &keys, title.unwrap_or(&name)).map_err(fail)?;
+    let tmp = out.with_extension("svg.tmp");
+    std::fs::write(&tmp, svg).map_err(|e| Error::write(&tmp, e))?;
+    std::fs::rename(&tmp, out).map_err(|e| Error::write(out, e))
+}
+
+/// What a sweep's folder holds to draw.
+enum Picture {
+    /// A limit search's results.
+    Limits(Vec<LimitRow>),
+    /// A grid's axes (one or two; a zip's keys are one) and its rows, one value per axis.
+    Grid(Vec<String>, Vec<Row>),
+}
+
+/// The SVG text of `picture`.
+fn draw(picture: &Picture, keys: &[String], title: &str) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1100, 560)).into_drawing_area();
+        match picture {
+            Picture::Limits(limits) => {
+                let (outer, key) = keys.split_at(keys.len().saturating_sub(1));
+                draw_limits(&root, limits, outer, &key.join(""), title)?;
+            }
+            Picture::Grid(names, rows) if names.len() == 1 => {
+                draw_line(&root, rows, &names[0], title)?
+            }
+            Picture::Grid(names, rows) => draw_heat_maps(&root, rows, names, title)?,
         }
-    };
-    drawn
-        .and_then(|()| root.present().map_err(draw_err))
-        .map_err(fail)
+        root.present().map_err(draw_err)?;
+    }
+    Ok(svg)
 }
 
 /// The grid's axes: keys of which one determines the other in every row (a zip) are one axis,
@@ -115,12 +178,54 @@ fn grouped(keys: &[String], rows: &[Row]) -> (Vec<String>, Vec<Row>) {
     (names, rows)
 }
 
-/// x positions of `labels`: their numbers where every label is one, else 0, 1, 2, ...
-fn positions(labels: &[String]) -> (Vec<f64>, bool) {
+/// The largest |value| a chart's axis carries: the span of two of them with the margins stays
+/// far from overflow (plotters lays out no ticks over an infinite range).
+const REACH: f64 = 1e300;
+
+/// The power of ten that brings `values` within +-[`REACH`] (1 for values within it already);
+/// the axis is drawn in units of it.
+fn scale_of(values: impl Iterator<Item = f64>) -> f64 {
+    let m = values.fold(0.0_f64, |m, v| m.max(v.abs()));
+    if m <= REACH {
+        1.0
+    } else {
+        10f64.powi((m / REACH).log10().ceil() as i32)
+    }
+}
+
+/// An axis's description, with the unit its values are drawn in when they are scaled.
+fn in_units(desc: &str, scale: f64) -> String {
+    if scale == 1.0 {
+        desc.to_string()
+    } else {
+        format!("{desc} (in units of {scale:e})")
+    }
+}
+
+/// A tick label: the number, in exponent form where the plain one would run to many digits.
+fn tick(x: f64) -> String {
+    if x.abs() >= 1e15 {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// Whether the plain numbers of a range's ticks run to many digits (then [`tick`] labels them).
+fn long_ticks((lo, hi): (f64, f64)) -> bool {
+    lo.abs().max(hi.abs()) >= 1e15
+}
+
+/// x positions of `labels`: their numbers where every label is one (divided by the returned
+/// scale), else 0, 1, 2, ...
+fn positions(labels: &[String]) -> (Vec<f64>, bool, f64) {
     let nums: Option<Vec<f64>> = labels.iter().map(|l| number(l)).collect();
     match nums {
-        Some(v) if !v.is_empty() => (v, true),
-        _ => ((0..labels.len()).map(|i| i as f64).collect(), false),
+        Some(v) if !v.is_empty() => {
+            let scale = scale_of(v.iter().copied());
+            (v.iter().map(|x| x / scale).collect(), true, scale)
+        }
+        _ => ((0..labels.len()).map(|i| i as f64).collect(), false, 1.0),
     }
 }
 
@@ -133,6 +238,7 @@ fn x_range(xs: &[f64], numeric: bool) -> (f64, f64) {
     }
 }
 
+/// The range of values within +-[`REACH`], with a margin.
 fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
     if lo > hi {
@@ -158,9 +264,10 @@ fn draw_limits(
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(draw_err)?;
     let labels: Vec<String> = limits.iter().map(|l| l.values.join(", ")).collect();
-    let (xs, numeric) = positions(&labels);
-    let ys = limits.iter().flat_map(|l| [l.lower, l.upper]).flatten();
-    let (y0, y1) = span(ys.chain([0.0]));
+    let (xs, numeric, sx) = positions(&labels);
+    let ys = || limits.iter().flat_map(|l| [l.lower, l.upper]).flatten();
+    let sy = scale_of(ys());
+    let (y0, y1) = span(ys().map(|y| y / sy).chain([0.0]));
     let (x0, x1) = x_range(&xs, numeric);
     let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
     let key_text =
@@ -178,11 +285,11 @@ fn draw_limits(
     let xlabel = if outer.is_empty() {
         "(one point)".to_string()
     } else {
-        outer.join(", ")
+        in_units(&outer.join(", "), sx)
     };
     let label_of = |x: &f64| {
         if numeric {
-            format!("{x}")
+            tick(*x)
         } else {
             labels
                 .get(x.round() as usize)
@@ -191,22 +298,24 @@ fn draw_limits(
                 .unwrap_or_default()
         }
     };
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(format!("limit of {key}"))
+    let y_label = |y: &f64| tick(*y);
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(xlabel)
+        .y_desc(in_units(&format!("limit of {key}"), sy))
         .x_labels(if numeric { 10 } else { labels.len() + 1 })
         .x_label_formatter(&label_of)
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(draw_err)?;
+        .light_line_style(RGBColor(235, 235, 235));
+    if long_ticks((y0, y1)) {
+        mesh.y_label_formatter(&y_label);
+    }
+    mesh.draw().map_err(draw_err)?;
     for (l, &x) in limits.iter().zip(&xs) {
         let color = if l.monotone == Some(false) {
             RGBColor(214, 39, 40)
         } else {
             PALETTE[0]
         };
-        draw_limit_point(&mut chart, l, x, color)?;
+        draw_limit_point(&mut chart, l, (x, sy), color)?;
     }
     Ok(())
 }
@@ -214,11 +323,12 @@ fn draw_limits(
 fn draw_limit_point(
     chart: &mut XyChart<'_, '_>,
     l: &LimitRow,
-    x: f64,
+    (x, sy): (f64, f64),
     color: RGBColor,
 ) -> Result<(), String> {
     let style = color.stroke_width(2);
-    match (l.result, l.lower, l.upper) {
+    let (lower, upper) = (l.lower.map(|y| y / sy), l.upper.map(|y| y / sy));
+    match (l.result, lower, upper) {
         (LimitResult::Bracketed, Some(lo), Some(hi)) => {
             chart
                 .draw_series([ErrorBar::new_vertical(
@@ -272,9 +382,14 @@ fn extent(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
 fn draw_line(root: &Area<'_>, rows: &[Row], key: &str, title: &str) -> Result<(), String> {
     root.fill(&WHITE).map_err(draw_err)?;
     let labels: Vec<String> = rows.iter().map(|r| r.values.join(", ")).collect();
-    let (xs, numeric) = positions(&labels);
+    let (xs, numeric, sx) = positions(&labels);
     let (lo, hi) = extent(rows.iter().filter_map(distance)).unwrap_or((1.0, 1.0));
-    let (y0, y1) = (lo / 2.0, hi * 2.0);
+    // In units that keep the top finite, and with a top at most REACH times the bottom (plotters
+    // lays out no log ticks over an infinite ratio): a distance below the bottom is drawn on it.
+    let sy = scale_of(std::iter::once(hi));
+    let y1 = hi / sy * 2.0;
+    let y0 = (lo / sy / 2.0).max(y1 / REACH);
+    let d = |r: &Row| distance(r).map(|d| (d / sy).max(y0));
     let (x0, x1) = x_range(&xs, numeric);
     let caption = match rows.iter().any(|r| r.final_distance.is_none()) {
         true => format!("{title} (a cross at the top: no final distance, diverged)"),
@@ -287,15 +402,20 @@ fn draw_line(root: &Area<'_>, rows: &[Row], key: &str, title: &str) -> Result<()
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
         .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_desc(key)
-        .y_desc("final distance to the source (m)")
-        .draw()
-        .map_err(draw_err)?;
+    let label = |x: &f64| tick(*x);
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(in_units(key, sx))
+        .y_desc(in_units("final distance to the source (m)", sy));
+    if long_ticks((x0, x1)) {
+        mesh.x_label_formatter(&label);
+    }
+    if long_ticks((y0, y1)) {
+        mesh.y_label_formatter(&label);
+    }
+    mesh.draw().map_err(draw_err)?;
     for (r, &x) in rows.iter().zip(&xs) {
         let color = status_color(r.status);
-        match distance(r) {
+        match d(r) {
             Some(d) => chart.draw_series([Circle::new((x, d), 5, color.filled())]),
             None => chart.draw_series([Cross::new((x, y1), 6, color.stroke_width(2))]),
         }
