@@ -78,6 +78,16 @@ pub enum Error {
         /// What is missing or unreadable.
         reason: String,
     },
+    /// A log whose bytes contradict a length or a CRC it carries: names the damaged record.
+    #[error("{}: damaged log: {record}: {damage}", path.display())]
+    DamagedLog {
+        /// The file.
+        path: PathBuf,
+        /// The record that is damaged, or that carries the CRC which does not match.
+        record: crate::runlog::LogRecord,
+        /// What is wrong with it.
+        damage: crate::runlog::Damage,
+    },
     /// One run of a sweep is invalid: names the sweep file, the swept values and the cause.
     #[error("{}: run {run_id} ({assignments}): {source}", sweep.display())]
     SweepRun {

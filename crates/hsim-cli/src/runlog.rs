@@ -7,8 +7,12 @@ use crate::{outln, Error};
 use prost::Message;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::io::Write;
+use std::io::{Seek, Write};
 use std::path::Path;
+
+mod check;
+
+pub use check::{Covered, Damage, LogRecord};
 
 /// One /events entry.
 #[derive(Debug, Clone, Serialize)]
@@ -257,22 +261,25 @@ pub fn read_with(path: &Path, samples: Samples) -> Result<RunLog, Error> {
 
 /// [`read_with`], keeping only the /state samples with t0 <= t <= t1 when `window` is
 /// (t0, t1): the policy's budget is spent on that stretch (`hsim plot --t-range`).
+///
+/// Every length in the file is checked against what holds it before anything is allocated
+/// (`check::walk`), and every CRC it carries (chunks, attachment, data and summary sections)
+/// before its bytes are used: a damaged log is [`Error::DamagedLog`], naming the record.
 pub fn read_window(
     path: &Path,
     samples: Samples,
     window: Option<(f64, f64)>,
 ) -> Result<RunLog, Error> {
-    use std::io::Read;
-    let not = |reason: String| Error::NotALog {
-        path: path.to_path_buf(),
-        reason,
-    };
     let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
     if !meta.is_file() {
-        return Err(not("not a regular file".into()));
+        return Err(Error::NotALog {
+            path: path.to_path_buf(),
+            reason: "not a regular file".into(),
+        });
     }
     let mut file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
-    let mut reader = mcap::sans_io::LinearReader::new();
+    let layout = check::walk(path, &mut file, meta.len())?;
+    file.rewind().map_err(|e| Error::read(path, e))?;
     let mut got = Collected {
         topics_by_channel: BTreeMap::new(),
         metadata: BTreeMap::new(),
@@ -282,33 +289,144 @@ pub fn read_window(
         topics: BTreeMap::new(),
         messages: 0,
     };
-    let mut offset = 0u64;
-    while let Some(event) = reader.next_event() {
-        let so_far = |got: &Collected, offset: u64| {
-            format!("after {} messages and {offset} bytes", got.messages)
-        };
-        match event.map_err(|e| {
-            not(format!(
-                "not a readable MCAP file ({e}), {}",
-                so_far(&got, offset)
-            ))
-        })? {
-            mcap::sans_io::LinearReadEvent::ReadRequest(need) => {
-                let n = file
-                    .read(reader.insert(need))
-                    .map_err(|e| Error::read(path, e))?;
-                reader.notify_read(n);
-                offset += n as u64;
-            }
-            mcap::sans_io::LinearReadEvent::Record { data, opcode } => {
-                let r = mcap::parse_record(opcode, data)
-                    .map_err(|e| not(format!("{e}, {}", so_far(&got, offset))))?;
-                got.record(r)
-                    .map_err(|e| not(format!("{e}, {}", so_far(&got, offset))))?;
+    Pass {
+        path,
+        layout: &layout,
+        size: meta.len(),
+        offset: 0,
+    }
+    .read(&mut file, &mut got)?;
+    finish(path, got)
+}
+
+/// One pass of the `mcap` crate's linear reader over a walked file, with every CRC checked.
+struct Pass<'a> {
+    path: &'a Path,
+    layout: &'a check::Layout,
+    size: u64,
+    /// Bytes handed to the reader so far.
+    offset: u64,
+}
+
+impl Pass<'_> {
+    fn read(&mut self, file: &mut std::fs::File, got: &mut Collected) -> Result<(), Error> {
+        use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+        use std::io::Read;
+        let mut reader = LinearReader::new_with_options(
+            LinearReaderOptions::default()
+                .with_prevalidate_chunk_crcs(true)
+                .with_validate_data_section_crc(true)
+                .with_validate_summary_section_crc(true)
+                .with_record_length_limit(self.layout.longest),
+        );
+        // The summary repeats what the data section holds: its records are only checked.
+        let mut in_summary = false;
+        while let Some(event) = reader.next_event() {
+            match event.map_err(|e| self.reader_error(e, got))? {
+                LinearReadEvent::ReadRequest(need) => {
+                    let left = self.size - self.offset;
+                    if need as u64 > left {
+                        let damage = check::Damage::Unreadable(format!(
+                            "the reader asks for {need} bytes at byte {}, the file holds {left}",
+                            self.offset
+                        ));
+                        return Err(self.damaged(damage));
+                    }
+                    let n = file
+                        .read(reader.insert(need))
+                        .map_err(|e| Error::read(self.path, e))?;
+                    reader.notify_read(n);
+                    self.offset += n as u64;
+                }
+                LinearReadEvent::Record { data, opcode } => {
+                    if !in_summary {
+                        self.record(opcode, data, got)?;
+                    }
+                    in_summary |= opcode == mcap::records::op::DATA_END;
+                }
             }
         }
+        Ok(())
     }
-    finish(path, got)
+
+    /// Parses a record of the data section that `got` uses.
+    fn record(&self, opcode: u8, data: &[u8], got: &mut Collected) -> Result<(), Error> {
+        use mcap::records::op;
+        if ![op::CHANNEL, op::METADATA, op::ATTACHMENT, op::MESSAGE].contains(&opcode) {
+            return Ok(());
+        }
+        check::fields(opcode, data).map_err(|d| self.damaged(d))?;
+        let r = mcap::parse_record(opcode, data).map_err(|e| self.reader_error(e, got))?;
+        got.record(r).map_err(|e| Error::NotALog {
+            path: self.path.to_path_buf(),
+            reason: format!("{e}, {}", self.so_far(got)),
+        })
+    }
+
+    fn so_far(&self, got: &Collected) -> String {
+        format!("after {} messages and {} bytes", got.messages, self.offset)
+    }
+
+    /// The record being read is damaged.
+    fn damaged(&self, damage: check::Damage) -> Error {
+        check::damaged(self.path, self.layout.at(self.offset), damage)
+    }
+
+    /// What an error of the `mcap` crate says of the file.
+    fn reader_error(&self, e: mcap::McapError, got: &Collected) -> Error {
+        use check::{Covered, Damage};
+        use mcap::McapError as M;
+        let crc = |covered, saved, calculated| Damage::Crc {
+            covered,
+            saved,
+            calculated,
+        };
+        let (record, damage) = match e {
+            M::BadChunkCrc { saved, calculated } => (
+                self.layout.at(self.offset),
+                crc(Covered::Chunk, saved, calculated),
+            ),
+            M::BadAttachmentCrc { saved, calculated } => (
+                self.layout.at(self.offset),
+                crc(Covered::Attachment, saved, calculated),
+            ),
+            M::BadDataCrc { saved, calculated } => {
+                let unchecked = self.layout.unchecked();
+                let covered = Covered::DataSection { unchecked };
+                let record = self.layout.first(mcap::records::op::DATA_END);
+                (record, crc(covered, saved, calculated))
+            }
+            M::BadSummaryCrc { saved, calculated } => (
+                self.layout.first(mcap::records::op::FOOTER),
+                crc(Covered::SummarySection, saved, calculated),
+            ),
+            M::DecompressionError(e) => (self.layout.at(self.offset), Damage::Decompression(e)),
+            // The file is read here, not by the reader: its I/O errors are a decoder's.
+            M::Io(e) => (
+                self.layout.at(self.offset),
+                Damage::Decompression(e.to_string()),
+            ),
+            M::UnsupportedCompression(_) => {
+                return Error::NotALog {
+                    path: self.path.to_path_buf(),
+                    reason: format!("{e}, {}", self.so_far(got)),
+                }
+            }
+            e => (self.layout.at(self.offset), Damage::Unreadable(causes(&e))),
+        };
+        check::damaged(self.path, record, damage)
+    }
+}
+
+/// An error and its causes, "error: cause: cause".
+fn causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text = format!("{text}: {c}");
+        cause = c.source();
+    }
+    text
 }
 
 fn finish(path: &Path, mut got: Collected) -> Result<RunLog, Error> {

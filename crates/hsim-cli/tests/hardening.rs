@@ -293,7 +293,7 @@ fn foreign_and_truncated_logs_are_not_read_as_empty_ones() {
         matches!(&e, Error::NotALog { reason, .. } if reason == "no `scenario` metadata"),
         "{e}"
     );
-    // A log cut short.
+    // A log cut short: the record it cuts is named.
     let sc = scenario::parse(&d.join("short.toml"), SHORT).unwrap();
     let log = run_scenario(&sc, RunOptions::logged(&d))
         .unwrap()
@@ -305,7 +305,8 @@ fn foreign_and_truncated_logs_are_not_read_as_empty_ones() {
     let e = runlog::read(&cut).unwrap_err();
     let text = e.to_string();
     assert!(
-        text.contains("cut.mcap: not an hsim log") && text.contains("messages and"),
+        text.contains("cut.mcap: damaged log: the Chunk record at byte")
+            && text.contains("cut short"),
         "{text}"
     );
 }
