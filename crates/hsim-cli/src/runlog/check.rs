@@ -13,8 +13,8 @@ const RECORD_HEADER: u64 = 9;
 /// A chunk's header up to its compression name: start and end time, uncompressed size, CRC and
 /// the name's length.
 const CHUNK_FIXED: u64 = 32;
-/// Most bytes `n` compressed bytes can expand to: zstd's densest block is a 4-byte RLE block of
-/// 128 KiB, lz4's a run of match-length bytes of 255 each.
+/// How many times its compressed size a chunk can expand to: zstd's densest block is a 4-byte
+/// RLE block of 128 KiB, lz4's a run of match-length bytes of 255 each.
 const EXPANSION: [(&str, u64); 2] = [("zstd", 32 * 1024), ("lz4", 256)];
 /// Longest record name (metadata, attachment) an error message quotes.
 const NAME_SHOWN: u64 = 64;
