@@ -141,6 +141,26 @@ impl DesParams {
         positive("nesterov_t0", self.nesterov_t0)
     }
 
+    /// The law in `setting`: in continuous time without vehicle limits, and with the barrier
+    /// learned only around obstacles that stay put.
+    pub fn validate_setting(&self, setting: &Setting) -> Result<(), ParamError> {
+        if setting.sampling.is_some() || setting.limits != crate::Limits::default() {
+            return Err(ParamError::new(
+                "kind",
+                "= \"des\" runs in continuous time without vehicle limits: [sampling], \
+                 vehicle.max_speed and vehicle.max_turn_rate apply to hybrid_esc and smooth_esc",
+            ));
+        }
+        if self.barrier == BarrierModel::Learned && setting.obstacles_move() {
+            return Err(ParamError::new(
+                "barrier_model",
+                "\"learned\" fits the barrier to data recorded around obstacles that stay put; \
+                 with moving obstacles use \"known\"",
+            ));
+        }
+        Ok(())
+    }
+
     /// The states the acceleration adds: the velocity v (2), or none.
     pub fn velocity_states(&self) -> usize {
         match self.acceleration {
@@ -323,22 +343,7 @@ impl<const N: usize> DesLaw<N> {
     /// sufficiently rich.
     pub fn new(params: DesParams, data: Vec<Vec2>, setting: &Setting) -> Result<Self, DesError> {
         params.validate()?;
-        if setting.sampling.is_some() || setting.limits != crate::Limits::default() {
-            return Err(ParamError::new(
-                "kind",
-                "= \"des\" runs in continuous time without vehicle limits: [sampling], \
-                 vehicle.max_speed and vehicle.max_turn_rate apply to hybrid_esc and smooth_esc",
-            )
-            .into());
-        }
-        if params.barrier == BarrierModel::Learned && setting.obstacles_move() {
-            return Err(ParamError::new(
-                "barrier_model",
-                "\"learned\" fits the barrier to data recorded around obstacles that stay put; \
-                 with moving obstacles use \"known\"",
-            )
-            .into());
-        }
+        params.validate_setting(setting)?;
         let n = weights_for_order(params.order);
         let dim = n + 2 + params.velocity_states();
         if N != dim {

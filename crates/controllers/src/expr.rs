@@ -140,6 +140,12 @@ impl Expr {
         &self.source
     }
 
+    /// The value of an expression that uses none of x1, x2 and t; None where it uses one.
+    pub fn constant(&self) -> Option<f64> {
+        let variable = |op: &Op| matches!(op, Op::X1 | Op::X2 | Op::T);
+        (!self.program.iter().any(variable)).then(|| self.eval(0.0, 0.0, 0.0))
+    }
+
     /// The value at (x1, x2, t).
     #[inline]
     pub fn eval(&self, x1: f64, x2: f64, t: f64) -> f64 {
@@ -572,5 +578,25 @@ mod tests {
         let deep = format!("{}1{}", "(1+".repeat(40), ")".repeat(40));
         assert!(Expr::parse(&deep).unwrap_err().reason.contains("deeply"));
         assert!(Expr::parse(&"1".repeat(2000)).is_err());
+    }
+
+    #[test]
+    fn a_constant_is_told_from_an_expression_of_the_variables() {
+        assert_eq!(
+            Expr::parse("1 / 0").unwrap().constant(),
+            Some(f64::INFINITY)
+        );
+        assert!(Expr::parse("sqrt(-1)")
+            .unwrap()
+            .constant()
+            .unwrap()
+            .is_nan());
+        assert_eq!(
+            Expr::parse("2 * pi").unwrap().constant(),
+            Some(std::f64::consts::TAU)
+        );
+        for s in ["x1 / 0", "y", "sin(t)"] {
+            assert_eq!(Expr::parse(s).unwrap().constant(), None, "{s}");
+        }
     }
 }

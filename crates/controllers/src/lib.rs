@@ -49,6 +49,7 @@ mod sampling;
 mod snapshot;
 mod system;
 mod unicycle;
+mod work;
 
 pub use barrier::{barrier, thesis_distance, wedge_distance, Barrier, DistanceKind};
 pub use des::{
@@ -71,6 +72,7 @@ pub use system::{
     LockstepRun, Setting,
 };
 pub use unicycle::{StochasticUnicycleEsc, UnicycleEsc, UnicycleParams, DEFAULT_HEADING};
+pub use work::{Work, SAMPLE_STEPS};
 
 /// A point or vector of the plane.
 pub type Vec2 = nalgebra::Vector2<f64>;

@@ -38,7 +38,9 @@ impl OutcomeParams {
     }
 }
 
-/// The status of a run.
+/// The status of a run (docs/model.md §7). A collision is the first terminal event: a run that
+/// entered an obstacle is `Collided` whatever came after it (a non-finite state, the Zeno guard,
+/// an error), unless it was cancelled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(
     feature = "serde",
@@ -50,14 +52,14 @@ pub enum Status {
     Converged,
     /// Reached t_final outside the tolerance, no collision.
     NotConverged,
-    /// Entered an obstacle at some integration step.
+    /// Entered an obstacle at some integration step (whatever ended the run after that).
     Collided,
-    /// A state became non-finite.
+    /// A state became non-finite (or the flow map did, for the adaptive integrator).
     Diverged,
     /// Jumped without end at one instant.
     Zeno,
     /// Ended early for another reason (j_max, outside C and D, step size underflow, step
-    /// limit).
+    /// limit, step collapse).
     Error,
     /// Stopped from outside (an interrupt) before t_final.
     Cancelled,
@@ -215,17 +217,19 @@ impl<'a, L> OutcomeObserver<'a, L> {
         let converged = sol.termination == Termination::TFinal
             && final_distance.is_finite()
             && final_distance <= self.params.tolerance;
+        // The collision came first: whatever ended the run after it (docs/model.md §7).
         let status = match sol.termination {
-            Termination::NonFinite => Status::Diverged,
-            Termination::Zeno => Status::Zeno,
             Termination::Cancelled => Status::Cancelled,
             _ if collided => Status::Collided,
+            Termination::NonFinite => Status::Diverged,
+            Termination::Zeno => Status::Zeno,
             Termination::TFinal if converged => Status::Converged,
             Termination::TFinal => Status::NotConverged,
             Termination::JMax
             | Termination::OutsideSets
             | Termination::StepSizeUnderflow
-            | Termination::StepLimit => Status::Error,
+            | Termination::StepLimit
+            | Termination::StepCollapse => Status::Error,
         };
         Outcome {
             status,

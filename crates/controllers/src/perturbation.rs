@@ -94,7 +94,7 @@ impl Default for Perturbation {
 
 impl Perturbation {
     /// epsilon >= 0, a finite centre, half-widths >= 0, and s1 and s2 given exactly when the
-    /// shape is an expression.
+    /// shape is an expression, neither of them a constant that is not finite (`1/0`).
     pub fn validate(&self) -> Result<(), ParamError> {
         non_negative("epsilon", self.epsilon)?;
         finite("center", self.center.as_slice())?;
@@ -122,6 +122,31 @@ impl Perturbation {
                     ))
                 }
                 _ => {}
+            }
+            if let Some(v) = e
+                .as_ref()
+                .and_then(Expr::constant)
+                .filter(|v| !v.is_finite())
+            {
+                let m = format!("is the constant {v}: the perturbation must be finite");
+                return Err(ParamError::new(name, m));
+            }
+        }
+        Ok(())
+    }
+
+    /// s1 and s2 finite at the point `x` at time t (an expression that is not, such as
+    /// `ln(x1)` at x1 < 0, would end the run at once); `at` names the point in the error.
+    pub fn validate_at(&self, t: f64, x: &Vec2, at: &str) -> Result<(), ParamError> {
+        for (name, e) in [("s1", &self.s1), ("s2", &self.s2)] {
+            let Some(e) = e else { continue };
+            let v = e.eval(x[0], x[1], t);
+            if !v.is_finite() {
+                let m = format!(
+                    "is {v} at {at} [{}, {}], t = {t}: the perturbation must be finite there",
+                    x[0], x[1]
+                );
+                return Err(ParamError::new(name, m));
             }
         }
         Ok(())

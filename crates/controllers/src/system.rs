@@ -5,7 +5,7 @@ use crate::logic::{sensing_jump, sensing_update};
 use crate::{
     barrier, Barrier, Entry, Held, Hysteresis, JumpKind, Limits, Logic, Mode, Motion, Obstacle,
     ObstacleId, Outcome, OutcomeObserver, OutcomeParams, Perturbation, Sampling, Sensor,
-    SensorMode, Signal, Vec2,
+    SensorMode, Signal, Vec2, Work,
 };
 use hybrid_core::param::ParamError;
 use hybrid_core::{
@@ -133,10 +133,13 @@ impl Setting {
     }
 
     /// Where a run may start: outside every obstacle and farther than c0 from its surface (the
-    /// sensor first sees an obstacle from outside, docs/model.md §3); and a source outside every
-    /// obstacle.
+    /// sensor first sees an obstacle from outside, docs/model.md §3); a source outside every
+    /// obstacle; and a perturbation expression finite there at t = 0.
     pub fn validate_start(&self, start: &Vec2) -> Result<(), ParamError> {
         hybrid_core::param::finite("vehicle.start", start.as_slice())?;
+        self.perturbation
+            .validate_at(0.0, start, "vehicle.start")
+            .map_err(|e| e.within("perturbation"))?;
         let target = self.signal.target();
         for (i, o) in self.obstacles.iter().enumerate() {
             let at = |what: &str, p: &Vec2, margin: f64, key: &str| {
@@ -593,6 +596,11 @@ impl<L> HybridController<L> {
         })
     }
 
+    /// The work a run under `sim` plans: its integrator steps and its controller's samples.
+    pub fn work(&self, sim: &SimConfig) -> Work {
+        Work::plan(sim, self.setting.sampling.as_ref())
+    }
+
     /// The initial state (x(0), logic(0)); with sampled-data control the first sample is taken
     /// at t = 0.
     pub fn initial<const N: usize>(&self) -> (State<N>, Logic)
@@ -623,7 +631,7 @@ impl<L> HybridController<L> {
 
 /// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
 /// docs/model.md §7 with the solution's end. Fails before anything runs if `sim` or `params` is
-/// invalid.
+/// invalid, or if the run's planned work is more than `sim.max_steps` ([`Work`]).
 pub fn run<const N: usize, L, O>(
     ctrl: &HybridController<L>,
     sim: &SimConfig,
@@ -635,6 +643,7 @@ where
     O: Observer<N, Logic, JumpKind>,
 {
     params.validate().map_err(|e| e.within("outcome"))?;
+    ctrl.work(sim).check(sim)?;
     let (x0, d0) = ctrl.initial::<N>();
     let mut outcome = OutcomeObserver::new(ctrl, sim.t_final, *params);
     let sol = simulate(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
@@ -672,6 +681,10 @@ pub fn run_lockstep<'a, const N: usize, const K: usize, L, O, F>(
     for (id, r) in runs.into_iter().enumerate() {
         if let Err(e) = r.params.validate() {
             done(id, Err(e.within("outcome")));
+            continue;
+        }
+        if let Err(e) = r.ctrl.work(r.sim).check(r.sim) {
+            done(id, Err(e));
             continue;
         }
         let (x0, d0) = r.ctrl.initial::<N>();

@@ -40,15 +40,28 @@ pub struct SimConfig {
     /// Most integrator steps: a run that needs more ends with [`crate::Termination::StepLimit`]
     /// (a stiff system whose adaptive step collapses, a horizon far longer than intended).
     pub max_steps: u64,
+    /// The adaptive step's floor, as a fraction of the largest step `h_max`: an adaptive run
+    /// whose mean step over [`STEP_FLOOR_WINDOW`] consecutive steps falls below
+    /// `step_floor * h_max` ends with [`crate::Termination::StepCollapse`], long before
+    /// `max_steps`. 0 switches it off; it does not apply to a fixed step or to an unbounded
+    /// `h_max` ([`SimConfig::min_mean_step`]).
+    pub step_floor: f64,
 }
 
 /// The default step limit: 10^9 steps, about a minute of a point-mass run and 80 times the
 /// longest shipped scenario.
 pub const DEFAULT_MAX_STEPS: u64 = 1_000_000_000;
 
+/// The default [`SimConfig::step_floor`]: a mean step 1000 times below the largest step.
+pub const DEFAULT_STEP_FLOOR: f64 = 1e-3;
+
+/// The steps over which the mean step is compared with the floor ([`SimConfig::step_floor`]).
+pub const STEP_FLOOR_WINDOW: u64 = 100_000;
+
 impl SimConfig {
     /// Defaults: t0 = 0, jump priority, j_max = 10^6, at most 100 jumps at one instant, events
-    /// located to 1e-12 s.
+    /// located to 1e-12 s, at most [`DEFAULT_MAX_STEPS`] steps, the step floor at
+    /// [`DEFAULT_STEP_FLOOR`].
     pub fn new(t_final: f64, integrator: Integrator) -> Self {
         Self {
             t0: 0.0,
@@ -59,6 +72,35 @@ impl SimConfig {
             max_jumps_per_instant: 100,
             event_tol: 1e-12,
             max_steps: DEFAULT_MAX_STEPS,
+            step_floor: DEFAULT_STEP_FLOOR,
+        }
+    }
+
+    /// With the adaptive step's floor at `ratio` times the largest step (0: none).
+    pub fn with_step_floor(mut self, ratio: f64) -> Self {
+        self.step_floor = ratio;
+        self
+    }
+
+    /// The integrator steps the run plans: `(t_final - t0) / h` for RK4, `(t_final - t0) /
+    /// h_max` for dopri5 (a lower bound: a stiff flow takes more, up to the step floor). Jumps
+    /// and the steps they cut short come on top.
+    pub fn planned_steps(&self) -> f64 {
+        let h = match self.integrator {
+            Integrator::Rk4 { h } => h,
+            Integrator::Dopri5(o) => o.h_max,
+        };
+        (self.t_final - self.t0) / h
+    }
+
+    /// The smallest mean step an adaptive run may keep over [`STEP_FLOOR_WINDOW`] steps:
+    /// `step_floor * h_max`. None for a fixed step, a floor of 0 or an unbounded `h_max`.
+    pub fn min_mean_step(&self) -> Option<f64> {
+        match self.integrator {
+            Integrator::Dopri5(o) if self.step_floor > 0.0 && o.h_max.is_finite() => {
+                Some(self.step_floor * o.h_max)
+            }
+            _ => None,
         }
     }
 
@@ -93,8 +135,8 @@ impl SimConfig {
     }
 
     /// Checks every setting: a finite horizon after t0, a valid integrator, a Zeno guard of at
-    /// least one jump and a positive event tolerance. Field names are those of the scenario
-    /// format's `[integrator]` table where one exists.
+    /// least one jump, a positive event tolerance and a step floor in [0, 1). Field names are
+    /// those of the scenario format's `[integrator]` table where one exists.
     pub fn validate(&self) -> Result<(), ParamError> {
         crate::param::finite("t0", &[self.t0])?;
         if !(self.t_final.is_finite() && self.t_final > self.t0) {
@@ -110,6 +152,13 @@ impl SimConfig {
         if self.max_jumps_per_instant == 0 {
             return Err(ParamError::new("max_jumps_per_instant", "must be >= 1"));
         }
-        positive("event_tolerance", self.event_tol)
+        positive("event_tolerance", self.event_tol)?;
+        if !(0.0..1.0).contains(&self.step_floor) {
+            return Err(ParamError::new(
+                "step_floor",
+                format!("must be >= 0 and < 1 (got {})", self.step_floor),
+            ));
+        }
+        Ok(())
     }
 }

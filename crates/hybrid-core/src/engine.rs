@@ -1,7 +1,7 @@
 //! The simulation loop: flows, jumps, event location, priority and termination
 //! (docs/model.md §1.3).
 
-use crate::integrator::{Dopri5, Rk4, Stepper};
+use crate::integrator::{Dopri5, Rk4, StepError, Stepper};
 use crate::{
     HybridSystem, HybridTime, Integrator, Observer, ParamError, Priority, Sample, SimConfig,
     SplitMix64, State,
@@ -22,7 +22,8 @@ pub enum Termination {
     /// The state is in neither C nor D.
     #[cfg_attr(feature = "serde", serde(rename = "outside_c_and_d"))]
     OutsideSets,
-    /// A component of the state is not finite.
+    /// A component of the state is not finite, or the adaptive integrator's trial steps were
+    /// not finite at any step size (the flow map is not finite at or just ahead of the state).
     NonFinite,
     /// More than `max_jumps_per_instant` consecutive jumps without flow.
     Zeno,
@@ -32,6 +33,10 @@ pub enum Termination {
     Cancelled,
     /// The run took `max_steps` integrator steps before t_final.
     StepLimit,
+    /// The adaptive step collapsed: its mean over [`crate::STEP_FLOOR_WINDOW`] consecutive
+    /// steps fell below the floor [`SimConfig::min_mean_step`], far below the step the run
+    /// planned.
+    StepCollapse,
 }
 
 impl Termination {
@@ -46,6 +51,7 @@ impl Termination {
             Termination::StepSizeUnderflow => "step_size_underflow",
             Termination::Cancelled => "cancelled",
             Termination::StepLimit => "step_limit",
+            Termination::StepCollapse => "step_collapse",
         }
     }
 }
@@ -124,6 +130,11 @@ pub(crate) struct Run<'a, const N: usize, S: HybridSystem<N>, I> {
     pub(crate) d: S::Discrete,
     rng: SplitMix64,
     steps: u64,
+    /// The step count at which the end checks next look at it: `max_steps`, or the end of the
+    /// step floor's window.
+    check_at: u64,
+    /// Where the step floor's current window began.
+    window_t: f64,
     jumps_here: u64,
     /// (C, D) membership of the current point, when the last step already computed it.
     known_sets: Option<crate::Sets>,
@@ -170,6 +181,11 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
             d: d0,
             rng: SplitMix64::new(seed),
             steps: 0,
+            check_at: match cfg.min_mean_step() {
+                Some(_) => crate::STEP_FLOOR_WINDOW.min(cfg.max_steps),
+                None => cfg.max_steps,
+            },
+            window_t: cfg.t0,
             jumps_here: 0,
             known_sets: None,
             quiet: None,
@@ -220,7 +236,8 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
             Decision::Jumped => Next::Continue,
             Decision::End(t) => Next::End(t),
             Decision::Flow { stop_on_d } => match self.flow_step(stop_on_d) {
-                Err(()) => Next::End(crate::Termination::StepSizeUnderflow),
+                Err(StepError::Underflow) => Next::End(crate::Termination::StepSizeUnderflow),
+                Err(StepError::NonFinite) => Next::End(crate::Termination::NonFinite),
                 Ok(()) => self.observe_step(obs),
             },
         }
@@ -244,8 +261,10 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         if self.j >= self.cfg.j_max {
             return Decision::End(T::JMax);
         }
-        if self.steps >= self.cfg.max_steps {
-            return Decision::End(T::StepLimit);
+        if self.steps >= self.check_at {
+            if let Some(end) = self.check_steps() {
+                return Decision::End(end);
+            }
         }
         let sets = match self.known_sets.take() {
             Some(s) => s,
@@ -288,6 +307,24 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
         }
     }
 
+    /// At `check_at` steps: the step limit, or the step floor at the end of its window (the
+    /// mean step over the window against [`SimConfig::min_mean_step`]), and the next window.
+    #[cold]
+    #[inline(never)]
+    fn check_steps(&mut self) -> Option<crate::Termination> {
+        if self.steps >= self.cfg.max_steps {
+            return Some(crate::Termination::StepLimit);
+        }
+        let floor = self.cfg.min_mean_step()?;
+        let window = crate::STEP_FLOOR_WINDOW;
+        if (self.t - self.window_t) / (window as f64) < floor {
+            return Some(crate::Termination::StepCollapse);
+        }
+        self.window_t = self.t;
+        self.check_at = (self.steps + window).min(self.cfg.max_steps);
+        None
+    }
+
     fn jump<O: Observer<N, S::Discrete, S::Event>>(&mut self, obs: &mut O) -> Next {
         if self.jumps_here >= self.cfg.max_jumps_per_instant {
             return Next::End(crate::Termination::Zeno);
@@ -310,11 +347,10 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
 
     /// One integrator step, cut at the first event inside it.
     #[inline(always)]
-    fn flow_step(&mut self, stop_on_d: bool) -> Result<(), ()> {
-        let (t_new, x_new) = self
-            .stepper
-            .step(self.sys, self.t, &self.x, &self.d, self.cfg.t_final)
-            .map_err(|_| ())?;
+    fn flow_step(&mut self, stop_on_d: bool) -> Result<(), StepError> {
+        let (t_new, x_new) =
+            self.stepper
+                .step(self.sys, self.t, &self.x, &self.d, self.cfg.t_final)?;
         self.accept(t_new, x_new, stop_on_d);
         Ok(())
     }
@@ -370,10 +406,11 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
     }
 
     /// Whether the end checks let the solution take another flow step with the sets it has:
-    /// t before t_final and fewer than `max_steps` steps (j does not change while it flows).
+    /// t before t_final and fewer than `max_steps` steps, the step floor's window not yet
+    /// ended (j does not change while it flows).
     #[inline(always)]
     pub(crate) fn may_step(&self) -> bool {
-        self.t < self.cfg.t_final && self.steps < self.cfg.max_steps
+        self.t < self.cfg.t_final && self.steps < self.check_at
     }
 
     /// The sets at (t, x): those of the quiet region where x lies in it, otherwise evaluated

@@ -53,10 +53,10 @@ mod rng;
 mod system;
 mod time;
 
-pub use config::{Priority, SimConfig, DEFAULT_MAX_STEPS};
+pub use config::{Priority, SimConfig, DEFAULT_MAX_STEPS, DEFAULT_STEP_FLOOR, STEP_FLOOR_WINDOW};
 pub use engine::{simulate, simulate_with, Solution, Termination};
 pub use integrator::{
-    lanes_step, rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepUnderflow, Stepper,
+    lanes_step, rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepError, Stepper,
 };
 pub use lockstep::{simulate_lockstep, Job, LaneFlow};
 pub use observer::{Observer, Recorder, Sample};

@@ -452,7 +452,7 @@ fn a_user_integrator_drives_the_engine() {
             x: &State<2>,
             d: &S::Discrete,
             t_end: f64,
-        ) -> Result<(f64, State<2>), hybrid_core::StepUnderflow> {
+        ) -> Result<(f64, State<2>), hybrid_core::StepError> {
             let h = self.0.min(t_end - t);
             Ok((t + h, x + sys.flow_map(t, x, d) * h))
         }
@@ -496,4 +496,97 @@ fn a_run_that_needs_more_steps_than_allowed_ends_with_step_limit() {
     assert_eq!(sol.termination, Termination::StepLimit);
     assert_eq!(sol.steps, 50);
     assert!((sol.time.t - 0.5).abs() < 1e-9, "{}", sol.time.t);
+}
+
+/// dx/dt = cos(omega t): a forcing the adaptive step must resolve, at about 1 / omega seconds.
+struct Forced {
+    omega: f64,
+}
+
+impl HybridSystem<1> for Forced {
+    type Discrete = ();
+    type Event = ();
+    fn flow_map(&self, t: f64, _x: &State<1>, _d: &()) -> State<1> {
+        State::<1>::new((self.omega * t).cos())
+    }
+    fn sets(&self, _t: f64, _x: &State<1>, _d: &()) -> Sets {
+        Sets::FLOW
+    }
+    fn jump_map(&self, _t: f64, x: &State<1>, _d: &()) -> (State<1>, (), ()) {
+        (*x, (), ())
+    }
+}
+
+fn adaptive(t_final: f64) -> SimConfig {
+    SimConfig::new(
+        t_final,
+        Integrator::Dopri5(Dopri5Options {
+            h_max: 0.01,
+            ..Default::default()
+        }),
+    )
+}
+
+#[test]
+fn an_adaptive_step_far_below_its_largest_ends_the_run_with_step_collapse() {
+    // Steps near 1e-7 s against a largest step of 0.01 s and a floor of 1e-5 s.
+    let sys = Forced { omega: 1e7 };
+    let cfg = adaptive(10.0).with_max_steps(1_000_000);
+    let sol = simulate(&sys, State::<1>::new(0.0), (), &cfg, &mut ()).unwrap();
+    assert_eq!(sol.termination, Termination::StepCollapse);
+    assert_eq!(sol.steps, hybrid_core::STEP_FLOOR_WINDOW);
+    // Switched off, the same run goes on to the step limit.
+    let off = cfg.with_step_floor(0.0).with_max_steps(150_000);
+    let sol = simulate(&sys, State::<1>::new(0.0), (), &off, &mut ()).unwrap();
+    assert_eq!(sol.termination, Termination::StepLimit);
+    // A forcing the largest step resolves ends at t_final, and so does a fixed step.
+    let slow = Forced { omega: 1.0 };
+    let sol = simulate(&slow, State::<1>::new(0.0), (), &adaptive(2000.0), &mut ()).unwrap();
+    assert_eq!(sol.termination, Termination::TFinal);
+    assert!(sol.steps > hybrid_core::STEP_FLOOR_WINDOW, "{}", sol.steps);
+    let rk4 = SimConfig::new(0.05, Integrator::Rk4 { h: 1e-7 });
+    let sol = simulate(&sys, State::<1>::new(0.0), (), &rk4, &mut ()).unwrap();
+    assert_eq!(sol.termination, Termination::TFinal);
+}
+
+#[test]
+fn a_step_floor_out_of_range_is_refused() {
+    for floor in [-1.0, 1.0, f64::NAN] {
+        let cfg = adaptive(1.0).with_step_floor(floor);
+        assert_eq!(cfg.validate().unwrap_err().field, "step_floor", "{floor}");
+    }
+}
+
+/// dx/dt = sqrt(0.3 - t): finite up to t = 0.3, not a number after.
+struct EndsAtAThird;
+
+impl HybridSystem<1> for EndsAtAThird {
+    type Discrete = ();
+    type Event = ();
+    fn flow_map(&self, t: f64, _x: &State<1>, _d: &()) -> State<1> {
+        State::<1>::new((0.3 - t).sqrt())
+    }
+    fn sets(&self, _t: f64, _x: &State<1>, _d: &()) -> Sets {
+        Sets::FLOW
+    }
+    fn jump_map(&self, _t: f64, x: &State<1>, _d: &()) -> (State<1>, (), ()) {
+        (*x, (), ())
+    }
+}
+
+#[test]
+fn a_flow_map_that_stops_being_finite_ends_both_integrators_with_non_finite() {
+    for integrator in [
+        Integrator::Rk4 { h: 1e-3 },
+        Integrator::Dopri5(Dopri5Options::default()),
+    ] {
+        let cfg = SimConfig::new(1.0, integrator);
+        let sol = simulate(&EndsAtAThird, State::<1>::new(0.0), (), &cfg, &mut ()).unwrap();
+        assert_eq!(sol.termination, Termination::NonFinite, "{integrator:?}");
+        assert!(
+            (sol.time.t - 0.3).abs() < 1e-6,
+            "{integrator:?}: {}",
+            sol.time.t
+        );
+    }
 }

@@ -3,8 +3,8 @@
 
 use super::file::{ControllerKind, ControllerTable, VehicleKind};
 use controllers::{
-    check_richness, grid, DesParams, Localization, Mode, ParamError, PointMassEsc, PointMassParams,
-    UnicycleEsc, UnicycleParams, Vec2,
+    check_richness, grid, Acceleration, DesParams, Localization, Mode, ParamError, PointMassEsc,
+    PointMassParams, UnicycleEsc, UnicycleParams, Vec2,
 };
 use controllers::{PhaseNoise, StochasticPointMassEsc, StochasticUnicycleEsc};
 use hybrid_core::param::{finite, positive};
@@ -92,14 +92,39 @@ fn allowed_keys(vehicle: VehicleKind, kind: ControllerKind) -> Result<Vec<String
     })
 }
 
-/// Every key of `gains` is one the law accepts: a key of another law "does not apply", any
-/// other key is unknown.
+/// The DES keys that do not apply under the table's `acceleration`: the accelerated flows'
+/// gains without one, Nesterov's t0 to the heavy ball, the heavy ball's damping to Nesterov
+/// (docs/model.md (6.7)). None where `acceleration` is not one of the names (its own error).
+fn idle_des_keys(gains: &toml::Table) -> Option<(&'static [&'static str], String)> {
+    let acceleration = match gains.get("acceleration") {
+        None => Acceleration::default(),
+        Some(v) => v.clone().try_into().ok()?,
+    };
+    let keys: &[&str] = match acceleration {
+        Acceleration::None => &["stiffness", "damping", "nesterov_t0"],
+        Acceleration::HeavyBall => &["nesterov_t0"],
+        Acceleration::Nesterov => &["damping"],
+    };
+    let name = serde_json::to_value(acceleration).ok()?;
+    Some((keys, format!("acceleration = {name}")))
+}
+
+/// Every key of `gains` is one the law accepts: a key of another law, or of DES under another
+/// acceleration, "does not apply", any other key is unknown.
 fn check_keys(
     vehicle: VehicleKind,
     kind: ControllerKind,
     gains: &toml::Table,
 ) -> Result<(), ParamError> {
     let allowed = allowed_keys(vehicle, kind)?;
+    if kind == ControllerKind::Des {
+        if let Some((idle, under)) = idle_des_keys(gains) {
+            if let Some(k) = gains.keys().find(|k| idle.contains(&k.as_str())) {
+                let m = format!("does not apply to controller Des with {under}");
+                return Err(ParamError::new(format!("controller.{k}"), m));
+            }
+        }
+    }
     let Some(k) = gains.keys().find(|k| !allowed.contains(k)) else {
         return Ok(());
     };

@@ -240,9 +240,14 @@ pub struct IntegratorTable {
     pub max_jumps_per_instant: u64,
     /// Event location tolerance (s).
     pub event_tolerance: f64,
-    /// Most integrator steps (default 10^9): a run estimated to need more is refused at load
-    /// time, and a run that takes more ends with `step_limit`.
+    /// Most integrator steps (default 10^9): a run whose work is estimated above it (its steps,
+    /// controller samples and log samples, docs/scenario-format.md) is refused at load time,
+    /// and a run that takes more steps ends with `step_limit`.
     pub max_steps: u64,
+    /// dopri5's step floor, a fraction of `max_step` (default 1e-3; 0 switches it off): a run
+    /// whose mean step over 10^5 steps falls below it ends with `step_collapse`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_floor: Option<f64>,
 }
 
 impl Default for IntegratorTable {
@@ -262,6 +267,7 @@ impl Default for IntegratorTable {
             max_jumps_per_instant: s.max_jumps_per_instant,
             event_tolerance: s.event_tol,
             max_steps: s.max_steps,
+            step_floor: None,
         }
     }
 }

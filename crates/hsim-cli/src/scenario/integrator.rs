@@ -4,15 +4,15 @@
 use super::file::{IntegratorTable, Method, PriorityRule};
 use controllers::ParamError;
 use hybrid_core::param::positive;
-use hybrid_core::{Dopri5Options, Integrator, Priority, SimConfig};
+use hybrid_core::{Dopri5Options, Integrator, Priority, SimConfig, DEFAULT_STEP_FLOOR};
 
 /// The engine settings for horizon `t_final` and a law with dither frequency `omega` (None for
-/// DES). Dithered laws default to RK4 at 32 steps per dither period; DES to dopri5.
+/// DES). Dithered laws default to RK4 at 32 steps per dither period; DES to dopri5. The work
+/// the run plans is checked by the caller, which knows the samples ([`controllers::Work`]).
 pub fn build(
     ig: &IntegratorTable,
     t_final: f64,
     omega: Option<f64>,
-    log_rate: f64,
 ) -> Result<SimConfig, ParamError> {
     let key = |e: ParamError| match e.field.as_str() {
         "t_final" => e,
@@ -63,13 +63,14 @@ pub fn build(
         .with_j_max(ig.j_max)
         .with_max_jumps_per_instant(ig.max_jumps_per_instant)
         .with_event_tolerance(ig.event_tolerance)
-        .with_max_steps(ig.max_steps);
+        .with_max_steps(ig.max_steps)
+        .with_step_floor(ig.step_floor.unwrap_or(DEFAULT_STEP_FLOOR));
     sim.validate().map_err(key)?;
     let step_key = match ig.step {
         Some(_) => "integrator.step",
         None => "integrator.steps_per_period",
     };
-    check_step(&sim, period, log_rate, step_key)?;
+    check_step(&sim, period, step_key)?;
     Ok(sim)
 }
 
@@ -77,28 +78,19 @@ pub fn build(
 pub const MIN_STEPS_PER_PERIOD: f64 = 4.0;
 
 /// An RK4 step that makes the integration meaningless is an error: longer than the horizon,
-/// or resolving the dither with fewer than [`MIN_STEPS_PER_PERIOD`] steps. So is a run that
-/// needs more steps than `integrator.max_steps`.
-fn check_step(
-    sim: &SimConfig,
-    period: Option<f64>,
-    log_rate: f64,
-    step_key: &str,
-) -> Result<(), ParamError> {
-    let (h, bound) = match sim.integrator {
-        Integrator::Rk4 { h } => (h, "t_final / step"),
-        // The largest step bounds the count from below; a stiff run takes more, and then ends
-        // with `step_limit` when it reaches max_steps.
-        Integrator::Dopri5(o) => (o.h_max, "at least t_final / max_step"),
+/// or resolving the dither with fewer than [`MIN_STEPS_PER_PERIOD`] steps.
+fn check_step(sim: &SimConfig, period: Option<f64>, step_key: &str) -> Result<(), ParamError> {
+    let Integrator::Rk4 { h } = sim.integrator else {
+        return Ok(());
     };
-    if let (Integrator::Rk4 { .. }, true) = (sim.integrator, h > sim.t_final) {
+    if h > sim.t_final {
         let m = format!(
             "{h} s is longer than the horizon t_final = {} s",
             sim.t_final
         );
         return Err(ParamError::new("integrator.step", m));
     }
-    if let (Integrator::Rk4 { .. }, Some(p)) = (sim.integrator, period) {
+    if let Some(p) = period {
         if p / h < MIN_STEPS_PER_PERIOD {
             let m = format!(
                 "{h} s gives {:.3} steps per dither period (2 pi / omega = {p} s); at least \
@@ -107,18 +99,6 @@ fn check_step(
             );
             return Err(ParamError::new(step_key, m));
         }
-    }
-    let steps = sim.t_final / h;
-    if steps > sim.max_steps as f64 {
-        // A logged sample costs about 125 bytes (/state and /tf, compressed).
-        let log_mb = steps.min(sim.t_final * log_rate) * 125e-6;
-        let m = format!(
-            "the run needs {bound} = {steps:.3e} integrator steps (and a log of about \
-             {log_mb:.3e} MB at log.rate = {log_rate}), more than integrator.max_steps = {}; \
-             if that is intended, raise integrator.max_steps",
-            sim.max_steps
-        );
-        return Err(ParamError::new("t_final", m));
     }
     Ok(())
 }

@@ -62,22 +62,16 @@ fn key_at(text: &str, offset: usize) -> String {
         .find('\n')
         .map_or(text.len(), |i| line_start + i);
     let line = text[line_start..line_end].trim();
-    let header = |l: &str| l.trim_matches(|c| c == '[' || c == ']').trim().to_string();
-    if line.starts_with('[') {
-        return header(line);
-    }
     let headers: Vec<&str> = text[..line_start]
         .lines()
-        .map(str::trim)
+        .map(|l| l.split('#').next().unwrap_or("").trim())
         .filter(|l| l.starts_with('['))
         .collect();
-    let table = match headers.last() {
-        // The i-th [[name]] table is name[i].
-        Some(h) if h.starts_with("[[") => {
-            let i = headers.iter().filter(|l| *l == h).count() - 1;
-            format!("{}[{i}]", header(h))
-        }
-        Some(h) => header(h),
+    if line.starts_with('[') {
+        return table_path(&headers, line.split('#').next().unwrap_or("").trim());
+    }
+    let table = match headers.split_last() {
+        Some((h, before)) => table_path(before, h),
         None => String::new(),
     };
     match line.split_once('=') {
@@ -91,6 +85,27 @@ fn key_at(text: &str, offset: usize) -> String {
         }
         None => table,
     }
+}
+
+/// The dotted path of the table header `h` after the headers `before`: the i-th `[[name]]` is
+/// `name[i]`, and a `[name.sub]` inside it is `name[i].sub`.
+fn table_path(before: &[&str], h: &str) -> String {
+    let name = |l: &str| l.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+    let count = |array: &str| before.iter().filter(|l| **l == array).count();
+    if h.starts_with("[[") {
+        return format!("{}[{}]", name(h), count(h));
+    }
+    let path = name(h);
+    let segs: Vec<&str> = path.split('.').collect();
+    // The longest leading part that names an array of tables: the key lies in its last one.
+    for n in (1..segs.len()).rev() {
+        let array = segs[..n].join(".");
+        let i = count(&format!("[[{array}]]"));
+        if i > 0 {
+            return format!("{array}[{}].{}", i - 1, segs[n..].join("."));
+        }
+    }
+    path
 }
 
 /// A TOML syntax or type error of `text`, with its line and key.

@@ -15,7 +15,7 @@ pub use file::{
 pub use locate::{toml_error, Locator};
 
 use crate::Error;
-use controllers::{Mode, OutcomeParams, ParamError, PhaseNoise, Setting, Vec2};
+use controllers::{Mode, OutcomeParams, ParamError, PhaseNoise, Setting, Vec2, Work};
 use hybrid_core::SimConfig;
 use std::path::{Path, PathBuf};
 
@@ -109,10 +109,27 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, Error> {
 
 /// Validates a scenario given as a TOML table (a sweep's run): errors name the key only.
 pub fn from_table(table: toml::Table, origin: &Path) -> Result<Scenario, ParamError> {
-    let file: ScenarioFile = toml::Value::Table(table.clone())
-        .try_into()
-        .map_err(|e: toml::de::Error| ParamError::new("", e.message().trim().to_string()))?;
+    let file: ScenarioFile = match toml::Value::Table(table.clone()).try_into() {
+        Ok(f) => f,
+        Err(e) => return Err(type_error(&table, &e)),
+    };
     build(file, origin, Source::Table(table))
+}
+
+/// The type error `e` of `table`, with the key it is at: a table's own errors carry no place,
+/// so the table is read again as text, whose errors do.
+fn type_error(table: &toml::Table, e: &toml::de::Error) -> ParamError {
+    let message = e.message().trim().to_string();
+    let Ok(text) = toml::to_string(table) else {
+        return ParamError::new("", message);
+    };
+    match toml::from_str::<ScenarioFile>(&text) {
+        Err(e) => match toml_error(Path::new(""), &text, &e) {
+            Error::Invalid { at, message } => ParamError::new(at.key, message),
+            other => ParamError::new("", other.to_string()),
+        },
+        Ok(_) => ParamError::new("", message),
+    }
 }
 
 /// The run name: given, or the file's stem; a plain file name.
@@ -142,17 +159,25 @@ fn run_name(file: &ScenarioFile, path: &Path) -> Result<String, ParamError> {
     Ok(name)
 }
 
+/// The run's steps and samples within `integrator.max_steps` ([`Work`]); the error gives the
+/// log's size too.
+fn check_work(file: &ScenarioFile, sim: &SimConfig) -> Result<(), ParamError> {
+    let work = Work::plan(sim, file.sampling.as_ref());
+    work.check(sim).map_err(|e| {
+        // A logged sample is about 125 bytes (/state and /tf, compressed).
+        let log_mb = (sim.t_final * file.log.rate).min(work.steps) * 125e-6;
+        let log = format!("a log of about {log_mb:.3e} MB at log.rate = {}", file.log.rate);
+        ParamError::new(e.field, format!("{} ({log})", e.reason))
+    })
+}
+
 /// Most samples a log may hold: about 12.5 GB.
 pub const MAX_LOG_SAMPLES: f64 = 1e8;
 
 /// A positive rate, and a log of at most [`MAX_LOG_SAMPLES`] samples (at most one per step).
 fn check_log(log: &LogSpec, sim: &SimConfig) -> Result<(), ParamError> {
     hybrid_core::param::positive("log.rate", log.rate)?;
-    let h = match sim.integrator {
-        hybrid_core::Integrator::Rk4 { h } => h,
-        hybrid_core::Integrator::Dopri5(o) => o.h_max,
-    };
-    let samples = (sim.t_final * log.rate).min(sim.t_final / h);
+    let samples = (sim.t_final * log.rate).min(sim.planned_steps());
     if samples > MAX_LOG_SAMPLES {
         let m = format!(
             "gives a log of about {samples:.3e} samples ({:.3e} GB) over t_final = {} s; at most \
@@ -179,14 +204,16 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
         return Err(ParamError::new("obstacles", m));
     }
     let gains = controller::Gains::parse(v.kind, &file.controller)?;
-    let mut sim = integrator::build(&file.integrator, file.t_final, gains.omega(), file.log.rate)?;
+    let mut sim = integrator::build(&file.integrator, file.t_final, gains.omega())?;
     // j_max bounds the logic's jumps; a sampled controller's samples come on top of it.
     if let Some(s) = &file.sampling {
+        s.validate().map_err(|e| e.within("sampling"))?;
         let samples = (s.rate * file.t_final).ceil();
         if samples.is_finite() && samples < 1e15 {
             sim.j_max = sim.j_max.saturating_add(samples as u64 + 1);
         }
     }
+    check_work(&file, &sim)?;
     let controller = gains.law(&sim.integrator, v.heading)?;
     let controller = match &file.dither {
         None => controller,
@@ -224,6 +251,10 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
     };
     setting.validate()?;
     setting.validate_start(&v.start)?;
+    if let Controller::Des(p, _) = &controller {
+        p.validate_setting(&setting)
+            .map_err(|e| e.within("controller"))?;
+    }
     file.outcome.validate().map_err(|e| e.within("outcome"))?;
     check_log(&file.log, &sim)?;
     let (start, q0) = (v.start, gains.q0);

@@ -1,6 +1,6 @@
 //! Adaptive Dormand-Prince 5(4) with its fourth-order continuous extension (docs/model.md §1.2).
 
-use super::{Dopri5Options, StepUnderflow, Stepper};
+use super::{Dopri5Options, StepError, Stepper};
 use crate::{HybridSystem, State};
 
 // Dormand-Prince 5(4) tableau (Dormand and Prince 1980; Hairer, Norsett, Wanner, "Solving ODEs I").
@@ -89,7 +89,7 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
         x: &State<N>,
         d: &S::Discrete,
         t_end: f64,
-    ) -> Result<(f64, State<N>), StepUnderflow> {
+    ) -> Result<(f64, State<N>), StepError> {
         let k1 = match self.fsal {
             Some(k) => k,
             None => sys.flow_map(t, x, d),
@@ -102,7 +102,7 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
                 last = true;
             }
             if h < self.opts.h_min && !last {
-                return Err(StepUnderflow);
+                return Err(StepError::Underflow);
             }
             let k2 = sys.flow_map(t + C2 * h, &(x + k1 * (A21 * h)), d);
             let k3 = sys.flow_map(t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h), d);
@@ -151,7 +151,11 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
             };
             self.h = h * factor;
             if self.h < self.opts.h_min {
-                return Err(StepUnderflow);
+                // A trial that is not finite even this short: the flow map itself is not.
+                return Err(match en.is_finite() {
+                    true => StepError::Underflow,
+                    false => StepError::NonFinite,
+                });
             }
         }
     }

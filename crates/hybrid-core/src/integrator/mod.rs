@@ -82,9 +82,17 @@ impl Integrator {
     }
 }
 
-/// The adaptive integrator could not meet its tolerance above `h_min`.
+/// Why a [`Stepper`] could not take a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StepUnderflow;
+pub enum StepError {
+    /// The adaptive integrator could not meet its tolerance above `h_min` (the run ends with
+    /// [`crate::Termination::StepSizeUnderflow`]).
+    Underflow,
+    /// The trial steps were not finite down to `h_min`: the flow map is not finite at or just
+    /// ahead of the state, and no step size gives a finite step (the run ends with
+    /// [`crate::Termination::NonFinite`], as a fixed-step method's run does).
+    NonFinite,
+}
 
 /// A one-step method as the engine sees it. The engine calls [`Stepper::reset`] at the start,
 /// after every jump and after a step cut short at a located event; [`Stepper::step`] for every
@@ -95,7 +103,7 @@ pub trait Stepper<const N: usize> {
     fn reset(&mut self, t: f64);
 
     /// Advance from (t, x) with d fixed, never beyond `t_end`. Returns the end time and state of
-    /// an accepted step.
+    /// an accepted step, or why no step could be taken.
     fn step<S: HybridSystem<N>>(
         &mut self,
         sys: &S,
@@ -103,7 +111,7 @@ pub trait Stepper<const N: usize> {
         x: &State<N>,
         d: &S::Discrete,
         t_end: f64,
-    ) -> Result<(f64, State<N>), StepUnderflow>;
+    ) -> Result<(f64, State<N>), StepError>;
 
     /// The state at t + tau, 0 < tau <= h, inside the step just taken from (t, x).
     fn interpolate<S: HybridSystem<N>>(

@@ -1,6 +1,6 @@
 //! Classical fourth-order Runge-Kutta on a fixed grid (docs/model.md §1.2).
 
-use super::{StepUnderflow, Stepper};
+use super::{StepError, Stepper};
 use crate::{HybridSystem, State};
 
 /// One classical RK4 step of size h from (t, x) with d fixed.
@@ -99,7 +99,7 @@ impl<const N: usize> Stepper<N> for Rk4 {
         x: &State<N>,
         d: &S::Discrete,
         t_end: f64,
-    ) -> Result<(f64, State<N>), StepUnderflow> {
+    ) -> Result<(f64, State<N>), StepError> {
         let t_next = self.next_time(t, t_end);
         Ok((t_next, rk4_step(sys, t, x, d, t_next - t)))
     }
