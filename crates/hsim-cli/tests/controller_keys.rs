@@ -43,7 +43,7 @@ fn a_momentum_key_the_acceleration_does_not_use_does_not_apply() {
                 assert_eq!((at.line, at.key.as_str()), (line, key), "{keys}: {message}");
                 assert!(
                     message.contains(&format!(
-                        "does not apply to controller Des with acceleration = {under}"
+                        "does not apply to controller kind = \"des\" with acceleration = {under}"
                     )),
                     "{message}"
                 );

@@ -120,7 +120,7 @@ fn check_keys(
     if kind == ControllerKind::Des {
         if let Some((idle, under)) = idle_des_keys(gains) {
             if let Some(k) = gains.keys().find(|k| idle.contains(&k.as_str())) {
-                let m = format!("does not apply to controller Des with {under}");
+                let m = format!("does not apply to controller kind = \"des\" with {under}");
                 return Err(ParamError::new(format!("controller.{k}"), m));
             }
         }
@@ -137,7 +137,7 @@ fn check_keys(
     .iter()
     .any(|f| f.contains(k));
     let reason = if of_some_law {
-        format!("does not apply to vehicle {vehicle:?} with controller {kind:?}")
+        format!("does not apply to vehicle kind = \"{vehicle}\" with controller kind = \"{kind}\"")
     } else {
         format!(
             "unknown field `{k}`, expected one of `{}`",

@@ -71,6 +71,16 @@ pub enum VehicleKind {
     Unicycle,
 }
 
+impl std::fmt::Display for VehicleKind {
+    /// The TOML spelling, `point_mass` or `unicycle`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            VehicleKind::PointMass => "point_mass",
+            VehicleKind::Unicycle => "unicycle",
+        })
+    }
+}
+
 /// `[vehicle]`.
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -175,6 +185,17 @@ pub enum ControllerKind {
     SmoothEsc,
     /// Data-enabled extremum seeking (docs/model.md §6.3).
     Des,
+}
+
+impl std::fmt::Display for ControllerKind {
+    /// The TOML spelling, `hybrid_esc`, `smooth_esc` or `des`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ControllerKind::HybridEsc => "hybrid_esc",
+            ControllerKind::SmoothEsc => "smooth_esc",
+            ControllerKind::Des => "des",
+        })
+    }
 }
 
 /// `[controller]`: the law, the initial mode and the law's gains. Which gains apply depends on

@@ -166,7 +166,10 @@ fn check_work(file: &ScenarioFile, sim: &SimConfig) -> Result<(), ParamError> {
     work.check(sim).map_err(|e| {
         // A logged sample is about 125 bytes (/state and /tf, compressed).
         let log_mb = (sim.t_final * file.log.rate).min(work.steps) * 125e-6;
-        let log = format!("a log of about {log_mb:.3e} MB at log.rate = {}", file.log.rate);
+        let log = format!(
+            "a log of about {log_mb:.3e} MB at log.rate = {}",
+            file.log.rate
+        );
         ParamError::new(e.field, format!("{} ({log})", e.reason))
     })
 }
