@@ -1,6 +1,7 @@
 //! The barrier B and the distance d_q to the forbidden wedge W_q (docs/model.md §4, (4.1)-(4.3)).
 
-use crate::{Mode, Vec2};
+use crate::geometry::Vec2;
+use crate::Mode;
 use hybrid_core::param::{positive, ParamError};
 use std::f64::consts::FRAC_1_SQRT_2;
 

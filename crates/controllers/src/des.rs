@@ -1,8 +1,8 @@
 //! Hybrid data-enabled extremum seeking H_DES (docs/model.md §6.3, (6.4)-(6.6)).
 
-use crate::{FlowLaw, Logic, Mode, ObstacleId, Setting, Vec2};
+use crate::geometry::{State, Vec2};
+use crate::{FlowLaw, Logic, Mode, ObstacleId, Setting};
 use hybrid_core::param::{finite, non_negative, positive, ParamError};
-use hybrid_core::State;
 
 /// Largest polynomial order supported (45 weights).
 pub const MAX_ORDER: usize = 8;

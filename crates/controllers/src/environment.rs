@@ -1,6 +1,7 @@
 //! The signal J and the obstacles (docs/model.md §2).
 
-use crate::{Motion, Vec2};
+use crate::geometry::Vec2;
+use crate::Motion;
 use hybrid_core::param::{finite, positive, ParamError};
 
 /// The default source x* = (3, 0) of the thesis's studies.

@@ -5,6 +5,10 @@
 //! [`FlowLaw`] (§6). [`HybridController`] joins the two into a [`hybrid_core::HybridSystem`],
 //! and [`run`] simulates it and reports the outcome of §7.
 //!
+//! One module per job: the setting and its validation (`setting`), the jump logic of §3-§4 (flow
+//! set, jump sets D1-D3, jump map, quiet radius; `logic`), what the controller measures (§5,
+//! §6.5; `measurement`), the controller (`controller`) and the run (`run`).
+//!
 //! Every parameter type validates itself (`validate() -> Result<(), ParamError>`, field names
 //! as in the scenario format), and the laws' constructors check their gains, so a program using
 //! this crate gets the checks of the `hsim` command line. With the `serde` feature the parameter
@@ -36,26 +40,31 @@
 #![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 mod barrier;
+mod controller;
 mod des;
 mod dither;
 mod environment;
 mod expr;
+mod geometry;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
 mod logic;
+mod measurement;
 mod motion;
 mod outcome;
 mod perturbation;
 mod point_mass;
 #[cfg(feature = "serde")]
 pub mod point_serde;
+mod run;
 mod sampling;
+mod setting;
 mod snapshot;
-mod system;
 mod unicycle;
 mod work;
 
 pub use barrier::{barrier, thesis_distance, wedge_distance, Barrier, DistanceKind};
+pub use controller::{FlowLaw, HybridController, LaneCache};
 pub use des::{
     check_richness, grid, weights_for_order, with_des_law, Acceleration, BarrierModel, DesError,
     DesLaw, DesParams, PoorData, WithDesLaw, MAX_ORDER,
@@ -63,20 +72,16 @@ pub use des::{
 pub use dither::{Dither, PhaseNoise, MAX_NOISE_POINTS};
 pub use environment::{Obstacle, Signal, DEFAULT_RADIUS, DEFAULT_TARGET, MAX_CHORDS, MAX_POSITION};
 pub use expr::{Expr, ExprError};
+pub use geometry::Vec2;
 pub use hybrid_core::ParamError;
 pub use logic::{Detection, Hysteresis, JumpKind, Logic, Mode, ObstacleId, Sensor, SensorMode};
 pub use motion::{Motion, Polyline};
 pub use outcome::{JumpCounts, Outcome, OutcomeObserver, OutcomeParams, Status};
 pub use perturbation::{Entry, Perturbation, Shape};
 pub use point_mass::{PointMassEsc, PointMassParams, StochasticPointMassEsc};
+pub use run::{run, run_lockstep, LockstepResult, LockstepRun};
 pub use sampling::{gaussian, Held, Limits, Sampling};
+pub use setting::{Localization, Setting};
 pub use snapshot::{Snapshot, Snapshotter, MAX_EXTRA};
-pub use system::{
-    run, run_lockstep, FlowLaw, HybridController, LaneCache, Localization, LockstepResult,
-    LockstepRun, Setting,
-};
 pub use unicycle::{StochasticUnicycleEsc, UnicycleEsc, UnicycleParams, DEFAULT_HEADING};
 pub use work::{Work, SAMPLE_STEPS};
-
-/// A point or vector of the plane.
-pub type Vec2 = nalgebra::Vector2<f64>;

@@ -3,7 +3,7 @@
 //! a known function of time, so the sets and the flow map stay functions of (t, x, d).
 
 use crate::environment::{in_plane, within_plane, MAX_POSITION};
-use crate::Vec2;
+use crate::geometry::Vec2;
 use hybrid_core::param::{finite, non_negative, positive, ParamError};
 
 /// The motion of an obstacle's centre r_i(t).

@@ -1,7 +1,8 @@
 //! The outcome of a run (docs/model.md §7), computed by an observer that sees every
 //! integration step.
 
-use crate::{FlowLaw, HybridController, JumpKind, Logic, Vec2};
+use crate::geometry::Vec2;
+use crate::{FlowLaw, HybridController, JumpKind, Logic};
 use hybrid_core::param::{positive, ParamError};
 use hybrid_core::{Observer, Sample, Solution, Termination};
 use std::ops::ControlFlow;

@@ -1,7 +1,8 @@
 //! The adversarial signal e = epsilon s(x, t) and where it enters the loop (docs/model.md §5,
 //! (5.1) to (5.5)).
 
-use crate::{Expr, Vec2};
+use crate::geometry::Vec2;
+use crate::Expr;
 use hybrid_core::param::{finite, non_negative, ParamError};
 
 /// The shape s of the signal: which reading of the thesis's (5.12)-(5.13) (docs/model.md §5).

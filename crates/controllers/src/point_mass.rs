@@ -1,8 +1,9 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
+use crate::controller::LaneCache;
 #[cfg(target_arch = "x86_64")]
+use crate::geometry::{State, Vec2};
 use crate::lanes::{rk4_step4, Avx2, EndDither, StageDither, L4};
-use crate::system::LaneCache;
 #[cfg(target_arch = "x86_64")]
 use crate::{
     barrier,
@@ -10,10 +11,10 @@ use crate::{
     DistanceKind, Localization, Motion, ObstacleId,
 };
 use crate::{
-    Dither, Entry, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting, Shape, Signal, Vec2,
+    Dither, Entry, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting, Shape, Signal,
 };
 use hybrid_core::param::{positive, ParamError};
-use hybrid_core::{Integrator, State};
+use hybrid_core::Integrator;
 
 /// Gains of the point-mass law (Table A.1 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]

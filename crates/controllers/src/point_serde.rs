@@ -1,7 +1,7 @@
 //! Points of the plane in scenario files: exactly two numbers `[x, y]`, with a message that says
 //! so (nalgebra's own format would accept the shape but report the length confusingly).
 
-use crate::Vec2;
+use crate::geometry::Vec2;
 use serde::de::Error;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 

@@ -2,7 +2,7 @@
 //! of the commanded velocity and turn rate, a controller and sensor that run at a rate f_s with a
 //! zero-order hold in between, and seeded Gaussian noise on what the sensors report.
 
-use crate::Vec2;
+use crate::geometry::Vec2;
 use hybrid_core::param::{non_negative, positive, ParamError};
 
 /// Saturation of the vehicle's commands (6.9). None: no limit (the default, the thesis).

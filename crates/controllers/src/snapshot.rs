@@ -1,8 +1,9 @@
 //! Flat samples of a run for logs and live views: what a controller supplies to be recorded
 //! (docs/log-format.md, topic /state). Nothing here knows about any file format.
 
-use crate::{FlowLaw, HybridController, Logic, Mode, ObstacleId, Vec2};
-use hybrid_core::{HybridTime, State};
+use crate::geometry::{State, Vec2};
+use crate::{FlowLaw, HybridController, Logic, Mode, ObstacleId};
+use hybrid_core::HybridTime;
 
 /// Most controller states a snapshot carries besides position and heading (DES of order 8 has
 /// 45 weights).

@@ -4,9 +4,10 @@
 //! seeking with constant turning (Zhang, Arnold, Ghods, Siranosian and Krstic, Systems & Control
 //! Letters 2007), written for minimisation.
 
-use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting, Vec2};
+use crate::geometry::{State, Vec2};
+use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting};
 use hybrid_core::param::{finite, positive, ParamError};
-use hybrid_core::{Integrator, State};
+use hybrid_core::Integrator;
 
 /// Gains of the unicycle law (docs/model.md §6.2: c_g = 0.8 gives the point mass's averaged
 /// rate with a = 0.01).
