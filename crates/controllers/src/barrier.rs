@@ -126,7 +126,6 @@ pub(crate) fn wedge_distance_uv(u: f64, v: f64) -> f64 {
 /// The thesis's printed d_q with its typos fixed: with u = x1 - r1 and w = x2 - r2 + d_s
 /// (q = 1) or w = r2 - x2 + d_s (q = 2), d_q = (|u| - w) / sqrt(2) where |w| < |u|, and the
 /// distance to the centre less d_s elsewhere (never below zero).
-#[inline]
 pub fn thesis_distance(x: &Vec2, r: &Vec2, ds: f64, q: Mode) -> f64 {
     let u = x[0] - r[0];
     let dy = x[1] - r[1];

@@ -91,7 +91,6 @@ impl Setting {
 
     /// J_q as the sampled controller measured it at its last sample `h` (docs/model.md (6.10)):
     /// the noisy J at x(t_k) and the barrier from where its range sensor saw the obstacles.
-    #[inline]
     pub fn held_localization(&self, h: &Held, q: Mode, logic: &Logic) -> f64 {
         h.j + self.barrier_term(h.t, &h.sensed, q, logic)
     }
@@ -99,7 +98,6 @@ impl Setting {
     /// What a sampled law sees between samples, as [`Setting::measure`] in continuous time:
     /// J_q as held at its last sample `h`, and the perturbation's velocity at (t, x) (the
     /// environment's, not sampled).
-    #[inline]
     pub fn held_measure(&self, t: f64, x: &Vec2, logic: &Logic, h: &Held) -> (f64, Vec2) {
         (
             self.held_localization(h, logic.q, logic),

@@ -116,7 +116,6 @@ impl Polyline {
     }
 
     /// The point at arc length s (any finite s: the loop repeats), (2.5).
-    #[inline]
     pub fn at(&self, s: f64) -> Vec2 {
         // s modulo the length, exactly (fmod), in [0, length].
         let s = s.rem_euclid(self.length());
@@ -226,7 +225,6 @@ impl Motion {
     }
 
     /// r_i(t) for an obstacle whose `center` is `c0`.
-    #[inline]
     pub fn position(&self, c0: Vec2, t: f64) -> Vec2 {
         match self {
             Motion::Static => c0,

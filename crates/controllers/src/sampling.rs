@@ -27,7 +27,6 @@ impl Limits {
     }
 
     /// `v` scaled down to |v| <= max_speed (direction kept).
-    #[inline]
     pub fn velocity(&self, v: Vec2) -> Vec2 {
         match self.max_speed {
             Some(m) if v.norm_squared() > m * m => v * (m / v.norm()),
@@ -36,7 +35,6 @@ impl Limits {
     }
 
     /// `u` clamped to [-max_speed, max_speed].
-    #[inline]
     pub fn speed(&self, u: f64) -> f64 {
         match self.max_speed {
             Some(m) => u.clamp(-m, m),
@@ -45,7 +43,6 @@ impl Limits {
     }
 
     /// The turn rate `w` clamped to [-max_turn_rate, max_turn_rate].
-    #[inline]
     pub fn turn_rate(&self, w: f64) -> f64 {
         match self.max_turn_rate {
             Some(m) => w.clamp(-m, m),
@@ -93,7 +90,6 @@ impl Sampling {
     }
 
     /// The noise on J at sample k.
-    #[inline]
     pub fn j_noise_at(&self, k: u64) -> f64 {
         if self.j_noise == 0.0 {
             return 0.0;
@@ -102,7 +98,6 @@ impl Sampling {
     }
 
     /// The error of the range sensor's position at sample k.
-    #[inline]
     pub fn range_noise_at(&self, k: u64) -> Vec2 {
         if self.range_noise == 0.0 {
             return Vec2::zeros();

@@ -288,7 +288,6 @@ pub struct StochasticUnicycleEsc {
 
 impl StochasticUnicycleEsc {
     /// The phase phi(t), its (sin, cos) and the heading's (sin, cos) at time t.
-    #[inline]
     fn phase(&self, t: f64) -> (f64, (f64, f64), (f64, f64)) {
         let phi = self.noise.phase(self.law.params.omega, t);
         let heading = self.law.theta0 + phi / self.law.params.k1;

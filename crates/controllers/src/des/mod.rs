@@ -131,7 +131,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// The powers u1^k and u2^k, k = 0..=m, of u = (z - z_c) / scale.
-    #[inline]
     fn powers(&self, z: &Vec2) -> ([f64; MAX_ORDER + 1], [f64; MAX_ORDER + 1]) {
         let u = (z - self.params.nav_center) / self.scale;
         let mut pu = [1.0; MAX_ORDER + 1];
@@ -144,7 +143,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// b(z) into `out[..n]`.
-    #[inline]
     fn basis(&self, z: &Vec2, out: &mut [f64; MAX_WEIGHTS]) {
         let (pu, pv) = self.powers(z);
         for (o, &(i, j)) in out.iter_mut().zip(&self.exps) {
@@ -153,7 +151,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// grad_z (b(z)^T w).
-    #[inline]
     fn gradient(&self, z: &Vec2, w: &[f64]) -> Vec2 {
         let s = self.scale;
         let (pu, pv) = self.powers(z);
@@ -201,7 +198,6 @@ impl<const N: usize> DesLaw<N> {
         DataTerm { m, v }
     }
 
-    #[inline]
     fn term_for(&self, logic: &Logic) -> &DataTerm {
         match (self.params.barrier, logic.stored) {
             (BarrierModel::Learned, Some(ObstacleId(i))) => {
@@ -212,7 +208,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// Central-difference gradient of the known barrier term at z (zero without an obstacle).
-    #[inline]
     fn barrier_gradient(&self, t: f64, z: &Vec2, logic: &Logic, setting: &Setting) -> Vec2 {
         if logic.stored.is_none() {
             return Vec2::zeros();
@@ -227,7 +222,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// P_F(v): the projection onto the disc F.
-    #[inline]
     fn project(&self, v: &Vec2) -> Vec2 {
         let c = self.params.nav_center;
         let d = (v - c).norm();
@@ -241,7 +235,6 @@ impl<const N: usize> DesLaw<N> {
 
 /// The factor of Psi(v) = b(v) / (1 + b(v)^T b(v))^2 (docs/model.md §6.3, (6.6)) for the basis
 /// values `b`.
-#[inline]
 fn psi_factor(b: &[f64]) -> f64 {
     let bb: f64 = b.iter().map(|x| x * x).sum();
     1.0 / ((1.0 + bb) * (1.0 + bb))
@@ -258,7 +251,6 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
     /// The position is (x1, x2) of the state.
     const POSITION_IS_STATE: bool = true;
 
-    #[inline]
     fn flow_map(&self, t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N> {
         let p = &self.params;
         let n = N - 2 - p.velocity_states();

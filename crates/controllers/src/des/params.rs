@@ -172,7 +172,6 @@ impl DesParams {
     }
 
     /// The damping of the velocity at time t (6.7).
-    #[inline]
     pub(super) fn damping_at(&self, t: f64) -> f64 {
         match self.acceleration {
             Acceleration::Nesterov => 3.0 / (t + self.nesterov_t0),

@@ -132,7 +132,6 @@ impl Expr {
     }
 
     /// The value at (x1, x2, t).
-    #[inline]
     pub fn eval(&self, x1: f64, x2: f64, t: f64) -> f64 {
         let mut st = [0.0f64; MAX_DEPTH];
         let mut n = 0usize;
@@ -179,7 +178,6 @@ fn truth(b: bool) -> f64 {
 }
 
 impl Bin {
-    #[inline]
     fn apply(self, a: f64, b: f64) -> f64 {
         match self {
             Bin::Add => a + b,
@@ -212,7 +210,6 @@ impl Bin {
 }
 
 impl Fun1 {
-    #[inline]
     fn apply(self, a: f64) -> f64 {
         match self {
             Fun1::Abs => a.abs(),
@@ -238,7 +235,6 @@ impl Fun1 {
 }
 
 impl Fun2 {
-    #[inline]
     fn apply(self, a: f64, b: f64) -> f64 {
         match self {
             Fun2::Min => a.min(b),

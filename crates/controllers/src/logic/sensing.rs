@@ -6,7 +6,6 @@ use crate::geometry::Vec2;
 use crate::{Obstacle, Sensor};
 
 /// The obstacle with the smallest clearance from `x` at time t, if any.
-#[inline]
 pub(super) fn nearest(t: f64, x: &Vec2, obstacles: &[Obstacle]) -> Option<ObstacleId> {
     let mut best = f64::INFINITY;
     let mut idx = None;

@@ -187,7 +187,6 @@ pub struct StochasticPointMassEsc {
 
 impl StochasticPointMassEsc {
     /// (sin phi(t), cos phi(t)).
-    #[inline]
     fn dither(&self, t: f64) -> (f64, f64) {
         self.noise.sin_cos(self.law.params.omega, t)
     }
