@@ -3,7 +3,7 @@
 //! a known function of time, so the sets and the flow map stay functions of (t, x, d).
 
 use crate::environment::{in_plane, within_plane, MAX_POSITION};
-use crate::Vec2;
+use crate::geometry::Vec2;
 use hybrid_core::param::{finite, non_negative, positive, ParamError};
 
 /// The motion of an obstacle's centre r_i(t).
@@ -116,7 +116,6 @@ impl Polyline {
     }
 
     /// The point at arc length s (any finite s: the loop repeats), (2.5).
-    #[inline]
     pub fn at(&self, s: f64) -> Vec2 {
         // s modulo the length, exactly (fmod), in [0, length].
         let s = s.rem_euclid(self.length());
@@ -226,7 +225,6 @@ impl Motion {
     }
 
     /// r_i(t) for an obstacle whose `center` is `c0`.
-    #[inline]
     pub fn position(&self, c0: Vec2, t: f64) -> Vec2 {
         match self {
             Motion::Static => c0,

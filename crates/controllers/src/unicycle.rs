@@ -4,9 +4,10 @@
 //! seeking with constant turning (Zhang, Arnold, Ghods, Siranosian and Krstic, Systems & Control
 //! Letters 2007), written for minimisation.
 
-use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting, Vec2};
+use crate::geometry::{State, Vec2};
+use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting};
 use hybrid_core::param::{finite, positive, ParamError};
-use hybrid_core::{Integrator, State};
+use hybrid_core::Integrator;
 
 /// Gains of the unicycle law (docs/model.md §6.2: c_g = 0.8 gives the point mass's averaged
 /// rate with a = 0.01).
@@ -287,7 +288,6 @@ pub struct StochasticUnicycleEsc {
 
 impl StochasticUnicycleEsc {
     /// The phase phi(t), its (sin, cos) and the heading's (sin, cos) at time t.
-    #[inline]
     fn phase(&self, t: f64) -> (f64, (f64, f64), (f64, f64)) {
         let phi = self.noise.phase(self.law.params.omega, t);
         let heading = self.law.theta0 + phi / self.law.params.k1;

@@ -1,278 +1,18 @@
-//! Hybrid data-enabled extremum seeking H_DES (docs/model.md §6.3, (6.4)-(6.6)).
+//! Hybrid data-enabled extremum seeking H_DES (docs/model.md §6.3, (6.4)-(6.6)): the law and
+//! its flow map; its parameters are in [`params`], its recorded data and their richness check in
+//! [`data`].
 
-use crate::{FlowLaw, Logic, Mode, ObstacleId, Setting, Vec2};
-use hybrid_core::param::{finite, non_negative, positive, ParamError};
-use hybrid_core::State;
+mod data;
+mod params;
 
-/// Largest polynomial order supported (45 weights).
-pub const MAX_ORDER: usize = 8;
-const MAX_WEIGHTS: usize = (MAX_ORDER + 1) * (MAX_ORDER + 2) / 2;
+use data::exponents;
+pub use data::{check_richness, grid, DesError, PoorData};
+use params::MAX_WEIGHTS;
+pub use params::{weights_for_order, Acceleration, BarrierModel, DesParams, MAX_ORDER};
 
-/// Number of monomials z1^i z2^j with i + j <= m.
-pub const fn weights_for_order(m: usize) -> usize {
-    (m + 1) * (m + 2) / 2
-}
-
-/// What the weights learn where an obstacle is stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case")
-)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub enum BarrierModel {
-    /// The weights learn the signal J only; the controller adds the exact gradient of its own
-    /// barrier B(d_q(z; r)): grad J_q ~ grad(b(z)^T w) + grad B. (hsim's default,
-    /// docs/model.md §8, item 13.)
-    #[default]
-    Known,
-    /// The specification literally: the weights learn the whole localization function J_q,
-    /// barrier included, from y = J_q(z) and y_k = J_q(z_k).
-    Learned,
-}
-
-/// How z follows the model's projected gradient (docs/model.md §6.3, (6.7)).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case")
-)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub enum Acceleration {
-    /// The first-order flow (6.4) (the thesis).
-    #[default]
-    None,
-    /// Heavy ball: dz/dt = v, dv/dt = stiffness^2 F(z) - damping v.
-    HeavyBall,
-    /// Nesterov's ODE: dz/dt = v, dv/dt = stiffness^2 F(z) - 3 v / (t + t0).
-    Nesterov,
-}
-
-/// Gains of the DES law.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub struct DesParams {
-    /// Polynomial order m (2, 4, 6 or 8 in the thesis; any 1..=8 here).
-    pub order: usize,
-    /// kappa: rate of the projected gradient flow of z.
-    pub kappa: f64,
-    /// gamma: adaptation gain of the weights.
-    pub gamma: f64,
-    /// alpha1: weight of the real-time term.
-    pub alpha1: f64,
-    /// alpha2: weight of the recorded-data term.
-    pub alpha2: f64,
-    /// Centre z_c of the navigation set F.
-    #[cfg_attr(feature = "serde", serde(with = "crate::point_serde"))]
-    #[cfg_attr(feature = "schema", schemars(with = "[f64; 2]"))]
-    pub nav_center: Vec2,
-    /// Radius r_ns of the navigation set F.
-    pub nav_radius: f64,
-    /// The monomials are formed of (z - z_c) / scale (docs/controllers.md: unscaled high-order
-    /// monomials make Psi vanishingly small). None: r_ns / sqrt(2), which maps the default
-    /// data grid onto about [-1, 1]^2 ([`DesParams::scale`]).
-    pub scale: Option<f64>,
-    /// Whether the barrier is learned with the signal or added exactly.
-    #[cfg_attr(feature = "serde", serde(rename = "barrier_model"))]
-    pub barrier: BarrierModel,
-    /// First-order flow, heavy ball or Nesterov (6.7).
-    pub acceleration: Acceleration,
-    /// Stiffness k_m (1/s) of the accelerated flows.
-    pub stiffness: f64,
-    /// Damping c (1/s) of the heavy ball; None: 2 sqrt(2) k_m, critical on a quadratic J.
-    pub damping: Option<f64>,
-    /// t0 (s) of Nesterov's damping 3 / (t + t0).
-    pub nesterov_t0: f64,
-}
-
-impl Default for DesParams {
-    fn default() -> Self {
-        Self {
-            order: 2,
-            kappa: 5.0,
-            gamma: 20.0,
-            alpha1: 1.0,
-            alpha2: 1.0,
-            nav_center: Vec2::zeros(),
-            nav_radius: 5.0,
-            scale: None,
-            barrier: BarrierModel::Known,
-            acceleration: Acceleration::None,
-            stiffness: 5.0,
-            damping: None,
-            nesterov_t0: 0.1,
-        }
-    }
-}
-
-impl DesParams {
-    /// Order 1 to [`MAX_ORDER`], kappa and gamma > 0, alpha1 and alpha2 >= 0, a finite
-    /// navigation centre, r_ns > 0 and a scale > 0 where given.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        if !(1..=MAX_ORDER).contains(&self.order) {
-            return Err(ParamError::new(
-                "order",
-                format!(
-                    "must be an integer from 1 to {MAX_ORDER} (got {})",
-                    self.order
-                ),
-            ));
-        }
-        positive("kappa", self.kappa)?;
-        positive("gamma", self.gamma)?;
-        non_negative("alpha1", self.alpha1)?;
-        non_negative("alpha2", self.alpha2)?;
-        finite("nav_center", self.nav_center.as_slice())?;
-        positive("nav_radius", self.nav_radius)?;
-        if let Some(s) = self.scale {
-            positive("scale", s)?;
-        }
-        positive("stiffness", self.stiffness)?;
-        if let Some(c) = self.damping {
-            positive("damping", c)?;
-        }
-        positive("nesterov_t0", self.nesterov_t0)
-    }
-
-    /// The law in `setting`: in continuous time without vehicle limits, and with the barrier
-    /// learned only around obstacles that stay put.
-    pub fn validate_setting(&self, setting: &Setting) -> Result<(), ParamError> {
-        if setting.sampling.is_some() || setting.limits != crate::Limits::default() {
-            return Err(ParamError::new(
-                "kind",
-                "= \"des\" runs in continuous time without vehicle limits: [sampling], \
-                 vehicle.max_speed and vehicle.max_turn_rate apply to hybrid_esc and smooth_esc",
-            ));
-        }
-        if self.barrier == BarrierModel::Learned && setting.obstacles_move() {
-            return Err(ParamError::new(
-                "barrier_model",
-                "\"learned\" fits the barrier to data recorded around obstacles that stay put; \
-                 with moving obstacles use \"known\"",
-            ));
-        }
-        Ok(())
-    }
-
-    /// The states the acceleration adds: the velocity v (2), or none.
-    pub fn velocity_states(&self) -> usize {
-        match self.acceleration {
-            Acceleration::None => 0,
-            Acceleration::HeavyBall | Acceleration::Nesterov => 2,
-        }
-    }
-
-    /// The damping of the velocity at time t (6.7).
-    #[inline]
-    fn damping_at(&self, t: f64) -> f64 {
-        match self.acceleration {
-            Acceleration::Nesterov => 3.0 / (t + self.nesterov_t0),
-            _ => self
-                .damping
-                .unwrap_or(2.0 * std::f64::consts::SQRT_2 * self.stiffness),
-        }
-    }
-
-    /// The scale of the monomials: the given one, or r_ns / sqrt(2).
-    pub fn scale(&self) -> f64 {
-        self.scale
-            .unwrap_or(self.nav_radius / std::f64::consts::SQRT_2)
-    }
-
-    /// The half-width of the default data grid: 0.99 r_ns / sqrt(2), the square inscribed in F
-    /// with a 1 % margin.
-    pub fn default_grid_half_width(&self) -> f64 {
-        0.99 * self.nav_radius / std::f64::consts::SQRT_2
-    }
-
-    /// The default recorded data: an (m + 1) x (m + 1) grid over the square inscribed in F.
-    pub fn default_grid(&self) -> Vec<Vec2> {
-        grid(
-            self.nav_center,
-            self.default_grid_half_width(),
-            self.order + 1,
-        )
-    }
-}
-
-/// A `size` x `size` grid (size >= 2) over the square of half-width `half` centred at `center`,
-/// row by row in x.
-pub fn grid(center: Vec2, half: f64, size: usize) -> Vec<Vec2> {
-    let f = |i: usize| -half + 2.0 * half * i as f64 / (size - 1) as f64;
-    (0..size)
-        .flat_map(|a| (0..size).map(move |b| center + Vec2::new(f(a), f(b))))
-        .collect()
-}
-
-/// Why a DES law cannot be built.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum DesError {
-    /// A gain out of range, or a state dimension that does not fit the order.
-    #[error(transparent)]
-    Param(#[from] ParamError),
-    /// The recorded data are not sufficiently rich.
-    #[error(transparent)]
-    PoorData(#[from] PoorData),
-}
-
-/// The recorded data are not sufficiently rich: rank(D) < n.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error(
-    "recorded data are not sufficiently rich: rank(D) = {rank} with {points} points, but the \
-     basis needs rank {needed} (one per weight)"
-)]
-pub struct PoorData {
-    /// Rank of the data matrix D = [b(z_1) ... b(z_K)].
-    pub rank: usize,
-    /// Number of weights n.
-    pub needed: usize,
-    /// Number of data points K.
-    pub points: usize,
-}
-
-/// The exponents (i, j) of the monomials z1^i z2^j, i + j <= m, in basis order.
-fn exponents(order: usize) -> Vec<(i32, i32)> {
-    let mut exps = Vec::with_capacity(weights_for_order(order));
-    for d in 0..=order as i32 {
-        for i in (0..=d).rev() {
-            exps.push((i, d - i));
-        }
-    }
-    exps
-}
-
-/// Checks sufficient richness before a run: the data matrix D = [b(z_1) ... b(z_K)] of the
-/// (scaled) basis at the recorded points must have rank n, one per weight.
-pub fn check_richness(params: &DesParams, data: &[Vec2]) -> Result<(), PoorData> {
-    let n = weights_for_order(params.order);
-    let exps = exponents(params.order);
-    let mut rows: Vec<Vec<f64>> = data
-        .iter()
-        .map(|z| {
-            let u = (z - params.nav_center) / params.scale();
-            exps.iter()
-                .map(|&(i, j)| u[0].powi(i) * u[1].powi(j))
-                .collect()
-        })
-        .collect();
-    let r = rank(&mut rows, n);
-    if r < n {
-        Err(PoorData {
-            rank: r,
-            needed: n,
-            points: data.len(),
-        })
-    } else {
-        Ok(())
-    }
-}
+use crate::geometry::{State, Vec2};
+use crate::{FlowLaw, Logic, Mode, ObstacleId, Setting};
+use hybrid_core::param::ParamError;
 
 /// The recorded-data term for one logic state (q, r): M = sum_k Psi(z_k) b(z_k)^T (n x n,
 /// row-major) and v = sum_k Psi(z_k) y_k, over the points where y_k is finite.
@@ -391,7 +131,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// The powers u1^k and u2^k, k = 0..=m, of u = (z - z_c) / scale.
-    #[inline]
     fn powers(&self, z: &Vec2) -> ([f64; MAX_ORDER + 1], [f64; MAX_ORDER + 1]) {
         let u = (z - self.params.nav_center) / self.scale;
         let mut pu = [1.0; MAX_ORDER + 1];
@@ -404,7 +143,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// b(z) into `out[..n]`.
-    #[inline]
     fn basis(&self, z: &Vec2, out: &mut [f64; MAX_WEIGHTS]) {
         let (pu, pv) = self.powers(z);
         for (o, &(i, j)) in out.iter_mut().zip(&self.exps) {
@@ -413,7 +151,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// grad_z (b(z)^T w).
-    #[inline]
     fn gradient(&self, z: &Vec2, w: &[f64]) -> Vec2 {
         let s = self.scale;
         let (pu, pv) = self.powers(z);
@@ -461,7 +198,6 @@ impl<const N: usize> DesLaw<N> {
         DataTerm { m, v }
     }
 
-    #[inline]
     fn term_for(&self, logic: &Logic) -> &DataTerm {
         match (self.params.barrier, logic.stored) {
             (BarrierModel::Learned, Some(ObstacleId(i))) => {
@@ -472,7 +208,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// Central-difference gradient of the known barrier term at z (zero without an obstacle).
-    #[inline]
     fn barrier_gradient(&self, t: f64, z: &Vec2, logic: &Logic, setting: &Setting) -> Vec2 {
         if logic.stored.is_none() {
             return Vec2::zeros();
@@ -487,7 +222,6 @@ impl<const N: usize> DesLaw<N> {
     }
 
     /// P_F(v): the projection onto the disc F.
-    #[inline]
     fn project(&self, v: &Vec2) -> Vec2 {
         let c = self.params.nav_center;
         let d = (v - c).norm();
@@ -501,46 +235,9 @@ impl<const N: usize> DesLaw<N> {
 
 /// The factor of Psi(v) = b(v) / (1 + b(v)^T b(v))^2 (docs/model.md §6.3, (6.6)) for the basis
 /// values `b`.
-#[inline]
 fn psi_factor(b: &[f64]) -> f64 {
     let bb: f64 = b.iter().map(|x| x * x).sum();
     1.0 / ((1.0 + bb) * (1.0 + bb))
-}
-
-/// Rank by Gaussian elimination with partial pivoting, relative tolerance 1e-10.
-fn rank(rows: &mut [Vec<f64>], n: usize) -> usize {
-    let max = rows
-        .iter()
-        .flat_map(|r| r.iter())
-        .fold(0.0f64, |a, b| a.max(b.abs()));
-    let tol = 1e-10 * max.max(f64::MIN_POSITIVE);
-    let mut rank = 0;
-    for col in 0..n {
-        let Some(p) = (rank..rows.len()).max_by(|&a, &b| {
-            rows[a][col]
-                .abs()
-                .partial_cmp(&rows[b][col].abs())
-                .unwrap_or(std::cmp::Ordering::Equal)
-        }) else {
-            break;
-        };
-        if rows[p][col].abs() <= tol {
-            continue;
-        }
-        rows.swap(rank, p);
-        let (done, rest) = rows.split_at_mut(rank + 1);
-        let pivot = &done[rank];
-        for row in rest {
-            let f = row[col] / pivot[col];
-            if f != 0.0 {
-                for (x, pv) in row[col..n].iter_mut().zip(&pivot[col..n]) {
-                    *x -= f * pv;
-                }
-            }
-        }
-        rank += 1;
-    }
-    rank
 }
 
 const WEIGHT_NAMES: [&str; MAX_WEIGHTS] = [
@@ -554,7 +251,6 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
     /// The position is (x1, x2) of the state.
     const POSITION_IS_STATE: bool = true;
 
-    #[inline]
     fn flow_map(&self, t: f64, x: &State<N>, logic: &Logic, setting: &Setting) -> State<N> {
         let p = &self.params;
         let n = N - 2 - p.velocity_states();
