@@ -15,7 +15,7 @@ run scenario="scenarios/pm_two_obstacles.toml":
 # Check logs with the official Python MCAP reader and its protobuf decoder
 # (pip install mcap mcap-protobuf-support foxglove-schemas-protobuf).
 check-logs +files="out/*.mcap":
-    python3 scripts/check_logs.py {{files}}
+    python3 scripts/checks/check_logs.py {{files}}
 
 # Watch a scenario live in Foxglove (Open connection: ws://localhost:8765).
 live scenario="scenarios/pm_two_obstacles.toml":
@@ -29,10 +29,10 @@ schemas:
 # The studies of the thesis's open questions: every table and figure of docs/open-questions.md.
 open-questions:
     cargo build --release -p hsim-cli
-    python3 scripts/des_momentum.py
-    python3 scripts/moving_obstacles.py
-    python3 scripts/robot_limits.py
-    python3 scripts/stochastic.py
+    python3 scripts/studies/des_momentum.py
+    python3 scripts/studies/moving_obstacles.py
+    python3 scripts/studies/robot_limits.py
+    python3 scripts/studies/stochastic.py
 
 # Formatting and lints, as CI runs them.
 lint:

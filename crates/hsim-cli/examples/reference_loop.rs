@@ -1,5 +1,5 @@
 //! `hsim bench`'s reference loop alone, as a process of its own, to time it beside the C loop
-//! of scripts/plain_loop.c (docs/performance.md):
+//! of scripts/bench/plain_loop.c (docs/performance.md):
 //!
 //! ```sh
 //! cargo run --release -p hsim-cli --example reference_loop -- 1500 32   # T_FINAL STEPS_PER_PERIOD

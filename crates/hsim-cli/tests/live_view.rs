@@ -1,6 +1,6 @@
 //! `hsim run --live` end to end against a WebSocket client of the Foxglove protocol (tungstenite,
 //! already under the SDK's server): signals end a run whatever the pacing or the clients do, and
-//! the live options are checked before anything runs. (scripts/ci_live.sh drives the same
+//! the live options are checked before anything runs. (scripts/ci/live.sh drives the same
 //! server with a client that is not Rust.)
 
 mod common;

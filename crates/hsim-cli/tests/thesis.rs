@@ -1,5 +1,5 @@
 //! Regression guard for the thesis reproduction: every study of scenarios/thesis/ against the
-//! expectations committed beside them (written by scripts/reproduce.sh from the same run as
+//! expectations committed beside them (written by scripts/reproduction/reproduce.sh from the same run as
 //! docs/reproduction.md), run in-process through the library. Release mode: about 30 runs of
 //! 10^7 steps.
 

@@ -3,7 +3,7 @@
 limits and still pass the two obstacles (sweeps/turtlebot_gains.toml), against the thesis's
 unicycle; then the success rate and time to the source against the control rate and the sensors'
 noise, for the point mass and the unicycle (sweeps/noise_rate_pm.toml, sweeps/noise_rate_nh.toml).
-Run from the repository root after `cargo build --release`: python3 scripts/robot_limits.py.
+Run from the repository root after `cargo build --release`: python3 scripts/studies/robot_limits.py.
 Writes the tables between the <!-- robot:begin --> and <!-- robot:end --> markers of
 docs/open-questions.md."""
 

@@ -3,7 +3,7 @@
 straight path at x = 1 at 0.25 to 32 times the vehicle's averaged speed, on the path 40 s before
 to 40 s after the vehicle would be there (sweeps/moving_crossing.toml), and one pass and one
 failure drawn. Run from the repository root after `cargo build --release`:
-python3 scripts/moving_obstacles.py. Writes the table between the <!-- moving:begin --> and
+python3 scripts/studies/moving_obstacles.py. Writes the table between the <!-- moving:begin --> and
 <!-- moving:end --> markers of docs/open-questions.md and the figures
 docs/figures/moving_pass.svg and docs/figures/moving_fail.svg."""
 

@@ -6,7 +6,7 @@ usage: process_timings.py [--rounds N] [--hsim BIN] [--plain-loop BIN] [--only s
 Times, in each round and one after the other (alternated, so that the machine's drift falls on
 all of them alike), the wall clock of:
 
-  plain loop           PLAIN_LOOP 1500 32 (scripts/plain_loop.c built with gcc -O2, unless
+  plain loop           PLAIN_LOOP 1500 32 (scripts/bench/plain_loop.c built with gcc -O2, unless
                        --plain-loop names another build)
   pm_no_obstacle       hsim run scenarios/pm_no_obstacle.toml --no-log --threads 1 (1500 s)
   pm_two_obstacles     the same for scenarios/pm_two_obstacles.toml cut to 1500 s
@@ -29,7 +29,7 @@ import sys
 import tempfile
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def wall_of(cmd):
@@ -53,7 +53,7 @@ def plain_loop(given, tmp):
     if given:
         return given
     exe = os.path.join(tmp, "plain_loop")
-    src = os.path.join(ROOT, "scripts", "plain_loop.c")
+    src = os.path.join(ROOT, "scripts", "bench", "plain_loop.c")
     subprocess.run(["gcc", "-O2", "-o", exe, src, "-lm"], check=True)
     return exe
 

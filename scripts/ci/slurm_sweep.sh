@@ -2,7 +2,7 @@
 # CI: a small sweep as a 4-task Slurm job array with a dependent merge job, checked row for row
 # against the same sweep on this machine alone. Needs a running Slurm (slurm_single_node.sh).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 hsim="$(pwd)/target/release/hsim"
 sweep="$(pwd)/sweeps/ci_grid.toml"
 work=$(mktemp -d /tmp/hsim-slurm.XXXXXX)
@@ -17,4 +17,4 @@ cat "$work"/array-*.out "$work/merge.out"
 test -f "$work/merged/summary.csv"
 
 "$hsim" sweep "$sweep" --out "$work/single"
-python3 scripts/compare_summaries.py "$work/merged/summary.csv" "$work/single/summary.csv"
+python3 scripts/checks/compare_summaries.py "$work/merged/summary.csv" "$work/single/summary.csv"

@@ -4,7 +4,7 @@
 # keep the summary whole up to its last complete row, and --resume must finish the sweep once
 # space is free again. Needs root (mount); CI runs as root.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 hsim=./target/release/hsim
 mnt=$(mktemp -d)
 mount -t tmpfs -o size=64k tmpfs "$mnt"

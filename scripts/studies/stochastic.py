@@ -4,7 +4,7 @@ phase w t + sigma B(t) (docs/model.md §6.6) past the two obstacles of the thesi
 line-holding perturbation, five seeds per sigma (sweeps/stochastic_pm.toml,
 sweeps/stochastic_nh.toml, sweeps/stochastic_line_pm.toml, sweeps/stochastic_line_nh.toml); and the paths of the deterministic
 and a stochastic run drawn together. Run from the repository root after `cargo build --release`:
-python3 scripts/stochastic.py. Writes the table between the <!-- stochastic:begin --> and
+python3 scripts/studies/stochastic.py. Writes the table between the <!-- stochastic:begin --> and
 <!-- stochastic:end --> markers of docs/open-questions.md and the figures
 docs/figures/stochastic_pm.svg and docs/figures/stochastic_nh.svg."""
 

@@ -3,7 +3,7 @@
 distance for orders m = 2, 4, 6, 8 under the first-order flow, the heavy ball and Nesterov's
 ODE (docs/model.md (6.7)), without and with the two obstacles, and the perturbation limit of each
 under the line-holding reading (sweeps/des_momentum_limit.toml). Run from the repository root
-after `cargo build --release`: python3 scripts/des_momentum.py. Writes the tables between the
+after `cargo build --release`: python3 scripts/studies/des_momentum.py. Writes the tables between the
 <!-- momentum:begin --> and <!-- momentum:end --> markers of docs/open-questions.md."""
 
 import csv

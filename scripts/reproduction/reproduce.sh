@@ -3,7 +3,7 @@
 # draws its figures into docs/figures/, and writes the outcome table of docs/reproduction.md and
 # the expectations of the regression test (scenarios/thesis/expectations.json) from that same run.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 cargo build --release -q -p hsim-cli
 hsim=target/release/hsim
 out=out/thesis
@@ -51,5 +51,5 @@ done
 "$hsim" plot "$out/smooth_vs_hybrid_line_smooth.mcap" "$out/smooth_vs_hybrid_line_hybrid.mcap" --wedges \
   -o docs/smooth_vs_hybrid_line.svg --title "Line-holding signal, epsilon = 0.1: smooth law held, hybrid law passing"
 
-python3 scripts/reproduction_table.py "$out/outcomes.jsonl" scenarios/thesis/expectations.json docs/reproduction.md
+python3 scripts/reproduction/reproduction_table.py "$out/outcomes.jsonl" scenarios/thesis/expectations.json docs/reproduction.md
 echo "reproduction regenerated: docs/reproduction.md, docs/figures/, scenarios/thesis/expectations.json"

@@ -21,7 +21,7 @@ import tomllib
 
 from jsonschema import Draft202012Validator
 
-ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), ".."))
+ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", ".."))
 SCHEMAS = os.path.join(ROOT, "docs", "schemas")
 
 BASE_SCENARIO = """name = "schema_case"

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# CI: `hsim run --live` against a real Foxglove WebSocket client (scripts/live_client.py, the
+# CI: `hsim run --live` against a real Foxglove WebSocket client (scripts/checks/live_client.py, the
 # Python `websockets` package): at least 100 messages of /state and /tf decoded; Ctrl-C ends
 # the run cleanly (exit 130, no file left); a live run that ends by itself writes the same log,
 # byte for byte, as a run without --live.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 hsim=./target/release/hsim
 scenario=scenarios/pm_two_obstacles.toml
 port=8765
@@ -26,7 +26,7 @@ echo "-- interrupted live run"
 "$hsim" run --live --port "$port" --speed 200 --out "$out/interrupted" "$scenario" &
 pid=$!
 wait_for_port
-python3 scripts/live_client.py "ws://127.0.0.1:$port" --count 100 --timeout 60
+python3 scripts/checks/live_client.py "ws://127.0.0.1:$port" --count 100 --timeout 60
 kill -INT "$pid"
 code=0
 wait "$pid" || code=$?
@@ -38,7 +38,7 @@ echo "-- live run to the end, and the same run without --live"
 "$hsim" run --live --port "$port" --speed 100000 --out "$out/live" "$scenario" &
 pid=$!
 wait_for_port
-python3 scripts/live_client.py "ws://127.0.0.1:$port" --count 100 --timeout 60
+python3 scripts/checks/live_client.py "ws://127.0.0.1:$port" --count 100 --timeout 60
 wait "$pid"
 "$hsim" run --out "$out/plain" "$scenario" > /dev/null
 cmp "$out/live/pm_two_obstacles.mcap" "$out/plain/pm_two_obstacles.mcap"

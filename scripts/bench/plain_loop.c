@@ -9,7 +9,7 @@
  * its own sin/cos; a grid point closer to T_FINAL than 1e-9 h is not stopped at (the engine's
  * rule).
  *
- *   gcc -O2 -o plain_loop scripts/plain_loop.c -lm && ./plain_loop 1500 32
+ *   gcc -O2 -o plain_loop scripts/bench/plain_loop.c -lm && ./plain_loop 1500 32
  */
 #include <math.h>
 #include <stdint.h>

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Runs the perturbation-limit sweeps of docs/reproduction.md ("Perturbation limits") and writes
 their tables into that page between the <!-- limits:begin --> and <!-- limits:end --> markers.
-Run from the repository root after `cargo build --release`: python3 scripts/perturbation_limits.py
+Run from the repository root after `cargo build --release`: python3 scripts/studies/perturbation_limits.py
 (about fifteen minutes on two cores; `--resume` continues an interrupted call from the summaries
 already in out/limits/, which is right only with the same binary). Each table row comes from the sweep's limits.csv and
 summary.csv in out/limits/<sweep>/, and each sweep's picture (`hsim plot` of its folder) goes to
