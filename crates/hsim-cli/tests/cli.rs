@@ -1,17 +1,15 @@
 //! The `hsim` binary end to end, as a user meets it: outputs, exit codes, messages on standard
-//! error, signals and determinism. What the library does is tested in-process (library.rs).
+//! error, signals and determinism. What the library does is tested in-process, in the files
+//! named after what they test.
 
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
 
-use common::{files_in, grid, rows_without_wall, write, SHORT};
-
-fn hsim(args: &[&str]) -> Output {
-    common::hsim(args)
-}
+use common::{files_in, grid, hsim, hsim_json, hsim_ok, hsim_refused, rows_without_wall};
+use common::{write, SHORT};
 
 fn tmpdir(tag: &str) -> PathBuf {
     common::tmpdir("cli", tag)
@@ -22,17 +20,15 @@ fn run_writes_a_log_and_prints_the_outcome() {
     let d = tmpdir("run");
     let sc = write(&d, "short.toml", SHORT);
     let out = d.join("out");
-    let o = hsim(&[
+    let runs = hsim_json(&[
         "run",
         sc.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
         "--json",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(files_in(&out), vec!["short.mcap".to_string()]);
-    let line = String::from_utf8(o.stdout).unwrap();
-    let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+    let [v] = &runs[..] else { panic!("{runs:?}") };
     assert_eq!(v["name"], "short");
     assert!(v["outcome"]["jumps"]["d1a"].as_u64().unwrap() >= 1, "{v}");
     assert_eq!(v["outcome"]["termination"], "t_final");
@@ -56,7 +52,7 @@ fn same_scenarios_same_bytes_whatever_the_thread_count() {
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
         let out = d.join(format!("out{threads}"));
-        let o = hsim(&[
+        hsim_ok(&[
             "run",
             a.to_str().unwrap(),
             b.to_str().unwrap(),
@@ -65,7 +61,6 @@ fn same_scenarios_same_bytes_whatever_the_thread_count() {
             "--threads",
             threads,
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         outputs.push((
             std::fs::read(out.join("short.mcap")).unwrap(),
             std::fs::read(out.join("other.mcap")).unwrap(),
@@ -87,9 +82,7 @@ fn a_user_error_names_file_line_and_key_exits_2_and_writes_nothing() {
     let d = tmpdir("err");
     let sc = write(&d, "bad.toml", "t_final = 10.0\n[sensor]\neta = 1.5\n");
     let out = d.join("out");
-    let o = hsim(&["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = hsim_refused(&["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(
         err.starts_with("error: ")
             && err.contains("bad.toml:3: key `sensor.eta`: must lie in (0, 1) (got 1.5)"),
@@ -105,14 +98,12 @@ fn a_user_error_names_file_line_and_key_exits_2_and_writes_nothing() {
 fn toml_syntax_error_is_a_user_error() {
     let d = tmpdir("syntax");
     let sc = write(&d, "broken.toml", "t_final = 10.0\n[controller\n");
-    let o = hsim(&[
+    let err = hsim_refused(&[
         "run",
         sc.to_str().unwrap(),
         "--out",
         d.join("out").to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("broken.toml:2"), "{err}");
 }
 
@@ -122,34 +113,30 @@ fn one_bad_file_stops_every_run_before_anything_is_written() {
     let good = write(&d, "good.toml", SHORT);
     let bad = write(&d, "bad.toml", "t_final = -1.0\n");
     let out = d.join("out");
-    let o = hsim(&[
+    hsim_refused(&[
         "run",
         good.to_str().unwrap(),
         bad.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
     assert!(files_in(&out).is_empty());
 }
 
 #[test]
 fn missing_file_and_unwritable_output_are_user_errors() {
     let d = tmpdir("io");
-    let o = hsim(&["run", d.join("nope.toml").to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("nope.toml"));
+    let err = hsim_refused(&["run", d.join("nope.toml").to_str().unwrap()]);
+    assert!(err.contains("nope.toml"), "{err}");
 
     let sc = write(&d, "short.toml", SHORT);
     let blocker = write(&d, "not_a_dir", "");
-    let o = hsim(&[
+    let err = hsim_refused(&[
         "run",
         sc.to_str().unwrap(),
         "--out",
         blocker.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("not_a_dir") && !err.contains("panicked"),
         "{err}"
@@ -161,15 +148,14 @@ fn duplicate_run_names_are_rejected() {
     let d = tmpdir("dup");
     let a = write(&d, "a.toml", SHORT);
     let b = write(&d, "b.toml", SHORT);
-    let o = hsim(&[
+    let err = hsim_refused(&[
         "run",
         a.to_str().unwrap(),
         b.to_str().unwrap(),
         "--out",
         d.join("out").to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("short"));
+    assert!(err.contains("short"), "{err}");
 }
 
 #[test]
@@ -204,19 +190,18 @@ fn inspect_reads_back_the_outcome_and_the_jumps() {
     let d = tmpdir("inspect");
     let sc = write(&d, "short.toml", SHORT);
     let out = d.join("out");
-    let o = hsim(&[
+    let runs = hsim_json(&[
         "run",
         sc.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
         "--json",
     ]);
-    assert!(o.status.success());
-    let run: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let log = out.join("short.mcap");
-    let o = hsim(&["inspect", log.to_str().unwrap(), "--json"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let inspected = hsim_json(&["inspect", log.to_str().unwrap(), "--json"]);
+    let ([run], [v]) = (&runs[..], &inspected[..]) else {
+        panic!("{runs:?}\n{inspected:?}")
+    };
     assert_eq!(v["outcome"]["status"], run["outcome"]["status"]);
     let jumps = run["outcome"]["jumps"].as_object().unwrap();
     let total: u64 = jumps.values().map(|x| x.as_u64().unwrap()).sum();
@@ -227,12 +212,10 @@ fn inspect_reads_back_the_outcome_and_the_jumps() {
         .unwrap()
         .contains("name = \"short\""));
     assert_eq!(v["scenario"]["name"], "short");
-    let text = hsim(&["inspect", log.to_str().unwrap()]);
-    assert!(String::from_utf8_lossy(&text.stdout).contains("D1a at t ="));
+    let text = hsim_ok(&["inspect", log.to_str().unwrap()]);
+    assert!(text.contains("D1a at t ="), "{text}");
     // Not a log: a user error that says so.
-    let o = hsim(&["inspect", sc.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = hsim_refused(&["inspect", sc.to_str().unwrap()]);
     assert!(err.contains("short.toml: not an hsim log"), "{err}");
 }
 
@@ -248,16 +231,12 @@ fn plot_draws_a_deterministic_svg_from_logs_and_scenarios() {
             .replace("k = 0.02", "k = 0.03"),
     );
     let out = d.join("out");
-    assert!(
-        hsim(&["run", a.to_str().unwrap(), "--out", out.to_str().unwrap()])
-            .status
-            .success()
-    );
+    hsim_ok(&["run", a.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let f1 = d.join("one.svg");
     let f2 = d.join("two.svg");
     for f in [&f1, &f2] {
         // From a log and from a scenario (run first), in one figure.
-        let o = hsim(&[
+        hsim_ok(&[
             "plot",
             out.join("short.mcap").to_str().unwrap(),
             b.to_str().unwrap(),
@@ -267,7 +246,6 @@ fn plot_draws_a_deterministic_svg_from_logs_and_scenarios() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     let svg = std::fs::read_to_string(&f1).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("short") && svg.contains("other"));
@@ -281,13 +259,12 @@ fn plot_draws_a_deterministic_svg_from_logs_and_scenarios() {
         std::fs::read(&f2).unwrap(),
         "SVG not deterministic"
     );
-    let o = hsim(&[
+    hsim_refused(&[
         "plot",
         d.join("missing.mcap").to_str().unwrap(),
         "-o",
         f1.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
 }
 
 /// Starts `hsim` with `args`, its standard output discarded and its standard error piped.
@@ -377,14 +354,13 @@ fn an_interrupted_sweep_keeps_its_rows_and_resumes() {
     for line in std::fs::read_to_string(&jsonl).unwrap().lines() {
         serde_json::from_str::<serde_json::Value>(line).expect("a complete row");
     }
-    let o = hsim(&[
+    hsim_ok(&[
         "sweep",
         g.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
         "--resume",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let resumed = rows_without_wall(&out.join("summary.csv"));
     assert_eq!(resumed.len(), 12);
     for r in &done {
@@ -394,22 +370,18 @@ fn an_interrupted_sweep_keeps_its_rows_and_resumes() {
         );
     }
     let fresh = d.join("fresh");
-    assert!(hsim(&[
+    hsim_ok(&[
         "sweep",
         g.to_str().unwrap(),
         "--out",
-        fresh.to_str().unwrap()
-    ])
-    .status
-    .success());
+        fresh.to_str().unwrap(),
+    ]);
     assert_eq!(resumed, rows_without_wall(&fresh.join("summary.csv")));
 }
 
 #[test]
 fn a_bad_shard_is_a_usage_error() {
-    let o = hsim(&["sweep", "x.toml", "--shard", "3/3"]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = hsim_refused(&["sweep", "x.toml", "--shard", "3/3"]);
     assert!(err.contains("--shard: shard 3/3: need 0 <= i < N"), "{err}");
 }
 
@@ -444,8 +416,8 @@ fn a_stale_temporary_log_of_a_killed_run_is_removed_and_reported() {
     std::fs::create_dir_all(&out).unwrap();
     write(&out, ".short.mcap.tmp", "left by a run killed with SIGKILL");
     let o = hsim(&["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
     assert!(
         err.contains(".short.mcap.tmp, left by an earlier run of short that was killed"),
         "{err}"
@@ -472,9 +444,7 @@ fn an_unwritable_standard_error_is_not_a_panic() {
 
 #[test]
 fn version_names_the_git_revision_it_was_built_from() {
-    let o = hsim(&["--version"]);
-    assert_eq!(o.status.code(), Some(0));
-    let out = String::from_utf8_lossy(&o.stdout);
+    let out = hsim_ok(&["--version"]);
     let rev = env!("HSIM_GIT_REVISION");
     let want = if rev.is_empty() {
         format!(
@@ -500,9 +470,7 @@ fn completions_and_man_page_cover_every_subcommand() {
         "man",
     ];
     for shell in ["bash", "zsh", "fish"] {
-        let o = hsim(&["completions", shell]);
-        assert_eq!(o.status.code(), Some(0), "{shell}");
-        let text = String::from_utf8_lossy(&o.stdout);
+        let text = hsim_ok(&["completions", shell]);
         for sub in subcommands {
             assert!(text.contains(sub), "{shell} completion lacks {sub}");
         }
@@ -511,9 +479,7 @@ fn completions_and_man_page_cover_every_subcommand() {
             "{shell} completion lacks plot's options"
         );
     }
-    let o = hsim(&["man"]);
-    assert_eq!(o.status.code(), Some(0));
-    let page = String::from_utf8_lossy(&o.stdout);
+    let page = hsim_ok(&["man"]);
     assert!(
         page.starts_with(".ie") || page.contains(".TH hsim"),
         "{page}"
@@ -522,7 +488,7 @@ fn completions_and_man_page_cover_every_subcommand() {
         assert!(page.contains(sub), "man page lacks {sub}");
     }
     // An unknown shell is a usage error.
-    assert_eq!(hsim(&["completions", "tcsh"]).status.code(), Some(2));
+    hsim_refused(&["completions", "tcsh"]);
 }
 
 #[test]
@@ -541,9 +507,7 @@ fn live_view_errors_are_user_errors() {
         "--out",
         out.to_str().unwrap(),
     ];
-    let o = hsim(&[&args[..], &[sc.to_str().unwrap()]].concat());
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = hsim_refused(&[&args[..], &[sc.to_str().unwrap()]].concat());
     assert!(
         err.contains(&format!("cannot serve the live view on port {port}")),
         "{err}"
@@ -551,20 +515,16 @@ fn live_view_errors_are_user_errors() {
     assert!(files_in(&out).is_empty(), "{:?}", files_in(&out));
     // One live view, one run.
     let other = write(&d, "other.toml", &SHORT.replace("\"short\"", "\"other\""));
-    let o = hsim(&[
+    let err = hsim_refused(&[
         "run",
         "--live",
         sc.to_str().unwrap(),
         other.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--live serves one run"), "{err}");
     // A speed must be a positive number; --speed needs --live.
     for bad in [["--live", "--speed", "0"], ["--live", "--speed", "-3"]] {
-        let o = hsim(&[&["run"][..], &bad[..], &[sc.to_str().unwrap()]].concat());
-        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+        hsim_refused(&[&["run"][..], &bad[..], &[sc.to_str().unwrap()]].concat());
     }
-    let o = hsim(&["run", "--speed", "10", sc.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
+    hsim_refused(&["run", "--speed", "10", sc.to_str().unwrap()]);
 }

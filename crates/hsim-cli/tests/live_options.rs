@@ -14,7 +14,7 @@ use hybrid_core::SplitMix64;
 fn speed_mutant(rng: &mut SplitMix64) -> (String, Option<f64>) {
     const TEXTS: [&str; 6] = ["nan", "inf", "-inf", "abc", "", "1e"];
     let k = (rng.next_u64() % 10) as usize;
-    if k < TEXTS.len() && rng.next_u64() % 3 == 0 {
+    if k < TEXTS.len() && rng.next_u64().is_multiple_of(3) {
         let t = TEXTS[k];
         return (t.to_string(), t.parse::<f64>().ok());
     }
@@ -25,7 +25,11 @@ fn speed_mutant(rng: &mut SplitMix64) -> (String, Option<f64>) {
         _ => (rng.next_u64() % 641) as i32 - 320,
     };
     let mantissa = 1.0 + (rng.next_u64() % 9) as f64;
-    let sign = if rng.next_u64() % 5 == 0 { -1.0 } else { 1.0 };
+    let sign = if rng.next_u64().is_multiple_of(5) {
+        -1.0
+    } else {
+        1.0
+    };
     let v: f64 = format!("{}e{exp}", sign * mantissa).parse().unwrap();
     (format!("{v:e}"), Some(v))
 }

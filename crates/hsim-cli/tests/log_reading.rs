@@ -1,10 +1,12 @@
 //! Reading logs back (`hsim inspect`, `hsim plot`, `hsim::runlog`): an intact log reads in every
 //! chunk compression, and a damaged one (a flipped byte, a changed digit, a length no file can
 //! hold) is refused with exit code 2 and a message naming the damaged record, never a panic or
-//! an abort.
+//! an abort. Logs of earlier versions in JSON still read; a foreign or truncated file is not
+//! read as an empty log.
 
 use hsim::runlog::{self, Damage};
-use hsim::Error;
+use hsim::runner::{run_scenario, RunOptions};
+use hsim::{scenario, Error};
 use std::path::{Path, PathBuf};
 
 mod common;
@@ -292,4 +294,100 @@ fn a_change_of_any_byte_is_refused() {
             assert!(runlog::read(&f).is_err(), "{c}: byte {at} changed unseen");
         }
     }
+}
+
+/// A log as hsim wrote it before the Foxglove SDK (JSON schemas and messages), built with the
+/// mcap crate from a new log's metadata.
+fn json_log(path: &Path, from: &runlog::RunLog) {
+    use std::collections::BTreeMap;
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(path).unwrap(),
+    ))
+    .unwrap();
+    let schema = w.add_schema("hsim.State", "jsonschema", b"{}").unwrap();
+    let state = w
+        .add_channel(schema, "/state", "json", &BTreeMap::new())
+        .unwrap();
+    let schema = w.add_schema("foxglove.Log", "jsonschema", b"{}").unwrap();
+    let events = w
+        .add_channel(schema, "/events", "json", &BTreeMap::new())
+        .unwrap();
+    let meta = |name: &str, m: &BTreeMap<String, String>| mcap::records::Metadata {
+        name: name.into(),
+        metadata: m.clone(),
+    };
+    w.write_metadata(&meta("scenario", &from.scenario)).unwrap();
+    let mut seq = 0;
+    let mut put = |w: &mut mcap::Writer<_>, channel_id, ns: u64, text: String| {
+        seq += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: seq,
+            log_time: ns,
+            publish_time: ns,
+        };
+        w.write_to_known_channel(&header, text.as_bytes()).unwrap();
+    };
+    for (i, t) in [0.0, 0.5, 1.0].into_iter().enumerate() {
+        let ns = (t * 1e9) as u64;
+        let text = format!(
+            r#"{{"timestamp":{{"sec":0,"nsec":{ns}}},"t":{t},"j":{i},"x":{t},"y":0.5,"heading":0.0,"q":1,"p":0,"r":-1,"c":0.1,"J":1.0,"J_q":1.0,"distance":2.5}}"#
+        );
+        put(&mut w, state, ns, text);
+    }
+    let text = r#"{"timestamp":{"sec":0,"nsec":500000000},"level":2,"message":"D1a at t = 0.5 s","name":"D1a","file":"short.toml","line":0}"#;
+    put(&mut w, events, 500_000_000, text.to_string());
+    w.write_metadata(&meta("outcome", &from.outcome)).unwrap();
+    w.finish().unwrap();
+}
+
+#[test]
+fn logs_of_earlier_versions_in_json_still_read_back() {
+    let d = tmpdir("log_reading", "jsonlog");
+    let sc = scenario::parse(&d.join("short.toml"), SHORT).unwrap();
+    let rep = run_scenario(&sc, RunOptions::logged(&d)).unwrap();
+    let new = runlog::read(rep.log.as_ref().unwrap()).unwrap();
+    let old_path = d.join("old.mcap");
+    json_log(&old_path, &new);
+    let old = runlog::read(&old_path).unwrap();
+    assert_eq!(old.name(), "short");
+    assert_eq!(old.parameters.obstacles, sc.setting.obstacles);
+    let got: Vec<(f64, u64, f64)> = old.states.iter().map(|s| (s.t, s.j, s.x)).collect();
+    assert_eq!(got, [(0.0, 0, 0.0), (0.5, 1, 0.5), (1.0, 2, 1.0)]);
+    assert_eq!(old.events.len(), 1);
+    assert_eq!((old.events[0].kind.as_str(), old.events[0].t), ("D1a", 0.5));
+}
+
+#[test]
+fn foreign_and_truncated_logs_are_not_read_as_empty_ones() {
+    let d = tmpdir("log_reading", "foreign");
+    // An MCAP file written by another program: no hsim metadata.
+    let foreign = d.join("foreign.mcap");
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(&foreign).unwrap(),
+    ))
+    .unwrap();
+    w.finish().unwrap();
+    drop(w);
+    let e = runlog::read(&foreign).unwrap_err();
+    assert!(
+        matches!(&e, Error::NotALog { reason, .. } if reason == "no `scenario` metadata"),
+        "{e}"
+    );
+    // A log cut short: the record it cuts is named.
+    let sc = scenario::parse(&d.join("short.toml"), SHORT).unwrap();
+    let log = run_scenario(&sc, RunOptions::logged(&d))
+        .unwrap()
+        .log
+        .unwrap();
+    let bytes = std::fs::read(&log).unwrap();
+    let cut = write(&d, "cut.mcap", "");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let e = runlog::read(&cut).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("cut.mcap: damaged log: the Chunk record at byte")
+            && text.contains("cut short"),
+        "{text}"
+    );
 }

@@ -3,10 +3,9 @@
 
 mod common;
 
-use common::{rows_without_wall, tmpdir, write};
-use hsim::sweep::{self, SweepEnd, SweepOptions};
+use common::{plot_options, rows_without_wall, run_sweep, sweep_options, tmpdir, write};
+use hsim::sweep::{self, SweepOptions};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 /// A base whose runs diverge within a few steps once epsilon > 0: the expression pushes x1 up
 /// at 1 + x1^2, which leaves the doubles in about 1.6 ms at epsilon = 1000.
@@ -28,29 +27,16 @@ fn diverging_sweep(d: &Path, eps: &str, second: &str) -> PathBuf {
 }
 
 fn opts(out: &Path) -> SweepOptions {
-    SweepOptions {
-        out: out.to_path_buf(),
-        dry_run: false,
-        resume: false,
-        shard: None,
-        threads: Some(1),
-        scalar: false,
-    }
+    sweep_options(out, 1)
 }
 
 fn run(path: &Path, o: &SweepOptions) {
-    let end = sweep::sweep(path, o, &AtomicBool::new(false), &mut Vec::new()).unwrap();
-    assert_eq!(end, SweepEnd::Complete);
+    run_sweep(path, o).unwrap();
 }
 
 fn plot(dir: &Path, scratch: &Path) -> String {
     let svg = scratch.join("sweep.svg");
-    let o = hsim::plot::PlotOptions {
-        wedges: false,
-        title: None,
-        t_range: hsim::plot::TimeRange::Auto,
-    };
-    hsim::plot::plot(&[dir.to_path_buf()], &svg, &o, scratch).unwrap();
+    hsim::plot::plot(&[dir.to_path_buf()], &svg, &plot_options(), scratch).unwrap();
     std::fs::read_to_string(&svg).unwrap()
 }
 

@@ -1,6 +1,7 @@
 //! How big a sweep may be: points are computed one at a time and a shard computes only its
 //! own, so `max_runs` may be raised far; what cannot fit in memory, or a search that could not
-//! end, is refused before anything is allocated or run.
+//! end, is refused before anything is allocated or run; a sweep's size is checked before it is
+//! expanded.
 
 mod common;
 
@@ -118,4 +119,40 @@ fn a_limit_search_that_could_not_end_is_refused() {
     let (line, key, message) = limit("0.0", "1.7e308", "1e300");
     assert_eq!((line, key.as_str()), (2, "limit"), "{message}");
     assert!(message.contains("must lie within"), "{message}");
+}
+
+#[test]
+fn sweeps_are_bounded_before_they_are_expanded() {
+    let d = tmpdir("size", "bounded");
+    let base = scenarios().join("pm_two_obstacles.toml");
+    let load = |text: String| sweep::Sweep::load(&write(&d, "s.toml", &text));
+    let huge = format!(
+        "base = \"{}\"\n[[axis]]\nkey = \"perturbation.epsilon\"\nlinspace = [0, 1, 100000000]\n",
+        base.display()
+    );
+    let four = format!(
+        "base = \"{}\"\n[[axis]]\nkey = \"perturbation.epsilon\"\nlinspace = [0, 1, 3, 7]\n",
+        base.display()
+    );
+    let e = load(four).unwrap_err();
+    assert!(
+        e.to_string().contains("a range is [start, stop, count]"),
+        "{e}"
+    );
+    let e = load(huge).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("s.toml:2: key `axis[0]`: 100000000 values"),
+        "{e}"
+    );
+    let grid = |max: &str| {
+        format!("base = \"{}\"\n{max}[[axis]]\nkey = \"perturbation.epsilon\"\nvalues = [0.0, 0.01, 0.02, 0.03]\n[[axis]]\nkey = \"controller.k\"\nvalues = [0.002, 0.004, 0.006, 0.008]\n", base.display())
+    };
+    let e = load(grid("max_runs = 10\n")).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("16 grid points, more than max_runs = 10"),
+        "{e}"
+    );
+    assert_eq!(load(grid("max_runs = 20\n")).unwrap().points().len(), 16);
 }

@@ -1,6 +1,7 @@
 //! The work a run may take: counted at load time from its integrator steps and its controller
 //! samples against `integrator.max_steps`, and bounded while it runs by the adaptive step's
-//! floor (docs/scenario-format.md, "Limits on work").
+//! floor (docs/scenario-format.md, "Limits on work"); what is too much is refused with an
+//! estimate, and a run that reaches its step limit ends with an honest status.
 
 mod common;
 
@@ -8,17 +9,18 @@ use common::hsim;
 use controllers::{HybridController, Mode, OutcomeParams, PointMassEsc, PointMassParams};
 use controllers::{Sampling, Setting, Signal, Vec2};
 use hsim::runner::{run_scenario, RunOptions};
-use hsim::{scenario, Error};
+use hsim::scenario;
 use hybrid_core::{Integrator, SimConfig};
 use std::path::Path;
 
 /// (line, key, message) of a refused scenario.
 fn refused(text: &str) -> (usize, String, String) {
-    match scenario::parse(Path::new("work.toml"), text) {
-        Err(Error::Invalid { at, message }) => (at.line, at.key, message),
-        Err(e) => panic!("not a scenario error: {e}"),
-        Ok(_) => panic!("accepted:\n{text}"),
-    }
+    common::refused_scenario("work.toml", text)
+}
+
+/// `text` is refused at `line` and `key` with a message containing `needle`.
+fn expect(text: &str, line: usize, key: &str, needle: &str) {
+    common::expect_refused("work.toml", text, line, key, needle);
 }
 
 #[test]
@@ -117,4 +119,64 @@ fn the_step_floor_is_the_users_to_lower_or_switch_off() {
     let (line, key, m) = refused(&bad);
     assert_eq!((line, key.as_str()), (11, "integrator.step_floor"), "{m}");
     assert!(m.contains(">= 0 and < 1"), "{m}");
+}
+
+#[test]
+fn work_without_bounds_is_refused_with_an_estimate() {
+    for (text, line, key) in [
+        ("t_final = 1e12\n", 1, "t_final"),
+        (
+            "t_final = 10.0\n[integrator]\nstep = 1e-300\n",
+            1,
+            "t_final",
+        ),
+        ("t_final = 10.0\n[controller]\nomega = 1e9\n", 1, "t_final"),
+    ] {
+        let (l, k, m) = refused(text);
+        assert_eq!((l, k.as_str()), (line, key), "{text}");
+        assert!(
+            m.contains("integrator steps")
+                && m.contains("MB")
+                && m.contains("raise integrator.max_steps"),
+            "{m}"
+        );
+    }
+    expect(
+        "t_final = 1.0\n[controller]\nkind = \"des\"\ngrid_size = 194477\n",
+        4,
+        "controller.grid_size",
+        "at most 100000",
+    );
+    let many: String = (0..10_001)
+        .map(|i| format!("[[obstacles]]\ncenter = [{i}.0, 50.0]\n"))
+        .collect();
+    expect(
+        &format!("t_final = 1.0\n{many}"),
+        2,
+        "obstacles",
+        "at most 10000",
+    );
+    expect(
+        "t_final = 25000.0\n[log]\nrate = 1e9\n",
+        3,
+        "log.rate",
+        "GB",
+    );
+    // Raising the limit is the user's choice.
+    scenario::parse(
+        Path::new("ok.toml"),
+        "t_final = 1e12\n[integrator]\nmax_steps = 10000000000000000000\n[log]\nrate = 1e-6\n",
+    )
+    .unwrap();
+}
+
+#[test]
+fn a_run_that_outgrows_its_step_limit_ends_with_an_honest_status() {
+    // A stiff DES (gamma = 1e9): the adaptive step collapses; the cap ends the run.
+    let text = "t_final = 10.0\n[controller]\nkind = \"des\"\ngamma = 1e9\n[integrator]\nmax_steps = 20000\n";
+    let sc = scenario::parse(Path::new("stiff.toml"), text).unwrap();
+    let o = run_scenario(&sc, RunOptions::QUIET).unwrap().outcome;
+    assert_eq!(o.termination, hybrid_core::Termination::StepLimit, "{o:?}");
+    assert_eq!(o.status, controllers::Status::Error);
+    assert_eq!(o.steps, 20000);
 }

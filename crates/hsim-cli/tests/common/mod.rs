@@ -101,3 +101,84 @@ pub fn rows_without_wall(csv: &Path) -> Vec<String> {
         })
         .collect()
 }
+
+/// Runs the `hsim` binary with `args`, asserts that it succeeded (showing its standard error if
+/// not), and returns its standard output.
+pub fn hsim_ok(args: &[&str]) -> String {
+    let o = hsim(args);
+    assert!(
+        o.status.success(),
+        "hsim {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Runs the `hsim` binary with `args` (which print JSON, one value a line), asserts that it
+/// succeeded, and returns the values it printed.
+pub fn hsim_json(args: &[&str]) -> Vec<serde_json::Value> {
+    hsim_ok(args)
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
+}
+
+/// Runs the `hsim` binary with `args`, asserts that it refused them with exit code 2, and
+/// returns its standard error.
+pub fn hsim_refused(args: &[&str]) -> String {
+    let o = hsim(args);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "hsim {args:?}: {err}");
+    err
+}
+
+/// The (line, key, message) of a scenario the loader must refuse, read as `file`.
+pub fn refused_scenario(file: &str, text: &str) -> (usize, String, String) {
+    match hsim::scenario::parse(Path::new(file), text) {
+        Err(hsim::Error::Invalid { at, message }) => {
+            assert_eq!(at.file, Path::new(file));
+            (at.line, at.key, message)
+        }
+        Err(e) => panic!("not a scenario error: {e}"),
+        Ok(_) => panic!("accepted:\n{text}"),
+    }
+}
+
+/// The scenario `text`, read as `file`, is refused at `line` and `key` with a message that
+/// contains `needle`.
+pub fn expect_refused(file: &str, text: &str, line: usize, key: &str, needle: &str) {
+    let (l, k, m) = refused_scenario(file, text);
+    assert_eq!((l, k.as_str()), (line, key), "{text}\n{m}");
+    assert!(m.contains(needle), "{needle:?} not in {m:?}");
+}
+
+/// `hsim plot`'s defaults: no wedges, the run names as title, the automatic time range.
+pub fn plot_options() -> hsim::plot::PlotOptions {
+    hsim::plot::PlotOptions {
+        wedges: false,
+        title: None,
+        t_range: hsim::plot::TimeRange::Auto,
+    }
+}
+
+/// Options of a sweep into `out` on `threads` threads, without dry run, resume or shard.
+pub fn sweep_options(out: &Path, threads: usize) -> hsim::sweep::SweepOptions {
+    hsim::sweep::SweepOptions {
+        out: out.to_path_buf(),
+        dry_run: false,
+        resume: false,
+        shard: None,
+        threads: Some(threads),
+        scalar: false,
+    }
+}
+
+/// Runs the sweep `path` in-process, asserts that it completed, and returns what it printed.
+pub fn run_sweep(path: &Path, o: &hsim::sweep::SweepOptions) -> Result<String, hsim::Error> {
+    let mut out = Vec::new();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let end = hsim::sweep::sweep(path, o, &stop, &mut out)?;
+    assert_eq!(end, hsim::sweep::SweepEnd::Complete);
+    Ok(String::from_utf8(out).unwrap())
+}
