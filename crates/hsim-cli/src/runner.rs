@@ -7,7 +7,7 @@ use crate::scenario::{Controller, Scenario};
 use crate::Error;
 use controllers::{
     run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, LockstepRun,
-    Logic, Outcome, Snapshotter, Status, WithDesLaw,
+    Logic, Outcome, PointMassEsc, Snapshotter, Status, WithDesLaw,
 };
 use hybrid_core::{Observer, Sample};
 use indicatif::ProgressBar;
@@ -162,130 +162,170 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
 /// lockstep"): four f64 lanes, the width of an AVX2 register.
 pub const LANES: usize = 4;
 
-/// Whether `sc` can run in a lockstep batch: a point-mass law with the sinusoidal dither on the
-/// RK4 grid. (Batches write no logs: a log streams from its run's own thread.)
-pub fn lockstep_eligible(sc: &Scenario) -> bool {
-    matches!(sc.controller, Controller::PointMass(_))
-        && matches!(sc.sim.integrator, hybrid_core::Integrator::Rk4 { .. })
+/// The law of `sc` when it can run in a lockstep batch: a point-mass law with the sinusoidal
+/// dither on the RK4 grid.
+fn lockstep_law(sc: &Scenario) -> Option<&PointMassEsc> {
+    match (&sc.controller, sc.sim.integrator) {
+        (Controller::PointMass(law), hybrid_core::Integrator::Rk4 { .. }) => Some(law),
+        _ => None,
+    }
+}
+
+/// How the runs of an ensemble run: where their logs go, what shows their progress, what stops
+/// them, and whether lockstep batches are allowed.
+#[derive(Clone, Copy)]
+pub struct Ensemble<'a> {
+    /// Folder of the logs (`<name>.mcap`); None: no logs.
+    pub log_dir: Option<&'a Path>,
+    /// One bar per run, in the order of the runs, advanced in simulated seconds (empty: none).
+    pub bars: &'a [ProgressBar],
+    /// Set (by a signal handler) to stop every run within a simulated second.
+    pub stop: Option<&'a AtomicBool>,
+    /// Serve the runs live over the Foxglove WebSocket protocol (docs/foxglove.md).
+    pub live: Option<LiveOptions>,
+    /// Every run on its own, never in lockstep batches (the results are the same either way).
+    pub scalar: bool,
+}
+
+impl Ensemble<'_> {
+    /// No logs, no bars, no stop flag, lockstep batches where they apply.
+    pub const QUIET: Ensemble<'static> = Ensemble {
+        log_dir: None,
+        bars: &[],
+        stop: None,
+        live: None,
+        scalar: false,
+    };
+
+    /// The options of run `i` on its own.
+    fn single(&self, i: usize) -> RunOptions<'_> {
+        RunOptions {
+            out_dir: self.log_dir,
+            bar: self.bars.get(i),
+            stop: self.stop,
+            live: self.live,
+        }
+    }
+}
+
+/// The runs of one lockstep batch: their indices in the ensemble, with their laws.
+type Batch<'s> = Vec<(usize, &'s PointMassEsc)>;
+
+/// Which runs of `scs` go through lockstep batches, and in which batches; the others run one
+/// by one. The one place that decides: batches when `opts` asks for no logs, no live view and
+/// no `scalar`, of the runs [`lockstep_law`] accepts, [`batch_size`] runs to a task and never
+/// one alone (its lanes' copies would be computed for nothing). Batches write no logs: a log
+/// streams from its run's own thread.
+fn plan<'s>(scs: &[&'s Scenario], opts: &Ensemble<'_>) -> (Vec<Batch<'s>>, Vec<usize>) {
+    let may_batch = !opts.scalar && opts.log_dir.is_none() && opts.live.is_none();
+    let (mut eligible, mut single) = (Vec::new(), Vec::new());
+    for (i, sc) in scs.iter().enumerate() {
+        match lockstep_law(sc).filter(|_| may_batch) {
+            Some(law) => eligible.push((i, law)),
+            None => single.push(i),
+        }
+    }
+    let mut batches = Vec::new();
+    for batch in eligible.chunks(batch_size(eligible.len())) {
+        match batch {
+            [(i, _)] => single.push(*i),
+            _ => batches.push(batch.to_vec()),
+        }
+    }
+    (batches, single)
 }
 
 /// How many runs one task of the thread pool takes through lockstep batches: enough tasks to
 /// keep every thread busy, each at least one batch of lanes and at most eight.
-pub fn batch_size(runs: usize) -> usize {
+fn batch_size(runs: usize) -> usize {
     runs.div_ceil(2 * rayon::current_num_threads())
         .clamp(LANES, 8 * LANES)
 }
 
-/// Runs `scs` without logs on the current thread pool, stopped by `stop`, each advancing
-/// `bars[i]`: the runs [`lockstep_eligible`] accepts in lockstep batches (unless `scalar`), the
-/// others one by one. The reports in the order of `scs`, each the one [`run_scenario`] gives.
-pub fn run_all(
+/// Runs `scs` on the current thread pool as `opts` says, in lockstep batches where they apply
+/// (docs/sweeps.md), and gives each report to `on_done` (with the run's index) on the thread
+/// that ran it, as soon as its run, or its batch, is complete. Each report is the one
+/// [`run_scenario`] gives, to the last bit, except the wall time of a batched run, which is the
+/// batch's shared out evenly. Returns what `on_done` gave, in the order of `scs`.
+pub fn run_ensemble<T: Send>(
     scs: &[&Scenario],
-    bars: &[Option<&ProgressBar>],
-    stop: Option<&AtomicBool>,
-    scalar: bool,
-) -> Vec<Result<RunReport, Error>> {
-    let one = |i: usize| {
-        let opts = RunOptions {
-            bar: bars.get(i).copied().flatten(),
-            stop,
-            ..RunOptions::QUIET
-        };
-        run_scenario(scs[i], opts)
-    };
-    let (mut batched, mut single): (Vec<usize>, Vec<usize>) =
-        (0..scs.len()).partition(|&i| !scalar && lockstep_eligible(scs[i]));
-    // One run alone in a batch would compute its lanes' copies for nothing.
-    if batched.len() < 2 {
-        single.append(&mut batched);
-    }
-    let mut reports: Vec<Option<Result<RunReport, Error>>> = scs.iter().map(|_| None).collect();
-    type Reports = Vec<(usize, Result<RunReport, Error>)>;
-    let (singles, batches): (Reports, Reports) = rayon::join(
-        || single.par_iter().map(|&i| (i, one(i))).collect(),
+    opts: Ensemble<'_>,
+    on_done: impl Fn(usize, Result<RunReport, Error>) -> T + Sync,
+) -> Vec<T> {
+    let (batches, single) = plan(scs, &opts);
+    type Done<T> = Vec<(usize, T)>;
+    let (mut done, batched): (Done<T>, Done<T>) = rayon::join(
         || {
-            batched
-                .par_chunks(batch_size(batched.len()))
-                .flat_map_iter(|chunk| {
-                    let mine: Vec<&Scenario> = chunk.iter().map(|&i| scs[i]).collect();
-                    let my_bars: Vec<Option<&ProgressBar>> = chunk
-                        .iter()
-                        .map(|&i| bars.get(i).copied().flatten())
+            single
+                .par_iter()
+                .map(|&i| (i, on_done(i, run_scenario(scs[i], opts.single(i)))))
+                .collect()
+        },
+        || {
+            batches
+                .par_iter()
+                .flat_map_iter(|batch| {
+                    let reports = run_batch(scs, batch, &opts);
+                    let done: Vec<(usize, T)> = reports
+                        .into_iter()
+                        .map(|(i, r)| (i, on_done(i, r)))
                         .collect();
-                    chunk.iter().copied().zip(run_batch(&mine, &my_bars, stop))
+                    done
                 })
                 .collect()
         },
     );
-    for (i, r) in singles.into_iter().chain(batches) {
-        reports[i] = Some(r);
-    }
-    reports
-        .into_iter()
-        .map(|r| r.expect("every run reports"))
-        .collect()
+    done.extend(batched);
+    done.sort_by_key(|&(i, _)| i);
+    done.into_iter().map(|(_, t)| t).collect()
 }
 
-/// Runs `scs`, which must all be [`lockstep_eligible`] (otherwise, or if there is only one,
-/// they run one by one), in lockstep batches of [`LANES`] on this thread, without logs: the reports in the order of
-/// `scs`, each the one [`run_scenario`] gives for that scenario, to the last bit, except its
-/// wall time, which is the batch's shared out evenly.
-pub fn run_batch(
+/// Runs `batch` (indices into `scs` with their laws) in lockstep batches of [`LANES`] on this
+/// thread, without logs: the reports with their indices.
+fn run_batch(
     scs: &[&Scenario],
-    bars: &[Option<&ProgressBar>],
-    stop: Option<&AtomicBool>,
-) -> Vec<Result<RunReport, Error>> {
-    let laws: Option<Vec<_>> = scs
-        .iter()
-        .map(|sc| match &sc.controller {
-            Controller::PointMass(law) if lockstep_eligible(sc) => Some(law),
-            _ => None,
-        })
-        .collect();
-    let Some(laws) = laws.filter(|_| scs.len() >= 2) else {
-        return run_all(scs, bars, stop, true);
-    };
+    batch: &[(usize, &PointMassEsc)],
+    opts: &Ensemble<'_>,
+) -> Vec<(usize, Result<RunReport, Error>)> {
     let started = Instant::now();
-    let mut reports: Vec<Option<Result<RunReport, Error>>> = scs.iter().map(|_| None).collect();
+    let mut reports = Vec::with_capacity(batch.len());
     let mut ctrls = Vec::new();
     let mut index = Vec::new();
-    for (i, (sc, law)) in scs.iter().zip(laws).enumerate() {
+    for &(i, law) in batch {
+        let sc = scs[i];
         match HybridController::new(law.clone(), sc.setting.clone(), sc.start, sc.q0) {
             Ok(c) => {
                 ctrls.push(c);
                 index.push(i);
             }
-            Err(e) => reports[i] = Some(Err(param_error(sc, e))),
+            Err(e) => reports.push((i, Err(param_error(sc, e)))),
         }
     }
     let runs = ctrls.iter().zip(&index).map(|(ctrl, &i)| LockstepRun {
         ctrl,
         sim: &scs[i].sim,
         params: scs[i].outcome,
-        obs: Progress::new(bars.get(i).copied().flatten(), stop),
+        obs: Progress::new(opts.bars.get(i), opts.stop),
     });
     let mut outcomes = Vec::new();
     run_lockstep::<4, LANES, _, _, _>(runs, |k, r| outcomes.push((index[k], r)));
-    let share = started.elapsed().as_secs_f64() / scs.len().max(1) as f64;
+    let share = started.elapsed().as_secs_f64() / batch.len().max(1) as f64;
     for (i, r) in outcomes {
         let sc = scs[i];
-        if let Some(bar) = bars.get(i).copied().flatten() {
+        if let Some(bar) = opts.bars.get(i) {
             bar.finish_and_clear();
         }
-        reports[i] = Some(
-            r.map(|(outcome, _, _)| RunReport {
+        let report = r
+            .map(|(outcome, _, _)| RunReport {
                 name: sc.name.clone(),
                 outcome,
                 log: None,
                 wall_seconds: share,
             })
-            .map_err(|e| param_error(sc, e)),
-        );
+            .map_err(|e| param_error(sc, e));
+        reports.push((i, report));
     }
     reports
-        .into_iter()
-        .map(|r| r.expect("every run of the batch reports"))
-        .collect()
 }
 
 /// A parameter `sc`'s controller or outcome refused, as the user's error in its file.

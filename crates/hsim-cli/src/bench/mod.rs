@@ -406,7 +406,14 @@ struct SweepTimes {
 
 /// One sweep's runs `reps` times in the three ways, interleaved.
 fn time_sweep(runs: &[Scenario], reps: usize) -> Result<SweepTimes, Error> {
-    use crate::runner::run_all;
+    use crate::runner::{run_ensemble, Ensemble};
+    let run_all = |scs: &[&Scenario], scalar| {
+        let opts = Ensemble {
+            scalar,
+            ..Ensemble::QUIET
+        };
+        run_ensemble(scs, opts, |_, r| r)
+    };
     let scs: Vec<&Scenario> = runs.iter().collect();
     let pool1 = crate::progress::pool(Some(1))?;
     let outcomes = |r: Vec<Result<RunReport, Error>>| {
@@ -418,13 +425,13 @@ fn time_sweep(runs: &[Scenario], reps: usize) -> Result<SweepTimes, Error> {
     let mut same = 0;
     for _ in 0..reps {
         let t0 = Instant::now();
-        let a = outcomes(pool1.install(|| run_all(&scs, &[], None, true)))?;
+        let a = outcomes(pool1.install(|| run_all(&scs, true)))?;
         walls[0].push(t0.elapsed().as_secs_f64());
         let t0 = Instant::now();
-        let b = outcomes(pool1.install(|| run_all(&scs, &[], None, false)))?;
+        let b = outcomes(pool1.install(|| run_all(&scs, false)))?;
         walls[1].push(t0.elapsed().as_secs_f64());
         let t0 = Instant::now();
-        let c = outcomes(run_all(&scs, &[], None, false))?;
+        let c = outcomes(run_all(&scs, false))?;
         walls[2].push(t0.elapsed().as_secs_f64());
         same = (0..a.len())
             .filter(|&i| a[i] == b[i] && a[i] == c[i])

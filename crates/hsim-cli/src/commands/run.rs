@@ -3,11 +3,10 @@
 
 use super::{fail, stop_flag, Done, Outcome};
 use hsim::log::live::LiveOptions;
-use hsim::runner::{run_all, run_scenario, RunOptions, RunReport};
+use hsim::runner::{run_ensemble, Ensemble, RunReport};
 use hsim::scenario::{self, Scenario};
 use hsim::{outln, progress, Error};
 use indicatif::{MultiProgress, ProgressBar};
-use rayon::prelude::*;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -101,31 +100,18 @@ pub fn run(files: &[PathBuf], args: RunArgs, out: &mut dyn Write) -> Outcome {
             b
         })
         .collect();
-    let stop = stop_flag();
-    let results: Vec<Result<RunReport, Error>> = pool.install(|| {
-        if dir.is_none() && live.is_none() {
-            // No logs: point-mass runs go through lockstep batches (docs/sweeps.md).
-            let scs: Vec<&Scenario> = scenarios.iter().collect();
-            let bars: Vec<Option<&ProgressBar>> = bars.iter().map(Some).collect();
-            return run_all(&scs, &bars, Some(stop), scalar);
-        }
-        scenarios
-            .par_iter()
-            .zip(bars.par_iter())
-            .map(|(s, bar)| {
-                let opts = RunOptions {
-                    out_dir: dir.as_deref(),
-                    bar: Some(bar),
-                    stop: Some(stop),
-                    live: live.map(|l| LiveOptions {
-                        stop: Some(stop),
-                        ..l
-                    }),
-                };
-                run_scenario(s, opts)
-            })
-            .collect()
-    });
+    let opts = Ensemble {
+        log_dir: dir.as_deref(),
+        bars: &bars,
+        stop: Some(stop_flag()),
+        live: live.map(|l| LiveOptions {
+            stop: Some(stop_flag()),
+            ..l
+        }),
+        scalar,
+    };
+    let scs: Vec<&Scenario> = scenarios.iter().collect();
+    let results = pool.install(|| run_ensemble(&scs, opts, |_, r| r));
     let mut errors = Vec::new();
     let mut interrupted = Vec::new();
     for r in results {

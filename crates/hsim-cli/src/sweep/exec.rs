@@ -4,10 +4,10 @@
 use super::plan::{Point, Points, Run, Sweep};
 use super::summary::{self, LimitResult, LimitRow, Row, RowLog};
 use super::{canonical, McapMode, SweepOptions};
-use crate::runner::{run_scenario, RunOptions};
+use crate::runner::{run_ensemble, run_scenario, Ensemble, RunOptions, RunReport};
+use crate::scenario::Scenario;
 use crate::{outln, progress, Error};
 use indicatif::ProgressBar;
-use rayon::prelude::*;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::Path;
@@ -43,7 +43,7 @@ impl Ctx<'_> {
         self.stop.load(Ordering::SeqCst)
     }
 
-    fn run_once(&self, run: &Run, log: bool) -> Result<crate::runner::RunReport, Error> {
+    fn run_once(&self, run: &Run, log: bool) -> Result<RunReport, Error> {
         let logs = self.out.join("runs");
         let opts = RunOptions {
             out_dir: log.then_some(logs.as_path()),
@@ -54,18 +54,6 @@ impl Ctx<'_> {
         run_scenario(&run.scenario, opts)
     }
 
-    /// Runs `run` (or returns its row from an earlier, resumed, sweep). None once stopped.
-    fn execute(&self, run: &Run) -> Option<Row> {
-        if let Some(r) = self.resumed(run) {
-            return Some(r);
-        }
-        if self.stopped() {
-            return None;
-        }
-        let result = self.run_once(run, self.sweep.mcap == McapMode::All);
-        self.record(run, result)
-    }
-
     /// The row of `run` from an earlier, resumed, sweep.
     fn resumed(&self, run: &Run) -> Option<Row> {
         let r = self.done.get(&run.spec.id)?;
@@ -73,37 +61,33 @@ impl Ctx<'_> {
         Some(r.clone())
     }
 
-    /// Runs `runs` on the worker threads, in lockstep batches where they can run so
-    /// (docs/sweeps.md): their rows in the order of `runs`, None for those not run (stopped).
+    /// Runs `runs` (those not resumed) on the worker threads as one ensemble, in lockstep
+    /// batches where they can run so (docs/sweeps.md): their rows in the order of `runs`, None
+    /// for those not run (stopped).
     fn execute_all(&self, runs: &[Run]) -> Vec<Option<Row>> {
-        let lockstep = !self.scalar && self.sweep.mcap != McapMode::All;
-        if !lockstep {
-            return runs.par_iter().map(|r| self.execute(r)).collect();
-        }
-        runs.par_chunks(crate::runner::batch_size(runs.len()))
-            .flat_map_iter(|chunk| self.execute_batch(chunk))
-            .collect()
-    }
-
-    /// The runs of `chunk` in lockstep batches (those that cannot be batched one by one).
-    fn execute_batch(&self, chunk: &[Run]) -> Vec<Option<Row>> {
-        let mut rows: Vec<Option<Row>> = chunk.iter().map(|r| self.resumed(r)).collect();
+        let mut rows: Vec<Option<Row>> = runs.iter().map(|r| self.resumed(r)).collect();
         if self.stopped() {
             return rows;
         }
-        let todo: Vec<usize> = (0..chunk.len()).filter(|&i| rows[i].is_none()).collect();
-        let scs: Vec<&crate::scenario::Scenario> =
-            todo.iter().map(|&i| &chunk[i].scenario).collect();
-        let results = crate::runner::run_batch(&scs, &[], Some(self.stop));
-        for (&i, result) in todo.iter().zip(results) {
-            rows[i] = self.record(&chunk[i], result);
+        let todo: Vec<usize> = (0..runs.len()).filter(|&i| rows[i].is_none()).collect();
+        let scs: Vec<&Scenario> = todo.iter().map(|&i| &runs[i].scenario).collect();
+        let logs = self.out.join("runs");
+        let opts = Ensemble {
+            log_dir: (self.sweep.mcap == McapMode::All).then_some(logs.as_path()),
+            stop: Some(self.stop),
+            scalar: self.scalar,
+            ..Ensemble::QUIET
+        };
+        let found = run_ensemble(&scs, opts, |k, result| self.record(&runs[todo[k]], result));
+        for (&i, row) in todo.iter().zip(found) {
+            rows[i] = row;
         }
         rows
     }
 
     /// The row of `run` from its `result`, rerun with a log if the sweep keeps the logs of
     /// failed runs, appended to the summary. None once stopped.
-    fn record(&self, run: &Run, result: Result<crate::runner::RunReport, Error>) -> Option<Row> {
+    fn record(&self, run: &Run, result: Result<RunReport, Error>) -> Option<Row> {
         let mut row = Row::of(&run.spec, &result);
         if self.stopped() && row.status == controllers::Status::Cancelled {
             return None;
