@@ -6,6 +6,8 @@
 //! - [`sweep`]: parameter grids and perturbation-limit searches, sharded and resumable.
 //! - [`runlog`]: logs read back, for [`plot`] and `hsim inspect`.
 //! - [`bench`](mod@bench): speed and memory figures.
+//! - [`commands`]: the subcommands of the `hsim` binary, each with its arguments as clap's
+//!   `Args`, so that the binary only parses and dispatches.
 //!
 //! The numerics live in the `hybrid-core` (engine) and `controllers` (laws and obstacle logic)
 //! crates; this crate adds files, logs, sweeps and figures.
@@ -14,6 +16,7 @@
 #![forbid(unsafe_code)]
 
 pub mod bench;
+pub mod commands;
 mod error;
 pub mod keys;
 pub mod log;

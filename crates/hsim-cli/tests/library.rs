@@ -358,7 +358,7 @@ fn shards_merge_into_the_single_machine_summary() {
             run_sweep(
                 &g,
                 &SweepOptions {
-                    shard: Some((i, 3)),
+                    shard: Some(format!("{i}/3")),
                     ..opts(&out, 2)
                 },
             )

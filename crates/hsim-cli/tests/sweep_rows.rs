@@ -124,7 +124,7 @@ fn shards_with_diverged_runs_merge_into_the_single_machine_summary() {
         .map(|i| {
             let out = d.join(format!("shard{i}"));
             let o = SweepOptions {
-                shard: Some((i, 2)),
+                shard: Some(format!("{i}/2")),
                 ..opts(&out)
             };
             run(&g, &o);

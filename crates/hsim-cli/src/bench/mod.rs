@@ -34,16 +34,28 @@ const SWEEPS: [(&str, &str, &str); 2] = [
     ),
 ];
 
-/// Settings of a benchmark run.
+/// Settings of a benchmark run (the flags of `hsim bench`, parsed by clap).
+#[derive(clap::Args)]
 pub struct BenchOptions {
-    /// Repetitions per case (the median is reported).
+    /// Repetitions per case; medians are printed.
+    #[arg(long, default_value_t = 5)]
     pub reps: usize,
-    /// Horizons divided by 10, for a quick look.
+    /// Horizons divided by 10.
+    #[arg(long)]
     pub quick: bool,
-    /// Only the figures of the sweeps (lockstep against single runs).
-    pub lockstep_only: bool,
     /// Folder for the logs of the logging cases.
+    #[arg(long, default_value = "out/bench")]
     pub out: PathBuf,
+    /// Only the figures of the 16-run sweeps: lockstep against single runs.
+    #[arg(long = "lockstep")]
+    pub lockstep_only: bool,
+}
+
+impl BenchOptions {
+    /// Repetitions per case: `reps`, and at least one.
+    fn reps(&self) -> usize {
+        self.reps.max(1)
+    }
 }
 
 /// A shipped scenario named `name` with `edits` (dotted key, value) applied, then its horizon
@@ -242,7 +254,7 @@ pub fn bench(opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     outln!(
         out,
         "hsim bench: {} repetitions per case, medians; {} threads available; horizons x{t_scale}",
-        opts.reps,
+        opts.reps(),
         rayon::current_num_threads()
     )?;
     if opts.lockstep_only {
@@ -269,7 +281,7 @@ fn time_cases(
     let n = cases.len() + 1;
     let mut walls: Vec<Vec<f64>> = vec![Vec::new(); n];
     let mut steps = vec![0u64; n];
-    for _ in 0..opts.reps {
+    for _ in 0..opts.reps() {
         let t0 = Instant::now();
         steps[n - 1] = reference_point_mass(black_box(cases[0].1.sim.t_final), 32).steps;
         walls[n - 1].push(t0.elapsed().as_secs_f64());
@@ -454,7 +466,7 @@ fn sweep_figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Resu
     let threads = rayon::current_num_threads();
     for (name, sweep, base) in SWEEPS {
         let runs = sweep_runs(name, sweep, base, t_scale)?;
-        let t = time_sweep(&runs, opts.reps)?;
+        let t = time_sweep(&runs, opts.reps())?;
         let n = runs.len();
         let t_final = runs.first().map_or(0.0, |r| r.sim.t_final);
         outln!(

@@ -1,4 +1,6 @@
-//! One module per subcommand: each reads its arguments, calls the library and reports.
+//! One module per subcommand of the `hsim` binary: each one's arguments (clap's `Args`, with
+//! their help texts, defaults and checks), the call into the library, and the report; exit
+//! codes and the SIGINT/SIGTERM flag.
 
 mod bench;
 mod inspect;
@@ -8,15 +10,15 @@ mod run;
 mod shell;
 mod sweep;
 
-pub use bench::bench;
-pub use inspect::inspect;
-pub use merge::merge;
-pub use plot::plot;
+pub use bench::{bench, BenchArgs};
+pub use inspect::{inspect, InspectArgs};
+pub use merge::{merge, MergeArgs};
+pub use plot::{plot, PlotArgs};
 pub use run::{run, RunArgs};
 pub use shell::{clap_answer, completions, man, schema};
 pub use sweep::{sweep, SweepArgs};
 
-use hsim::Error;
+use crate::Error;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
@@ -44,7 +46,7 @@ pub fn stop_flag() -> &'static AtomicBool {
     static HANDLER: OnceLock<()> = OnceLock::new();
     HANDLER.get_or_init(|| {
         if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
-            hsim::errln!("warning: no interrupt handler: {e}");
+            crate::errln!("warning: no interrupt handler: {e}");
         }
     });
     &STOP
@@ -56,18 +58,18 @@ pub fn exit(r: Outcome) -> ExitCode {
     match r {
         Ok(Done::Complete) => ExitCode::SUCCESS,
         Ok(Done::Interrupted(what)) => {
-            hsim::errln!("interrupted: {what}");
+            crate::errln!("interrupted: {what}");
             ExitCode::from(130)
         }
         Err(errors) if errors.iter().any(Error::is_broken_pipe) => ExitCode::from(141),
         Err(errors) => {
             for e in errors {
-                hsim::errln!("error: {e}");
+                crate::errln!("error: {e}");
                 let mut cause = std::error::Error::source(&e);
                 while let Some(c) = cause {
                     // Errors that show their source in their own text are not repeated.
                     if !e.to_string().contains(&c.to_string()) {
-                        hsim::errln!("  caused by: {c}");
+                        crate::errln!("  caused by: {c}");
                     }
                     cause = c.source();
                 }

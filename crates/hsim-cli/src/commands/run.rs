@@ -2,13 +2,14 @@
 //! each, outcomes printed as they were given.
 
 use super::{fail, stop_flag, Done, Outcome};
-use hsim::log::live::LiveOptions;
-use hsim::runner::{run_ensemble, Ensemble, RunReport};
-use hsim::scenario::{self, Scenario};
-use hsim::{outln, progress, Error};
+use crate::log::live::{LiveOptions, Speed, DEFAULT_PORT, DEFAULT_SPEED};
+use crate::runner::{run_ensemble, Ensemble, RunReport};
+use crate::scenario::{self, Scenario};
+use crate::{outln, progress, Error};
 use indicatif::{MultiProgress, ProgressBar};
 use std::io::Write;
 use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
 
 /// Loads every file; a repeated run name is an error (each run needs its own output file).
 fn load_all(files: &[PathBuf]) -> Result<Vec<Scenario>, Vec<Error>> {
@@ -44,7 +45,7 @@ fn remove_stale(dir: &std::path::Path, scenarios: &[Scenario]) -> Result<(), Err
         let tmp = dir.join(format!(".{}.mcap.tmp", s.name));
         if tmp.exists() {
             std::fs::remove_file(&tmp).map_err(|e| Error::write(&tmp, e))?;
-            hsim::errln!(
+            crate::errln!(
                 "removed {}, left by an earlier run of {} that was killed",
                 tmp.display(),
                 s.name
@@ -54,36 +55,69 @@ fn remove_stale(dir: &std::path::Path, scenarios: &[Scenario]) -> Result<(), Err
     Ok(())
 }
 
-/// The options of `hsim run`.
+/// `hsim run`: its scenario files and options.
+#[derive(clap::Args)]
 pub struct RunArgs {
-    /// Folder of the logs; None: no log.
-    pub dir: Option<PathBuf>,
-    /// Worker threads.
+    /// Scenario files (TOML).
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Folder for the logs (created if missing).
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Do not write logs; only print outcomes.
+    #[arg(long)]
+    pub no_log: bool,
+    /// Worker threads (default: all cores; at most 8 per core, and 64 on any machine).
+    #[arg(long)]
     pub threads: Option<usize>,
-    /// Outcomes as JSON lines.
+    /// Print each outcome as one JSON line instead of text.
+    #[arg(long)]
     pub json: bool,
-    /// Serve the (single) run live.
-    pub live: Option<LiveOptions>,
-    /// Never in lockstep batches.
+    /// Serve the run live over the Foxglove WebSocket protocol on localhost (one scenario);
+    /// it starts when a client subscribes. The log is still written unless --no-log.
+    #[arg(long)]
+    pub live: bool,
+    /// Port of the live view.
+    #[arg(long, default_value_t = DEFAULT_PORT, requires = "live")]
+    pub port: u16,
+    /// Simulated seconds per wall-clock second in the live view, from 1e-6 to 1e9.
+    #[arg(long, default_value_t = DEFAULT_SPEED, requires = "live",
+          allow_negative_numbers = true)]
+    pub speed: f64,
+    /// With --no-log, run every point-mass scenario on its own rather than in lockstep
+    /// batches (the results are the same either way).
+    #[arg(long)]
     pub scalar: bool,
 }
 
+impl RunArgs {
+    /// The live view's options (`--speed` checked by [`Speed::new`]), when `--live`.
+    fn live(&self, stop: &'static AtomicBool) -> Result<Option<LiveOptions>, Error> {
+        let live = |speed| LiveOptions {
+            port: self.port,
+            speed,
+            stop: Some(stop),
+        };
+        Ok(self
+            .live
+            .then(|| Speed::new(self.speed))
+            .transpose()?
+            .map(live))
+    }
+}
+
 /// `hsim run`.
-pub fn run(files: &[PathBuf], args: RunArgs, out: &mut dyn Write) -> Outcome {
-    let RunArgs {
-        dir,
-        threads,
-        json,
-        live,
-        scalar,
-    } = args;
-    let scenarios = load_all(files)?;
+pub fn run(args: RunArgs, out: &mut dyn Write) -> Outcome {
+    let stop = stop_flag();
+    let live = args.live(stop).map_err(fail)?;
+    let dir = (!args.no_log).then_some(args.out.as_path());
+    let scenarios = load_all(&args.scenarios)?;
     if live.is_some() && scenarios.len() > 1 {
         let m = "--live serves one run: give one scenario file".to_string();
         return Err(vec![Error::invalid(&scenarios[1].path, 0, "", m)]);
     }
-    let pool = progress::pool(threads).map_err(fail)?;
-    if let Some(d) = &dir {
+    let pool = progress::pool(args.threads).map_err(fail)?;
+    if let Some(d) = dir {
         std::fs::create_dir_all(d).map_err(|e| fail(Error::write(d, e)))?;
         remove_stale(d, &scenarios).map_err(fail)?;
     }
@@ -101,14 +135,11 @@ pub fn run(files: &[PathBuf], args: RunArgs, out: &mut dyn Write) -> Outcome {
         })
         .collect();
     let opts = Ensemble {
-        log_dir: dir.as_deref(),
+        log_dir: dir,
         bars: &bars,
-        stop: Some(stop_flag()),
-        live: live.map(|l| LiveOptions {
-            stop: Some(stop_flag()),
-            ..l
-        }),
-        scalar,
+        stop: Some(stop),
+        live,
+        scalar: args.scalar,
     };
     let scs: Vec<&Scenario> = scenarios.iter().collect();
     let results = pool.install(|| run_ensemble(&scs, opts, |_, r| r));
@@ -119,7 +150,7 @@ pub fn run(files: &[PathBuf], args: RunArgs, out: &mut dyn Write) -> Outcome {
             Ok(rep) if rep.outcome.status == controllers::Status::Cancelled => {
                 interrupted.push(rep.name)
             }
-            Ok(rep) => print_report(&rep, json, out).map_err(fail)?,
+            Ok(rep) => print_report(&rep, args.json, out).map_err(fail)?,
             Err(e) => errors.push(e),
         }
     }

@@ -3,7 +3,7 @@
 //! of the file formats, generated from the types the loader uses.
 
 use super::{Done, Outcome};
-use hsim::Error;
+use crate::Error;
 use std::io::Write;
 
 /// Writes `bytes` to standard output, or [`Error::Stdout`] (a closed pipe exits 141).
@@ -65,6 +65,6 @@ pub fn clap_answer(e: clap::Error) -> Outcome {
 }
 
 /// `hsim schema FORMAT`: the JSON Schema of the scenario or the sweep format.
-pub fn schema(format: hsim::schema::Format, out: &mut dyn Write) -> Outcome {
-    emit(hsim::schema::text(format).as_bytes(), out)
+pub fn schema(format: crate::schema::Format, out: &mut dyn Write) -> Outcome {
+    emit(crate::schema::text(format).as_bytes(), out)
 }

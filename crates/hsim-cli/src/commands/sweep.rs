@@ -1,49 +1,23 @@
 //! `hsim sweep`: a grid or a limit search, stopped cleanly by SIGINT or SIGTERM.
 
 use super::{fail, stop_flag, Done, Outcome};
-use hsim::sweep::{self, SweepEnd, SweepOptions};
-use hsim::Error;
+use crate::sweep::{self, SweepEnd, SweepOptions};
+use crate::Error;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// The command's options.
+/// `hsim sweep`: the sweep file and the options.
+#[derive(clap::Args)]
 pub struct SweepArgs {
-    /// Output folder.
-    pub dir: PathBuf,
-    /// Print the plan only.
-    pub dry_run: bool,
-    /// Skip runs already in the summary.
-    pub resume: bool,
-    /// `i/N` or `auto`.
-    pub shard: Option<String>,
-    /// Worker threads.
-    pub threads: Option<usize>,
-    /// No lockstep batches.
-    pub scalar: bool,
+    /// The sweep file (TOML).
+    pub sweep: PathBuf,
+    #[command(flatten)]
+    pub options: SweepOptions,
 }
 
 /// `hsim sweep`.
-pub fn sweep(path: &Path, a: SweepArgs, out: &mut dyn Write) -> Outcome {
-    let shard = a
-        .shard
-        .as_deref()
-        .map(sweep::parse_shard)
-        .transpose()
-        .map_err(|reason| {
-            fail(Error::Usage {
-                option: "--shard",
-                reason,
-            })
-        })?;
-    let opts = SweepOptions {
-        out: a.dir,
-        dry_run: a.dry_run,
-        resume: a.resume,
-        shard,
-        threads: a.threads,
-        scalar: a.scalar,
-    };
-    let end = match sweep::sweep(path, &opts, stop_flag(), out) {
+pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Outcome {
+    let end = match sweep::sweep(&args.sweep, &args.options, stop_flag(), out) {
         Err(Error::Interrupted) => return Ok(Done::Interrupted("nothing had run yet".into())),
         other => other.map_err(fail)?,
     };

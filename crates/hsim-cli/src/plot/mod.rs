@@ -106,13 +106,18 @@ fn draw_err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }
 
-/// Options of `hsim plot`.
+/// Options of `hsim plot` (its flags, parsed by clap).
+#[derive(clap::Args)]
 pub struct PlotOptions {
-    /// Draw the two wedges W_1 and W_2 around every obstacle.
+    /// Also draw the two wedges W_1 and W_2 around every obstacle.
+    #[arg(long)]
     pub wedges: bool,
-    /// Figure title.
+    /// Figure title (default: the run names).
+    #[arg(long)]
     pub title: Option<String>,
-    /// The stretch of time the panels show.
+    /// Time shown by the panels: auto (until every run has settled, with a margin), full,
+    /// or T0:T1 in seconds.
+    #[arg(long, default_value = "auto")]
     pub t_range: TimeRange,
 }
 

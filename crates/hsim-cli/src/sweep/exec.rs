@@ -354,11 +354,12 @@ fn run_points(
 fn report_limits(
     sweep: &Sweep,
     opts: &SweepOptions,
+    shard: Option<(usize, usize)>,
     limits: &mut [LimitRow],
     out: &mut dyn Write,
 ) -> Result<(), Error> {
     let axis_keys: Vec<String> = sweep.axes.iter().flat_map(|a| a.keys.clone()).collect();
-    let (_, stem) = summary::file_names(opts.shard);
+    let (_, stem) = summary::file_names(shard);
     summary::write_limits(&opts.out, &stem, &axis_keys, limits)?;
     for l in limits.iter() {
         let monotone = l.monotone.map_or("-".to_string(), |m| m.to_string());
@@ -384,15 +385,16 @@ pub fn sweep(
     stop: &AtomicBool,
     out: &mut dyn Write,
 ) -> Result<SweepEnd, Error> {
-    let sweep = Sweep::load_shard(path, opts.shard, stop)?;
+    let shard = opts.shard()?;
+    let sweep = Sweep::load_shard(path, shard, stop)?;
     // Before anything is written: a thread count far beyond the machine's is refused.
     let pool = progress::pool(opts.threads)?;
-    let mine = sweep.shard_points(opts.shard);
+    let mine = sweep.shard_points(shard);
     if opts.dry_run {
         dry_run(&sweep, mine, out)?;
         return Ok(SweepEnd::Complete);
     }
-    let (stem, _) = summary::file_names(opts.shard);
+    let (stem, _) = summary::file_names(shard);
     let previous = prepare(&sweep, opts, &stem)?;
     let total = if sweep.limit.is_none() {
         mine.len() as u64
@@ -420,7 +422,7 @@ pub fn sweep(
         return Err(e);
     }
     if complete && sweep.limit.is_some() {
-        report_limits(&sweep, opts, &mut limits, out)?;
+        report_limits(&sweep, opts, shard, &mut limits, out)?;
     }
     let mut rows = previous;
     rows.extend(ctx.new_rows.into_inner().unwrap_or_default());

@@ -15,6 +15,7 @@ pub use plan::{
 };
 pub use summary::{csv_header, csv_line, read_limits, read_rows, LimitResult, LimitRow, Row};
 
+use crate::Error;
 use serde::Deserialize;
 use std::path::PathBuf;
 
@@ -35,21 +36,43 @@ pub enum McapMode {
     Failed,
 }
 
-/// Options of `hsim sweep`.
-#[derive(Debug, Clone)]
+/// Options of `hsim sweep` (its flags, parsed by clap).
+#[derive(Debug, Clone, clap::Args)]
 pub struct SweepOptions {
-    /// Output folder.
+    /// Folder for the summary, limits and logs.
+    #[arg(long, default_value = "out/sweep")]
     pub out: PathBuf,
-    /// Print the number of runs and a few points, run nothing.
+    /// Print the number of runs and a few expanded points; run nothing.
+    #[arg(long)]
     pub dry_run: bool,
-    /// Skip runs already in the summary.
+    /// Skip runs already in the summary of an earlier, interrupted, sweep.
+    #[arg(long)]
     pub resume: bool,
-    /// This shard (i, N) of the runs.
-    pub shard: Option<(usize, usize)>,
-    /// Worker threads (None: one per core).
+    /// Run a deterministic share of the runs: i/N, or `auto` for a Slurm job array.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Worker threads (default: all cores; at most 8 per core, and 64 on any machine).
+    #[arg(long)]
     pub threads: Option<usize>,
-    /// Run every run on its own, never in lockstep batches (docs/sweeps.md).
+    /// Run every run on its own: no lockstep batches of point-mass runs (the results are
+    /// the same either way).
+    #[arg(long)]
     pub scalar: bool,
+}
+
+impl SweepOptions {
+    /// This shard (i, N) of the runs, as [`parse_shard`] reads `--shard`; a usage error naming
+    /// `--shard` when it cannot.
+    pub fn shard(&self) -> Result<Option<(usize, usize)>, Error> {
+        self.shard
+            .as_deref()
+            .map(parse_shard)
+            .transpose()
+            .map_err(|reason| Error::Usage {
+                option: "--shard",
+                reason,
+            })
+    }
 }
 
 /// Parses `i/N` or `auto`: SLURM_ARRAY_TASK_ID less SLURM_ARRAY_TASK_MIN (when set) of
