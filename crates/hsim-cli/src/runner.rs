@@ -145,6 +145,9 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
         Controller::StochasticPointMass(law) => run_law::<4, _>(sc, law.clone(), opts),
         Controller::StochasticUnicycle(law) => run_law::<3, _>(sc, law.clone(), opts),
         Controller::Des(params, data) => {
+            /// Runs the DES law at the const state dimension `with_des_law` picks from its
+            /// order. A single path over nalgebra's dynamic dimension would cost 14 to 40 % more
+            /// instructions a step (docs/performance.md, "The DES law's state dimension").
             struct Des<'a>(&'a Scenario, RunOptions<'a>);
             impl WithDesLaw for Des<'_> {
                 type Output = Result<RunReport, Error>;
