@@ -70,7 +70,7 @@ fn shards_merge_into_the_single_machine_summary() {
             run_sweep(
                 &g,
                 &SweepOptions {
-                    shard: Some((i, 3)),
+                    shard: Some(format!("{i}/3")),
                     ..sweep_options(&out, 2)
                 },
             )
