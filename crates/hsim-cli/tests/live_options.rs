@@ -25,7 +25,11 @@ fn speed_mutant(rng: &mut SplitMix64) -> (String, Option<f64>) {
         _ => (rng.next_u64() % 641) as i32 - 320,
     };
     let mantissa = 1.0 + (rng.next_u64() % 9) as f64;
-    let sign = if rng.next_u64().is_multiple_of(5) { -1.0 } else { 1.0 };
+    let sign = if rng.next_u64().is_multiple_of(5) {
+        -1.0
+    } else {
+        1.0
+    };
     let v: f64 = format!("{}e{exp}", sign * mantissa).parse().unwrap();
     (format!("{v:e}"), Some(v))
 }
@@ -34,7 +38,7 @@ fn speed_mutant(rng: &mut SplitMix64) -> (String, Option<f64>) {
 fn live_speeds_inside_the_bounds_are_accepted_and_every_other_is_refused_naming_it() {
     let mut rng = SplitMix64::new(30);
     let (mut accepted, mut refused) = (0, 0);
-    for case in 0..4000 {
+    for case in 0..4000u32 {
         let (text, value) = speed_mutant(&mut rng);
         let inside = value.is_some_and(|v| (Speed::MIN..=Speed::MAX).contains(&v));
         match value.map(Speed::new) {
