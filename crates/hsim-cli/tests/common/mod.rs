@@ -114,14 +114,14 @@ pub fn hsim_ok(args: &[&str]) -> String {
     String::from_utf8(o.stdout).unwrap()
 }
 
-/// Runs the `hsim` binary with `args` (which print JSON, one value a line), asserts that it
-/// succeeded, and returns the values it printed.
+/// Runs the `hsim` binary with `args` (which print JSON values, one a line or pretty-printed),
+/// asserts that it succeeded, and returns the values it printed.
 pub fn hsim_json(args: &[&str]) -> Vec<serde_json::Value> {
-    hsim_ok(args)
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
-        .collect()
+    let out = hsim_ok(args);
+    serde_json::Deserializer::from_str(&out)
+        .into_iter()
+        .collect::<Result<_, _>>()
+        .unwrap_or_else(|e| panic!("{e}: {out}"))
 }
 
 /// Runs the `hsim` binary with `args`, asserts that it refused them with exit code 2, and
