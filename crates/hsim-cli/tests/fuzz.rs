@@ -104,14 +104,43 @@ fn mutated_scenarios_are_accepted_or_rejected_with_a_line() {
     let mut rng = SplitMix64::new(20261215);
     let files = shipped();
     let path = Path::new("mutated.toml");
+    let mut tally = Tally::default();
     for case in 0..3000 {
         let text = std::fs::read_to_string(&files[case % files.len()]).unwrap();
         let bad = mutate(&text, &mut rng);
         let r = std::panic::catch_unwind(|| scenario::parse(path, &bad).map(|_| ()));
-        check(
-            r.unwrap_or_else(|_| panic!("panic for:\n{bad}")),
-            path,
-            &bad,
+        let r = r.unwrap_or_else(|_| panic!("panic for:\n{bad}"));
+        tally.count(&bad, &r);
+        check(r, path, &bad);
+    }
+    tally.assert_refuses_some_valid_toml();
+}
+
+/// How many mutants were valid TOML, and how many of those the loader refused: a loader that
+/// accepted every text that parses would refuse none of them.
+#[derive(Default)]
+struct Tally {
+    toml: usize,
+    refused: usize,
+}
+
+impl Tally {
+    fn count<T>(&mut self, text: &str, r: &Result<T, Error>) {
+        if text.parse::<toml::Table>().is_ok() {
+            self.toml += 1;
+            self.refused += usize::from(r.is_err());
+        }
+    }
+
+    /// At least a tenth of the mutants that parse as TOML are refused (with the seeds above,
+    /// more than half are).
+    fn assert_refuses_some_valid_toml(&self) {
+        eprintln!("{} of {} TOML mutants refused", self.refused, self.toml);
+        assert!(
+            self.toml > 100 && self.refused * 10 >= self.toml,
+            "{} of {} mutants that parse as TOML were refused",
+            self.refused,
+            self.toml
         );
     }
 }
@@ -750,12 +779,16 @@ fn mutated_sweeps_are_accepted_or_rejected_with_a_line() {
     let mut rng = SplitMix64::new(7);
     let d = tmpdir("fuzz", "sweeps");
     let texts = sweep_texts();
+    let mut tally = Tally::default();
     for case in 0..300 {
         let bad = mutate(&texts[case % texts.len()], &mut rng);
         let p = write(&d, "s.toml", &bad);
         let r = std::panic::catch_unwind(|| sweep::Sweep::load(&p).map(|_| ()));
-        check(r.unwrap_or_else(|_| panic!("panic for:\n{bad}")), &p, &bad);
+        let r = r.unwrap_or_else(|_| panic!("panic for:\n{bad}"));
+        tally.count(&bad, &r);
+        check(r, &p, &bad);
     }
+    tally.assert_refuses_some_valid_toml();
 }
 
 #[test]
