@@ -11,7 +11,7 @@ import json
 import os
 import subprocess
 
-from study_page import write_between
+from study_page import write_between, write_scenario
 
 HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/momentum"
@@ -23,10 +23,7 @@ def scenario(order, acc, obstacles):
     text = (f'name = "{name}"\nt_final = 200.0\n[vehicle]\nstart = [-0.5, 0.5]\n'
             f'[controller]\nkind = "des"\norder = {order}\nacceleration = "{acc}"\n'
             + (TWO if obstacles else ""))
-    path = f"{OUT}/{name}.toml"
-    with open(path, "w") as f:
-        f.write(text)
-    return path
+    return write_scenario(OUT, name, text)
 
 
 def main():

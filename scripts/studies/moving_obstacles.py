@@ -12,7 +12,7 @@ import json
 import os
 import subprocess
 
-from study_page import write_between
+from study_page import write_between, write_scenario
 
 HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/moving"
@@ -29,10 +29,7 @@ def variant(name, speed, at):
     text = text.replace(old, f'motion = {{ kind = "linear", velocity = [0.0, {-speed}], at = {at} }}')
     text = text.replace('name = "pm_crossing_obstacle"', f'name = "{name}"')
     text = text.replace("#:schema ../docs/", "#:schema ../../docs/")
-    path = f"{OUT}/{name}.toml"
-    with open(path, "w") as f:
-        f.write(text)
-    return path
+    return write_scenario(OUT, name, text)
 
 
 def main():

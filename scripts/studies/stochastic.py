@@ -11,7 +11,7 @@ docs/figures/stochastic_pm.svg and docs/figures/stochastic_nh.svg."""
 import os
 import subprocess
 
-from study_page import success_cell, sweep, write_between
+from study_page import success_cell, sweep, write_between, write_scenario
 
 HSIM = os.environ.get("HSIM", "./target/release/hsim")
 OUT = "out/stochastic"
@@ -27,9 +27,7 @@ def figure(base, sigma, out, title):
     name = f"{base}_sigma{sigma:g}"
     noisy = text.replace(f'name = "{base}"', f'name = "{name}"')
     noisy += f"\n[dither]\nphase_noise = {sigma}\nseed = 1\n"
-    path = f"{OUT}/{name}.toml"
-    with open(path, "w") as f:
-        f.write(noisy)
+    path = write_scenario(OUT, name, noisy)
     subprocess.run([HSIM, "plot", f"scenarios/{base}.toml", path, "-o", out, "--title", title],
                    check=True, stdout=subprocess.DEVNULL)
 

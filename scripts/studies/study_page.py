@@ -1,11 +1,19 @@
-"""What the study scripts of docs/open-questions.md share: running a sweep, summing up a cell of
-runs, and writing their tables into the page."""
+"""What the study scripts of docs/open-questions.md share: writing a generated scenario, running
+a sweep, summing up a cell of runs, and writing their tables into the page."""
 
 import csv
 import statistics
 import subprocess
 
 PAGE = "docs/open-questions.md"
+
+
+def write_scenario(out, name, text):
+    """Writes a generated scenario `text` to <out>/<name>.toml and returns its path."""
+    path = f"{out}/{name}.toml"
+    with open(path, "w") as f:
+        f.write(text)
+    return path
 
 
 def write_between(tag, lines, page=PAGE):
