@@ -164,8 +164,7 @@ fn run_name(file: &ScenarioFile, path: &Path) -> Result<String, ParamError> {
 fn check_work(file: &ScenarioFile, sim: &SimConfig) -> Result<(), ParamError> {
     let work = Work::plan(sim, file.sampling.as_ref());
     work.check(sim).map_err(|e| {
-        // A logged sample is about 125 bytes (/state and /tf, compressed).
-        let log_mb = (sim.t_final * file.log.rate).min(work.steps) * 125e-6;
+        let log_mb = log_samples(&file.log, sim) * LOG_SAMPLE_BYTES * 1e-6;
         let log = format!(
             "a log of about {log_mb:.3e} MB at log.rate = {}",
             file.log.rate
@@ -177,15 +176,23 @@ fn check_work(file: &ScenarioFile, sim: &SimConfig) -> Result<(), ParamError> {
 /// Most samples a log may hold: about 12.5 GB.
 pub const MAX_LOG_SAMPLES: f64 = 1e8;
 
+/// The size of a logged sample, bytes: /state and /tf, compressed.
+const LOG_SAMPLE_BYTES: f64 = 125.0;
+
+/// The samples a log holds: `t_final` x `log.rate`, at most one a step.
+fn log_samples(log: &LogSpec, sim: &SimConfig) -> f64 {
+    (sim.t_final * log.rate).min(sim.planned_steps())
+}
+
 /// A positive rate, and a log of at most [`MAX_LOG_SAMPLES`] samples (at most one per step).
 fn check_log(log: &LogSpec, sim: &SimConfig) -> Result<(), ParamError> {
     hybrid_core::param::positive("log.rate", log.rate)?;
-    let samples = (sim.t_final * log.rate).min(sim.planned_steps());
+    let samples = log_samples(log, sim);
     if samples > MAX_LOG_SAMPLES {
         let m = format!(
             "gives a log of about {samples:.3e} samples ({:.3e} GB) over t_final = {} s; at most \
              {MAX_LOG_SAMPLES:e}: lower log.rate",
-            samples * 125e-9,
+            samples * LOG_SAMPLE_BYTES * 1e-9,
             sim.t_final
         );
         return Err(ParamError::new("log.rate", m));
