@@ -3,8 +3,8 @@
 
 use crate::integrator::{Dopri5, Rk4, StepError, Stepper};
 use crate::{
-    HybridSystem, HybridTime, Integrator, Observer, ParamError, Priority, Sample, SimConfig,
-    SplitMix64, State,
+    FlowKernel, HybridSystem, HybridTime, Integrator, LaneFlow, Observer, ParamError, Priority,
+    Sample, SimConfig, SplitMix64, State,
 };
 
 /// Why a solution ended. Always reported, never swallowed.
@@ -119,6 +119,32 @@ where
     Ok(Run::new(sys, stepper, x0, d0, cfg).solve(obs))
 }
 
+/// As [`simulate`], with every RK4 flow step taken by the system's flow kernel
+/// ([`LaneFlow::kernel`], one lane of `f64`), gathered once after each jump: the same solution
+/// to the last bit, as the kernel is the system's RK4 step. While a step ends finite inside the
+/// quiet region of the point it starts from (docs/model.md (1.2)) the next one follows at once,
+/// with no sets, end checks or priority, all of which it would pass. With the adaptive
+/// integrator, [`simulate`] itself.
+pub fn simulate_fused<const N: usize, S, O>(
+    sys: &S,
+    x0: State<N>,
+    d0: S::Discrete,
+    cfg: &SimConfig,
+    obs: &mut O,
+) -> Result<Solution<N, S::Discrete>, ParamError>
+where
+    S: LaneFlow<N>,
+    O: Observer<N, S::Discrete, S::Event>,
+{
+    match cfg.integrator {
+        Integrator::Rk4 { h } => {
+            cfg.validate()?;
+            Ok(Run::new(sys, Rk4::new(h), x0, d0, cfg).solve_fused(obs))
+        }
+        Integrator::Dopri5(_) => simulate(sys, x0, d0, cfg, obs),
+    }
+}
+
 /// The state of one solution while it is computed.
 pub(crate) struct Run<'a, const N: usize, S: HybridSystem<N>, I> {
     pub(crate) sys: &'a S,
@@ -156,6 +182,76 @@ pub(crate) enum Decision {
     End(crate::Termination),
     /// A flow step is due; entering D ends it when `stop_on_d`.
     Flow { stop_on_d: bool },
+}
+
+impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
+    /// [`Run::solve`] with every flow step by the system's kernel, gathered anew after each
+    /// jump (the discrete state it holds changes only there).
+    fn solve_fused<O: Observer<N, S::Discrete, S::Event>>(
+        mut self,
+        obs: &mut O,
+    ) -> Solution<N, S::Discrete> {
+        obs.on_start(self.sample());
+        let termination = loop {
+            let d = self.d.clone();
+            let mut kernel = S::kernel::<f64>(&[self.sys], &[&d]);
+            if let Some(end) = self.until_jump(&mut kernel, obs) {
+                break end;
+            }
+        };
+        self.finish(termination, obs)
+    }
+
+    /// Iterations of the solution while its discrete state is the kernel's: the end, or None
+    /// after a jump.
+    fn until_jump<K, O>(&mut self, kernel: &mut K, obs: &mut O) -> Option<crate::Termination>
+    where
+        K: FlowKernel<N, f64>,
+        O: Observer<N, S::Discrete, S::Event>,
+    {
+        loop {
+            match self.decide(obs) {
+                Decision::Jumped => return None,
+                Decision::End(t) => return Some(t),
+                Decision::Flow { stop_on_d } => {
+                    if let Next::End(t) = self.kernel_steps(kernel, stop_on_d, obs) {
+                        return Some(t);
+                    }
+                }
+            }
+        }
+    }
+
+    /// One flow step by the kernel and, while each ends finite inside the quiet region of the
+    /// point the first started from, the next ones, each seen by the observers: up to a step
+    /// that leaves the region (accepted as [`Run::accept`] does, with `stop_on_d`), the end
+    /// checks' next stop, or an observer's.
+    #[inline(always)]
+    fn kernel_steps<K, O>(&mut self, kernel: &mut K, stop_on_d: bool, obs: &mut O) -> Next
+    where
+        K: FlowKernel<N, f64>,
+        O: Observer<N, S::Discrete, S::Event>,
+    {
+        let region = self.quiet_flow();
+        loop {
+            let t_new = self.stepper.next_time(self.t, self.cfg.t_final);
+            let x_new = kernel.step(self.t, &self.x.into(), t_new - self.t);
+            let x_new = State::<N>::from(x_new);
+            match region.filter(|q| is_finite(&x_new) && q.contains(&x_new)) {
+                Some(q) => self.accept_quiet(t_new, x_new, &q),
+                None => {
+                    self.accept(t_new, x_new, stop_on_d);
+                    return self.observe_step(obs);
+                }
+            }
+            if let Next::End(t) = self.observe_step(obs) {
+                return Next::End(t);
+            }
+            if !self.may_step() {
+                return Next::Continue;
+            }
+        }
+    }
 }
 
 impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {

@@ -49,21 +49,24 @@
 mod config;
 mod engine;
 mod integrator;
+mod kernel;
 mod lockstep;
 mod observer;
 pub mod param;
+mod real;
 mod rng;
 mod system;
 mod time;
 
 pub use config::{Priority, SimConfig, DEFAULT_MAX_STEPS, DEFAULT_STEP_FLOOR, STEP_FLOOR_WINDOW};
+pub use engine::simulate_fused;
 pub use engine::{simulate, simulate_with, Solution, Termination};
-pub use integrator::{
-    lanes_step, rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepError, Stepper,
-};
-pub use lockstep::{simulate_lockstep, Job, LaneFlow};
+pub use integrator::{rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepError, Stepper};
+pub use kernel::{ByLane, FlowKernel, LaneFlow};
+pub use lockstep::{simulate_lockstep, Job};
 pub use observer::{Observer, Recorder, Sample};
 pub use param::ParamError;
+pub use real::{axpy, rk4, F64x4, Mask4, Real, Stage, MAX_LANES};
 pub use rng::SplitMix64;
 pub use system::{HybridSystem, QuietRegion, Sets};
 pub use time::HybridTime;

@@ -1,6 +1,6 @@
 //! Many solutions in lockstep (docs/model.md §1.4): the runs of a sweep advance one RK4 step at
-//! a time together, and the system computes the step of all of them at once, so that it can
-//! hold its lanes in SIMD registers (structure of arrays).
+//! a time together, and the system's flow kernel ([`LaneFlow::kernel`]) computes the step of
+//! all of them at once, the lanes of a [`Real`] (structure of arrays, in SIMD registers).
 //!
 //! Everything else is each lane's own, and exactly the scalar engine's: the end checks, the
 //! sets, the jump priority, the jumps, and a step that contains an event, which is located by
@@ -18,36 +18,9 @@
 
 use crate::engine::{Decision, Next, Run};
 use crate::{
-    lanes_step, HybridSystem, Integrator, Observer, ParamError, Rk4, SimConfig, Solution, State,
+    FlowKernel, HybridSystem, Integrator, LaneFlow, Observer, ParamError, Real, Rk4, SimConfig,
+    Solution, State,
 };
-
-/// A hybrid system that can take one RK4 step of several copies at once.
-pub trait LaneFlow<const N: usize>: HybridSystem<N> {
-    /// What the system keeps from one lockstep step to the next (for example its lanes'
-    /// parameters gathered into columns); the driver holds one for the batch.
-    type LaneCache: Default;
-
-    /// One classical RK4 step of L lanes, each its own system: lane i of size h[i] from
-    /// (t[i], x[i]) with d[i] fixed. Lane i must be [`crate::rk4_step`] of `lanes[i]` to the
-    /// last bit, whatever `cache` holds. The default is that, with the flow maps of a stage
-    /// evaluated one lane after the other; a system overrides it to compute its lanes together
-    /// (structure of arrays).
-    #[inline(always)]
-    fn rk4_lanes<const L: usize>(
-        cache: &mut Self::LaneCache,
-        lanes: &[&Self; L],
-        t: &[f64; L],
-        x: &[State<N>; L],
-        d: &[&Self::Discrete; L],
-        h: &[f64; L],
-    ) -> [State<N>; L]
-    where
-        Self: Sized,
-    {
-        let _ = cache;
-        lanes_step(lanes, t, x, d, h)
-    }
-}
 
 /// One solution to compute: what [`crate::simulate`] takes, with the integrator RK4.
 pub struct Job<'a, const N: usize, S: HybridSystem<N>, O> {
@@ -72,21 +45,23 @@ struct Lane<'a, const N: usize, S: HybridSystem<N>, O> {
     stop_on_d: Option<bool>,
 }
 
-/// Computes the solutions of `jobs` in lockstep, L lanes at a time, and hands each to `done`
+/// Computes the solutions of `jobs` in lockstep, L lanes at a time (the lanes of `R`, so that
+/// `R::LANES` is L), and hands each to `done`
 /// (with its index in `jobs` and its observer) as it ends; a job whose configuration is invalid
 /// or whose integrator is not RK4 gets its error there, and runs not at all. The order in which
 /// solutions end depends on the batch; each solution does not.
-pub fn simulate_lockstep<'a, const N: usize, const L: usize, S, O, F>(
+pub fn simulate_lockstep<'a, const N: usize, const L: usize, R, S, O, F>(
     jobs: impl IntoIterator<Item = Job<'a, N, S, O>>,
     mut done: F,
 ) where
+    R: Real,
     S: LaneFlow<N> + 'a,
     O: Observer<N, S::Discrete, S::Event>,
     F: FnMut(usize, Result<(Solution<N, S::Discrete>, O), ParamError>),
 {
+    const { assert!(R::LANES == L, "L is the lanes of R") };
     let mut queue = jobs.into_iter().enumerate();
     let mut lanes: [Option<Lane<'a, N, S, O>>; L] = std::array::from_fn(|_| None);
-    let mut cache = S::LaneCache::default();
     loop {
         for slot in lanes.iter_mut() {
             prepare(slot, &mut queue, &mut done);
@@ -94,7 +69,7 @@ pub fn simulate_lockstep<'a, const N: usize, const L: usize, S, O, F>(
         if lanes.iter().all(Option::is_none) {
             return;
         }
-        let ends = rounds(&mut lanes, &mut cache);
+        let ends = rounds::<N, L, R, S, O>(&mut lanes);
         for (slot, e) in lanes.iter_mut().zip(ends) {
             if let Some(t) = e {
                 end(slot, t, &mut done);
@@ -180,18 +155,18 @@ impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> 
 }
 
 /// Rounds of lockstep steps while every lane flows and keeps its discrete state, with the
-/// lanes' systems and discrete states gathered once. A lane that flows inside its quiet region
+/// lanes' systems and discrete states gathered once into the system's flow kernel. A lane that flows inside its quiet region
 /// (docs/model.md (1.2)) and whose step ends finite inside it accepts the step without sets,
 /// end checks or priority, all of which it would pass (the region's sets are flow alone, j
 /// does not change); every other lane accepts its step and decides its next one as ever. The
 /// rounds stop after one in which a lane jumps, ends, or reaches t_final or its step limit; the
 /// caller then takes the lanes on as usual. An empty slot computes a copy of the first lane's
 /// step, which is dropped. Returns how each lane that ended did.
-fn rounds<'a, const N: usize, const L: usize, S, O>(
+fn rounds<'a, const N: usize, const L: usize, R, S, O>(
     lanes: &mut [Option<Lane<'a, N, S, O>>; L],
-    cache: &mut S::LaneCache,
 ) -> [Option<crate::Termination>; L]
 where
+    R: Real,
     S: LaneFlow<N> + 'a,
     O: Observer<N, S::Discrete, S::Event>,
 {
@@ -208,6 +183,7 @@ where
     let sys: [&S; L] = std::array::from_fn(|i| pick(i).run.sys);
     let d: [S::Discrete; L] = std::array::from_fn(|i| pick(i).run.d.clone());
     let d: [&S::Discrete; L] = std::array::from_fn(|i| &d[i]);
+    let mut kernel = S::kernel::<R>(&sys, &d);
     let mut regions = ls
         .each_ref()
         .map(|l| l.as_ref().and_then(|l| l.run.quiet_flow()));
@@ -231,7 +207,10 @@ where
         for i in (0..L).filter(|&i| ls[i].is_none()) {
             (t[i], h[i], x[i]) = (t[first], h[first], x[first]);
         }
-        let x_new = S::rk4_lanes(cache, &sys, &t, &x, &d, &h);
+        let xs: [R; N] = std::array::from_fn(|j| R::from_fn(|i| x[i][j]));
+        let x_new = kernel.step(R::from_fn(|i| t[i]), &xs, R::from_fn(|i| h[i]));
+        let x_new: [State<N>; L] =
+            std::array::from_fn(|i| State::<N>::from_fn(|j, _| x_new[j].lane(i)));
         let mut go_on = true;
         for (i, l) in ls.iter_mut().enumerate() {
             if let Some(l) = l {
@@ -390,7 +369,10 @@ mod tests {
         }
     }
     impl LaneFlow<2> for Ball {
-        type LaneCache = ();
+        type Kernel<'a, R: Real> = crate::ByLane<'a, 2, Ball>;
+        fn kernel<'a, R: Real>(sys: &[&'a Self], d: &[&'a u32]) -> Self::Kernel<'a, R> {
+            crate::ByLane::new(sys, d)
+        }
     }
 
     #[test]
@@ -409,7 +391,7 @@ mod tests {
             obs: Recorder::<2, u32, ()>::default(),
         });
         let mut got = Vec::new();
-        simulate_lockstep::<2, 4, _, _, _>(jobs, |i, r| got.push((i, r.unwrap())));
+        simulate_lockstep::<2, 4, crate::F64x4, _, _, _>(jobs, |i, r| got.push((i, r.unwrap())));
         assert_eq!(got.len(), balls.len());
         let mut ends = std::collections::BTreeSet::new();
         for (i, (sol, rec)) in got {
@@ -459,7 +441,7 @@ mod tests {
             obs: (),
         };
         let mut errors = Vec::new();
-        simulate_lockstep::<2, 4, _, _, _>([job], |i, r| errors.push((i, r.err())));
+        simulate_lockstep::<2, 4, crate::F64x4, _, _, _>([job], |i, r| errors.push((i, r.err())));
         assert_eq!(errors.len(), 1);
         assert_eq!(
             errors[0].1.as_ref().map(|e| e.field.as_str()),

@@ -7,7 +7,7 @@ mod dopri5;
 mod rk4;
 
 pub use dopri5::Dopri5;
-pub use rk4::{lanes_step, rk4_step, Rk4};
+pub use rk4::{rk4_step, Rk4};
 
 use crate::{HybridSystem, ParamError, State};
 

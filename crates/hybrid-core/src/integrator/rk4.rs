@@ -1,9 +1,11 @@
-//! Classical fourth-order Runge-Kutta on a fixed grid (docs/model.md §1.2).
+//! Classical fourth-order Runge-Kutta on a fixed grid (docs/model.md §1.2); its stages are
+//! [`crate::rk4`]'s.
 
 use super::{StepError, Stepper};
 use crate::{HybridSystem, State};
 
-/// One classical RK4 step of size h from (t, x) with d fixed.
+/// One classical RK4 step of size h from (t, x) with d fixed: [`crate::rk4`] over one `f64`,
+/// with the system's flow map at each stage.
 #[inline(always)]
 pub fn rk4_step<const N: usize, S: HybridSystem<N>>(
     sys: &S,
@@ -12,26 +14,8 @@ pub fn rk4_step<const N: usize, S: HybridSystem<N>>(
     d: &S::Discrete,
     h: f64,
 ) -> State<N> {
-    let half = 0.5 * h;
-    let k1 = sys.flow_map(t, x, d);
-    let k2 = sys.flow_map(t + half, &(x + k1 * half), d);
-    let k3 = sys.flow_map(t + half, &(x + k2 * half), d);
-    let k4 = sys.flow_map(t + h, &(x + k3 * h), d);
-    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
-}
-
-/// One classical RK4 step for each of L lanes, lane i of size h[i] from (t[i], x[i]) with d[i]
-/// fixed, a stage's flow maps evaluated one lane after the other: each lane is [`rk4_step`] of
-/// its own system, operation for operation (the default of [`crate::LaneFlow::rk4_lanes`]).
-#[inline(always)]
-pub fn lanes_step<const N: usize, const L: usize, S: HybridSystem<N>>(
-    sys: &[&S; L],
-    t: &[f64; L],
-    x: &[State<N>; L],
-    d: &[&S::Discrete; L],
-    h: &[f64; L],
-) -> [State<N>; L] {
-    std::array::from_fn(|i| rk4_step(sys[i], t[i], &x[i], d[i], h[i]))
+    let f = |_, t, x: &[f64; N]| sys.flow_map(t, &State::<N>::from(*x), d).into();
+    State::<N>::from(crate::rk4(t, &(*x).into(), h, f))
 }
 
 /// Fixed-step RK4 on the grid t0 + n h anchored at the first reset.
