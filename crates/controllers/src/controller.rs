@@ -1,11 +1,11 @@
 //! The hybrid controller (docs/model.md §1, §6): a controller-specific flow map ([`FlowLaw`])
 //! joined to the shared setting and its jump logic ([`crate::logic`]) into a
-//! [`hybrid_core::HybridSystem`], and the lanes of lockstep runs (§1.4).
+//! [`hybrid_core::HybridSystem`], with its flow kernel for single runs and lockstep lanes (§1.4).
 
 use crate::geometry::{State, Vec2};
 use crate::{Held, JumpKind, Logic, Mode, Setting, Work};
 use hybrid_core::param::ParamError;
-use hybrid_core::{HybridSystem, LaneFlow, QuietRegion, Sets, SimConfig};
+use hybrid_core::{FlowKernel, HybridSystem, LaneFlow, QuietRegion, Real, Sets, SimConfig};
 
 /// The controller-specific part: a flow map over a continuous state in R^N that contains the
 /// vehicle's position.
@@ -46,25 +46,21 @@ pub trait FlowLaw<const N: usize> {
     ) -> State<N> {
         self.flow_map(t, x, logic, setting)
     }
-    /// One RK4 step of K controllers of this law at once, for runs in lockstep
-    /// (docs/model.md §1.4): lane i must be `hybrid_core::rk4_step` of `lanes[i]` to the last
-    /// bit. The default steps them lane by lane; a law overrides it to step its lanes together,
-    /// across SIMD registers.
-    #[inline(always)]
-    fn rk4_lanes<const K: usize>(
-        cache: &mut LaneCache,
-        lanes: &[&HybridController<Self>; K],
-        t: &[f64; K],
-        x: &[State<N>; K],
-        d: &[&Logic; K],
-        h: &[f64; K],
-    ) -> [State<N>; K]
+    /// The law's flow kernel (docs/model.md §1.4): the RK4 step of `R::LANES` controllers of
+    /// this law, lane i `c[i]` with logic state `d[i]`, each lane
+    /// `hybrid_core::rk4_step` of its controller to the last bit. A law without a kernel of its
+    /// own gives [`hybrid_core::ByLane`] ([`by_lane_kernel!`]), its lanes one after the other.
+    type Kernel<'a, R: Real>: FlowKernel<N, R>
     where
-        Self: Sized,
-    {
-        let _ = cache;
-        hybrid_core::lanes_step(lanes, t, x, d, h)
-    }
+        Self: 'a;
+
+    /// The kernel of the controllers `c` with logic states `d` (both `R::LANES` long).
+    fn kernel<'a, R: Real>(
+        c: &[&'a HybridController<Self>],
+        d: &[&'a Logic],
+    ) -> Self::Kernel<'a, R>
+    where
+        Self: Sized;
 }
 
 /// A flow law joined to the shared hybrid logic: a [`HybridSystem`] whose discrete state is
@@ -127,27 +123,15 @@ impl<const N: usize, L: FlowLaw<N>> HybridSystem<N> for HybridController<L> {
     }
 }
 
-/// What a law keeps from one lockstep step to the next ([`FlowLaw::rk4_lanes`]): the point
-/// mass's lanes gathered into registers' columns, until a lane or its stored obstacle changes.
-#[derive(Default)]
-pub struct LaneCache {
-    #[cfg(target_arch = "x86_64")]
-    pub(crate) point_mass: Option<crate::point_mass::Cached>,
-}
-
 impl<const N: usize, L: FlowLaw<N>> LaneFlow<N> for HybridController<L> {
-    type LaneCache = LaneCache;
+    type Kernel<'a, R: Real>
+        = L::Kernel<'a, R>
+    where
+        Self: 'a;
 
-    #[inline(always)]
-    fn rk4_lanes<const K: usize>(
-        cache: &mut LaneCache,
-        lanes: &[&Self; K],
-        t: &[f64; K],
-        x: &[State<N>; K],
-        d: &[&Logic; K],
-        h: &[f64; K],
-    ) -> [State<N>; K] {
-        L::rk4_lanes(cache, lanes, t, x, d, h)
+    #[inline]
+    fn kernel<'a, R: Real>(sys: &[&'a Self], d: &[&'a Logic]) -> Self::Kernel<'a, R> {
+        L::kernel(sys, d)
     }
 }
 
@@ -198,3 +182,20 @@ impl<L> HybridController<L> {
         }
     }
 }
+
+/// The [`FlowLaw`] kernel of a law without one of its own: [`hybrid_core::ByLane`], each lane's
+/// RK4 step through the law's scalar flow map (`by_lane_kernel!(N)` inside the impl).
+macro_rules! by_lane_kernel {
+    ($n:expr) => {
+        type Kernel<'a, R: hybrid_core::Real> =
+            hybrid_core::ByLane<'a, $n, $crate::HybridController<Self>>;
+
+        fn kernel<'a, R: hybrid_core::Real>(
+            c: &[&'a $crate::HybridController<Self>],
+            d: &[&'a $crate::Logic],
+        ) -> Self::Kernel<'a, R> {
+            hybrid_core::ByLane::new(c, d)
+        }
+    };
+}
+pub(crate) use by_lane_kernel;

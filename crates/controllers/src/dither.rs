@@ -145,6 +145,33 @@ impl Dither {
         }
     }
 
+    /// (sin wt, cos wt) and t's grid index, as [`Dither::sin_cos`] gives them, where t is
+    /// expected at the grid index `guess` (the next stage of a step on the grid): the table's
+    /// value there if t is within the grid's tolerance of it (then `guess` is the index
+    /// [`Dither::grid_index`] finds), otherwise [`Dither::sin_cos`] itself.
+    #[inline(always)]
+    pub(crate) fn sin_cos_near(&self, t: f64, guess: i64) -> ((f64, f64), Option<i64>) {
+        let near = t >= 0.0 && (t - guess as f64 * self.quantum).abs() <= self.tolerance;
+        if let Some(v) = near.then(|| self.tabulated(guess)).flatten() {
+            return (v, Some(guess));
+        }
+        let k = self.grid_index(t);
+        match k.and_then(|k| self.tabulated(k)) {
+            Some(v) => (v, k),
+            None => (self.computed(t), None),
+        }
+    }
+
+    /// [`Dither::sin_cos`] with t's grid index, where t has one.
+    #[inline(always)]
+    pub(crate) fn sin_cos_indexed(&self, t: f64) -> ((f64, f64), Option<i64>) {
+        let k = self.grid_index(t);
+        match k.and_then(|k| self.tabulated(k)) {
+            Some(v) => (v, k),
+            None => (self.computed(t), None),
+        }
+    }
+
     /// The index k of t on the table's grid (t = k period / points to a millionth of the
     /// spacing), or None without a table, before 0 or off the grid. Through i64, which x86-64
     /// converts in one instruction each way (u64 takes a dozen), and with a cast rather than

@@ -35,8 +35,9 @@
 //! # Ok::<(), controllers::ParamError>(())
 //! ```
 
-// Unsafe code lives only in the SIMD lanes (lanes.rs), each block with its SAFETY argument; a
-// function whose safety rests on a processor check takes the check's proof (`lanes::Avx2`).
+// Unsafe code lives only where a kernel enters vector code (lanes.rs), each block with its SAFETY
+// argument; a function whose safety rests on a processor check takes the check's proof
+// (`lanes::Avx2`).
 #![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 mod barrier;
@@ -46,7 +47,6 @@ mod dither;
 mod environment;
 mod expr;
 mod geometry;
-#[cfg(target_arch = "x86_64")]
 mod lanes;
 mod logic;
 mod measurement;
@@ -64,7 +64,7 @@ mod unicycle;
 mod work;
 
 pub use barrier::{barrier, thesis_distance, wedge_distance, Barrier, DistanceKind};
-pub use controller::{FlowLaw, HybridController, LaneCache};
+pub use controller::{FlowLaw, HybridController};
 pub use des::{
     check_richness, grid, weights_for_order, with_des_law, Acceleration, BarrierModel, DesError,
     DesLaw, DesParams, PoorData, WithDesLaw, MAX_ORDER,

@@ -177,13 +177,16 @@ impl Perturbation {
         }
     }
 
-    /// e(x, t) = epsilon s(x, t).
+    /// e(x, t) = epsilon s(x, t): for a window shape, [`Window::e`] (the kernels' own).
     #[inline(always)]
     pub fn e(&self, t: f64, x: &Vec2) -> Vec2 {
-        if self.epsilon == 0.0 {
-            Vec2::zeros()
-        } else {
-            self.s(t, x) * self.epsilon
+        match Window::<f64>::lanes(|_| self) {
+            Some(w) => {
+                let [e0, e1] = w.e([x[0], x[1]]);
+                Vec2::new(e0, e1)
+            }
+            None if self.epsilon == 0.0 => Vec2::zeros(),
+            None => self.s(t, x) * self.epsilon,
         }
     }
 
@@ -213,6 +216,68 @@ impl Perturbation {
             Entry::Output => self.e(t, x).sum(),
             _ => 0.0,
         }
+    }
+}
+
+/// The window of (5.1)-(5.3) on the lanes of `R` as four half-widths, so that e = epsilon s(x)
+/// is four compares on every lane: e1 = epsilon dx1 where |dx1| <= w1 and |dx2| <= w2_for_1,
+/// e2 = epsilon dx2 where |dx2| <= w2 and |dx1| <= w1_for_2, +0.0 elsewhere (epsilon 0 s where
+/// s is 0, as epsilon > 0). Per axis: (h1, inf, h2, inf); box: (h1, h2, h2, h1); line:
+/// (-1, -, h2, inf). With epsilon = 0 every half-width is -1: no lane is inside.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Window<R> {
+    center: [R; 2],
+    epsilon: R,
+    w1: R,
+    w2_for_1: R,
+    w2: R,
+    w1_for_2: R,
+}
+
+impl<R: hybrid_core::Real> Window<R> {
+    /// The window of lane i's perturbation `p(i)`, or None where one is an expression.
+    #[inline(always)]
+    pub(crate) fn lanes<'p>(p: impl Fn(usize) -> &'p Perturbation) -> Option<Self> {
+        let mut w = [[0.0; hybrid_core::MAX_LANES]; 4];
+        for i in 0..R::LANES {
+            let p = p(i);
+            let (h1, h2, inf) = (p.half_width[0], p.half_width[1], f64::INFINITY);
+            let lane = match p.shape {
+                Shape::Expression => return None,
+                _ if p.epsilon == 0.0 => [-1.0; 4],
+                Shape::PerAxis => [h1, inf, h2, inf],
+                Shape::Box => [h1, h2, h2, h1],
+                Shape::Line => [-1.0, inf, h2, inf],
+            };
+            for (col, v) in w.iter_mut().zip(lane) {
+                col[i] = v;
+            }
+        }
+        let col = |k: usize| R::from_fn(|i| w[k][i]);
+        Some(Self {
+            center: [
+                R::from_fn(|i| p(i).center[0]),
+                R::from_fn(|i| p(i).center[1]),
+            ],
+            epsilon: R::from_fn(|i| p(i).epsilon),
+            w1: col(0),
+            w2_for_1: col(1),
+            w2: col(2),
+            w1_for_2: col(3),
+        })
+    }
+
+    /// e(x) on every lane at the position (x1, x2).
+    #[inline(always)]
+    pub(crate) fn e(&self, x: [R; 2]) -> [R; 2] {
+        let (dx0, dx1) = (x[0] - self.center[0], x[1] - self.center[1]);
+        let (a0, a1) = (dx0.abs(), dx1.abs());
+        let m0 = a0.le(self.w1) & a1.le(self.w2_for_1);
+        let m1 = a1.le(self.w2) & a0.le(self.w1_for_2);
+        [
+            R::masked(m0, dx0 * self.epsilon),
+            R::masked(m1, dx1 * self.epsilon),
+        ]
     }
 }
 

@@ -3,10 +3,11 @@
 
 use crate::{FlowLaw, HybridController, JumpKind, Logic, Outcome, OutcomeObserver, OutcomeParams};
 use hybrid_core::param::ParamError;
-use hybrid_core::{simulate, Observer, SimConfig, Solution};
+use hybrid_core::{simulate_fused, Observer, Real, SimConfig, Solution};
 
 /// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
-/// docs/model.md §7 with the solution's end. Fails before anything runs if `sim` or `params` is
+/// docs/model.md §7 with the solution's end. Every RK4 flow step is the law's flow kernel's
+/// (docs/model.md §1.4; [`hybrid_core::simulate_fused`]). Fails before anything runs if `sim` or `params` is
 /// invalid, an obstacle leaves the plane of [`crate::MAX_POSITION`] within the horizon, or the
 /// run's planned work is more than `sim.max_steps` ([`crate::Work`]).
 pub fn run<const N: usize, L, O>(
@@ -24,7 +25,7 @@ where
     ctrl.work(sim).check(sim)?;
     let (x0, d0) = ctrl.initial::<N>();
     let mut outcome = OutcomeObserver::new(ctrl, sim.t_final, *params);
-    let sol = simulate(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
+    let sol = simulate_fused(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
     Ok((outcome.finish(&sol), sol))
 }
 
@@ -43,13 +44,14 @@ pub struct LockstepRun<'a, L, O> {
 /// What [`run_lockstep`] hands back for each run: what [`run`] returns, and the run's observer.
 pub type LockstepResult<const N: usize, O> = Result<(Outcome, Solution<N, Logic>, O), ParamError>;
 
-/// Simulates `runs` in lockstep, K lanes at a time (docs/model.md §1.4), and hands each run's
-/// result to `done` with its index as it ends. Each result is the one [`run`] gives for that
-/// run, to the last bit.
-pub fn run_lockstep<'a, const N: usize, const K: usize, L, O, F>(
+/// Simulates `runs` in lockstep, K lanes at a time (the lanes of `R`: `R::LANES` is K;
+/// docs/model.md §1.4), and hands each run's result to `done` with its index as it ends. Each
+/// result is the one [`run`] gives for that run, to the last bit.
+pub fn run_lockstep<'a, const N: usize, const K: usize, R, L, O, F>(
     runs: impl IntoIterator<Item = LockstepRun<'a, L, O>>,
     mut done: F,
 ) where
+    R: Real,
     L: FlowLaw<N> + 'a,
     O: Observer<N, Logic, JumpKind>,
     F: FnMut(usize, LockstepResult<N, O>),
@@ -77,7 +79,7 @@ pub fn run_lockstep<'a, const N: usize, const K: usize, L, O, F>(
             obs: (outcome, r.obs),
         });
     }
-    hybrid_core::simulate_lockstep::<N, K, _, _, _>(jobs, |i, r| {
+    hybrid_core::simulate_lockstep::<N, K, R, _, _, _>(jobs, |i, r| {
         done(
             ids[i],
             r.map(|(sol, (outcome, obs))| (outcome.finish(&sol), sol, obs)),

@@ -4,6 +4,7 @@
 //! seeking with constant turning (Zhang, Arnold, Ghods, Siranosian and Krstic, Systems & Control
 //! Letters 2007), written for minimisation.
 
+use crate::controller::by_lane_kernel;
 use crate::geometry::{State, Vec2};
 use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting};
 use hybrid_core::param::{finite, positive, ParamError};
@@ -214,6 +215,8 @@ impl UnicycleEsc {
 }
 
 impl FlowLaw<4> for UnicycleEsc {
+    by_lane_kernel!(4);
+
     /// The position is (x1, x2) of the state.
     const POSITION_IS_STATE: bool = true;
 
@@ -320,6 +323,8 @@ impl StochasticUnicycleEsc {
 }
 
 impl FlowLaw<3> for StochasticUnicycleEsc {
+    by_lane_kernel!(3);
+
     #[inline]
     fn flow_map(&self, t: f64, x: &State<3>, logic: &Logic, setting: &Setting) -> State<3> {
         let p = &self.law.params;

@@ -6,7 +6,7 @@ mod common;
 
 use controllers::{
     run, run_lockstep, HybridController, JumpKind, LockstepRun, Logic, Mode, Motion, Obstacle,
-    OutcomeParams, Perturbation, PointMassEsc, PointMassParams, Status, Vec2,
+    OutcomeObserver, OutcomeParams, Perturbation, PointMassEsc, PointMassParams, Status, Vec2,
 };
 use hybrid_core::{Observer, Sample, SimConfig, State};
 use std::collections::BTreeSet;
@@ -94,10 +94,11 @@ fn controllers() -> Vec<HybridController<PointMassEsc>> {
     out
 }
 
-/// Every run of `ctrls` in lockstep batches of L lanes (four: the AVX2 step where the
-/// processor has it; two and eight: the columns in plain code), against the scalar run; the
-/// statuses seen.
-fn check_lanes<const L: usize>(
+/// Every run of `ctrls` in lockstep batches of L lanes of `R` (four: the kernel in AVX2 where the
+/// processor has it; one: the kernel on one f64), against the single run and against the
+/// engine's own RK4 step through the scalar flow map ([`hybrid_core::simulate`]); the statuses
+/// seen.
+fn check_lanes<const L: usize, R: hybrid_core::Real>(
     ctrls: &[HybridController<PointMassEsc>],
     sims: &[SimConfig],
 ) -> BTreeSet<String> {
@@ -109,11 +110,24 @@ fn check_lanes<const L: usize>(
         params,
         obs: Trace::default(),
     });
-    run_lockstep::<4, L, _, _, _>(runs, |i, r| lockstep[i] = Some(r.unwrap()));
+    run_lockstep::<4, L, R, _, _, _>(runs, |i, r| lockstep[i] = Some(r.unwrap()));
     let mut statuses = BTreeSet::new();
     for (i, (ctrl, sim)) in ctrls.iter().zip(sims).enumerate() {
         let mut trace = Trace::default();
         let (outcome, sol) = run::<4, _, _>(ctrl, sim, &params, &mut trace).unwrap();
+        // The single run (the kernel on one f64) is the engine's RK4 through the flow map.
+        let (x0, d0) = ctrl.initial::<4>();
+        let mut plain = (
+            OutcomeObserver::new(ctrl, sim.t_final, params),
+            Trace::default(),
+        );
+        let psol = hybrid_core::simulate(ctrl, x0, d0, sim, &mut plain).unwrap();
+        assert_eq!(plain.0.finish(&psol), outcome, "run {i}, plain engine");
+        assert_eq!(
+            (psol.time, psol.x, psol.steps),
+            (sol.time, sol.x, sol.steps)
+        );
+        assert_eq!(plain.1, trace, "run {i}, plain engine");
         let (lo, lsol, ltrace) = lockstep[i].take().expect("every run ends");
         assert_eq!(lo, outcome, "run {i}, {L} lanes");
         assert_eq!(
@@ -140,9 +154,8 @@ fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
             }
         })
         .collect();
-    let statuses = check_lanes::<4>(&ctrls, &sims);
-    assert_eq!(check_lanes::<2>(&ctrls, &sims), statuses);
-    assert_eq!(check_lanes::<8>(&ctrls, &sims), statuses);
+    let statuses = check_lanes::<4, hybrid_core::F64x4>(&ctrls, &sims);
+    assert_eq!(check_lanes::<1, f64>(&ctrls, &sims), statuses);
     // The batch saw runs that converge, that do not, that the Zeno guard stops, that diverge
     // (the crossing obstacle's box closing over the vehicle) and that collide (with the
     // obstacle the sensing does not store).

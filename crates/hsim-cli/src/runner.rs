@@ -311,7 +311,9 @@ fn run_batch(
         obs: Progress::new(opts.bars.get(i), opts.stop),
     });
     let mut outcomes = Vec::new();
-    run_lockstep::<4, LANES, _, _, _>(runs, |k, r| outcomes.push((index[k], r)));
+    run_lockstep::<4, LANES, hybrid_core::F64x4, _, _, _>(runs, |k, r| {
+        outcomes.push((index[k], r))
+    });
     let share = started.elapsed().as_secs_f64() / batch.len().max(1) as f64;
     for (i, r) in outcomes {
         let sc = scs[i];

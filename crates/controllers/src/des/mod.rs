@@ -5,6 +5,7 @@
 mod data;
 mod params;
 
+use crate::controller::by_lane_kernel;
 use data::exponents;
 pub use data::{check_richness, grid, DesError, PoorData};
 use params::MAX_WEIGHTS;
@@ -248,6 +249,8 @@ const WEIGHT_NAMES: [&str; MAX_WEIGHTS] = [
 ];
 
 impl<const N: usize> FlowLaw<N> for DesLaw<N> {
+    by_lane_kernel!(N);
+
     /// The position is (x1, x2) of the state.
     const POSITION_IS_STATE: bool = true;
 

@@ -1,16 +1,14 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
-mod lockstep;
+mod kernel;
 
-#[cfg(target_arch = "x86_64")]
-pub(crate) use lockstep::Cached;
-pub(crate) use lockstep::LaneParams;
+pub use kernel::PointMassKernel;
 
-use crate::controller::LaneCache;
+use crate::controller::by_lane_kernel;
 use crate::geometry::{State, Vec2};
 use crate::{Dither, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::param::{positive, ParamError};
-use hybrid_core::Integrator;
+use hybrid_core::{Integrator, Real};
 
 /// Gains of the point-mass law (Table A.1 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,28 +85,76 @@ impl PointMassEsc {
     }
 }
 
+/// The gains of (6.1)-(6.2) on the lanes of `R`, as the law combines them: a w, -a w, 2 / a,
+/// -wbar and k. The one copy of the law's rates, for the scalar flow map and the kernel alike.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Gains<R> {
+    aw: R,
+    neg_aw: R,
+    two_over_a: R,
+    neg_wbar: R,
+    k: R,
+}
+
+impl<R: Real> Gains<R> {
+    /// Lane i's gains from `p(i)`.
+    #[inline(always)]
+    pub(crate) fn lanes<'p>(p: impl Fn(usize) -> &'p PointMassParams) -> Self {
+        let aw = |i: usize| p(i).a * p(i).omega;
+        Self {
+            aw: R::from_fn(aw),
+            neg_aw: R::from_fn(|i| -aw(i)),
+            two_over_a: R::from_fn(|i| 2.0 / p(i).a),
+            neg_wbar: R::from_fn(|i| -p(i).omega_bar),
+            k: R::from_fn(|i| p(i).k),
+        }
+    }
+
+    /// The commanded velocity a w (cos wt, -sin wt) - k xi before saturation (6.1), at the
+    /// dither (s, c) = (sin wt, cos wt).
+    #[inline(always)]
+    pub(crate) fn velocity(&self, (s, c): (R, R), xi: [R; 2]) -> [R; 2] {
+        [
+            self.aw * c - self.k * xi[0],
+            self.neg_aw * s - self.k * xi[1],
+        ]
+    }
+
+    /// The rates (6.1)-(6.2): the vehicle at velocity `v` under the perturbation `e`, the
+    /// filter driven by J_q = `jq`.
+    #[inline(always)]
+    pub(crate) fn rates(&self, (s, c): (R, R), xi: [R; 2], v: [R; 2], jq: R, e: [R; 2]) -> [R; 4] {
+        let g = self.two_over_a * jq;
+        [
+            v[0] - e[0],
+            v[1] - e[1],
+            self.neg_wbar * (xi[0] - g * s),
+            self.neg_wbar * (xi[1] - g * c),
+        ]
+    }
+}
+
 impl PointMassEsc {
-    /// The commanded velocity a w (cos wt, -sin wt) - k xi, saturated (docs/model.md (6.9)).
+    /// The gains as [`Gains`] of one f64.
+    #[inline(always)]
+    fn gains(&self) -> Gains<f64> {
+        Gains::lanes(|_| &self.params)
+    }
+
+    /// The commanded velocity, saturated (docs/model.md (6.9)).
     #[inline]
-    fn velocity(&self, (s, c): (f64, f64), x: &State<4>, setting: &Setting) -> Vec2 {
-        let p = &self.params;
-        let aw = p.a * p.omega;
-        setting
-            .limits
-            .velocity(Vec2::new(aw * c - p.k * x[2], -aw * s - p.k * x[3]))
+    fn velocity(&self, sc: (f64, f64), x: &State<4>, setting: &Setting) -> Vec2 {
+        let [v0, v1] = self.gains().velocity(sc, [x[2], x[3]]);
+        setting.limits.velocity(Vec2::new(v0, v1))
     }
 
     /// The vehicle at velocity `v` under the perturbation `e`, the filter driven by J_q.
     #[inline]
-    fn rates(&self, (s, c): (f64, f64), x: &State<4>, v: Vec2, jq: f64, e: Vec2) -> State<4> {
-        let p = &self.params;
-        let g = 2.0 / p.a * jq;
-        State::<4>::new(
-            v[0] - e[0],
-            v[1] - e[1],
-            -p.omega_bar * (x[2] - g * s),
-            -p.omega_bar * (x[3] - g * c),
-        )
+    fn rates(&self, sc: (f64, f64), x: &State<4>, v: Vec2, jq: f64, e: Vec2) -> State<4> {
+        let r = self
+            .gains()
+            .rates(sc, [x[2], x[3]], [v[0], v[1]], jq, [e[0], e[1]]);
+        State::<4>::from(r)
     }
 }
 
@@ -141,22 +187,14 @@ impl FlowLaw<4> for PointMassEsc {
         self.rates(self.dither.sin_cos(t), x, held.u, jq, e)
     }
 
-    /// One RK4 step of K point-mass runs at once (docs/model.md §1.4), the state's components
-    /// as columns across the lanes (structure of arrays) so that (6.1)-(6.2), J and the
-    /// perturbation run in SIMD registers, in the scalar code's operations; one dither value
-    /// for the lanes at lane 0's time, and a stored obstacle's barrier added lane by lane.
-    /// Lanes the columns do not cover (sampled, saturated, another signal or entry point, an
-    /// expression) make the batch step lane by lane.
-    #[inline(always)]
-    fn rk4_lanes<const K: usize>(
-        cache: &mut LaneCache,
-        c: &[&HybridController<Self>; K],
-        t: &[f64; K],
-        x: &[State<4>; K],
-        d: &[&Logic; K],
-        h: &[f64; K],
-    ) -> [State<4>; K] {
-        lockstep::rk4_lanes(cache, c, t, x, d, h)
+    /// The point mass's own kernel ([`PointMassKernel`]).
+    type Kernel<'a, R: Real> = PointMassKernel<'a, R>;
+
+    fn kernel<'a, R: Real>(
+        c: &[&'a HybridController<Self>],
+        d: &[&'a Logic],
+    ) -> PointMassKernel<'a, R> {
+        PointMassKernel::new(c, d)
     }
 
     /// The dithered position: the state's first two components.
@@ -193,6 +231,8 @@ impl StochasticPointMassEsc {
 }
 
 impl FlowLaw<4> for StochasticPointMassEsc {
+    by_lane_kernel!(4);
+
     #[inline]
     fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
         let p = &self.law.params;
