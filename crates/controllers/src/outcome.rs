@@ -1,10 +1,10 @@
 //! The outcome of a run (docs/model.md §7), computed by an observer that sees every
 //! integration step.
 
-use crate::geometry::Vec2;
+use crate::geometry::{State, Vec2};
 use crate::{FlowLaw, HybridController, JumpKind, Logic};
 use hybrid_core::param::{positive, ParamError};
-use hybrid_core::{Observer, Sample, Solution, Termination};
+use hybrid_core::{Ball, Observer, Quiet, Sample, Solution, Termination};
 use std::ops::ControlFlow;
 
 /// Parameters of the outcome.
@@ -203,6 +203,28 @@ impl<'a, L> OutcomeObserver<'a, L> {
         }
     }
 
+    /// The disc of positions around the last point seen in which no step can lower the
+    /// clearance to a (static) obstacle or arrive: 0.999 of the least margin, less 1e-9 m (far
+    /// more than the rounding of either test), as a ball of the states whose first two
+    /// components are the position. None where no margin is left.
+    #[inline(never)]
+    fn keep_within<const N: usize>(&self) -> Option<Ball<N>> {
+        let (_, pos) = self.last?;
+        let mut gap = f64::INFINITY;
+        for o in &self.ctrl.setting.obstacles {
+            gap = gap.min((pos - o.center).norm() - o.radius - self.min_clearance);
+        }
+        if self.first_arrival.is_none() {
+            gap = gap.min((pos - self.target).norm() - self.params.tolerance);
+        }
+        let r = 0.999 * gap - 1e-9;
+        (r > 0.0).then(|| Ball {
+            center: State::<N>::from_fn(|i, _| if i < 2 { pos[i] } else { 0.0 }),
+            weights: State::<N>::from_fn(|i, _| if i < 2 { 1.0 } else { 0.0 }),
+            radius_sq: r * r,
+        })
+    }
+
     #[inline]
     fn visit(&mut self, t: f64, pos: Vec2) {
         // Clearance to each obstacle, with the square root taken only for an obstacle that can
@@ -290,5 +312,32 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObse
     }
     fn on_jump(&mut self, _b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, e: &JumpKind) {
         self.jumps.add(*e);
+    }
+    /// Before the final window, a step changes the outcome only where it lowers the clearance
+    /// to an obstacle or arrives; otherwise only the last of them counts, which the window's
+    /// mean starts from. So steps may go unseen until the window starts and, while some
+    /// obstacle's clearance or the arrival is still to watch, inside the disc around the last
+    /// point seen where neither can happen ([`OutcomeObserver::keep_within`]). Moving obstacles
+    /// are checked between every two steps: every step is seen.
+    #[inline(always)]
+    fn quiet(&self) -> Quiet<N> {
+        let watched = !self.ctrl.setting.obstacles.is_empty() || self.first_arrival.is_none();
+        let within = match (watched, L::POSITION_IS_STATE) {
+            _ if self.moving => return Quiet::NONE,
+            (false, _) => None,
+            (true, false) => return Quiet::NONE,
+            (true, true) => match self.keep_within() {
+                Some(b) => Some(b),
+                None => return Quiet::NONE,
+            },
+        };
+        Quiet {
+            until: self.window_start,
+            within,
+        }
+    }
+    /// The last unseen step: the one [`OutcomeObserver::visit`] of each would have kept.
+    fn on_quiet(&mut self, s: Sample<'_, N, Logic>, _steps: u64) {
+        self.visit(s.time.t, self.ctrl.law.position(s.time.t, s.x));
     }
 }

@@ -91,7 +91,28 @@ fn controllers() -> Vec<HybridController<PointMassEsc>> {
         let start = Vec2::new(-0.5, 0.1);
         out.push(HybridController::new(law(), blind_to(speed), start, Mode::Below).unwrap());
     }
+    // No obstacle: the outcome watches only the arrival.
+    for start in [[2.5, 0.2], [-0.5, 0.5]] {
+        let setting = common::setting(vec![]);
+        let start = Vec2::new(start[0], start[1]);
+        out.push(HybridController::new(law(), setting, start, Mode::Below).unwrap());
+    }
     out
+}
+
+/// Counts the steps it sees, and needs none.
+#[derive(Default)]
+struct Seen(u64);
+
+impl Observer<4, Logic, JumpKind> for Seen {
+    fn on_step(&mut self, _s: Sample<'_, 4, Logic>) -> ControlFlow<()> {
+        self.0 += 1;
+        ControlFlow::Continue(())
+    }
+    fn on_jump(&mut self, _b: Sample<'_, 4, Logic>, _a: Sample<'_, 4, Logic>, _e: &JumpKind) {}
+    fn quiet(&self) -> hybrid_core::Quiet<4> {
+        hybrid_core::Quiet::ALL
+    }
 }
 
 /// Every run of `ctrls` in lockstep batches of L lanes of `R` (four: the kernel in AVX2 where the
@@ -140,6 +161,54 @@ fn check_lanes<const L: usize, R: hybrid_core::Real>(
     statuses
 }
 
+/// With no observer of their own, runs leave the steps of their quiet stretches unseen where the
+/// outcome can do without them ([`hybrid_core::Observer::quiet`]): single runs, and runs in
+/// lockstep, give the outcome that the plain engine gives seeing every step.
+fn check_unseen<const L: usize, R: hybrid_core::Real>(
+    ctrls: &[HybridController<PointMassEsc>],
+    sims: &[SimConfig],
+) {
+    let params = OutcomeParams::default();
+    let mut lockstep: Vec<Option<_>> = (0..ctrls.len()).map(|_| None).collect();
+    let runs = ctrls.iter().zip(sims).map(|(ctrl, sim)| LockstepRun {
+        ctrl,
+        sim,
+        params,
+        obs: Seen::default(),
+    });
+    run_lockstep::<4, L, R, _, _, _>(runs, |i, r| lockstep[i] = Some(r.unwrap()));
+    let (mut unseen, mut lane_unseen) = (0, 0);
+    for (i, (ctrl, sim)) in ctrls.iter().zip(sims).enumerate() {
+        let mut seen = Seen::default();
+        let (outcome, sol) = run::<4, _, _>(ctrl, sim, &params, &mut seen).unwrap();
+        unseen += (seen.0 * 2 < sol.steps) as usize;
+        let (x0, d0) = ctrl.initial::<4>();
+        let mut plain = (
+            OutcomeObserver::new(ctrl, sim.t_final, params),
+            Trace::default(),
+        );
+        let psol = hybrid_core::simulate(ctrl, x0, d0, sim, &mut plain).unwrap();
+        assert_eq!(outcome, plain.0.finish(&psol), "run {i}, single");
+        assert_eq!(
+            (sol.time, sol.x, sol.steps),
+            (psol.time, psol.x, psol.steps)
+        );
+        let (lo, lsol, lseen) = lockstep[i].take().expect("every run ends");
+        assert_eq!(lo, outcome, "run {i}, {L} lanes");
+        assert_eq!((lsol.time, lsol.x), (sol.time, sol.x));
+        // Which steps are seen may differ (a lane takes the step after a jump in scalar code,
+        // seen); the outcome does not.
+        lane_unseen += (lseen.0 * 2 < lsol.steps) as usize;
+    }
+    // Most steps of most runs went unseen: the quiet stretches were taken.
+    assert!(unseen * 2 > ctrls.len(), "{unseen} of {}", ctrls.len());
+    assert!(
+        lane_unseen * 2 > ctrls.len(),
+        "{lane_unseen} of {}",
+        ctrls.len()
+    );
+}
+
 #[test]
 fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
     let ctrls = controllers();
@@ -156,6 +225,7 @@ fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
         .collect();
     let statuses = check_lanes::<4, hybrid_core::F64x4>(&ctrls, &sims);
     assert_eq!(check_lanes::<1, f64>(&ctrls, &sims), statuses);
+    check_unseen::<4, hybrid_core::F64x4>(&ctrls, &sims);
     // The batch saw runs that converge, that do not, that the Zeno guard stops, that diverge
     // (the crossing obstacle's box closing over the vehicle) and that collide (with the
     // obstacle the sensing does not store).

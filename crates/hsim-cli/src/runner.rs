@@ -9,7 +9,7 @@ use controllers::{
     run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, LockstepRun,
     Logic, Outcome, PointMassEsc, Snapshotter, Status, WithDesLaw,
 };
-use hybrid_core::{Observer, Sample};
+use hybrid_core::{Observer, Quiet, Sample};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -64,8 +64,9 @@ impl<'a> RunOptions<'a> {
     }
 }
 
-/// Once per simulated second: advances the bar; every 4096 steps and once per simulated
-/// second: looks at the stop flag, so that a run stops within a fraction of a second.
+/// Once per simulated second: advances the bar; every 4096 steps it sees and once per simulated
+/// second: looks at the stop flag, so that a run stops within a simulated second. Steps in a
+/// quiet region it sees in batch form, once a simulated second ([`Observer::quiet`]).
 struct Progress<'a> {
     bar: Option<&'a ProgressBar>,
     stop: Option<&'a AtomicBool>,
@@ -109,6 +110,17 @@ impl<const N: usize> Observer<N, Logic, JumpKind> for Progress<'_> {
         self.stopped()
     }
     fn on_jump(&mut self, _b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, _e: &JumpKind) {}
+    /// Quiet steps matter only once a simulated second: the bar and the stop flag.
+    #[inline(always)]
+    fn quiet(&self) -> Quiet<N> {
+        Quiet {
+            until: self.next,
+            within: None,
+        }
+    }
+    fn on_quiet(&mut self, _last: Sample<'_, N, Logic>, steps: u64) {
+        self.steps = self.steps.wrapping_add(steps as u32);
+    }
 }
 
 fn metadata(sc: &Scenario) -> Result<BTreeMap<String, String>, Error> {

@@ -223,9 +223,11 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
     }
 
     /// One flow step by the kernel and, while each ends finite inside the quiet region of the
-    /// point the first started from, the next ones, each seen by the observers: up to a step
-    /// that leaves the region (accepted as [`Run::accept`] does, with `stop_on_d`), the end
-    /// checks' next stop, or an observer's.
+    /// point the first started from, the next ones: up to a step that leaves the region
+    /// (accepted as [`Run::accept`] does, with `stop_on_d`), the end checks' next stop, or an
+    /// observer's. Steps inside the region that the observers' [`Observer::quiet`] lets pass
+    /// are left unseen ([`Run::unseen_steps`]); the last of them reaches the observers in
+    /// [`Observer::on_quiet`] before the next point they see.
     #[inline(always)]
     fn kernel_steps<K, O>(&mut self, kernel: &mut K, stop_on_d: bool, obs: &mut O) -> Next
     where
@@ -234,9 +236,17 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
     {
         let region = self.quiet_flow();
         loop {
-            let t_new = self.stepper.next_time(self.t, self.cfg.t_final);
-            let x_new = kernel.step(self.t, &self.x.into(), t_new - self.t);
-            let x_new = State::<N>::from(x_new);
+            let quiet = obs.quiet();
+            let (unseen, next) = match &region {
+                Some(q) if quiet.until > self.t => self.unseen_steps(kernel, q, &quiet),
+                _ => (0, self.kernel_step(kernel)),
+            };
+            if unseen > 0 {
+                obs.on_quiet(self.sample(), unseen);
+            }
+            let Some((t_new, x_new)) = next else {
+                return Next::Continue;
+            };
             match region.filter(|q| is_finite(&x_new) && q.contains(&x_new)) {
                 Some(q) => self.accept_quiet(t_new, x_new, &q),
                 None => {
@@ -251,6 +261,47 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
                 return Next::Continue;
             }
         }
+    }
+
+    /// The next flow step by the kernel, not yet accepted.
+    #[inline(always)]
+    fn kernel_step<K: FlowKernel<N, f64>>(&mut self, kernel: &mut K) -> Option<(f64, State<N>)> {
+        let t_new = self.stepper.next_time(self.t, self.cfg.t_final);
+        let x_new = kernel.step(self.t, &self.x.into(), t_new - self.t);
+        Some((t_new, State::<N>::from(x_new)))
+    }
+
+    /// Flow steps by the kernel, each accepted unseen while it ends finite inside the quiet
+    /// region `region` and `quiet` lets it pass, in local variables: how many, and the first
+    /// step that is not (not accepted), or None where the end checks stop first.
+    #[inline(always)]
+    fn unseen_steps<K: FlowKernel<N, f64>>(
+        &mut self,
+        kernel: &mut K,
+        region: &crate::QuietRegion<N>,
+        quiet: &crate::Quiet<N>,
+    ) -> (u64, Option<(f64, State<N>)>) {
+        let (t_final, room) = (self.cfg.t_final, self.check_at - self.steps);
+        let (mut grid, mut t, mut x) = (self.stepper.clone(), self.t, self.x);
+        let mut n = 0;
+        let next = loop {
+            if !(t < t_final && n < room) {
+                break None;
+            }
+            let t_new = grid.next_time(t, t_final);
+            let x_new = State::<N>::from(kernel.step(t, &x.into(), t_new - t));
+            if !(is_finite(&x_new) && region.contains(&x_new) && quiet.lets(t_new, &x_new)) {
+                break Some((t_new, x_new));
+            }
+            (t, x, n) = (t_new, x_new, n + 1);
+        };
+        self.stepper = grid;
+        if n > 0 {
+            self.known_sets = Some(region.sets);
+            self.jumps_here = 0;
+            (self.t, self.x, self.steps) = (t, x, self.steps + n);
+        }
+        (n, next)
     }
 }
 
@@ -493,6 +544,26 @@ impl<'a, const N: usize, S: HybridSystem<N>, I: Stepper<N>> Run<'a, N, S, I> {
     pub(crate) fn accept_quiet(&mut self, t_new: f64, x_new: State<N>, q: &crate::QuietRegion<N>) {
         self.known_sets = Some(q.sets);
         self.advance(t_new, x_new);
+    }
+
+    /// [`Run::accept_quiet`] for `steps` steps in a row, which ended at (t_new, x_new).
+    #[inline(always)]
+    pub(crate) fn accept_quiet_steps(
+        &mut self,
+        t_new: f64,
+        x_new: State<N>,
+        steps: u64,
+        sets: crate::Sets,
+    ) {
+        self.known_sets = Some(sets);
+        (self.t, self.x, self.steps, self.jumps_here) = (t_new, x_new, self.steps + steps, 0);
+    }
+
+    /// How many steps the solution may take before its end checks are due (the step limit,
+    /// the step floor's window).
+    #[inline(always)]
+    pub(crate) fn room(&self) -> u64 {
+        self.check_at.saturating_sub(self.steps)
     }
 
     /// The jump counter j of the current point.

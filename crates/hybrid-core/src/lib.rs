@@ -64,7 +64,7 @@ pub use engine::{simulate, simulate_with, Solution, Termination};
 pub use integrator::{rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepError, Stepper};
 pub use kernel::{ByLane, FlowKernel, LaneFlow};
 pub use lockstep::{simulate_lockstep, Job};
-pub use observer::{Observer, Recorder, Sample};
+pub use observer::{Ball, Observer, Quiet, Recorder, Sample};
 pub use param::ParamError;
 pub use real::{axpy, rk4, F64x4, Mask4, Real, Stage, MAX_LANES};
 pub use rng::SplitMix64;

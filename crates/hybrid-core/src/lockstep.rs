@@ -12,7 +12,9 @@
 //!
 //! Between the lanes' jumps the driver runs rounds with the lanes' systems and discrete states
 //! gathered once, and a lane whose step ends inside its quiet region (docs/model.md (1.2))
-//! accepts it with no sets, end checks or priority: it would pass them all. The rounds end at
+//! accepts it with no sets, end checks or priority: it would pass them all; its observer sees
+//! it only where the observer's [`Observer::quiet`] asks, and the last unseen one in
+//! [`Observer::on_quiet`] before anything else. The rounds end at
 //! the first jump, end or t_final of a lane. A slot the queue can no longer fill computes a copy
 //! of another lane's step, which is dropped.
 
@@ -43,6 +45,9 @@ struct Lane<'a, const N: usize, S: HybridSystem<N>, O> {
     /// Set once the lane has decided to flow (to whether entering D ends its step), until it
     /// takes the step: a lane is decided once per step.
     stop_on_d: Option<bool>,
+    /// The observer's [`Observer::quiet`], and how many quiet steps it has not seen.
+    quiet: crate::Quiet<N>,
+    unseen: u64,
 }
 
 /// Computes the solutions of `jobs` in lockstep, L lanes at a time (the lanes of `R`, so that
@@ -97,18 +102,28 @@ impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> 
         let inside =
             |q: &crate::QuietRegion<N>| crate::engine::is_finite(&x_new) && q.contains(&x_new);
         if let Some(q) = region.filter(inside) {
+            if self.quiet.lets(t_new, &x_new) {
+                self.run.accept_quiet(t_new, x_new, &q);
+                self.unseen += 1;
+                return (self.run.may_step(), None);
+            }
+            self.show_quiet();
             self.run.accept_quiet(t_new, x_new, &q);
-            return match self.run.observe_step(&mut self.obs) {
+            let next = self.run.observe_step(&mut self.obs);
+            self.quiet = self.obs.quiet();
+            return match next {
                 Next::End(e) => (false, Some(e)),
                 Next::Continue => (self.run.may_step(), None),
             };
         }
+        self.show_quiet();
         let j = self.run.j();
         self.run.accept(t_new, x_new, *stop_on_d);
         let next = match self.settle(t_new) {
             Next::Continue if self.run.j() == j => self.decide_flow(),
             next => next,
         };
+        self.quiet = self.obs.quiet();
         match next {
             Next::End(e) => (false, Some(e)),
             // A lane that jumped (its discrete state is no longer the gathered one) or does not
@@ -123,10 +138,21 @@ impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> 
         }
     }
 
+    /// The last of the quiet steps the observer has not seen, handed to it
+    /// ([`Observer::on_quiet`]) before anything else reaches it.
+    #[inline(always)]
+    fn show_quiet(&mut self) {
+        if self.unseen > 0 {
+            self.obs.on_quiet(self.run.sample(), self.unseen);
+            self.unseen = 0;
+        }
+    }
+
     /// The lane's next decision, where it is to flow (then `stop_on_d` is set) or to end; a
     /// jump leaves `stop_on_d` unset for the caller.
     #[inline(always)]
     fn decide_flow(&mut self) -> Next {
+        self.show_quiet();
         self.stop_on_d = None;
         match self.run.decide(&mut self.obs) {
             Decision::Jumped => Next::Continue,
@@ -195,6 +221,7 @@ where
             None => false,
         });
     loop {
+        quiet_rounds::<N, L, R, S, O, _>(&mut ls, &regions, &mut kernel);
         let (mut t, mut h, mut t_next) = ([0.0; L], [0.0; L], [0.0; L]);
         let mut x = [State::<N>::zeros(); L];
         for (i, l) in ls.iter_mut().enumerate() {
@@ -220,6 +247,134 @@ where
         }
         if !go_on {
             return ends;
+        }
+    }
+}
+
+/// The lanes' state, grid, quiet region and observers' [`crate::Quiet`] in lane form, for
+/// [`quiet_rounds`].
+struct QuietLanes<const N: usize, R> {
+    t: R,
+    x: [R; N],
+    /// The grid: anchor, index of the last point (as f64: exact below 2^53), step, sliver.
+    anchor: R,
+    n: R,
+    h: R,
+    sliver: R,
+    t_final: R,
+    /// Steps every lane may take before its end checks are due.
+    room: u64,
+    /// The quiet regions, and the balls the observers keep to (radius infinite: none).
+    region: (R, [R; N], [R; N]),
+    until: R,
+    within: (R, [R; N], [R; N]),
+}
+
+impl<const N: usize, R: Real> QuietLanes<N, R> {
+    /// The lanes in lane form, where every slot holds a lane whose step may go unseen: in
+    /// its quiet region, on an anchored grid, its observer's quiet time ahead.
+    fn gather<S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>, const L: usize>(
+        ls: &[Option<&mut Lane<'_, N, S, O>>; L],
+        regions: &[Option<crate::QuietRegion<N>>; L],
+    ) -> Option<Self> {
+        let mut lanes = [None; L];
+        for i in 0..L {
+            let l = ls[i].as_deref()?;
+            let q = regions[i].as_ref()?;
+            let grid = l.run.stepper.grid()?;
+            (l.quiet.until > l.run.t).then_some(())?;
+            lanes[i] = Some((l, q, grid));
+        }
+        let lane = |i: usize| match lanes[i] {
+            Some(v) => v,
+            None => unreachable!("every lane was gathered"),
+        };
+        let col = |f: &dyn Fn(usize) -> f64| R::from_fn(f);
+        let ball = |f: &dyn Fn(usize) -> (f64, State<N>, State<N>)| {
+            (
+                R::from_fn(|i| f(i).0),
+                std::array::from_fn(|j| R::from_fn(|i| f(i).1[j])),
+                std::array::from_fn(|j| R::from_fn(|i| f(i).2[j])),
+            )
+        };
+        let within = |i: usize| match lane(i).0.quiet.within {
+            Some(b) => (b.radius_sq, b.center, b.weights),
+            None => (f64::INFINITY, State::<N>::zeros(), State::<N>::zeros()),
+        };
+        Some(Self {
+            t: col(&|i| lane(i).0.run.t),
+            x: std::array::from_fn(|j| R::from_fn(|i| lane(i).0.run.x[j])),
+            anchor: col(&|i| lane(i).2 .0),
+            n: col(&|i| lane(i).2 .1 as f64),
+            h: col(&|i| lane(i).2 .2),
+            sliver: col(&|i| lane(i).2 .3),
+            t_final: col(&|i| lane(i).0.run.cfg.t_final),
+            room: (0..L).map(|i| lane(i).0.run.room()).min().unwrap_or(0),
+            region: ball(&|i| (lane(i).1.radius_sq, lane(i).1.center, lane(i).1.weights)),
+            until: col(&|i| lane(i).0.quiet.until),
+            within: ball(&within),
+        })
+    }
+
+    /// Whether every lane's x lies inside its ball (radius_sq, center, weights), in the
+    /// operations of [`crate::QuietRegion::contains`] and [`crate::Ball::contains`] (a weight
+    /// of 0 adds 0 to the sum of a finite x).
+    #[inline(always)]
+    fn inside(x: &[R; N], (radius_sq, center, weights): &(R, [R; N], [R; N])) -> bool {
+        let mut sum = R::splat(0.0);
+        for j in 0..N {
+            let u = x[j] - center[j];
+            sum = sum + weights[j] * u * u;
+        }
+        sum.all_lt(*radius_sq)
+    }
+}
+
+/// Steps of every lane together, in lane form, while each lane's ends finite inside its quiet
+/// region, on its grid (no sliver, not at t_final), before its end checks and where its
+/// observer lets it go unseen ([`crate::Quiet::lets`]): nothing per lane but the kernel's step
+/// and these tests in `R`'s operations, each the scalar test's on every lane. The first step
+/// that some lane cannot take so is dropped, and taken again, to the same bits, by the round
+/// that follows. Each lane then holds the last step taken, unseen.
+#[inline(always)]
+fn quiet_rounds<const N: usize, const L: usize, R, S, O, K>(
+    ls: &mut [Option<&mut Lane<'_, N, S, O>>; L],
+    regions: &[Option<crate::QuietRegion<N>>; L],
+    kernel: &mut K,
+) where
+    R: Real,
+    S: HybridSystem<N>,
+    O: Observer<N, S::Discrete, S::Event>,
+    K: FlowKernel<N, R>,
+{
+    let Some(q) = QuietLanes::<N, R>::gather(ls, regions) else {
+        return;
+    };
+    let (mut t, mut x, mut n, mut steps) = (q.t, q.x, q.n, 0);
+    while steps < q.room {
+        let n_next = n + R::splat(1.0);
+        // As `Rk4::next_time`: the next grid point, unless a sliver or t_final is near.
+        let t_next = q.anchor + n_next * q.h;
+        if !((t + q.sliver).all_lt(t_next) && t_next.all_lt(q.t_final - q.sliver)) {
+            break;
+        }
+        let x_next = kernel.step(t, &x, t_next - t);
+        let finite = x_next.iter().all(|c| c.all_finite());
+        let unseen = t_next.all_lt(q.until) && QuietLanes::inside(&x_next, &q.within);
+        if !(finite && QuietLanes::inside(&x_next, &q.region) && unseen) {
+            break;
+        }
+        (t, x, n, steps) = (t_next, x_next, n_next, steps + 1);
+    }
+    if steps == 0 {
+        return;
+    }
+    for (i, l) in ls.iter_mut().enumerate() {
+        if let (Some(l), Some(region)) = (l, &regions[i]) {
+            let xi = State::<N>::from_fn(|j, _| x[j].lane(i));
+            l.run.accept_quiet_steps(t.lane(i), xi, steps, region.sets);
+            l.run.stepper.skip(steps);
+            l.unseen += steps;
         }
     }
 }
@@ -286,8 +441,10 @@ where
         return Some(Lane {
             id,
             run,
+            quiet: job.obs.quiet(),
             obs: job.obs,
             stop_on_d: None,
+            unseen: 0,
         });
     }
     None
@@ -304,6 +461,7 @@ fn end<'a, const N: usize, S, O, F>(
     F: FnMut(usize, Result<(Solution<N, S::Discrete>, O), ParamError>),
 {
     if let Some(mut lane) = slot.take() {
+        lane.show_quiet();
         let solution = lane.run.finish(termination, &mut lane.obs);
         done(lane.id, Ok((solution, lane.obs)));
     }

@@ -2,6 +2,72 @@ use crate::engine::Termination;
 use crate::{HybridTime, State};
 use std::ops::ControlFlow;
 
+/// Which steps inside a quiet region an observer can do without ([`Observer::quiet`]): every
+/// step that ends before `until` and, where a ball `within` is given, inside it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quiet<const N: usize> {
+    /// Steps that end before this time need not be seen...
+    pub until: f64,
+    /// ...if they end inside this ball.
+    pub within: Option<Ball<N>>,
+}
+
+/// A ball of states: every x with sum_i weights[i] (x_i - center_i)^2 < radius_sq.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ball<const N: usize> {
+    /// Its centre.
+    pub center: State<N>,
+    /// Which components count, and how much (0: the component does not count).
+    pub weights: State<N>,
+    /// Its squared radius, in the weighted norm.
+    pub radius_sq: f64,
+}
+
+impl<const N: usize> Ball<N> {
+    /// Whether `x` lies inside the ball.
+    #[inline(always)]
+    pub fn contains(&self, x: &State<N>) -> bool {
+        let mut sum = 0.0;
+        for i in 0..N {
+            if self.weights[i] != 0.0 {
+                let u = x[i] - self.center[i];
+                sum += self.weights[i] * u * u;
+            }
+        }
+        sum < self.radius_sq
+    }
+}
+
+impl<const N: usize> Quiet<N> {
+    /// Every step is to be seen.
+    pub const NONE: Quiet<N> = Quiet {
+        until: f64::NEG_INFINITY,
+        within: None,
+    };
+    /// No step is needed.
+    pub const ALL: Quiet<N> = Quiet {
+        until: f64::INFINITY,
+        within: None,
+    };
+
+    /// What two observers can both do without: the earlier time, and the one ball either
+    /// keeps to (two balls: every step is seen).
+    #[inline(always)]
+    pub fn and(self, other: Quiet<N>) -> Quiet<N> {
+        let until = self.until.min(other.until);
+        match (self.within, other.within) {
+            (Some(_), Some(_)) => Quiet::NONE,
+            (w, None) | (None, w) => Quiet { until, within: w },
+        }
+    }
+
+    /// Whether a step ending at (t, x) may go unseen.
+    #[inline(always)]
+    pub fn lets(&self, t: f64, x: &State<N>) -> bool {
+        t < self.until && self.within.as_ref().is_none_or(|b| b.contains(x))
+    }
+}
+
 /// One point of a solution as an observer sees it: hybrid time and the full state.
 #[derive(Debug)]
 pub struct Sample<'a, const N: usize, D> {
@@ -22,7 +88,11 @@ impl<const N: usize, D> Copy for Sample<'_, N, D> {}
 
 /// Streaming output of a simulation (docs/model.md §1.3): the engine calls it at the start, after
 /// every accepted integrator step, at every jump (with the state before and after, at the same t,
-/// with j and j + 1) and at the end. Whatever is recorded is the observer's business.
+/// with j and j + 1) and at the end. Whatever is recorded is the observer's business. An
+/// observer that needs steps only from some time on, or outside some ball, says so
+/// ([`Observer::quiet`]): steps
+/// inside a quiet region before then reach it in batch form, the last of them
+/// ([`Observer::on_quiet`]).
 ///
 /// [`Observer::on_step`] may stop the run by returning [`ControlFlow::Break`]: the solution then
 /// ends with [`Termination::Cancelled`] (an interrupt, a wall-clock budget, a condition met).
@@ -35,14 +105,30 @@ pub trait Observer<const N: usize, D, E> {
     fn on_jump(&mut self, before: Sample<'_, N, D>, after: Sample<'_, N, D>, event: &E);
     /// The last point and why the solution ended.
     fn on_end(&mut self, _last: Sample<'_, N, D>, _termination: Termination) {}
+    /// Which steps the observer can do without seeing one by one (docs/model.md §1.3): where
+    /// the engine knows that no set can change (a quiet region), it may leave unseen a step
+    /// that [`Quiet::lets`] pass, and hands the observer the last of such steps, in
+    /// [`Observer::on_quiet`], before anything else. Asked again after every step the observer
+    /// sees. The default, [`Quiet::NONE`]: every step is seen.
+    #[inline(always)]
+    fn quiet(&self) -> Quiet<N> {
+        Quiet::NONE
+    }
+    /// The end of the last of `steps` steps left unseen ([`Observer::quiet`]), before the next
+    /// point the observer sees.
+    fn on_quiet(&mut self, _last: Sample<'_, N, D>, _steps: u64) {}
 }
 
-/// Observes nothing.
+/// Observes nothing, and needs no step.
 impl<const N: usize, D, E> Observer<N, D, E> for () {
     fn on_step(&mut self, _end: Sample<'_, N, D>) -> ControlFlow<()> {
         ControlFlow::Continue(())
     }
     fn on_jump(&mut self, _b: Sample<'_, N, D>, _a: Sample<'_, N, D>, _e: &E) {}
+    #[inline(always)]
+    fn quiet(&self) -> Quiet<N> {
+        Quiet::ALL
+    }
 }
 
 impl<const N: usize, D, E, O: Observer<N, D, E> + ?Sized> Observer<N, D, E> for &mut O {
@@ -57,6 +143,13 @@ impl<const N: usize, D, E, O: Observer<N, D, E> + ?Sized> Observer<N, D, E> for 
     }
     fn on_end(&mut self, s: Sample<'_, N, D>, t: Termination) {
         (**self).on_end(s, t)
+    }
+    #[inline(always)]
+    fn quiet(&self) -> Quiet<N> {
+        (**self).quiet()
+    }
+    fn on_quiet(&mut self, s: Sample<'_, N, D>, steps: u64) {
+        (**self).on_quiet(s, steps)
     }
 }
 
@@ -89,6 +182,14 @@ impl<const N: usize, D, E, A: Observer<N, D, E>, B: Observer<N, D, E>> Observer<
         self.0.on_end(s, t);
         self.1.on_end(s, t);
     }
+    #[inline(always)]
+    fn quiet(&self) -> Quiet<N> {
+        self.0.quiet().and(self.1.quiet())
+    }
+    fn on_quiet(&mut self, s: Sample<'_, N, D>, steps: u64) {
+        self.0.on_quiet(s, steps);
+        self.1.on_quiet(s, steps);
+    }
 }
 
 /// Three observers side by side, called in order.
@@ -118,6 +219,15 @@ where
         self.0.on_end(s, t);
         self.1.on_end(s, t);
         self.2.on_end(s, t);
+    }
+    #[inline(always)]
+    fn quiet(&self) -> Quiet<N> {
+        self.0.quiet().and(self.1.quiet()).and(self.2.quiet())
+    }
+    fn on_quiet(&mut self, s: Sample<'_, N, D>, steps: u64) {
+        self.0.on_quiet(s, steps);
+        self.1.on_quiet(s, steps);
+        self.2.on_quiet(s, steps);
     }
 }
 

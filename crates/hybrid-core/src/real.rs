@@ -39,6 +39,8 @@ pub trait Real:
     fn masked(m: Self::Mask, v: Self) -> Self;
     /// Whether every lane equals `other`'s (`==` on every lane).
     fn all_eq(self, other: Self) -> bool;
+    /// Whether every lane is below `other`'s (`<` on every lane).
+    fn all_lt(self, other: Self) -> bool;
     /// Whether every lane is finite.
     fn all_finite(self) -> bool;
 }
@@ -78,6 +80,10 @@ impl Real for f64 {
     #[inline(always)]
     fn all_eq(self, other: Self) -> bool {
         self == other
+    }
+    #[inline(always)]
+    fn all_lt(self, other: Self) -> bool {
+        self < other
     }
     #[inline(always)]
     fn all_finite(self) -> bool {
@@ -155,6 +161,10 @@ impl Real for F64x4 {
     #[inline(always)]
     fn all_eq(self, o: Self) -> bool {
         self.0 == o.0
+    }
+    #[inline(always)]
+    fn all_lt(self, o: Self) -> bool {
+        (0..4).fold(true, |all, i| all & (self.0[i] < o.0[i]))
     }
     #[inline(always)]
     fn all_finite(self) -> bool {

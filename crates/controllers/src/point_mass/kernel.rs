@@ -59,9 +59,11 @@ pub struct Columns<'a, R: Real> {
     /// Each lane's dither; every lane's is lane 0's.
     dithers: [&'a Dither; MAX_LANES],
     shared_dither: bool,
-    /// The end of the last step: its time, the dither there (the next step's start) and its
-    /// grid index where the lanes share it.
-    last: Option<(R, (R, R), Option<i64>)>,
+    /// The end of the last step: its time (NaN before the first step), the dither there (the
+    /// next step's start) and its grid index where the lanes share it.
+    last_t: R,
+    last_dither: (R, R),
+    last_index: Option<i64>,
     avx2: Option<Avx2>,
 }
 
@@ -96,7 +98,9 @@ impl<'a, R: Real> Columns<'a, R> {
             barriers,
             shared_dither: (1..R::LANES).all(|i| dithers[i].same_as(dithers[0])),
             dithers,
-            last: None,
+            last_t: R::splat(f64::NAN),
+            last_dither: (R::splat(0.0), R::splat(0.0)),
+            last_index: None,
             avx2: Avx2::detect::<R>(),
         })
     }
@@ -106,7 +110,8 @@ impl<'a, R: Real> Columns<'a, R> {
     /// `guess`, where given: [`Dither::sin_cos_near`]).
     #[inline(always)]
     fn dither(&self, t: R, guess: Option<i64>) -> ((R, R), Option<i64>) {
-        if self.shared_dither && t.all_eq(R::splat(t.lane(0))) {
+        // One lane shares everything with itself.
+        if R::LANES == 1 || (self.shared_dither && t.all_eq(R::splat(t.lane(0)))) {
             let d = self.dithers[0];
             let ((s, c), k) = match guess {
                 Some(g) => d.sin_cos_near(t.lane(0), g),
@@ -127,15 +132,15 @@ impl<'a, R: Real> Columns<'a, R> {
     /// (each costs nothing where no lane has it).
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
-        let (start, k) = match self.last {
-            Some((end, sc, k)) if end.all_eq(t) => (sc, k),
-            _ => self.dither(t, None),
+        let (start, k) = match self.last_t.all_eq(t) {
+            true => (self.last_dither, self.last_index),
+            false => self.dither(t, None),
         };
         // The stage times as `hybrid_core::rk4` sums them.
         let t_end = t + h;
         let (middle, k) = self.dither(t + R::splat(0.5) * h, k.map(|k| k + 1));
         let (end, k) = self.dither(t_end, k.map(|k| k + 1));
-        self.last = Some((t_end, end, k));
+        (self.last_t, self.last_dither, self.last_index) = (t_end, end, k);
         let sc = [start, middle, end];
         match (self.any_stored, self.perturbed) {
             (false, false) => self.stages::<false, false>(t, x, h, &sc),

@@ -64,6 +64,22 @@ impl Rk4 {
     }
 }
 
+impl Rk4 {
+    /// The grid as the lockstep driver's quiet rounds take it, once anchored: the anchor, the
+    /// index of the last grid point, the step and the sliver.
+    #[inline(always)]
+    pub(crate) fn grid(&self) -> Option<(f64, i64, f64, f64)> {
+        Some((self.anchor?, self.n, self.h, self.sliver))
+    }
+
+    /// The grid `steps` grid points on, after steps taken outside [`Rk4::next_time`], each to
+    /// the next grid point, none skipped or cut.
+    #[inline(always)]
+    pub(crate) fn skip(&mut self, steps: u64) {
+        self.n += steps as i64;
+    }
+}
+
 impl<const N: usize> Stepper<N> for Rk4 {
     fn reset(&mut self, t: f64) {
         match self.anchor {
