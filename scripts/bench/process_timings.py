@@ -1,13 +1,17 @@
 #!/usr/bin/env python3
 """hsim against a plain C loop of the same equations, as whole processes (docs/performance.md).
 
-usage: process_timings.py [--rounds N] [--hsim BIN] [--plain-loop BIN] [--only single|sweeps]
+usage: process_timings.py [--rounds N] [--hsim BIN] [--plain-loop BIN] [--reference BIN]
+                          [--only single|sweeps]
 
 Times, in each round and one after the other (alternated, so that the machine's drift falls on
 all of them alike), the wall clock of:
 
   plain loop           PLAIN_LOOP 1500 32 (scripts/bench/plain_loop.c built with gcc -O2, unless
                        --plain-loop names another build)
+  reference            REFERENCE 1500 32, where --reference names another loop of the same
+                       equations taking the same arguments (timed alongside, and the single
+                       runs' ratios printed against it too)
   pm_no_obstacle       hsim run scenarios/pm_no_obstacle.toml --no-log --threads 1 (1500 s)
   pm_two_obstacles     the same for scenarios/pm_two_obstacles.toml cut to 1500 s
   nh_two_obstacles     the same for scenarios/nh_two_obstacles.toml cut to 1500 s (the unicycle)
@@ -62,6 +66,7 @@ def cases(a, tmp):
     hsim = a.hsim
     single = [
         ("plain loop", [plain_loop(a.plain_loop, tmp), "1500", "32"]),
+    ] + ([("reference", [a.reference, "1500", "32"])] if a.reference else []) + [
         ("pm_no_obstacle", [hsim, "run", os.path.join(ROOT, "scenarios/pm_no_obstacle.toml"),
                             "--no-log", "--threads", "1"]),
         ("pm_two_obstacles", [hsim, "run", cut("scenarios/pm_two_obstacles.toml", 1500.0, tmp),
@@ -84,6 +89,7 @@ def main():
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--hsim", default=os.path.join(ROOT, "target/release/hsim"))
     ap.add_argument("--plain-loop", help="a built plain loop taking T_FINAL STEPS_PER_PERIOD")
+    ap.add_argument("--reference", help="another loop of the same equations, timed alongside")
     ap.add_argument("--only", choices=["single", "sweeps"])
     a = ap.parse_args()
     tmp = tempfile.mkdtemp(prefix="hsim-timings-")
@@ -97,9 +103,10 @@ def main():
     med = {label: statistics.median(w) for label, w in walls.items()}
     for label, w in walls.items():
         print(f"{label:<22} median {med[label]:7.3f} s   min {min(w):7.3f}   max {max(w):7.3f}")
-    if "plain loop" in med:
-        for label in ["pm_no_obstacle", "pm_two_obstacles", "nh_two_obstacles"]:
-            print(f"{label} / plain loop: {med[label] / med['plain loop']:.3f}")
+    for loop in ["plain loop", "reference"]:
+        if loop in med:
+            for label in ["pm_no_obstacle", "pm_two_obstacles", "nh_two_obstacles"]:
+                print(f"{label} / {loop}: {med[label] / med[loop]:.3f}")
     for name in ["bench16_pm", "bench16_nh"]:
         if f"{name} single" in med:
             ratio = med[f"{name} lockstep"] / med[f"{name} single"]
