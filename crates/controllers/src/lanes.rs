@@ -23,23 +23,30 @@ impl Avx2 {
     }
 }
 
-/// `f()`, compiled for AVX2 where `avx2` proves the processor has it (everything `f` inlines
-/// with it); `f()` as it is otherwise.
+/// A computation to run in vector code ([`wide`]): a type whose `run` is always inlined, so
+/// that all of it is compiled for AVX2 (a closure may not be inlined, and then runs without).
+pub(crate) trait Wide {
+    /// What it computes.
+    type Output;
+    /// Computes it.
+    fn run(self) -> Self::Output;
+}
+
+/// `w.run()`, compiled for AVX2 where `avx2` proves the processor has it; as it is otherwise.
 #[inline(always)]
-pub(crate) fn wide<T>(avx2: Option<Avx2>, f: impl FnOnce() -> T) -> T {
+pub(crate) fn wide<W: Wide>(avx2: Option<Avx2>, w: W) -> W::Output {
     #[cfg(target_arch = "x86_64")]
     if let Some(Avx2(())) = avx2 {
         // SAFETY: an `Avx2` exists only where the processor has AVX2.
-        return unsafe { with_avx2(f) };
+        return unsafe { with_avx2(w) };
     }
     let _ = avx2;
-    f()
+    w.run()
 }
 
-/// `f()` compiled for AVX2.
+/// `w.run()` compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[inline]
-fn with_avx2<T>(f: impl FnOnce() -> T) -> T {
-    f()
+fn with_avx2<W: Wide>(w: W) -> W::Output {
+    w.run()
 }

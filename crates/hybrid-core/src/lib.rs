@@ -66,7 +66,7 @@ pub use kernel::{ByLane, FlowKernel, LaneFlow};
 pub use lockstep::{simulate_lockstep, Job};
 pub use observer::{Ball, Observer, Quiet, Recorder, Sample};
 pub use param::ParamError;
-pub use real::{axpy, rk4, F64x4, Mask4, Real, Stage, MAX_LANES};
+pub use real::{axpy, rk4, F64x4, Mask4, Real, Stage, StageFlow, MAX_LANES};
 pub use rng::SplitMix64;
 pub use system::{HybridSystem, QuietRegion, Sets};
 pub use time::HybridTime;

@@ -277,13 +277,17 @@ impl<const N: usize, R: Real> QuietLanes<N, R> {
         ls: &[Option<&mut Lane<'_, N, S, O>>; L],
         regions: &[Option<crate::QuietRegion<N>>; L],
     ) -> Option<Self> {
+        // The cheap tests first: most rounds near an obstacle fail one.
+        for (l, q) in ls.iter().zip(regions) {
+            let l = l.as_deref()?;
+            if q.is_none() || l.quiet.until <= l.run.t {
+                return None;
+            }
+        }
         let mut lanes = [None; L];
         for i in 0..L {
-            let l = ls[i].as_deref()?;
-            let q = regions[i].as_ref()?;
-            let grid = l.run.stepper.grid()?;
-            (l.quiet.until > l.run.t).then_some(())?;
-            lanes[i] = Some((l, q, grid));
+            let (l, q) = (ls[i].as_deref()?, regions[i].as_ref()?);
+            lanes[i] = Some((l, q, l.run.stepper.grid()?));
         }
         let lane = |i: usize| match lanes[i] {
             Some(v) => v,

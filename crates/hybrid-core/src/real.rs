@@ -191,22 +191,32 @@ pub enum Stage {
     End,
 }
 
+/// The flow map at the stages of an RK4 step ([`rk4`]): a closure, or a type of a kernel's own
+/// whose method is always inlined (a closure may not be, and then its lanes leave the vector
+/// registers).
+pub trait StageFlow<R: Real, const N: usize> {
+    /// The flow map at `stage`, time `t`, state `x`.
+    fn at(&mut self, stage: Stage, t: R, x: &[R; N]) -> [R; N];
+}
+
+impl<R: Real, const N: usize, F: FnMut(Stage, R, &[R; N]) -> [R; N]> StageFlow<R, N> for F {
+    #[inline(always)]
+    fn at(&mut self, stage: Stage, t: R, x: &[R; N]) -> [R; N] {
+        self(stage, t, x)
+    }
+}
+
 /// One classical RK4 step of size h from (t, x) (docs/model.md §1.2), the flow map of a stage
-/// given by `f(stage, t_stage, x_stage)`: the one copy of the method's stages, for a single run
-/// (`f64`) and for lanes alike.
+/// given by `f.at(stage, t_stage, x_stage)`: the one copy of the method's stages, for a single
+/// run (`f64`) and for lanes alike.
 #[inline(always)]
-pub fn rk4<R: Real, const N: usize>(
-    t: R,
-    x: &[R; N],
-    h: R,
-    mut f: impl FnMut(Stage, R, &[R; N]) -> [R; N],
-) -> [R; N] {
+pub fn rk4<R: Real, const N: usize>(t: R, x: &[R; N], h: R, mut f: impl StageFlow<R, N>) -> [R; N] {
     let half = R::splat(0.5) * h;
     let t_half = t + half;
-    let k1 = f(Stage::Start, t, x);
-    let k2 = f(Stage::Middle, t_half, &axpy(x, &k1, half));
-    let k3 = f(Stage::SecondMiddle, t_half, &axpy(x, &k2, half));
-    let k4 = f(Stage::End, t + h, &axpy(x, &k3, h));
+    let k1 = f.at(Stage::Start, t, x);
+    let k2 = f.at(Stage::Middle, t_half, &axpy(x, &k1, half));
+    let k3 = f.at(Stage::SecondMiddle, t_half, &axpy(x, &k2, half));
+    let k4 = f.at(Stage::End, t + h, &axpy(x, &k3, h));
     let w = h / R::splat(6.0);
     let two = R::splat(2.0);
     std::array::from_fn(|j| x[j] + (k1[j] + (k2[j] + k3[j]) * two + k4[j]) * w)

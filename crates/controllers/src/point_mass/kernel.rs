@@ -8,12 +8,12 @@
 use super::{Gains, PointMassEsc};
 use crate::barrier::{wedge_axis, wedge_distance_uv};
 use crate::geometry::Vec2;
-use crate::lanes::{wide, Avx2};
+use crate::lanes::{wide, Avx2, Wide};
 use crate::perturbation::Window;
 use crate::{
     barrier, DistanceKind, Dither, Entry, HybridController, Localization, Logic, Motion, Signal,
 };
-use hybrid_core::{rk4, ByLane, FlowKernel, Real, Stage, MAX_LANES};
+use hybrid_core::{rk4, ByLane, FlowKernel, Real, Stage, StageFlow, MAX_LANES};
 
 /// [`PointMassEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
 /// one after the other through the scalar flow map.
@@ -160,19 +160,16 @@ impl<'a, R: Real> Columns<'a, R> {
         h: R,
         sc: &[(R, R); 3],
     ) -> [R; 4] {
-        let stages = move || {
-            rk4(t, x, h, |stage, ts, xs| {
-                let sc = match stage {
-                    Stage::Start => sc[0],
-                    Stage::Middle | Stage::SecondMiddle => sc[1],
-                    Stage::End => sc[2],
-                };
-                self.flow::<STORED, PERTURBED>(ts, xs, sc)
-            })
+        let step = Step::<R, STORED, PERTURBED> {
+            cols: self,
+            t,
+            x: *x,
+            h,
+            sc: *sc,
         };
         match R::LANES {
-            1 => stages(),
-            _ => wide(self.avx2, stages),
+            1 => step.run(),
+            _ => wide(self.avx2, step),
         }
     }
 
@@ -199,6 +196,41 @@ impl<'a, R: Real> Columns<'a, R> {
         };
         let xi = [x[2], x[3]];
         self.gains.rates(sc, xi, self.gains.velocity(sc, xi), jq, e)
+    }
+}
+
+/// One RK4 step of the columns `cols` from (t, x) of size h with the dither `sc` at its stage
+/// times, as one computation for [`wide`] and as the stages' flow for [`hybrid_core::rk4`].
+struct Step<'c, 'a, R: Real, const STORED: bool, const PERTURBED: bool> {
+    cols: &'c Columns<'a, R>,
+    t: R,
+    x: [R; 4],
+    h: R,
+    sc: [(R, R); 3],
+}
+
+impl<R: Real, const STORED: bool, const PERTURBED: bool> Wide
+    for Step<'_, '_, R, STORED, PERTURBED>
+{
+    type Output = [R; 4];
+    #[inline(always)]
+    fn run(self) -> [R; 4] {
+        let (t, x, h) = (self.t, self.x, self.h);
+        rk4(t, &x, h, self)
+    }
+}
+
+impl<R: Real, const STORED: bool, const PERTURBED: bool> StageFlow<R, 4>
+    for Step<'_, '_, R, STORED, PERTURBED>
+{
+    #[inline(always)]
+    fn at(&mut self, stage: Stage, t: R, x: &[R; 4]) -> [R; 4] {
+        let sc = match stage {
+            Stage::Start => self.sc[0],
+            Stage::Middle | Stage::SecondMiddle => self.sc[1],
+            Stage::End => self.sc[2],
+        };
+        self.cols.flow::<STORED, PERTURBED>(t, x, sc)
     }
 }
 
