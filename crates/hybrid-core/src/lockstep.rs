@@ -21,7 +21,7 @@
 use crate::engine::{Decision, Next, Run};
 use crate::{
     FlowKernel, HybridSystem, Integrator, LaneFlow, Observer, ParamError, Real, Rk4, SimConfig,
-    Solution, State,
+    Solution, State, MAX_LANES,
 };
 
 /// One solution to compute: what [`crate::simulate`] takes, with the integrator RK4.
@@ -220,8 +220,16 @@ where
             Some(None) => unreachable!("every lane flows"),
             None => false,
         });
+    // Rounds until the lane form is tried again, after a try that took few steps (a lane
+    // near an obstacle or its observer's ball): trying costs a gathering of every lane.
+    let mut wait = 0u32;
     loop {
-        quiet_rounds::<N, L, R, S, O, _>(&mut ls, &regions, &mut kernel);
+        if wait == 0 {
+            let steps = quiet_rounds::<N, L, R, S, O, _>(&mut ls, &regions, &mut kernel);
+            wait = if steps < 16 { 32 } else { 0 };
+        } else {
+            wait -= 1;
+        }
         let (mut t, mut h, mut t_next) = ([0.0; L], [0.0; L], [0.0; L]);
         let mut x = [State::<N>::zeros(); L];
         for (i, l) in ls.iter_mut().enumerate() {
@@ -293,31 +301,36 @@ impl<const N: usize, R: Real> QuietLanes<N, R> {
             Some(v) => v,
             None => unreachable!("every lane was gathered"),
         };
-        let col = |f: &dyn Fn(usize) -> f64| R::from_fn(f);
-        let ball = |f: &dyn Fn(usize) -> (f64, State<N>, State<N>)| {
-            (
-                R::from_fn(|i| f(i).0),
-                std::array::from_fn(|j| R::from_fn(|i| f(i).1[j])),
-                std::array::from_fn(|j| R::from_fn(|i| f(i).2[j])),
-            )
-        };
         let within = |i: usize| match lane(i).0.quiet.within {
             Some(b) => (b.radius_sq, b.center, b.weights),
             None => (f64::INFINITY, State::<N>::zeros(), State::<N>::zeros()),
         };
+        let region = |i: usize| (lane(i).1.radius_sq, lane(i).1.center, lane(i).1.weights);
         Some(Self {
-            t: col(&|i| lane(i).0.run.t),
+            t: R::from_fn(|i| lane(i).0.run.t),
             x: std::array::from_fn(|j| R::from_fn(|i| lane(i).0.run.x[j])),
-            anchor: col(&|i| lane(i).2 .0),
-            n: col(&|i| lane(i).2 .1 as f64),
-            h: col(&|i| lane(i).2 .2),
-            sliver: col(&|i| lane(i).2 .3),
-            t_final: col(&|i| lane(i).0.run.cfg.t_final),
+            anchor: R::from_fn(|i| lane(i).2 .0),
+            n: R::from_fn(|i| lane(i).2 .1 as f64),
+            h: R::from_fn(|i| lane(i).2 .2),
+            sliver: R::from_fn(|i| lane(i).2 .3),
+            t_final: R::from_fn(|i| lane(i).0.run.cfg.t_final),
             room: (0..L).map(|i| lane(i).0.run.room()).min().unwrap_or(0),
-            region: ball(&|i| (lane(i).1.radius_sq, lane(i).1.center, lane(i).1.weights)),
-            until: col(&|i| lane(i).0.quiet.until),
-            within: ball(&within),
+            region: Self::ball(region),
+            until: R::from_fn(|i| lane(i).0.quiet.until),
+            within: Self::ball(within),
         })
+    }
+
+    /// The balls (radius_sq, center, weights) `f(i)` of the lanes, in lane form.
+    #[inline(always)]
+    fn ball(f: impl Fn(usize) -> (f64, State<N>, State<N>)) -> (R, [R; N], [R; N]) {
+        let b: [(f64, State<N>, State<N>); MAX_LANES] =
+            std::array::from_fn(|i| f(i.min(R::LANES - 1)));
+        (
+            R::from_fn(|i| b[i].0),
+            std::array::from_fn(|j| R::from_fn(|i| b[i].1[j])),
+            std::array::from_fn(|j| R::from_fn(|i| b[i].2[j])),
+        )
     }
 
     /// Whether every lane's x lies inside its ball (radius_sq, center, weights), in the
@@ -339,20 +352,21 @@ impl<const N: usize, R: Real> QuietLanes<N, R> {
 /// observer lets it go unseen ([`crate::Quiet::lets`]): nothing per lane but the kernel's step
 /// and these tests in `R`'s operations, each the scalar test's on every lane. The first step
 /// that some lane cannot take so is dropped, and taken again, to the same bits, by the round
-/// that follows. Each lane then holds the last step taken, unseen.
+/// that follows. Each lane then holds the last step taken, unseen. Returns how many steps.
 #[inline(always)]
 fn quiet_rounds<const N: usize, const L: usize, R, S, O, K>(
     ls: &mut [Option<&mut Lane<'_, N, S, O>>; L],
     regions: &[Option<crate::QuietRegion<N>>; L],
     kernel: &mut K,
-) where
+) -> u64
+where
     R: Real,
     S: HybridSystem<N>,
     O: Observer<N, S::Discrete, S::Event>,
     K: FlowKernel<N, R>,
 {
     let Some(q) = QuietLanes::<N, R>::gather(ls, regions) else {
-        return;
+        return 0;
     };
     let (mut t, mut x, mut n, mut steps) = (q.t, q.x, q.n, 0);
     while steps < q.room {
@@ -371,7 +385,7 @@ fn quiet_rounds<const N: usize, const L: usize, R, S, O, K>(
         (t, x, n, steps) = (t_next, x_next, n_next, steps + 1);
     }
     if steps == 0 {
-        return;
+        return 0;
     }
     for (i, l) in ls.iter_mut().enumerate() {
         if let (Some(l), Some(region)) = (l, &regions[i]) {
@@ -381,6 +395,7 @@ fn quiet_rounds<const N: usize, const L: usize, R, S, O, K>(
             l.unseen += steps;
         }
     }
+    steps
 }
 
 /// Brings the lane in `slot` to its next flow step: its jumps are taken, and a lane that ends

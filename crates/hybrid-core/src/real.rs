@@ -101,11 +101,18 @@ pub struct F64x4(pub [f64; 4]);
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Mask4(pub [bool; 4]);
 
+/// `[f(0), f(1), f(2), f(3)]`, written out so that it is always inlined (`array::from_fn` may
+/// not be, and then the lanes leave the vector registers).
+#[inline(always)]
+fn four<T>(mut f: impl FnMut(usize) -> T) -> [T; 4] {
+    [f(0), f(1), f(2), f(3)]
+}
+
 impl BitAnd for Mask4 {
     type Output = Mask4;
     #[inline(always)]
     fn bitand(self, o: Mask4) -> Mask4 {
-        Mask4(std::array::from_fn(|i| self.0[i] & o.0[i]))
+        Mask4(four(|i| self.0[i] & o.0[i]))
     }
 }
 
@@ -115,7 +122,7 @@ macro_rules! lanewise {
             type Output = F64x4;
             #[inline(always)]
             fn $f(self, o: F64x4) -> F64x4 {
-                F64x4(std::array::from_fn(|i| self.0[i] $op o.0[i]))
+                F64x4(four(|i| self.0[i] $op o.0[i]))
             }
         }
     )*};
@@ -126,7 +133,7 @@ impl Neg for F64x4 {
     type Output = F64x4;
     #[inline(always)]
     fn neg(self) -> F64x4 {
-        F64x4(self.0.map(|v| -v))
+        F64x4(four(|i| -self.0[i]))
     }
 }
 
@@ -140,7 +147,7 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        F64x4(std::array::from_fn(f))
+        F64x4(four(f))
     }
     #[inline(always)]
     fn lane(self, i: usize) -> f64 {
@@ -148,19 +155,19 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        F64x4(self.0.map(f64::abs))
+        F64x4(four(|i| self.0[i].abs()))
     }
     #[inline(always)]
     fn le(self, o: Self) -> Mask4 {
-        Mask4(std::array::from_fn(|i| self.0[i] <= o.0[i]))
+        Mask4(four(|i| self.0[i] <= o.0[i]))
     }
     #[inline(always)]
     fn masked(m: Mask4, v: Self) -> Self {
-        F64x4(std::array::from_fn(|i| if m.0[i] { v.0[i] } else { 0.0 }))
+        F64x4(four(|i| if m.0[i] { v.0[i] } else { 0.0 }))
     }
     #[inline(always)]
     fn all_eq(self, o: Self) -> bool {
-        self.0 == o.0
+        (0..4).fold(true, |all, i| all & (self.0[i] == o.0[i]))
     }
     #[inline(always)]
     fn all_lt(self, o: Self) -> bool {
@@ -168,14 +175,18 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn all_finite(self) -> bool {
-        self.0.iter().all(|v| v.is_finite())
+        (0..4).fold(true, |all, i| all & self.0[i].is_finite())
     }
 }
 
 /// x + k w, component by component: the state at an RK4 stage.
 #[inline(always)]
 pub fn axpy<R: Real, const N: usize>(x: &[R; N], k: &[R; N], w: R) -> [R; N] {
-    std::array::from_fn(|j| x[j] + k[j] * w)
+    let mut out = *x;
+    for j in 0..N {
+        out[j] = x[j] + k[j] * w;
+    }
+    out
 }
 
 /// Which of the four stages of a classical RK4 step: at t, twice at t + h/2, at t + h.
@@ -219,5 +230,9 @@ pub fn rk4<R: Real, const N: usize>(t: R, x: &[R; N], h: R, mut f: impl StageFlo
     let k4 = f.at(Stage::End, t + h, &axpy(x, &k3, h));
     let w = h / R::splat(6.0);
     let two = R::splat(2.0);
-    std::array::from_fn(|j| x[j] + (k1[j] + (k2[j] + k3[j]) * two + k4[j]) * w)
+    let mut out = *x;
+    for j in 0..N {
+        out[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * two + k4[j]) * w;
+    }
+    out
 }
