@@ -41,6 +41,7 @@
 #![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 mod barrier;
+mod columns;
 mod controller;
 mod des;
 mod dither;

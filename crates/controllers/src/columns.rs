@@ -1,0 +1,238 @@
+//! What the extremum-seeking laws' flow kernels share (docs/model.md §1.4): the measurement of
+//! the lanes as columns ([`Measure`]: J_q of the quadratic signal, each lane's stored obstacle's
+//! barrier, and the perturbation's window) and the lookups at a step's three stage times
+//! ([`StageLookup`]). Each computes, on every lane, what the scalar flow map computes through
+//! [`crate::Setting::measure`], operation for operation.
+
+use crate::barrier::{wedge_axis, wedge_distance_uv};
+use crate::geometry::Vec2;
+use crate::perturbation::Window;
+use crate::{barrier, DistanceKind, Entry, Localization, Logic, Motion, Setting, Signal};
+use hybrid_core::{Real, Stage, MAX_LANES};
+
+/// J_q and the perturbation e of lanes whose signal is the quadratic and whose perturbation is
+/// a window that enters the velocity: source and window as lanes of `R`, each lane's stored
+/// obstacle's barrier in scalar code.
+pub(crate) struct Measure<'a, R: Real> {
+    target: [R; 2],
+    window: Window<R>,
+    /// Some lane's perturbation is on (epsilon > 0).
+    pub(crate) perturbed: bool,
+    /// Each lane's stored obstacle, as its barrier is evaluated; some lane has one.
+    barriers: [LaneBarrier<'a>; MAX_LANES],
+    pub(crate) any_stored: bool,
+}
+
+impl<'a, R: Real> Measure<'a, R> {
+    /// The measurement of lane i's setting and logic state `lane(i)`, or None if a lane's
+    /// signal is not the quadratic, its perturbation enters elsewhere than the velocity, or is
+    /// an expression.
+    #[inline]
+    pub(crate) fn gather(lane: impl Fn(usize) -> (&'a Setting, &'a Logic)) -> Option<Self> {
+        let mut target = [Vec2::zeros(); MAX_LANES];
+        for (i, target) in target.iter_mut().enumerate().take(R::LANES) {
+            let st = lane(i).0;
+            let Signal::Quadratic { target: r } = st.signal else {
+                return None;
+            };
+            if st.perturbation.enters != Entry::Velocity {
+                return None;
+            }
+            *target = r;
+        }
+        let window = Window::lanes(|i| &lane(i).0.perturbation)?;
+        let barriers = std::array::from_fn(|i| LaneBarrier::of(lane(i).0, lane(i).1));
+        Some(Measure {
+            target: [R::from_fn(|i| target[i][0]), R::from_fn(|i| target[i][1])],
+            window,
+            perturbed: (0..R::LANES).any(|i| lane(i).0.perturbation.epsilon != 0.0),
+            any_stored: (0..R::LANES).any(|i| !matches!(barriers[i], LaneBarrier::None)),
+            barriers,
+        })
+    }
+
+    /// (J_q, e) of every lane at its time `t` and position `p`: J = |p - x*|^2, plus a stored
+    /// obstacle's barrier on the lanes that have one (J + 0 is J on the others: J is never -0)
+    /// where `STORED`, and the window's perturbation (0 on every lane unless `PERTURBED`).
+    #[inline(always)]
+    pub(crate) fn at<const STORED: bool, const PERTURBED: bool>(
+        &self,
+        t: R,
+        p: [R; 2],
+    ) -> (R, [R; 2]) {
+        let (u, v) = (p[0] - self.target[0], p[1] - self.target[1]);
+        let mut jq = u * u + v * v;
+        if STORED {
+            let mut b = [0.0; MAX_LANES];
+            for (i, b) in b.iter_mut().enumerate().take(R::LANES) {
+                *b = self.barriers[i].value(t.lane(i), p[0].lane(i), p[1].lane(i));
+            }
+            jq = jq + R::from_fn(|i| b[i]);
+        }
+        let e = match PERTURBED {
+            true => self.window.e(p),
+            false => [R::splat(0.0); 2],
+        };
+        (jq, e)
+    }
+}
+
+/// A lane's stored obstacle as the kernel evaluates its barrier: for a static obstacle with the
+/// hybrid localization and the wedge distance, from the wedge's vertex computed once, in the
+/// operations of [`crate::Barrier::value`]; otherwise through [`crate::Setting::barrier_term`]
+/// itself (docs/model.md §4, (4.1)-(4.3)).
+#[derive(Clone, Copy)]
+enum LaneBarrier<'a> {
+    /// Nothing stored: no barrier.
+    None,
+    /// u = x1 - r1, and v = x2 - (r2 - delta) in mode 1, (r2 + delta) - x2 in mode 2: the
+    /// vertices of the two wedges.
+    Wedge {
+        r1: f64,
+        below: f64,
+        above: f64,
+        rho: f64,
+        logic: &'a Logic,
+    },
+    /// Any other barrier.
+    Other(&'a Setting, &'a Logic),
+}
+
+impl<'a> LaneBarrier<'a> {
+    fn of(st: &'a Setting, d: &'a Logic) -> Self {
+        let Some(o) = st.stored(d) else {
+            return LaneBarrier::None;
+        };
+        let wedge = st.localization == Localization::Hybrid
+            && st.barrier.distance == DistanceKind::Wedge
+            && matches!(o.motion, Motion::Static);
+        if !wedge {
+            return LaneBarrier::Other(st, d);
+        }
+        // A static obstacle's position at every t is its centre.
+        let (r, delta) = (o.center, st.barrier.delta);
+        LaneBarrier::Wedge {
+            r1: r[0],
+            below: r[1] - delta,
+            above: r[1] + delta,
+            rho: st.barrier.rho,
+            logic: d,
+        }
+    }
+
+    /// The barrier term of J_q at position (x1, x2) and time t, as
+    /// [`crate::Setting::barrier_term`] computes it for the lane's setting and logic.
+    #[inline(always)]
+    fn value(&self, t: f64, x1: f64, x2: f64) -> f64 {
+        match *self {
+            LaneBarrier::None => 0.0,
+            LaneBarrier::Wedge {
+                r1,
+                below,
+                above,
+                rho,
+                logic,
+            } => barrier(
+                wedge_distance_uv(x1 - r1, wedge_axis(x2, below, above, logic.q)),
+                rho,
+            ),
+            LaneBarrier::Other(st, d) => st.barrier_term(t, &Vec2::new(x1, x2), d.q, d),
+        }
+    }
+}
+
+/// What a kernel looks up at the three stage times of an RK4 step (t, t + h/2, t + h), M numbers
+/// at a time (the dither's sin and cos, for example), each next to the grid index of the one
+/// before, with the end's kept for the next step's start where that step starts there.
+pub(crate) struct StageLookup<const M: usize> {
+    /// The end of the last step where the lanes shared it.
+    last: Option<StageEnd<M>>,
+}
+
+/// The end of a step: its time, the values looked up there and its grid index.
+type StageEnd<const M: usize> = (f64, [f64; M], Option<i64>);
+
+impl<const M: usize> StageLookup<M> {
+    /// Nothing looked up yet.
+    pub(crate) fn new() -> Self {
+        Self { last: None }
+    }
+
+    /// The values at the stage times of the step of size h from t on every lane, by
+    /// `look(i, t, guess)`: lane i's values at time t and t's grid index, where t is expected
+    /// at the index `guess` (where given). One lookup for every lane where there is one lane,
+    /// or `shared` (every lane's `look` gives lane 0's) and the lanes share t and h, so that
+    /// their stage times are one; otherwise a lookup for each lane.
+    #[inline(always)]
+    pub(crate) fn step<R: Real>(
+        &mut self,
+        shared: bool,
+        t: R,
+        h: R,
+        look: impl Fn(usize, f64, Option<i64>) -> ([f64; M], Option<i64>),
+    ) -> [[R; M]; 3] {
+        let (t0, h0) = (t.lane(0), h.lane(0));
+        let one_time = t.all_eq(R::splat(t0)) && h.all_eq(R::splat(h0));
+        if R::LANES == 1 || shared && one_time {
+            let start = match self.last {
+                Some((end, v, k)) if end == t0 => Some((v, k)),
+                _ => None,
+            };
+            let (v, end) = stage_values(
+                t0,
+                h0,
+                start,
+                #[inline(always)]
+                |t, guess| look(0, t, guess),
+            );
+            self.last = Some(end);
+            return v.map(|v| v.map(R::splat));
+        }
+        self.last = None;
+        let mut lanes = [[[0.0; M]; 3]; MAX_LANES];
+        for (i, lane) in lanes.iter_mut().enumerate().take(R::LANES) {
+            let (t, h) = (t.lane(i), h.lane(i));
+            *lane = stage_values(
+                t,
+                h,
+                None,
+                #[inline(always)]
+                |t, g| look(i, t, g),
+            )
+            .0;
+        }
+        let col = |s: usize, j: usize| R::from_fn(|i| lanes[i][s][j]);
+        std::array::from_fn(|s| std::array::from_fn(|j| col(s, j)))
+    }
+}
+
+/// The values at the stage times of the step of size h from t, by `look` (the start's `start`
+/// where given), and the end: its time, values and grid index.
+#[inline(always)]
+fn stage_values<const M: usize>(
+    t: f64,
+    h: f64,
+    start: Option<([f64; M], Option<i64>)>,
+    look: impl Fn(f64, Option<i64>) -> ([f64; M], Option<i64>),
+) -> ([[f64; M]; 3], StageEnd<M>) {
+    let (v0, k) = match start {
+        Some(v) => v,
+        None => look(t, None),
+    };
+    // The stage times as `hybrid_core::rk4` sums them.
+    let t_end = t + h;
+    let (v1, k) = look(t + 0.5 * h, k.map(|k| k + 1));
+    let (v2, k) = look(t_end, k.map(|k| k + 1));
+    ([v0, v1, v2], (t_end, v2, k))
+}
+
+/// The value of `stage` among the values at the three stage times `v` (both middle stages are
+/// at t + h/2).
+#[inline(always)]
+pub(crate) fn at_stage<T: Copy>(v: &[T; 3], stage: Stage) -> T {
+    match stage {
+        Stage::Start => v[0],
+        Stage::Middle | Stage::SecondMiddle => v[1],
+        Stage::End => v[2],
+    }
+}
