@@ -1,12 +1,13 @@
 //! Runs in lockstep (docs/model.md §1.4) are the scalar engine's runs, to the last bit: the same
 //! status, the same jumps at the same instants, the same final state, whatever the lanes a run
-//! shared its batch with.
+//! shared its batch with; for the point mass and for the unicycle.
 
 mod common;
 
 use controllers::{
-    run, run_lockstep, HybridController, JumpKind, LockstepRun, Logic, Mode, Motion, Obstacle,
-    OutcomeObserver, OutcomeParams, Perturbation, PointMassEsc, PointMassParams, Status, Vec2,
+    run, run_lockstep, FlowLaw, HybridController, JumpKind, Limits, LockstepRun, Logic, Mode,
+    Motion, Obstacle, OutcomeObserver, OutcomeParams, Perturbation, PointMassEsc, PointMassParams,
+    Sampling, Shape, Status, UnicycleEsc, UnicycleParams, Vec2,
 };
 use hybrid_core::{Observer, Sample, SimConfig, State};
 use std::collections::BTreeSet;
@@ -35,24 +36,26 @@ impl Observer<4, Logic, JumpKind> for Trace {
 
 /// An obstacle crossing the straight path at x = 1 downwards at `speed`, on it at t = 6 s.
 fn crossing(speed: f64) -> Obstacle {
+    crossing_at(Vec2::new(1.0, 0.054), 6.0, speed)
+}
+
+/// An obstacle moving downwards at `speed`, at `center` at time `at`.
+fn crossing_at(center: Vec2, at: f64, speed: f64) -> Obstacle {
     Obstacle {
-        center: Vec2::new(1.0, 0.054),
+        center,
         radius: 0.1,
         motion: Motion::Linear {
             velocity: Vec2::new(0.0, -speed),
-            at: 6.0,
+            at,
         },
     }
 }
 
 /// Known sensing that keeps the first obstacle it stored (a margin larger than the scene), with
-/// a standing obstacle nearest at the start and a second one that crosses the path at `speed`:
-/// the crossing obstacle is never stored, so no barrier keeps the vehicle out of it.
-fn blind_to(speed: f64) -> controllers::Setting {
-    let mut setting = common::setting(vec![
-        Obstacle::fixed(Vec2::new(-0.5, 0.35), 0.1),
-        crossing(speed),
-    ]);
+/// a standing obstacle nearest at the start and a second one, `crossing`, that crosses the
+/// path: the crossing obstacle is never stored, so no barrier keeps the vehicle out of it.
+fn blind_to(crossing: Obstacle) -> controllers::Setting {
+    let mut setting = common::setting(vec![Obstacle::fixed(Vec2::new(-0.5, 0.35), 0.1), crossing]);
     setting.sensor.mode = controllers::SensorMode::Known;
     setting.sensor.margin = 100.0;
     setting
@@ -89,7 +92,8 @@ fn controllers() -> Vec<HybridController<PointMassEsc>> {
     }
     for speed in [0.5, 2.0] {
         let start = Vec2::new(-0.5, 0.1);
-        out.push(HybridController::new(law(), blind_to(speed), start, Mode::Below).unwrap());
+        let setting = blind_to(crossing(speed));
+        out.push(HybridController::new(law(), setting, start, Mode::Below).unwrap());
     }
     out
 }
@@ -98,8 +102,8 @@ fn controllers() -> Vec<HybridController<PointMassEsc>> {
 /// processor has it; one: the kernel on one f64), against the single run and against the
 /// engine's own RK4 step through the scalar flow map ([`hybrid_core::simulate`]); the statuses
 /// seen.
-fn check_lanes<const L: usize, R: hybrid_core::Real>(
-    ctrls: &[HybridController<PointMassEsc>],
+fn check_lanes<const L: usize, R: hybrid_core::Real, F: FlowLaw<4>>(
+    ctrls: &[HybridController<F>],
     sims: &[SimConfig],
 ) -> BTreeSet<String> {
     let params = OutcomeParams::default();
@@ -140,25 +144,29 @@ fn check_lanes<const L: usize, R: hybrid_core::Real>(
     statuses
 }
 
-#[test]
-fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
-    let ctrls = controllers();
-    // The Zeno guard at one jump per instant ends the runs whose first detection is followed
-    // by a switch at the same instant; the others run to t_final.
+/// Every run of `ctrls` (to `t_final`; the Zeno guard at one jump per instant on every other
+/// run, so that it ends the runs whose first detection is followed by a switch at the same
+/// instant) in lockstep batches of four lanes and of one, against the single run and the plain
+/// engine: the statuses seen.
+fn check<F: FlowLaw<4>>(ctrls: &[HybridController<F>], t_final: f64) -> BTreeSet<String> {
     let sims: Vec<SimConfig> = (0..ctrls.len())
         .map(|i| {
-            let sim = common::rk4(60.0);
+            let sim = common::rk4(t_final);
             match i % 2 {
                 0 => sim.with_max_jumps_per_instant(1),
                 _ => sim,
             }
         })
         .collect();
-    let statuses = check_lanes::<4, hybrid_core::F64x4>(&ctrls, &sims);
-    assert_eq!(check_lanes::<1, f64>(&ctrls, &sims), statuses);
-    // The batch saw runs that converge, that do not, that the Zeno guard stops, that diverge
-    // (the crossing obstacle's box closing over the vehicle) and that collide (with the
-    // obstacle the sensing does not store).
+    let statuses = check_lanes::<4, hybrid_core::F64x4, F>(ctrls, &sims);
+    assert_eq!(check_lanes::<1, f64, F>(ctrls, &sims), statuses);
+    statuses
+}
+
+/// The batch saw runs that converge, that do not, that the Zeno guard stops, that diverge
+/// (the crossing obstacle's box closing over the vehicle) and that collide (with the obstacle
+/// the sensing does not store).
+fn assert_every_status(statuses: &BTreeSet<String>) {
     for s in [
         Status::Converged,
         Status::NotConverged,
@@ -171,4 +179,110 @@ fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
             "{s:?} not in {statuses:?}"
         );
     }
+}
+
+#[test]
+fn lockstep_runs_are_the_scalar_runs_to_the_bit() {
+    assert_every_status(&check(&controllers(), 60.0));
+}
+
+/// A unicycle law with gradient gain `c_g`, initial heading `theta0` and turn reduction `k1`.
+fn unicycle(c_g: f64, theta0: f64, k1: f64) -> UnicycleEsc {
+    let p = UnicycleParams {
+        c_g,
+        k1,
+        ..Default::default()
+    };
+    UnicycleEsc::new(p, theta0, &common::rk4(1.0).integrator).unwrap()
+}
+
+/// The unicycle's controllers of the test, with gains and headings that differ from run to
+/// run: past the thesis's two obstacles with and without the per-axis and the box
+/// perturbation, past an obstacle that crosses the path, and into one that the sensing never
+/// stores (the unicycle's columns, lanes sharing the dither and the heading or not); then
+/// those of [`unicycles_aside`].
+fn unicycles() -> Vec<HybridController<UnicycleEsc>> {
+    let mut out = Vec::new();
+    let mut push = |law, setting, start| {
+        out.push(HybridController::new(law, setting, start, Mode::Below).unwrap());
+    };
+    for (eps, shape) in [
+        (0.0, Shape::PerAxis),
+        (0.3, Shape::PerAxis),
+        (4.0, Shape::Box),
+    ] {
+        for (c_g, theta0, start) in [
+            (16.0, 0.1, [-0.5, 0.5]),
+            (24.0, 0.1, [0.5, 0.9]),
+            (16.0, 1.2, [-0.4, 0.45]),
+        ] {
+            let start = Vec2::new(start[0], start[1]);
+            let mut setting = common::setting(common::two_obstacles());
+            setting.perturbation = Perturbation {
+                epsilon: eps,
+                shape,
+                ..Default::default()
+            };
+            push(unicycle(c_g, theta0, 8.0), setting, start);
+        }
+    }
+    // The unicycle from (-0.5, 0.1) passes x = 1.1 at about t = 4.7 s, near y = -0.45.
+    let across = |speed| crossing_at(Vec2::new(1.1, -0.45), 4.7, speed);
+    for speed in [0.02, 0.5, 2.0] {
+        let setting = common::setting(vec![across(speed)]);
+        push(unicycle(24.0, 0.1, 8.0), setting, Vec2::new(-0.5, 0.1));
+    }
+    for speed in [0.5, 2.0] {
+        push(
+            unicycle(24.0, 0.1, 8.0),
+            blind_to(across(speed)),
+            Vec2::new(-0.5, 0.1),
+        );
+    }
+    out.extend(unicycles_aside());
+    out
+}
+
+/// Unicycles past the two obstacles with k1 off the dither's grid (the heading computed), and
+/// with a turn rate limit, a speed limit and sampled data (lane by lane).
+fn unicycles_aside() -> Vec<HybridController<UnicycleEsc>> {
+    let mut out = Vec::new();
+    let start = Vec2::new(-0.5, 0.5);
+    let mut push = |law, setting| {
+        out.push(HybridController::new(law, setting, start, Mode::Below).unwrap());
+    };
+    let setting = common::setting(common::two_obstacles());
+    push(unicycle(16.0, 0.1, 7.3), setting.clone());
+    for limits in [
+        Limits {
+            max_turn_rate: Some(100.0),
+            ..Default::default()
+        },
+        Limits {
+            max_speed: Some(0.2),
+            ..Default::default()
+        },
+    ] {
+        let limited = controllers::Setting {
+            limits,
+            ..setting.clone()
+        };
+        push(unicycle(16.0, 0.1, 8.0), limited);
+    }
+    let sampled = controllers::Setting {
+        sampling: Some(Sampling {
+            rate: 200.0,
+            j_noise: 0.0,
+            range_noise: 0.0,
+            seed: 0,
+        }),
+        ..setting
+    };
+    push(unicycle(16.0, 0.1, 8.0), sampled);
+    out
+}
+
+#[test]
+fn lockstep_unicycle_runs_are_the_scalar_runs_to_the_bit() {
+    assert_every_status(&check(&unicycles(), 60.0));
 }

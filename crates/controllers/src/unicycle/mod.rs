@@ -4,11 +4,16 @@
 //! seeking with constant turning (Zhang, Arnold, Ghods, Siranosian and Krstic, Systems & Control
 //! Letters 2007), written for minimisation.
 
-use crate::controller::by_lane_kernel;
+mod kernel;
+mod stochastic;
+
+pub use kernel::UnicycleKernel;
+pub use stochastic::StochasticUnicycleEsc;
+
 use crate::geometry::{State, Vec2};
-use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting};
+use crate::{Dither, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::param::{finite, positive, ParamError};
-use hybrid_core::Integrator;
+use hybrid_core::{Integrator, Real};
 
 /// Gains of the unicycle law (docs/model.md §6.2: c_g = 0.8 gives the point mass's averaged
 /// rate with a = 0.01).
@@ -122,27 +127,121 @@ impl UnicycleEsc {
     }
 }
 
+/// The gains of (6.3) on the lanes of `R`, as the law combines them: -c_g, a w, h and the turn
+/// rate w0 = w / k1. The one copy of the law's unsaturated rates, for the scalar flow map and
+/// the kernel alike.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Gains<R> {
+    neg_cg: R,
+    aw: R,
+    h: R,
+    w0: R,
+}
+
+impl<R: Real> Gains<R> {
+    /// Lane i's gains from its law `law(i)`.
+    #[inline(always)]
+    pub(crate) fn lanes<'p>(law: impl Fn(usize) -> &'p UnicycleEsc) -> Self {
+        Self {
+            neg_cg: R::from_fn(|i| -law(i).params.c_g),
+            aw: R::from_fn(|i| law(i).aw),
+            h: R::from_fn(|i| law(i).params.h),
+            w0: R::from_fn(|i| law(i).w0),
+        }
+    }
+
+    /// The turn rate w0 = w / k1.
+    #[inline(always)]
+    pub(crate) fn turn_rate(&self) -> R {
+        self.w0
+    }
+
+    /// The rates (6.3) at the unsaturated forward speed u = (J_q - nu) g + a w cos wt,
+    /// g = -c_g sin wt, at the dither (s, c) = (sin wt, cos wt), with the heading's
+    /// (sin, cos) and rate `heading`, under the perturbation `e`: u (cos theta, sin theta) is
+    /// distributed as (J_q - nu) (g cos theta) + a w cos wt cos theta, so that J_q, the end of
+    /// the stage's chain of dependent operations, reaches the rate through one multiply and one
+    /// add (the rest depends on t alone and is computed beside it; docs/performance.md).
+    #[inline(always)]
+    pub(crate) fn rates(
+        &self,
+        (s, c): (R, R),
+        ((sh, ch), rate): ((R, R), R),
+        nu: R,
+        jq: R,
+        e: [R; 2],
+    ) -> [R; 4] {
+        let g = self.neg_cg * s;
+        let base = self.aw * c;
+        let dj = jq - nu;
+        [
+            dj * (g * ch) + (base * ch - e[0]),
+            dj * (g * sh) + (base * sh - e[1]),
+            rate,
+            self.h * dj,
+        ]
+    }
+}
+
 impl UnicycleEsc {
+    /// The gains as [`Gains`] of one f64.
+    #[inline(always)]
+    fn gains(&self) -> Gains<f64> {
+        Gains::lanes(|_| self)
+    }
+
+    /// Whether the heading turns at w0 itself: no turn rate limit below it (docs/model.md
+    /// (6.9)).
+    #[inline(always)]
+    fn turns_freely(&self, setting: &Setting) -> bool {
+        !matches!(setting.limits.max_turn_rate, Some(m) if self.w0.abs() > m)
+    }
+
     /// sin and cos of the heading theta(t) = theta0 + w0 t, with the turn rate w0 = w / k1 or
     /// its saturation (docs/model.md (6.9)), and that rate. Unsaturated, from the heading's
     /// table, at the dither's grid index `k` when the grids are one: no sin/cos per stage.
     #[inline(always)]
     fn heading_at(&self, t: f64, k: Option<i64>, setting: &Setting) -> ((f64, f64), f64) {
-        let w0 = self.w0;
-        if let Some(m) = setting.limits.max_turn_rate {
-            if w0.abs() > m {
-                let rate = setting.limits.turn_rate(w0);
-                return (self.saturated_heading(t, rate), rate);
-            }
+        if !self.turns_freely(setting) {
+            let rate = setting.limits.turn_rate(self.w0);
+            return (self.saturated_heading(t, rate), rate);
         }
+        (self.free_heading(t, k), self.w0)
+    }
+
+    /// sin and cos of theta0 + w0 t, from the heading's table (at the dither's grid index `k`
+    /// where the grids are one), or computed by the angle sum.
+    #[inline(always)]
+    fn free_heading(&self, t: f64, k: Option<i64>) -> (f64, f64) {
         let k = match self.shared_grid {
             true => k,
             false => self.heading.grid_index(t),
         };
         match k.and_then(|k| self.heading.tabulated(k)) {
-            Some(sc) => (sc, w0),
-            None => (angle_sum(self.start_heading, self.heading.computed(t)), w0),
+            Some(sc) => sc,
+            None => angle_sum(self.start_heading, self.heading.computed(t)),
         }
+    }
+
+    /// The dither's and the free heading's (sin, cos) at t, as the flow map looks them up
+    /// ((sin wt, cos wt, sin theta, cos theta)), and t's grid index on the dither's grid; t is
+    /// expected at the index `guess` where given ([`Dither::sin_cos_near`]).
+    #[inline(always)]
+    fn trig(&self, t: f64, guess: Option<i64>) -> ([f64; 4], Option<i64>) {
+        let ((s, c), k) = match guess {
+            Some(g) => self.dither.sin_cos_near(t, g),
+            None => self.dither.sin_cos_indexed(t),
+        };
+        let (sh, ch) = self.free_heading(t, k);
+        ([s, c, sh, ch], k)
+    }
+
+    /// Whether `other` looks up the same dither and heading at every t.
+    #[inline]
+    fn same_trig(&self, other: &UnicycleEsc) -> bool {
+        self.dither.same_as(&other.dither)
+            && self.heading.same_as(&other.heading)
+            && self.theta0.to_bits() == other.theta0.to_bits()
     }
 
     /// (sin wt, cos wt) from the table at grid index `k`, or computed.
@@ -167,32 +266,6 @@ impl UnicycleEsc {
         setting.limits.speed(-p.c_g * (jq - x[3]) * s + self.aw * c)
     }
 
-    /// The rates at the unsaturated forward speed u = (J_q - nu) g + a w cos wt, g = -c_g sin wt,
-    /// with the heading's (sin, cos) and rate `heading`: u (cos theta, sin theta) is distributed
-    /// as (J_q - nu) (g cos theta) + a w cos wt cos theta, so that J_q, the end of the stage's
-    /// chain of dependent operations, reaches the rate through one multiply and one add (the
-    /// rest depends on t alone and is computed beside it; docs/performance.md).
-    #[inline(always)]
-    fn unsaturated_rates(
-        &self,
-        (s, c): (f64, f64),
-        ((sh, ch), rate): ((f64, f64), f64),
-        x: &State<4>,
-        jq: f64,
-        e: Vec2,
-    ) -> State<4> {
-        let p = &self.params;
-        let g = -p.c_g * s;
-        let base = self.aw * c;
-        let dj = jq - x[3];
-        State::<4>::new(
-            dj * (g * ch) + (base * ch - e[0]),
-            dj * (g * sh) + (base * sh - e[1]),
-            rate,
-            p.h * dj,
-        )
-    }
-
     /// The vehicle at forward speed u along the heading whose (sin, cos) and rate are `heading`,
     /// under the perturbation e, the washout driven by J_q.
     #[inline(always)]
@@ -215,8 +288,6 @@ impl UnicycleEsc {
 }
 
 impl FlowLaw<4> for UnicycleEsc {
-    by_lane_kernel!(4);
-
     /// The position is (x1, x2) of the state.
     const POSITION_IS_STATE: bool = true;
 
@@ -229,7 +300,8 @@ impl FlowLaw<4> for UnicycleEsc {
             let u = self.speed_with(sc, x, jq, setting);
             return self.rates(self.heading_at(t, k, setting), x, u, jq, e);
         }
-        self.unsaturated_rates(sc, self.heading_at(t, k, setting), x, jq, e)
+        let heading = self.heading_at(t, k, setting);
+        State::<4>::from(self.gains().rates(sc, heading, x[3], jq, [e[0], e[1]]))
     }
 
     fn command(&self, t: f64, x: &State<4>, jq: f64, setting: &Setting) -> Vec2 {
@@ -249,6 +321,16 @@ impl FlowLaw<4> for UnicycleEsc {
         let (jq, e) = setting.held_measure(t, &Vec2::new(x[0], x[1]), logic, held);
         let heading = self.heading_at(t, self.dither.grid_index(t), setting);
         self.rates(heading, x, held.u[0], jq, e)
+    }
+
+    /// The unicycle's own kernel ([`UnicycleKernel`]).
+    type Kernel<'a, R: Real> = UnicycleKernel<'a, R>;
+
+    fn kernel<'a, R: Real>(
+        c: &[&'a HybridController<Self>],
+        d: &[&'a Logic],
+    ) -> UnicycleKernel<'a, R> {
+        UnicycleKernel::new(c, d)
     }
 
     #[inline]
@@ -276,83 +358,4 @@ impl FlowLaw<4> for UnicycleEsc {
 #[inline(always)]
 fn angle_sum((s0, c0): (f64, f64), (s, c): (f64, f64)) -> (f64, f64) {
     (s0 * c + c0 * s, c0 * c - s0 * s)
-}
-
-/// The unicycle law with a stochastic dither (docs/model.md §6.6, (6.14)): the phase
-/// phi(t) = w t + sigma B(t) drives the speed's dither, the demodulation and the heading
-/// theta = theta0 + phi / k1, and the state holds the mean position m, so that the vehicle is at
-/// m + D(phi) with the bounded dither displacement D of (6.14). Its own type, so that the
-/// sinusoidal law's hot loop has no branch for it. Continuous state (m_x, m_y, nu).
-#[derive(Debug, Clone, PartialEq)]
-pub struct StochasticUnicycleEsc {
-    law: UnicycleEsc,
-    noise: PhaseNoise,
-}
-
-impl StochasticUnicycleEsc {
-    /// The phase phi(t), its (sin, cos) and the heading's (sin, cos) at time t.
-    fn phase(&self, t: f64) -> (f64, (f64, f64), (f64, f64)) {
-        let phi = self.noise.phase(self.law.params.omega, t);
-        let heading = self.law.theta0 + phi / self.law.params.k1;
-        (phi, phi.sin_cos(), heading.sin_cos())
-    }
-
-    /// The dither displacement D(phi) = a int_0^phi cos(psi) (cos, sin)(theta0 + psi / k1) dpsi
-    /// in closed form (6.14).
-    fn displacement(&self, phi: f64) -> Vec2 {
-        let p = &self.law.params;
-        let (a, th0) = (p.a, self.law.theta0);
-        let alpha = 1.0 + 1.0 / p.k1;
-        let beta = 1.0 - 1.0 / p.k1;
-        let (s0, c0) = th0.sin_cos();
-        let (sa, ca) = (th0 + alpha * phi).sin_cos();
-        // (sin(beta phi - theta0) + sin theta0) / beta and (cos(beta phi - theta0) - cos theta0)
-        // / beta, written through sin(beta phi / 2) / beta so that k1 = 1 (beta = 0) is finite.
-        let half = 0.5 * beta * phi;
-        let ratio = if half.abs() < 1e-8 {
-            0.5 * phi
-        } else {
-            half.sin() / beta
-        };
-        let (sm, cm) = (half - th0).sin_cos();
-        Vec2::new(
-            0.5 * a * ((sa - s0) / alpha + 2.0 * ratio * cm),
-            0.5 * a * ((c0 - ca) / alpha - 2.0 * ratio * sm),
-        )
-    }
-}
-
-impl FlowLaw<3> for StochasticUnicycleEsc {
-    by_lane_kernel!(3);
-
-    #[inline]
-    fn flow_map(&self, t: f64, x: &State<3>, logic: &Logic, setting: &Setting) -> State<3> {
-        let p = &self.law.params;
-        let (phi, (s, _), (sh, ch)) = self.phase(t);
-        let d = self.displacement(phi);
-        let (jq, e) = setting.measure(t, &Vec2::new(x[0] + d[0], x[1] + d[1]), logic);
-        let u = -p.c_g * (jq - x[2]) * s;
-        State::<3>::new(u * ch - e[0], u * sh - e[1], p.h * (jq - x[2]))
-    }
-
-    /// m + D(phi(t)).
-    #[inline]
-    fn position(&self, t: f64, x: &State<3>) -> Vec2 {
-        Vec2::new(x[0], x[1]) + self.displacement(self.noise.phase(self.law.params.omega, t))
-    }
-
-    /// theta0 + phi(t) / k1.
-    #[inline]
-    fn heading(&self, t: f64, _x: &State<3>) -> f64 {
-        self.law.theta0 + self.noise.phase(self.law.params.omega, t) / self.law.params.k1
-    }
-
-    /// m(0) = x0 (D(phi(0)) = 0: the vehicle starts at x0), nu(0) = J(x0).
-    fn initial_state(&self, start: &Vec2, setting: &Setting) -> State<3> {
-        State::<3>::new(start[0], start[1], setting.signal_measured(0.0, start))
-    }
-
-    fn state_names(&self) -> Vec<&'static str> {
-        vec!["m_x", "m_y", "nu"]
-    }
 }

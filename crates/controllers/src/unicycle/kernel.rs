@@ -1,0 +1,153 @@
+//! The unicycle's flow kernel (docs/model.md §1.4, §6.2): RK4 steps of [`UnicycleEsc`] on the
+//! lanes of a [`Real`], one f64 for a single run or four for runs in lockstep, with the law's
+//! gains, the quadratic signal and the perturbation's window gathered once for a stretch of steps
+//! in which no lane's logic state changes. The law's rates are [`Gains`]' (the scalar flow map's
+//! own), the dither's and the heading's (sin, cos) [`UnicycleEsc::trig`]'s, the stages
+//! [`hybrid_core::rk4`]'s, the measurement [`Measure`]'s: each lane computes what
+//! `hybrid_core::rk4_step` of its controller computes, to the last bit.
+
+use super::{Gains, UnicycleEsc};
+use crate::columns::{at_stage, Measure, StageLookup};
+use crate::lanes::{wide, Avx2};
+use crate::{HybridController, Logic};
+use hybrid_core::{rk4, ByLane, FlowKernel, Real, MAX_LANES};
+
+/// [`UnicycleEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
+/// one after the other through the scalar flow map.
+// Not boxed: a kernel is gathered after every jump, and the hot loop allocates nothing.
+#[allow(clippy::large_enum_variant)]
+pub enum UnicycleKernel<'a, R: Real> {
+    /// The columns of every lane.
+    Columns(Columns<'a, R>),
+    /// Sampled data, a speed limit, a turn rate limit below w0, a signal other than the
+    /// quadratic, a perturbation that is an expression or enters elsewhere than the velocity:
+    /// lane by lane.
+    ByLane(ByLane<'a, 4, HybridController<UnicycleEsc>>),
+}
+
+impl<'a, R: Real> UnicycleKernel<'a, R> {
+    /// The kernel of the controllers `c` with logic states `d`.
+    pub(crate) fn new(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Self {
+        match Columns::gather(c, d) {
+            Some(cols) => UnicycleKernel::Columns(cols),
+            None => UnicycleKernel::ByLane(ByLane::new(c, d)),
+        }
+    }
+}
+
+impl<R: Real> FlowKernel<4, R> for UnicycleKernel<'_, R> {
+    #[inline(always)]
+    fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
+        match self {
+            UnicycleKernel::Columns(c) => c.step(t, x, h),
+            UnicycleKernel::ByLane(b) => b.step(t, x, h),
+        }
+    }
+}
+
+/// The unicycle lanes as columns: gains and measurement as lanes of `R`, and per lane what
+/// stays scalar (the dither's and the heading's tables, a stored obstacle's barrier).
+pub struct Columns<'a, R: Real> {
+    gains: Gains<R>,
+    measure: Measure<'a, R>,
+    laws: Laws<'a>,
+    /// The dither and the heading at the last step's end.
+    lookup: StageLookup<4>,
+    avx2: Option<Avx2>,
+}
+
+impl<'a, R: Real> Columns<'a, R> {
+    /// The columns, or None if a lane is outside what they cover.
+    fn gather(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Option<Self> {
+        let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
+        let covered = |i: usize| {
+            let (ci, di) = lane(i);
+            let st = &ci.setting;
+            di.held.is_none() && st.limits.max_speed.is_none() && ci.law.turns_freely(st)
+        };
+        if !(0..R::LANES).all(covered) {
+            return None;
+        }
+        let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
+        let laws: [&UnicycleEsc; MAX_LANES] = std::array::from_fn(|i| &lane(i).0.law);
+        Some(Columns {
+            gains: Gains::lanes(|i| laws[i]),
+            measure,
+            laws: Laws {
+                shared: (1..R::LANES).all(|i| laws[i].same_trig(laws[0])),
+                laws,
+            },
+            lookup: StageLookup::new(),
+            avx2: Avx2::detect::<R>(),
+        })
+    }
+
+    /// One RK4 step, in vector registers where the lanes are several ([`wide`]): the dither
+    /// and the heading at the three stage times ([`StageLookup`]), then the stages, compiled
+    /// for what the lanes have: a stored obstacle, a perturbation (each costs nothing where no
+    /// lane has it). Every closure inlines into `wide`'s AVX2 code: one not inlined would be
+    /// compiled without it.
+    #[inline(always)]
+    fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
+        wide(
+            self.avx2,
+            #[inline(always)]
+            move || {
+                let laws = &self.laws;
+                let trig = self.lookup.step(
+                    laws.shared,
+                    t,
+                    h,
+                    #[inline(always)]
+                    |i, t, guess| laws.laws[i].trig(t, guess),
+                );
+                match (self.measure.any_stored, self.measure.perturbed) {
+                    (false, false) => self.stages::<false, false>(t, x, h, &trig),
+                    (false, true) => self.stages::<false, true>(t, x, h, &trig),
+                    (true, false) => self.stages::<true, false>(t, x, h, &trig),
+                    (true, true) => self.stages::<true, true>(t, x, h, &trig),
+                }
+            },
+        )
+    }
+
+    /// The four stages with the dither and the heading `trig` at t, t + h/2 and t + h.
+    #[inline(always)]
+    fn stages<const STORED: bool, const PERTURBED: bool>(
+        &self,
+        t: R,
+        x: &[R; 4],
+        h: R,
+        trig: &[[R; 4]; 3],
+    ) -> [R; 4] {
+        rk4(
+            t,
+            x,
+            h,
+            #[inline(always)]
+            |stage, ts, xs| self.flow::<STORED, PERTURBED>(ts, xs, at_stage(trig, stage)),
+        )
+    }
+
+    /// The flow map (6.3) of every lane at its time `t` with the dither and the heading
+    /// (sin wt, cos wt, sin theta, cos theta): J_q and the perturbation ([`Measure::at`]) and the
+    /// law's rates.
+    #[inline(always)]
+    fn flow<const STORED: bool, const PERTURBED: bool>(
+        &self,
+        t: R,
+        x: &[R; 4],
+        [s, c, sh, ch]: [R; 4],
+    ) -> [R; 4] {
+        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]]);
+        let heading = ((sh, ch), self.gains.turn_rate());
+        self.gains.rates((s, c), heading, x[3], jq, e)
+    }
+}
+
+/// Each lane's law, for its dither and heading; `shared`: every lane's look up what lane 0's
+/// does.
+struct Laws<'a> {
+    laws: [&'a UnicycleEsc; MAX_LANES],
+    shared: bool,
+}
