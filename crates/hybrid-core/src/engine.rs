@@ -281,6 +281,42 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
         region: &crate::QuietRegion<N>,
         quiet: &crate::Quiet<N>,
     ) -> (u64, Option<(f64, State<N>)>) {
+        let planar =
+            |w: &State<N>| N >= 2 && w.iter().enumerate().all(|(i, &w)| w == f64::from(i < 2));
+        let (n, next) =
+            match planar(&region.weights) && quiet.within.is_none_or(|b| planar(&b.weights)) {
+                true => self.unseen_loop::<K, true>(kernel, region, quiet),
+                false => self.unseen_loop::<K, false>(kernel, region, quiet),
+            };
+        if n > 0 {
+            self.known_sets = Some(region.sets);
+            self.jumps_here = 0;
+        }
+        (n, next)
+    }
+
+    /// The loop of [`Run::unseen_steps`]; `PLANAR`: the region's and the observers' balls
+    /// weigh the first two components by 1 and no other (a position's disc), so that their
+    /// tests are two squares, the same sums as the weighted ones.
+    #[inline(always)]
+    fn unseen_loop<K: FlowKernel<N, f64>, const PLANAR: bool>(
+        &mut self,
+        kernel: &mut K,
+        region: &crate::QuietRegion<N>,
+        quiet: &crate::Quiet<N>,
+    ) -> (u64, Option<(f64, State<N>)>) {
+        let inside = |c: &State<N>, w: &State<N>, r_sq: f64, x: &State<N>| match PLANAR {
+            true => {
+                let (u, v) = (x[0] - c[0], x[1] - c[1]);
+                u * u + v * v < r_sq
+            }
+            false => crate::Ball {
+                center: *c,
+                weights: *w,
+                radius_sq: r_sq,
+            }
+            .contains(x),
+        };
         let (t_final, room) = (self.cfg.t_final, self.check_at - self.steps);
         let (mut grid, mut t, mut x) = (self.stepper.clone(), self.t, self.x);
         let mut n = 0;
@@ -290,17 +326,19 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
             }
             let t_new = grid.next_time(t, t_final);
             let x_new = State::<N>::from(kernel.step(t, &x.into(), t_new - t));
-            if !(is_finite(&x_new) && region.contains(&x_new) && quiet.lets(t_new, &x_new)) {
+            let lets = t_new < quiet.until
+                && quiet
+                    .within
+                    .as_ref()
+                    .is_none_or(|b| inside(&b.center, &b.weights, b.radius_sq, &x_new));
+            let quiet_region = inside(&region.center, &region.weights, region.radius_sq, &x_new);
+            if !(is_finite(&x_new) && quiet_region && lets) {
                 break Some((t_new, x_new));
             }
             (t, x, n) = (t_new, x_new, n + 1);
         };
         self.stepper = grid;
-        if n > 0 {
-            self.known_sets = Some(region.sets);
-            self.jumps_here = 0;
-            (self.t, self.x, self.steps) = (t, x, self.steps + n);
-        }
+        (self.t, self.x, self.steps) = (t, x, self.steps + n);
         (n, next)
     }
 }
