@@ -7,9 +7,9 @@ use crate::scenario::{Controller, Scenario};
 use crate::Error;
 use controllers::{
     run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, LockstepRun,
-    Logic, Outcome, PointMassEsc, Snapshotter, Status, WithDesLaw,
+    Logic, Outcome, PointMassEsc, Snapshotter, Status, UnicycleEsc, WithDesLaw,
 };
-use hybrid_core::{Observer, Sample};
+use hybrid_core::{Integrator, Observer, Sample};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -165,11 +165,19 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
 /// lockstep"): four f64 lanes, the width of an AVX2 register.
 pub const LANES: usize = 4;
 
-/// The law of `sc` when it can run in a lockstep batch: a point-mass law with the sinusoidal
-/// dither on the RK4 grid.
-fn lockstep_law(sc: &Scenario) -> Option<&PointMassEsc> {
+/// A law whose runs can go through lockstep batches, one law type to a batch.
+#[derive(Clone, Copy)]
+enum LockstepLaw<'s> {
+    PointMass(&'s PointMassEsc),
+    Unicycle(&'s UnicycleEsc),
+}
+
+/// The law of `sc` when it can run in a lockstep batch: a point-mass or unicycle law with the
+/// sinusoidal dither, under RK4.
+fn lockstep_law(sc: &Scenario) -> Option<LockstepLaw<'_>> {
     match (&sc.controller, sc.sim.integrator) {
-        (Controller::PointMass(law), hybrid_core::Integrator::Rk4 { .. }) => Some(law),
+        (Controller::PointMass(law), Integrator::Rk4 { .. }) => Some(LockstepLaw::PointMass(law)),
+        (Controller::Unicycle(law), Integrator::Rk4 { .. }) => Some(LockstepLaw::Unicycle(law)),
         _ => None,
     }
 }
@@ -211,23 +219,39 @@ impl Ensemble<'_> {
     }
 }
 
-/// The runs of one lockstep batch: their indices in the ensemble, with their laws.
-type Batch<'s> = Vec<(usize, &'s PointMassEsc)>;
+/// The runs of one lockstep batch, all of one law type: their indices in the ensemble, with
+/// their laws.
+enum Batch<'s> {
+    PointMass(Vec<(usize, &'s PointMassEsc)>),
+    Unicycle(Vec<(usize, &'s UnicycleEsc)>),
+}
 
 /// Which runs of `scs` go through lockstep batches, and in which batches; the others run one
 /// by one. The one place that decides: batches when `opts` asks for no logs, no live view and
-/// no `scalar`, of the runs [`lockstep_law`] accepts, [`batch_size`] runs to a task and never
-/// one alone (its lanes' copies would be computed for nothing). Batches write no logs: a log
-/// streams from its run's own thread.
+/// no `scalar`, of the runs [`lockstep_law`] accepts, each batch of one law, [`batch_size`]
+/// runs to a task and never one alone (its lanes' copies would be computed for nothing).
+/// Batches write no logs: a log streams from its run's own thread.
 fn plan<'s>(scs: &[&'s Scenario], opts: &Ensemble<'_>) -> (Vec<Batch<'s>>, Vec<usize>) {
     let may_batch = !opts.scalar && opts.log_dir.is_none() && opts.live.is_none();
-    let (mut eligible, mut single) = (Vec::new(), Vec::new());
+    let (mut point_mass, mut unicycle, mut single) = (Vec::new(), Vec::new(), Vec::new());
     for (i, sc) in scs.iter().enumerate() {
         match lockstep_law(sc).filter(|_| may_batch) {
-            Some(law) => eligible.push((i, law)),
+            Some(LockstepLaw::PointMass(law)) => point_mass.push((i, law)),
+            Some(LockstepLaw::Unicycle(law)) => unicycle.push((i, law)),
             None => single.push(i),
         }
     }
+    let mut batches = Vec::new();
+    let point_mass = chunks(&point_mass, &mut single);
+    batches.extend(point_mass.into_iter().map(Batch::PointMass));
+    let unicycle = chunks(&unicycle, &mut single);
+    batches.extend(unicycle.into_iter().map(Batch::Unicycle));
+    (batches, single)
+}
+
+/// `eligible` (runs of one law) in batches of [`batch_size`]; a batch that would hold one run
+/// goes to `single` instead.
+fn chunks<'s, L>(eligible: &[(usize, &'s L)], single: &mut Vec<usize>) -> Vec<Vec<(usize, &'s L)>> {
     let mut batches = Vec::new();
     for batch in eligible.chunks(batch_size(eligible.len())) {
         match batch {
@@ -235,7 +259,7 @@ fn plan<'s>(scs: &[&'s Scenario], opts: &Ensemble<'_>) -> (Vec<Batch<'s>>, Vec<u
             _ => batches.push(batch.to_vec()),
         }
     }
-    (batches, single)
+    batches
 }
 
 /// How many runs one task of the thread pool takes through lockstep batches: enough tasks to
@@ -283,11 +307,24 @@ pub fn run_ensemble<T: Send>(
     done.into_iter().map(|(_, t)| t).collect()
 }
 
-/// Runs `batch` (indices into `scs` with their laws) in lockstep batches of [`LANES`] on this
-/// thread, without logs: the reports with their indices.
+/// Runs `batch` in lockstep batches of [`LANES`] on this thread, without logs: the reports with
+/// their indices.
 fn run_batch(
     scs: &[&Scenario],
-    batch: &[(usize, &PointMassEsc)],
+    batch: &Batch<'_>,
+    opts: &Ensemble<'_>,
+) -> Vec<(usize, Result<RunReport, Error>)> {
+    match batch {
+        Batch::PointMass(b) => run_lanes(scs, b, opts),
+        Batch::Unicycle(b) => run_lanes(scs, b, opts),
+    }
+}
+
+/// Runs `batch` (indices into `scs` with their laws, all of one law type) in lockstep batches
+/// of [`LANES`] on this thread, without logs: the reports with their indices.
+fn run_lanes<L: FlowLaw<4> + Clone>(
+    scs: &[&Scenario],
+    batch: &[(usize, &L)],
     opts: &Ensemble<'_>,
 ) -> Vec<(usize, Result<RunReport, Error>)> {
     let started = Instant::now();

@@ -84,8 +84,8 @@ pub struct RunArgs {
     #[arg(long, default_value_t = DEFAULT_SPEED, requires = "live",
           allow_negative_numbers = true)]
     pub speed: f64,
-    /// With --no-log, run every point-mass scenario on its own rather than in lockstep
-    /// batches (the results are the same either way).
+    /// With --no-log, run every point-mass or unicycle scenario on its own rather than in
+    /// lockstep batches (the results are the same either way).
     #[arg(long)]
     pub scalar: bool,
 }

@@ -54,8 +54,8 @@ pub struct SweepOptions {
     /// Worker threads (default: all cores; at most 8 per core, and 64 on any machine).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Run every run on its own: no lockstep batches of point-mass runs (the results are
-    /// the same either way).
+    /// Run every run on its own: no lockstep batches of point-mass or unicycle runs (the
+    /// results are the same either way).
     #[arg(long)]
     pub scalar: bool,
 }
