@@ -236,9 +236,12 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
     {
         let region = self.quiet_flow();
         loop {
-            let quiet = obs.quiet();
-            let (unseen, next) = match &region {
-                Some(q) if quiet.until > self.t => self.unseen_steps(kernel, q, &quiet),
+            // The observers are asked only where the step could go unseen.
+            let quiet = region.as_ref().map(|_| obs.quiet());
+            let (unseen, next) = match (&region, &quiet) {
+                (Some(q), Some(quiet)) if quiet.until > self.t => {
+                    self.unseen_steps(kernel, q, quiet)
+                }
                 _ => (0, self.kernel_step(kernel)),
             };
             if unseen > 0 {

@@ -123,7 +123,12 @@ impl<const N: usize, S: HybridSystem<N>, O: Observer<N, S::Discrete, S::Event>> 
             Next::Continue if self.run.j() == j => self.decide_flow(),
             next => next,
         };
-        self.quiet = self.obs.quiet();
+        // Asked only where the lane's next steps could go unseen; every step is seen until
+        // then.
+        self.quiet = match self.run.quiet_flow() {
+            Some(_) => self.obs.quiet(),
+            None => crate::Quiet::NONE,
+        };
         match next {
             Next::End(e) => (false, Some(e)),
             // A lane that jumped (its discrete state is no longer the gathered one) or does not

@@ -182,9 +182,13 @@ impl<const N: usize, D, E, A: Observer<N, D, E>, B: Observer<N, D, E>> Observer<
         self.0.on_end(s, t);
         self.1.on_end(s, t);
     }
+    /// The second's first: where it needs every step, the first is not asked.
     #[inline(always)]
     fn quiet(&self) -> Quiet<N> {
-        self.0.quiet().and(self.1.quiet())
+        match self.1.quiet() {
+            q if q.until == f64::NEG_INFINITY => Quiet::NONE,
+            q => self.0.quiet().and(q),
+        }
     }
     fn on_quiet(&mut self, s: Sample<'_, N, D>, steps: u64) {
         self.0.on_quiet(s, steps);
@@ -220,9 +224,19 @@ where
         self.1.on_end(s, t);
         self.2.on_end(s, t);
     }
+    /// The last's first: where one needs every step, those before it are not asked.
     #[inline(always)]
     fn quiet(&self) -> Quiet<N> {
-        self.0.quiet().and(self.1.quiet()).and(self.2.quiet())
+        let none = |q: &Quiet<N>| q.until == f64::NEG_INFINITY;
+        let c = self.2.quiet();
+        if none(&c) {
+            return Quiet::NONE;
+        }
+        let b = self.1.quiet();
+        if none(&b) {
+            return Quiet::NONE;
+        }
+        self.0.quiet().and(b).and(c)
     }
     fn on_quiet(&mut self, s: Sample<'_, N, D>, steps: u64) {
         self.0.on_quiet(s, steps);
