@@ -7,8 +7,44 @@
 use crate::barrier::{wedge_axis, wedge_distance_uv};
 use crate::geometry::Vec2;
 use crate::perturbation::Window;
-use crate::{barrier, DistanceKind, Entry, Localization, Logic, Motion, Setting, Signal};
-use hybrid_core::{Real, Stage, MAX_LANES};
+use crate::{
+    barrier, DistanceKind, Entry, HybridController, Localization, Logic, Motion, Setting, Signal,
+};
+use hybrid_core::{ByLane, FlowKernel, Real, Stage, MAX_LANES};
+
+/// A law's kernel: its own columns `C` where they cover every lane, otherwise the lanes one
+/// after the other through the law `L`'s scalar flow map (what the columns leave out: sampled
+/// data, limits, a signal other than the quadratic, a perturbation that is an expression or
+/// enters elsewhere than the velocity).
+// Not boxed: a kernel is gathered after every jump, and the hot loop allocates nothing.
+#[allow(clippy::large_enum_variant)]
+pub enum LawKernel<'a, C, L: crate::FlowLaw<4>> {
+    /// The columns of every lane.
+    Columns(C),
+    /// Lane by lane.
+    ByLane(ByLane<'a, 4, HybridController<L>>),
+}
+
+impl<'a, C, L: crate::FlowLaw<4>> LawKernel<'a, C, L> {
+    /// The columns `cols` where they cover the controllers `c` with logic states `d`, or those
+    /// lane by lane.
+    pub(crate) fn new(cols: Option<C>, c: &[&'a HybridController<L>], d: &[&'a Logic]) -> Self {
+        match cols {
+            Some(cols) => LawKernel::Columns(cols),
+            None => LawKernel::ByLane(ByLane::new(c, d)),
+        }
+    }
+}
+
+impl<R: Real, C: FlowKernel<4, R>, L: crate::FlowLaw<4>> FlowKernel<4, R> for LawKernel<'_, C, L> {
+    #[inline(always)]
+    fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
+        match self {
+            LawKernel::Columns(c) => c.step(t, x, h),
+            LawKernel::ByLane(b) => b.step(t, x, h),
+        }
+    }
+}
 
 /// J_q and the perturbation e of lanes whose signal is the quadratic and whose perturbation is
 /// a window that enters the velocity: source and window as lanes of `R`, each lane's stored

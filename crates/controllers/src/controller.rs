@@ -49,7 +49,7 @@ pub trait FlowLaw<const N: usize> {
     /// The law's flow kernel (docs/model.md §1.4): the RK4 step of `R::LANES` controllers of
     /// this law, lane i `c[i]` with logic state `d[i]`, each lane
     /// `hybrid_core::rk4_step` of its controller to the last bit. A law without a kernel of its
-    /// own gives [`hybrid_core::ByLane`] ([`by_lane_kernel!`]), its lanes one after the other.
+    /// own gives [`hybrid_core::ByLane`] (`by_lane_kernel!`), its lanes one after the other.
     type Kernel<'a, R: Real>: FlowKernel<N, R>
     where
         Self: 'a;

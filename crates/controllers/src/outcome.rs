@@ -317,7 +317,7 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObse
     /// to an obstacle or arrives; otherwise only the last of them counts, which the window's
     /// mean starts from. So steps may go unseen until the window starts and, while some
     /// obstacle's clearance or the arrival is still to watch, inside the disc around the last
-    /// point seen where neither can happen ([`OutcomeObserver::keep_within`]). Moving obstacles
+    /// point seen where neither can happen (`OutcomeObserver::keep_within`). Moving obstacles
     /// are checked between every two steps: every step is seen.
     #[inline(always)]
     fn quiet(&self) -> Quiet<N> {
@@ -336,7 +336,7 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObse
             within,
         }
     }
-    /// The last unseen step: the one [`OutcomeObserver::visit`] of each would have kept.
+    /// The last unseen step: the one `OutcomeObserver::visit` of each would have kept.
     fn on_quiet(&mut self, s: Sample<'_, N, Logic>, _steps: u64) {
         self.visit(s.time.t, self.ctrl.law.position(s.time.t, s.x));
     }

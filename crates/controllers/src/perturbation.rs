@@ -177,7 +177,7 @@ impl Perturbation {
         }
     }
 
-    /// e(x, t) = epsilon s(x, t): for a window shape, [`Window::e`] (the kernels' own).
+    /// e(x, t) = epsilon s(x, t): for a window shape, `Window::e` (the kernels' own).
     #[inline(always)]
     pub fn e(&self, t: f64, x: &Vec2) -> Vec2 {
         match Window::<f64>::lanes(|_| self) {

@@ -12,7 +12,8 @@ pub struct Quiet<const N: usize> {
     pub within: Option<Ball<N>>,
 }
 
-/// A ball of states: every x with sum_i weights[i] (x_i - center_i)^2 < radius_sq.
+/// A ball of states: every x with sum_i w_i (x_i - c_i)^2 < radius_sq (w the weights, c the
+/// centre).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ball<const N: usize> {
     /// Its centre.

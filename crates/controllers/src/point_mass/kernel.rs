@@ -6,40 +6,26 @@
 //! what `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, PointMassEsc};
-use crate::columns::{at_stage, Measure, StageLookup};
+use crate::columns::{at_stage, LawKernel, Measure, StageLookup};
 use crate::lanes::{wide, Avx2};
 use crate::{Dither, HybridController, Logic};
-use hybrid_core::{rk4, ByLane, FlowKernel, Real, MAX_LANES};
+use hybrid_core::{rk4, FlowKernel, Real, MAX_LANES};
 
-/// [`PointMassEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
+/// [`PointMassEsc`]'s kernel: its own [`Columns`] where they cover every lane, otherwise the lanes
 /// one after the other through the scalar flow map.
-// Not boxed: a kernel is gathered after every jump, and the hot loop allocates nothing.
-#[allow(clippy::large_enum_variant)]
-pub enum PointMassKernel<'a, R: Real> {
-    /// The columns of every lane.
-    Columns(Columns<'a, R>),
-    /// Sampled data, saturation, a signal other than the quadratic, a perturbation that is an
-    /// expression or enters elsewhere than the velocity: lane by lane.
-    ByLane(ByLane<'a, 4, HybridController<PointMassEsc>>),
-}
+pub type PointMassKernel<'a, R> = LawKernel<'a, Columns<'a, R>, PointMassEsc>;
 
 impl<'a, R: Real> PointMassKernel<'a, R> {
     /// The kernel of the controllers `c` with logic states `d`.
-    pub(crate) fn new(c: &[&'a HybridController<PointMassEsc>], d: &[&'a Logic]) -> Self {
-        match Columns::gather(c, d) {
-            Some(cols) => PointMassKernel::Columns(cols),
-            None => PointMassKernel::ByLane(ByLane::new(c, d)),
-        }
+    pub(crate) fn of(c: &[&'a HybridController<PointMassEsc>], d: &[&'a Logic]) -> Self {
+        LawKernel::new(Columns::gather(c, d), c, d)
     }
 }
 
-impl<R: Real> FlowKernel<4, R> for PointMassKernel<'_, R> {
+impl<R: Real> FlowKernel<4, R> for Columns<'_, R> {
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
-        match self {
-            PointMassKernel::Columns(c) => c.step(t, x, h),
-            PointMassKernel::ByLane(b) => b.step(t, x, h),
-        }
+        Columns::step(self, t, x, h)
     }
 }
 

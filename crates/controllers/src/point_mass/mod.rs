@@ -187,14 +187,14 @@ impl FlowLaw<4> for PointMassEsc {
         self.rates(self.dither.sin_cos(t), x, held.u, jq, e)
     }
 
-    /// The point mass's own kernel ([`PointMassKernel`]).
+    /// The point mass's own kernel (`PointMassKernel`).
     type Kernel<'a, R: Real> = PointMassKernel<'a, R>;
 
     fn kernel<'a, R: Real>(
         c: &[&'a HybridController<Self>],
         d: &[&'a Logic],
     ) -> PointMassKernel<'a, R> {
-        PointMassKernel::new(c, d)
+        PointMassKernel::of(c, d)
     }
 
     /// The dithered position: the state's first two components.

@@ -7,41 +7,26 @@
 //! `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, UnicycleEsc};
-use crate::columns::{at_stage, Measure, StageLookup};
+use crate::columns::{at_stage, LawKernel, Measure, StageLookup};
 use crate::lanes::{wide, Avx2};
 use crate::{HybridController, Logic};
-use hybrid_core::{rk4, ByLane, FlowKernel, Real, MAX_LANES};
+use hybrid_core::{rk4, FlowKernel, Real, MAX_LANES};
 
-/// [`UnicycleEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
+/// [`UnicycleEsc`]'s kernel: its own [`Columns`] where they cover every lane, otherwise the lanes
 /// one after the other through the scalar flow map.
-// Not boxed: a kernel is gathered after every jump, and the hot loop allocates nothing.
-#[allow(clippy::large_enum_variant)]
-pub enum UnicycleKernel<'a, R: Real> {
-    /// The columns of every lane.
-    Columns(Columns<'a, R>),
-    /// Sampled data, a speed limit, a turn rate limit below w0, a signal other than the
-    /// quadratic, a perturbation that is an expression or enters elsewhere than the velocity:
-    /// lane by lane.
-    ByLane(ByLane<'a, 4, HybridController<UnicycleEsc>>),
-}
+pub type UnicycleKernel<'a, R> = LawKernel<'a, Columns<'a, R>, UnicycleEsc>;
 
 impl<'a, R: Real> UnicycleKernel<'a, R> {
     /// The kernel of the controllers `c` with logic states `d`.
-    pub(crate) fn new(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Self {
-        match Columns::gather(c, d) {
-            Some(cols) => UnicycleKernel::Columns(cols),
-            None => UnicycleKernel::ByLane(ByLane::new(c, d)),
-        }
+    pub(crate) fn of(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Self {
+        LawKernel::new(Columns::gather(c, d), c, d)
     }
 }
 
-impl<R: Real> FlowKernel<4, R> for UnicycleKernel<'_, R> {
+impl<R: Real> FlowKernel<4, R> for Columns<'_, R> {
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
-        match self {
-            UnicycleKernel::Columns(c) => c.step(t, x, h),
-            UnicycleKernel::ByLane(b) => b.step(t, x, h),
-        }
+        Columns::step(self, t, x, h)
     }
 }
 

@@ -323,14 +323,14 @@ impl FlowLaw<4> for UnicycleEsc {
         self.rates(heading, x, held.u[0], jq, e)
     }
 
-    /// The unicycle's own kernel ([`UnicycleKernel`]).
+    /// The unicycle's own kernel (`UnicycleKernel`).
     type Kernel<'a, R: Real> = UnicycleKernel<'a, R>;
 
     fn kernel<'a, R: Real>(
         c: &[&'a HybridController<Self>],
         d: &[&'a Logic],
     ) -> UnicycleKernel<'a, R> {
-        UnicycleKernel::new(c, d)
+        UnicycleKernel::of(c, d)
     }
 
     #[inline]
