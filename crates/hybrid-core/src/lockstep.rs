@@ -6,9 +6,9 @@
 //! sets, the jump priority, the jumps, and a step that contains an event, which is located by
 //! bisection on that lane's own interpolant and cut there; the lane then jumps and takes its
 //! partial step back onto the grid in scalar code within the same round. A lane that ends is
-//! refilled from the queue at once. As long as the kernel's step ([`crate::FlowKernel`]) is, bit for bit, each
-//! lane's RK4 step, every solution is the scalar engine's to the last bit, whatever the lanes it
-//! shared a batch with.
+//! refilled from the queue at once. As long as the kernel's step ([`crate::FlowKernel`]) is, bit
+//! for bit, each lane's RK4 step, every solution is the scalar engine's to the last bit, whatever
+//! the lanes it shared a batch with.
 //!
 //! Between the lanes' jumps the driver runs rounds with the lanes' systems and discrete states
 //! gathered once, and a lane whose step ends inside its quiet region (docs/model.md (1.2))
