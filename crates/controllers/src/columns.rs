@@ -50,6 +50,9 @@ impl<R: Real, C: FlowKernel<4, R>, L: crate::FlowLaw<4>> FlowKernel<4, R> for La
 /// a window that enters the velocity: source and window as lanes of `R`, each lane's stored
 /// obstacle's barrier in scalar code.
 pub(crate) struct Measure<'a, R: Real> {
+    /// Each lane's signal, where some lane's is not the quadratic around a fixed source: J is
+    /// then computed lane by lane by [`Signal::value`].
+    signals: Option<[&'a Signal; MAX_LANES]>,
     target: [R; 2],
     window: Window<R>,
     /// Some lane's perturbation is on (epsilon > 0).
@@ -61,24 +64,23 @@ pub(crate) struct Measure<'a, R: Real> {
 
 impl<'a, R: Real> Measure<'a, R> {
     /// The measurement of lane i's setting and logic state `lane(i)`, or None if a lane's
-    /// signal is not the quadratic, its perturbation enters elsewhere than the velocity, or is
-    /// an expression.
+    /// perturbation enters elsewhere than the velocity, or is an expression.
     #[inline]
     pub(crate) fn gather(lane: impl Fn(usize) -> (&'a Setting, &'a Logic)) -> Option<Self> {
         let mut target = [Vec2::zeros(); MAX_LANES];
         for (i, target) in target.iter_mut().enumerate().take(R::LANES) {
             let st = lane(i).0;
-            let Signal::Quadratic { target: r } = st.signal else {
-                return None;
-            };
             if st.perturbation.enters != Entry::Velocity {
                 return None;
             }
-            *target = r;
+            *target = st.signal.target;
         }
         let window = Window::lanes(|i| &lane(i).0.perturbation)?;
         let barriers = std::array::from_fn(|i| LaneBarrier::of(lane(i).0, lane(i).1));
+        let quadratic = (0..R::LANES).all(|i| lane(i).0.signal.is_static_quadratic());
         Some(Measure {
+            signals: (!quadratic)
+                .then(|| std::array::from_fn(|i| &lane(i.min(R::LANES - 1)).0.signal)),
             target: [R::from_fn(|i| target[i][0]), R::from_fn(|i| target[i][1])],
             window,
             perturbed: (0..R::LANES).any(|i| lane(i).0.perturbation.epsilon != 0.0),
@@ -96,6 +98,9 @@ impl<'a, R: Real> Measure<'a, R> {
         t: R,
         p: [R; 2],
     ) -> (R, [R; 2]) {
+        if let Some(signals) = &self.signals {
+            return (self.fields::<STORED>(signals, t, p), self.e::<PERTURBED>(p));
+        }
         let (u, v) = (p[0] - self.target[0], p[1] - self.target[1]);
         let mut jq = u * u + v * v;
         if STORED {
@@ -105,11 +110,32 @@ impl<'a, R: Real> Measure<'a, R> {
             }
             jq = jq + R::from_fn(|i| b[i]);
         }
-        let e = match PERTURBED {
+        (jq, self.e::<PERTURBED>(p))
+    }
+
+    /// The window's perturbation (0 on every lane unless `PERTURBED`).
+    #[inline(always)]
+    fn e<const PERTURBED: bool>(&self, p: [R; 2]) -> [R; 2] {
+        match PERTURBED {
             true => self.window.e(p),
             false => [R::splat(0.0); 2],
-        };
-        (jq, e)
+        }
+    }
+
+    /// J_q of each lane by its own signal, as [`Setting::localization_at`] computes it: J,
+    /// plus the stored obstacle's barrier where the lane has one (docs/model.md (4.1)).
+    #[inline(never)]
+    fn fields<const STORED: bool>(&self, signals: &[&Signal; MAX_LANES], t: R, p: [R; 2]) -> R {
+        let mut jq = [0.0; MAX_LANES];
+        for (i, jq) in jq.iter_mut().enumerate().take(R::LANES) {
+            let (t, x) = (t.lane(i), Vec2::new(p[0].lane(i), p[1].lane(i)));
+            *jq = signals[i].value(t, &x);
+            let b = &self.barriers[i];
+            if STORED && !matches!(b, LaneBarrier::None) {
+                *jq += b.value(t, x[0], x[1]);
+            }
+        }
+        R::from_fn(|i| jq[i])
     }
 }
 

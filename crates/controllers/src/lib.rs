@@ -60,6 +60,7 @@ pub mod point_serde;
 mod run;
 mod sampling;
 mod setting;
+pub mod signal;
 mod snapshot;
 mod unicycle;
 mod work;
@@ -71,7 +72,7 @@ pub use des::{
     DesLaw, DesParams, PoorData, WithDesLaw, MAX_ORDER,
 };
 pub use dither::{Dither, PhaseNoise, MAX_NOISE_POINTS};
-pub use environment::{Obstacle, Signal, DEFAULT_RADIUS, DEFAULT_TARGET, MAX_CHORDS, MAX_POSITION};
+pub use environment::{Obstacle, DEFAULT_RADIUS, MAX_CHORDS, MAX_POSITION};
 pub use expr::{Expr, ExprError};
 pub use geometry::Vec2;
 pub use hybrid_core::ParamError;
@@ -83,6 +84,7 @@ pub use point_mass::{PointMassEsc, PointMassParams, StochasticPointMassEsc};
 pub use run::{run, run_lockstep, LockstepResult, LockstepRun};
 pub use sampling::{gaussian, Held, Limits, Sampling};
 pub use setting::{Localization, Setting};
+pub use signal::{Field, Signal, DEFAULT_TARGET};
 pub use snapshot::{Snapshot, Snapshotter, MAX_EXTRA};
 pub use unicycle::{StochasticUnicycleEsc, UnicycleEsc, UnicycleParams, DEFAULT_HEADING};
 pub use work::{Work, SAMPLE_STEPS};

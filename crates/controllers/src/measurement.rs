@@ -29,7 +29,7 @@ impl Setting {
     /// The signal J alone as the controller measures it at time t from x (docs/model.md §5).
     #[inline(always)]
     pub fn signal_measured(&self, t: f64, x: &Vec2) -> f64 {
-        self.measured(t, x, |m| self.signal.value(m))
+        self.measured(t, x, |m| self.signal.value(t, m))
     }
 
     /// `value` as the controller measures it at time t from x, by the perturbation's entry
@@ -61,7 +61,7 @@ impl Setting {
     pub fn localization_at(&self, t: f64, m: &Vec2, q: Mode, logic: &Logic) -> f64 {
         // Nothing stored: J itself, not J + 0 (the same number, as no signal gives -0, but one
         // dependent add less on the stage's path).
-        let j = self.signal.value(m);
+        let j = self.signal.value(t, m);
         match self.stored(logic) {
             Some(o) => j + self.stored_barrier(t, m, q, o),
             None => j,

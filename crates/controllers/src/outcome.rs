@@ -121,7 +121,8 @@ pub struct Outcome {
     pub status: Status,
     /// Why the solution ended.
     pub termination: Termination,
-    /// Distance from the source of the mean position over the last `window` seconds.
+    /// Distance from the source of the mean position over the last `window` seconds; for a
+    /// source that moves, the mean over that window of the distance to where it is.
     pub final_distance: f64,
     /// final_distance <= tolerance at t_final.
     pub converged: bool,
@@ -155,6 +156,11 @@ pub struct OutcomeObserver<'a, L> {
     last: Option<(f64, Vec2)>,
     weighted_sum: Vec2,
     weight: f64,
+    /// The source moves: the distance is to where it is at each step, and the final distance
+    /// the window's mean of it.
+    source_moves: bool,
+    /// The window's integral of the distance to a moving source.
+    distance_sum: f64,
     /// Some obstacle moves: steps are also checked for crossings between them.
     moving: bool,
 }
@@ -167,13 +173,15 @@ impl<'a, L> OutcomeObserver<'a, L> {
             params,
             tolerance_sq: params.tolerance * params.tolerance,
             window_start: t_final - params.window,
-            target: ctrl.setting.signal.target(),
+            target: ctrl.setting.signal.target_at(0.0),
             min_clearance: f64::INFINITY,
             jumps: JumpCounts::default(),
             first_arrival: None,
             last: None,
             weighted_sum: Vec2::zeros(),
             weight: 0.0,
+            source_moves: ctrl.setting.signal.moves(),
+            distance_sum: 0.0,
             moving: ctrl.setting.obstacles_move(),
         }
     }
@@ -242,6 +250,9 @@ impl<'a, L> OutcomeObserver<'a, L> {
         if self.moving {
             self.between_steps(t, pos);
         }
+        if self.source_moves {
+            return self.visit_moving_source(t, pos);
+        }
         if self.first_arrival.is_none() && (pos - self.target).norm_squared() <= self.tolerance_sq {
             self.first_arrival = Some(t);
         }
@@ -250,6 +261,28 @@ impl<'a, L> OutcomeObserver<'a, L> {
                 let from = t_prev.max(self.window_start);
                 let w = t - from;
                 self.weighted_sum += (p_prev + pos) * (0.5 * w);
+                self.weight += w;
+            }
+        }
+        self.last = Some((t, pos));
+    }
+
+    /// The arrival and the window's mean distance for a source that moves (docs/model.md §7):
+    /// the distance at each step is to the source x*(t) where it is then, and the final
+    /// distance is the mean of |x(t) - x*(t)| over the window (trapezoids), the tracking error.
+    #[inline(never)]
+    fn visit_moving_source(&mut self, t: f64, pos: Vec2) {
+        let signal = &self.ctrl.setting.signal;
+        let distance = |t: f64, p: &Vec2| (p - signal.target_at(t)).norm();
+        let d = distance(t, &pos);
+        if self.first_arrival.is_none() && d <= self.params.tolerance {
+            self.first_arrival = Some(t);
+        }
+        if let Some((t_prev, p_prev)) = self.last {
+            if t > self.window_start && t > t_prev {
+                let from = t_prev.max(self.window_start);
+                let w = t - from;
+                self.distance_sum += (distance(t_prev, &p_prev) + d) * (0.5 * w);
                 self.weight += w;
             }
         }
@@ -267,7 +300,13 @@ impl<'a, L> OutcomeObserver<'a, L> {
         } else {
             last_pos
         };
-        let final_distance = (mean - self.target).norm();
+        let final_distance = match self.source_moves {
+            true if self.weight > 0.0 && sol.termination == Termination::TFinal => {
+                self.distance_sum / self.weight
+            }
+            true => (last_pos - self.ctrl.setting.signal.target_at(sol.time.t)).norm(),
+            false => (mean - self.target).norm(),
+        };
         let collided = self.min_clearance < 0.0;
         let converged = sol.termination == Termination::TFinal
             && final_distance.is_finite()
@@ -318,12 +357,14 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObse
     /// mean starts from. So steps may go unseen until the window starts and, while some
     /// obstacle's clearance or the arrival is still to watch, inside the disc around the last
     /// point seen where neither can happen (`OutcomeObserver::keep_within`). Moving obstacles
-    /// are checked between every two steps: every step is seen.
+    /// are checked between every two steps, and a moving source until the vehicle first
+    /// arrives at it: every step is seen.
     #[inline(always)]
     fn quiet(&self) -> Quiet<N> {
         let watched = !self.ctrl.setting.obstacles.is_empty() || self.first_arrival.is_none();
         let within = match (watched, L::POSITION_IS_STATE) {
             _ if self.moving => return Quiet::NONE,
+            _ if self.source_moves && self.first_arrival.is_none() => return Quiet::NONE,
             (false, _) => None,
             (true, false) => return Quiet::NONE,
             (true, true) => match self.keep_within() {

@@ -94,6 +94,9 @@ impl Setting {
     /// Every obstacle's centre finite and in the plane of [`crate::MAX_POSITION`] over a run
     /// from 0 to `t_final` ([`Obstacle::validate_until`]), for a valid setting.
     pub fn validate_until(&self, t_final: f64) -> Result<(), ParamError> {
+        self.signal
+            .validate_until(t_final)
+            .map_err(|e| e.within("signal"))?;
         for (i, o) in self.obstacles.iter().enumerate() {
             o.validate_until(t_final)
                 .map_err(|e| e.within(&format!("obstacles[{i}]")))?;
@@ -152,7 +155,10 @@ impl Setting {
         self.perturbation
             .validate_at(0.0, start, "vehicle.start")
             .map_err(|e| e.within("perturbation"))?;
-        let target = self.signal.target();
+        self.signal
+            .validate_at(start, "vehicle.start")
+            .map_err(|e| e.within("signal"))?;
+        let target = self.signal.target_at(0.0);
         for (i, o) in self.obstacles.iter().enumerate() {
             let at = |what: &str, p: &Vec2, margin: f64, key: &str| {
                 let cl = o.clearance(0.0, p);

@@ -111,7 +111,7 @@ impl<'a, L> Snapshotter<'a, L> {
             c: d.c,
             signal: setting.signal_measured(time.t, &pos),
             localization: setting.localization(time.t, &pos, d.q, d),
-            distance: (pos - setting.signal.target()).norm(),
+            distance: (pos - setting.signal.target_at(time.t)).norm(),
             extra,
             n_extra: self.extra_idx.len(),
         }

@@ -458,7 +458,7 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
     let header = Header {
         extra_names: snap.extra_names().to_vec(),
         obstacles: &sc.setting.obstacles,
-        target: sc.setting.signal.target(),
+        target: sc.setting.signal.target_at(0.0),
         source_file: file_name(&sc.path),
         scenario_text: sc.source.text(),
         metadata: metadata(sc)?,

@@ -180,7 +180,7 @@ impl<const N: usize> DesLaw<N> {
         let mut b = [0.0; MAX_WEIGHTS];
         for z in &self.data {
             let y = match self.params.barrier {
-                BarrierModel::Known => setting.signal.value(z),
+                BarrierModel::Known => setting.signal.value(0.0, z),
                 BarrierModel::Learned => setting.localization_at(0.0, z, q, &logic),
             };
             if !y.is_finite() {

@@ -58,7 +58,7 @@ fn geometry(log: &RunLog) -> Geometry {
                 points: track(o, &log.states),
             })
             .collect(),
-        target: xy(&p.signal.target()),
+        target: xy(&p.signal.target_at(0.0)),
         start: xy(&p.vehicle.start),
         c0: p.sensor.c0,
         release: p.sensor.release,

@@ -249,7 +249,7 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
         }
     };
     let setting = Setting {
-        signal: file.signal,
+        signal: file.signal.clone(),
         obstacles: file.obstacles.clone(),
         sensor: file.sensor,
         hysteresis: file.hysteresis,

@@ -1,0 +1,329 @@
+//! The signal J that the laws drive down (docs/model.md §2.2): its field, the source x* it
+//! leads to, and how that source moves. J is measured only at the vehicle's position.
+//!
+//! Every field is written as it is at t = 0 (for a linear motion, at the time `at` the source
+//! passes its `target`) and moves with its source: J(t, x) = F(x - (x*(t) - x*_0)) (2.11). The
+//! quadratic, the Gaussian and the plume are centred on the source; a mixture's peaks, a grid
+//! and an expression are written in the plane's own coordinates.
+
+use crate::geometry::Vec2;
+use crate::{Expr, Motion};
+use hybrid_core::param::{positive, ParamError};
+use std::sync::Arc;
+
+mod plume;
+#[cfg(feature = "serde")]
+mod table;
+
+pub use plume::{k0_scaled, Plume};
+#[cfg(feature = "serde")]
+pub use table::{PeakTable, SignalKind, SignalTable, WindTable};
+
+/// The default source x* = (3, 0) of the thesis's studies.
+pub const DEFAULT_TARGET: Vec2 = Vec2::new(3.0, 0.0);
+
+/// Most peaks of a mixture.
+pub const MAX_PEAKS: usize = 64;
+
+/// The signal J to be minimised (docs/model.md §2.2), measured only at the vehicle's position.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "SignalTable", into = "SignalTable")
+)]
+pub struct Signal {
+    /// The field F, as it is when the source is at `target`.
+    pub field: Field,
+    /// The source x*_0: where the distance of a run is measured to, at t = 0 (at `at` for a
+    /// linear motion).
+    pub target: Vec2,
+    /// How the source moves (it does not, by default), as an obstacle's centre does (§2.1).
+    pub motion: Motion,
+}
+
+/// The shape of J (docs/model.md §2.2, (2.6)-(2.10)).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Field {
+    /// J(x) = |x - x*|^2 (2.6).
+    Quadratic,
+    /// J(x) = A (1 - exp(-|x - x*|^2 / (2 s^2))) (2.7).
+    Gaussian {
+        /// A > 0.
+        amplitude: f64,
+        /// s > 0 (m).
+        width: f64,
+    },
+    /// J(x) = sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.9): a local minimum at each
+    /// peak far enough from the others.
+    Mixture(Arc<[Peak]>),
+    /// J(x) = c_peak - c(x - x*) (2.8): a plume from the source x*.
+    Plume(PlumeField),
+    /// J(x) = f(x1, x2, t), an expression (2.10).
+    Expression(Arc<Expr>),
+}
+
+/// One peak of a mixture: c_k, A_k > 0 and s_k > 0 (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    /// c_k.
+    pub center: Vec2,
+    /// A_k > 0.
+    pub amplitude: f64,
+    /// s_k > 0.
+    pub width: f64,
+}
+
+/// A plume with its peak concentration found once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlumeField {
+    plume: Plume,
+    /// c_peak, the largest concentration.
+    peak: f64,
+}
+
+impl PlumeField {
+    /// The field of `plume`, with its peak.
+    pub fn new(plume: Plume) -> Self {
+        let peak = plume.peak().1;
+        Self { plume, peak }
+    }
+
+    /// The plume's parameters.
+    pub fn plume(&self) -> &Plume {
+        &self.plume
+    }
+
+    /// c_peak.
+    pub fn peak(&self) -> f64 {
+        self.peak
+    }
+}
+
+impl Default for Signal {
+    /// The quadratic signal with its source at (3, 0).
+    fn default() -> Self {
+        Signal::quadratic(DEFAULT_TARGET)
+    }
+}
+
+impl Signal {
+    /// J(x) = |x - target|^2 around a source that does not move.
+    pub fn quadratic(target: Vec2) -> Self {
+        Self::fixed(Field::Quadratic, target)
+    }
+
+    /// The field `field` with its source at `target`, not moving.
+    pub fn fixed(field: Field, target: Vec2) -> Self {
+        Self {
+            field,
+            target,
+            motion: Motion::Static,
+        }
+    }
+
+    /// The quadratic around a source that does not move: the laws' kernels compute it in
+    /// lane form.
+    pub fn is_static_quadratic(&self) -> bool {
+        matches!(self.field, Field::Quadratic) && matches!(self.motion, Motion::Static)
+    }
+
+    /// Each parameter of the field finite and in range, the motion valid; errors name their
+    /// key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if self.motion.start().is_none() {
+            crate::environment::in_plane("target", &self.target)?;
+        }
+        self.motion.validate().map_err(|e| e.within("motion"))?;
+        match &self.field {
+            Field::Quadratic | Field::Expression(_) => Ok(()),
+            Field::Gaussian { amplitude, width } => {
+                positive("amplitude", *amplitude)?;
+                positive("width", *width)
+            }
+            Field::Mixture(peaks) => validate_peaks(peaks),
+            Field::Plume(p) => p.plume.validate(),
+        }
+    }
+
+    /// The source stays in the plane over a run from 0 to `t_final`.
+    pub fn validate_until(&self, t_final: f64) -> Result<(), ParamError> {
+        self.motion
+            .validate_until(self.target, t_final)
+            .map_err(|e| e.within("motion"))
+    }
+
+    /// J finite at the start `x` (an expression can be undefined there).
+    pub fn validate_at(&self, x: &Vec2, key: &str) -> Result<(), ParamError> {
+        let j = self.value(0.0, x);
+        if j.is_finite() {
+            return Ok(());
+        }
+        let m = format!("J = {j} at {key} [{}, {}] at t = 0", x[0], x[1]);
+        let field = match self.field {
+            Field::Expression(_) => "expression",
+            _ => "",
+        };
+        Err(ParamError::new(field, m))
+    }
+
+    /// Whether the source moves.
+    pub fn moves(&self) -> bool {
+        self.motion.moves()
+    }
+
+    /// The source x*(t) (docs/model.md §2.2, (2.11)).
+    #[inline(always)]
+    pub fn target_at(&self, t: f64) -> Vec2 {
+        match self.motion {
+            Motion::Static => self.target,
+            _ => self.motion.position(self.target, t),
+        }
+    }
+
+    /// J(t, x) (docs/model.md §2.2, (2.6)-(2.11)).
+    #[inline]
+    pub fn value(&self, t: f64, x: &Vec2) -> f64 {
+        match self.motion {
+            Motion::Static => self.field_value(t, x),
+            _ => self.moving_value(t, x),
+        }
+    }
+
+    /// J of a moving source: the field at x less the source's displacement (2.11).
+    #[cold]
+    #[inline(never)]
+    fn moving_value(&self, t: f64, x: &Vec2) -> f64 {
+        let shift = self.motion.position(self.target, t) - self.target;
+        self.field_value(t, &(x - shift))
+    }
+
+    /// F(t, x), the field as written.
+    #[inline]
+    fn field_value(&self, t: f64, x: &Vec2) -> f64 {
+        let r2 = || (x - self.target).norm_squared();
+        match &self.field {
+            Field::Quadratic => r2(),
+            Field::Gaussian { amplitude, width } => {
+                amplitude * (1.0 - (-r2() / (2.0 * width * width)).exp())
+            }
+            Field::Mixture(peaks) => mixture(peaks, x),
+            Field::Plume(p) => p.peak - p.plume.concentration(&(x - self.target)),
+            Field::Expression(e) => e.eval(x[0], x[1], t),
+        }
+    }
+}
+
+/// sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.9).
+#[inline(never)]
+fn mixture(peaks: &[Peak], x: &Vec2) -> f64 {
+    let mut j = 0.0;
+    for p in peaks {
+        let r2 = (x - p.center).norm_squared();
+        j += p.amplitude * (1.0 - (-r2 / (2.0 * p.width * p.width)).exp());
+    }
+    j
+}
+
+/// One to [`MAX_PEAKS`] peaks, each with a centre in the plane and A_k, s_k > 0.
+fn validate_peaks(peaks: &[Peak]) -> Result<(), ParamError> {
+    if peaks.is_empty() || peaks.len() > MAX_PEAKS {
+        let m = format!("{} peaks: from 1 to {MAX_PEAKS}", peaks.len());
+        return Err(ParamError::new("peaks", m));
+    }
+    for (k, p) in peaks.iter().enumerate() {
+        let at = |e: ParamError| e.within(&format!("peaks[{k}]"));
+        crate::environment::in_plane("center", &p.center).map_err(at)?;
+        positive("amplitude", p.amplitude).map_err(at)?;
+        positive("width", p.width).map_err(at)?;
+    }
+    Ok(())
+}
+
+/// The centre of the mixture's largest peak (the first of equals): its default source.
+pub fn strongest(peaks: &[Peak]) -> Option<Vec2> {
+    let mut best: Option<&Peak> = None;
+    for p in peaks {
+        if best.is_none_or(|b| p.amplitude > b.amplitude) {
+            best = Some(p);
+        }
+    }
+    best.map(|p| p.center)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signals_vanish_at_the_target_and_are_positive_elsewhere() {
+        let t = Vec2::new(3.0, 0.0);
+        let q = Signal::quadratic(t);
+        let field = Field::Gaussian {
+            amplitude: 2.0,
+            width: 0.5,
+        };
+        let g = Signal::fixed(field, t);
+        assert_eq!(q.value(0.0, &t), 0.0);
+        assert_eq!(g.value(0.0, &t), 0.0);
+        let x = Vec2::new(1.0, 1.0);
+        assert!((q.value(0.0, &x) - 5.0).abs() < 1e-15);
+        let want = 2.0 * (1.0 - (-5.0f64 / 0.5).exp());
+        assert!((g.value(0.0, &x) - want).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_mixture_has_a_local_minimum_at_each_separated_peak() {
+        let peaks: Arc<[Peak]> = Arc::from(vec![
+            Peak {
+                center: Vec2::new(3.0, 0.0),
+                amplitude: 2.0,
+                width: 0.5,
+            },
+            Peak {
+                center: Vec2::new(0.0, 2.0),
+                amplitude: 1.0,
+                width: 0.5,
+            },
+        ]);
+        assert_eq!(strongest(&peaks), Some(Vec2::new(3.0, 0.0)));
+        let s = Signal::fixed(Field::Mixture(peaks), Vec2::new(3.0, 0.0));
+        for c in [Vec2::new(3.0, 0.0), Vec2::new(0.0, 2.0)] {
+            let j = s.value(0.0, &c);
+            for d in [Vec2::new(0.05, 0.0), Vec2::new(0.0, -0.05)] {
+                assert!(s.value(0.0, &(c + d)) > j && s.value(0.0, &(c - d)) > j);
+            }
+        }
+        assert!(s.value(0.0, &Vec2::new(3.0, 0.0)) < s.value(0.0, &Vec2::new(0.0, 2.0)));
+    }
+
+    #[test]
+    fn a_moving_source_carries_its_field() {
+        let motion = Motion::Linear {
+            velocity: Vec2::new(0.0, 0.1),
+            at: 0.0,
+        };
+        let s = Signal {
+            field: Field::Quadratic,
+            target: Vec2::new(3.0, 0.0),
+            motion,
+        };
+        assert_eq!(s.target_at(10.0), Vec2::new(3.0, 1.0));
+        assert_eq!(s.value(10.0, &Vec2::new(3.0, 1.0)), 0.0);
+        assert!((s.value(10.0, &Vec2::new(3.0, 0.0)) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_expression_gives_the_quadratic() {
+        let e = Expr::parse("(x1 - 3)^2 + x2^2").unwrap();
+        let s = Signal::fixed(Field::Expression(Arc::new(e)), DEFAULT_TARGET);
+        let q = Signal::default();
+        for x in [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(2.5, -1.25),
+            Vec2::new(3.0, 0.0),
+        ] {
+            assert!((s.value(1.0, &x) - q.value(1.0, &x)).abs() < 1e-12);
+        }
+    }
+}
