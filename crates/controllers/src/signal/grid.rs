@@ -130,12 +130,12 @@ impl Grid {
     pub fn value(&self, x: &Vec2) -> f64 {
         let (bx, wx) = stencil(x.x, self.origin.x, self.inverse.x, self.nx);
         let (by, wy) = stencil(x.y, self.origin.y, self.inverse.y, self.ny);
-        let mut g = 0.0;
-        for (k, w) in wy.iter().enumerate() {
-            let start = (by + k) * self.nx + bx;
-            let r = &self.values[start..start + 4];
-            g += w * (wx[0] * r[0] + wx[1] * r[1] + wx[2] * r[2] + wx[3] * r[3]);
-        }
+        let start = by * self.nx + bx;
+        let row = |k: usize| {
+            let r = &self.values[start + k * self.nx..][..4];
+            (wx[0] * r[0] + wx[1] * r[1]) + (wx[2] * r[2] + wx[3] * r[3])
+        };
+        let g = (wy[0] * row(0) + wy[1] * row(1)) + (wy[2] * row(2) + wy[3] * row(3));
         let ex = x.x - x.x.clamp(self.origin.x, self.upper.x);
         let ey = x.y - x.y.clamp(self.origin.y, self.upper.y);
         g + ex * ex + ey * ey
@@ -252,10 +252,12 @@ fn check_values(nx: usize, ny: usize, values: &[f64]) -> Result<(), ParamError> 
 /// border point.
 #[inline(always)]
 fn stencil(x: f64, lower: f64, inverse: f64, n: usize) -> (usize, [f64; 4]) {
-    let u = ((x - lower) * inverse).clamp(0.0, (n - 1) as f64);
-    // u >= 0 (or NaN, which casts to 0), so the cast is the floor.
-    let cell = (u as usize).min(n - 2);
+    let u = ((x - lower) * inverse).clamp(0.0, (n - 1) as i32 as f64);
+    // u >= 0 (or NaN, which casts to 0), so the cast is the floor; n <= MAX_NODES fits an i32,
+    // whose conversions are single instructions.
+    let cell = (u as i32).min(n as i32 - 2);
     let t = u - cell as f64;
+    let cell = cell as usize;
     let (t2, t3) = (t * t, t * t * t);
     let wm = 0.5 * (-t3 + 2.0 * t2 - t);
     let w0 = 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0);
