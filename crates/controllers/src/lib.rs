@@ -48,8 +48,6 @@ mod dither;
 mod environment;
 mod expr;
 mod geometry;
-#[path = "signal/grid.rs"]
-pub mod grid;
 mod lanes;
 mod logic;
 mod measurement;

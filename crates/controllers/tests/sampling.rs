@@ -148,7 +148,7 @@ fn noise_is_reproducible_by_seed_and_has_its_level() {
     };
     let setting = common::setting(vec![]);
     let x = Vec2::new(1.0, 0.5);
-    let j = setting.signal.value(&x);
+    let j = setting.signal.value(0.0, &x);
     let n = 20_000;
     let held: Vec<_> = (0..n).map(|k| setting.sample(&s, k, &x)).collect();
     let noise: Vec<f64> = held.iter().map(|h| h.j - j).collect();

@@ -1,5 +1,5 @@
 //! The `grid` signal: a field J measured on a regular grid and interpolated between the nodes
-//! (docs/model.md §2.2, (2.9)).
+//! (docs/model.md §2.3, (2.8)).
 //!
 //! # The grid
 //!
@@ -41,7 +41,7 @@ pub const MAX_FILE_BYTES: u64 = 64 << 20;
 pub const MIN_SIDE: usize = 4;
 
 /// A field sampled on a regular grid: node (i, k) at origin + (i dx, k dy), i < nx columns along
-/// x1, k < ny rows along x2 (docs/model.md §2.2, (2.9)).
+/// x1, k < ny rows along x2 (docs/model.md §2.3, (2.8)).
 #[derive(Clone, PartialEq)]
 pub struct Grid {
     origin: Vec2,
@@ -76,7 +76,7 @@ impl Grid {
     pub const MAX_NODES: usize = 1 << 20;
 
     /// The grid with `nx` columns and `ny` rows of `values` (row-major, row k = x2 index) from
-    /// `origin` with `spacing` (docs/model.md §2.2, (2.9)). Errors name the key at fault:
+    /// `origin` with `spacing` (docs/model.md §2.3, (2.8)). Errors name the key at fault:
     /// `origin` (not finite), `spacing` (not finite and > 0, or a grid whose extent or inverse
     /// spacing is not finite) or `values` (fewer than 4 rows or columns, more than
     /// [`Grid::MAX_NODES`] nodes, a length other than nx ny, a value that is not finite).
@@ -125,7 +125,7 @@ impl Grid {
     }
 
     /// The signal at `x`: the bicubic interpolant inside the grid's rectangle, `G(p) + |x - p|^2`
-    /// outside it, p being x clamped onto the rectangle (docs/model.md §2.2, (2.9)).
+    /// outside it, p being x clamped onto the rectangle (docs/model.md §2.3, (2.8)).
     #[inline]
     pub fn value(&self, x: &Vec2) -> f64 {
         let (bx, wx) = stencil(x.x, self.origin.x, self.inverse.x, self.nx);

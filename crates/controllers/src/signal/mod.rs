@@ -1,8 +1,8 @@
-//! The signal J that the laws drive down (docs/model.md §2.2): its field, the source x* it
+//! The signal J that the laws drive down (docs/model.md §2, §2.3): its field, the source x* it
 //! leads to, and how that source moves. J is measured only at the vehicle's position.
 //!
 //! Every field is written as it is at t = 0 (for a linear motion, at the time `at` the source
-//! passes its `target`) and moves with its source: J(t, x) = F(x - (x*(t) - x*_0)) (2.11). The
+//! passes its `target`) and moves with its source: J(t, x) = F(x - (x*(t) - x*_0)) (2.10). The
 //! quadratic, the Gaussian and the plume are centred on the source; a mixture's peaks, a grid
 //! and an expression are written in the plane's own coordinates.
 
@@ -11,13 +11,15 @@ use crate::{Expr, Motion};
 use hybrid_core::param::{positive, ParamError};
 use std::sync::Arc;
 
+mod grid;
 mod plume;
 #[cfg(feature = "serde")]
 mod table;
 
+pub use grid::{Grid, GridFileError, MAX_FILE_BYTES, MIN_SIDE};
 pub use plume::{k0_scaled, Plume};
 #[cfg(feature = "serde")]
-pub use table::{PeakTable, SignalKind, SignalTable, WindTable};
+pub use table::{reading_files_from, Holds, PeakTable, SignalKind, SignalTable, WindTable};
 
 /// The default source x* = (3, 0) of the thesis's studies.
 pub const DEFAULT_TARGET: Vec2 = Vec2::new(3.0, 0.0);
@@ -25,7 +27,7 @@ pub const DEFAULT_TARGET: Vec2 = Vec2::new(3.0, 0.0);
 /// Most peaks of a mixture.
 pub const MAX_PEAKS: usize = 64;
 
-/// The signal J to be minimised (docs/model.md §2.2), measured only at the vehicle's position.
+/// The signal J to be minimised (docs/model.md §2, §2.3), measured only at the vehicle's position.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(
     feature = "serde",
@@ -42,25 +44,62 @@ pub struct Signal {
     pub motion: Motion,
 }
 
-/// The shape of J (docs/model.md §2.2, (2.6)-(2.10)).
+/// The shape of J (docs/model.md §2.3, (2.1), (2.2), (2.6)-(2.9)).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Field {
-    /// J(x) = |x - x*|^2 (2.6).
+    /// J(x) = |x - x*|^2 (2.1).
     Quadratic,
-    /// J(x) = A (1 - exp(-|x - x*|^2 / (2 s^2))) (2.7).
+    /// J(x) = A (1 - exp(-|x - x*|^2 / (2 s^2))) (2.2).
     Gaussian {
         /// A > 0.
         amplitude: f64,
         /// s > 0 (m).
         width: f64,
     },
-    /// J(x) = sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.9): a local minimum at each
+    /// J(x) = sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.7): a local minimum at each
     /// peak far enough from the others.
     Mixture(Arc<[Peak]>),
-    /// J(x) = c_peak - c(x - x*) (2.8): a plume from the source x*.
+    /// J(x) = c_peak - c(x - x*) (2.6): a plume from the source x*.
     Plume(PlumeField),
-    /// J(x) = f(x1, x2, t), an expression (2.10).
+    /// J(x) from a grid of values, interpolated (2.8).
+    Grid(GridField),
+    /// J(x) = f(x1, x2, t), an expression (2.9).
     Expression(Arc<Expr>),
+}
+
+/// A grid and what its values are.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridField {
+    /// The interpolated values G.
+    pub grid: Grid,
+    /// J = G, or J = max G - G for a concentration.
+    pub concentration: bool,
+}
+
+impl GridField {
+    /// J at `x` (2.8): G(x), or max G - G(x) for a concentration.
+    #[inline]
+    pub fn value(&self, x: &Vec2) -> f64 {
+        let g = self.grid.value(x);
+        match self.concentration {
+            true => self.grid.max() - g,
+            false => g,
+        }
+    }
+
+    /// The node where J is least (the first of equals): a grid's default source.
+    pub fn least(&self) -> Vec2 {
+        let g = &self.grid;
+        let mut best = (f64::INFINITY, 0);
+        for (k, &v) in g.values().iter().enumerate() {
+            let j = if self.concentration { g.max() - v } else { v };
+            if j < best.0 {
+                best = (j, k);
+            }
+        }
+        let (i, k) = (best.1 % g.nx(), best.1 / g.nx());
+        g.origin() + g.spacing().component_mul(&Vec2::new(i as f64, k as f64))
+    }
 }
 
 /// One peak of a mixture: c_k, A_k > 0 and s_k > 0 (m).
@@ -136,7 +175,8 @@ impl Signal {
         }
         self.motion.validate().map_err(|e| e.within("motion"))?;
         match &self.field {
-            Field::Quadratic | Field::Expression(_) => Ok(()),
+            // A grid is checked as it is built (Grid::new).
+            Field::Quadratic | Field::Expression(_) | Field::Grid(_) => Ok(()),
             Field::Gaussian { amplitude, width } => {
                 positive("amplitude", *amplitude)?;
                 positive("width", *width)
@@ -172,7 +212,7 @@ impl Signal {
         self.motion.moves()
     }
 
-    /// The source x*(t) (docs/model.md §2.2, (2.11)).
+    /// The source x*(t) (docs/model.md §2.3, (2.10)).
     #[inline(always)]
     pub fn target_at(&self, t: f64) -> Vec2 {
         match self.motion {
@@ -181,7 +221,7 @@ impl Signal {
         }
     }
 
-    /// J(t, x) (docs/model.md §2.2, (2.6)-(2.11)).
+    /// J(t, x) (docs/model.md §2.3, (2.1)-(2.10)).
     #[inline]
     pub fn value(&self, t: f64, x: &Vec2) -> f64 {
         match self.motion {
@@ -190,7 +230,7 @@ impl Signal {
         }
     }
 
-    /// J of a moving source: the field at x less the source's displacement (2.11).
+    /// J of a moving source: the field at x less the source's displacement (2.10).
     #[cold]
     #[inline(never)]
     fn moving_value(&self, t: f64, x: &Vec2) -> f64 {
@@ -209,12 +249,13 @@ impl Signal {
             }
             Field::Mixture(peaks) => mixture(peaks, x),
             Field::Plume(p) => p.peak - p.plume.concentration(&(x - self.target)),
+            Field::Grid(g) => g.value(x),
             Field::Expression(e) => e.eval(x[0], x[1], t),
         }
     }
 }
 
-/// sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.9).
+/// sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.7).
 #[inline(never)]
 fn mixture(peaks: &[Peak], x: &Vec2) -> f64 {
     let mut j = 0.0;

@@ -1,4 +1,4 @@
-//! The steady plume of a point source in a uniform wind (docs/model.md §2.2, (2.8)): the
+//! The steady plume of a point source in a uniform wind (docs/model.md §2.3, (2.6)): the
 //! solution of the two-dimensional advection-diffusion equation
 //! u dc/dxi = K (d^2c/dxi^2 + d^2c/deta^2) + Q delta(x - s) (Carslaw and Jaeger, *Conduction of
 //! Heat in Solids*, §10.5; the plume model of infotaxis, Vergassola, Villermaux and Shraiman,
@@ -13,7 +13,7 @@
 use crate::geometry::Vec2;
 use hybrid_core::param::{finite, positive, ParamError};
 
-/// A plume's parameters (docs/model.md §2.2, (2.8)).
+/// A plume's parameters (docs/model.md §2.3, (2.6)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plume {
     /// Q > 0: the emission rate.
@@ -65,7 +65,7 @@ impl Plume {
         (Vec2::new(c, s), self.speed / (2.0 * self.diffusivity))
     }
 
-    /// The concentration c at `d`, the position relative to the source (2.8), written as
+    /// The concentration c at `d`, the position relative to the source (2.6), written as
     /// Q/(2 pi K) exp(a (xi - rho)) [exp(a rho) K0(a rho)] so that neither factor overflows.
     #[inline]
     pub fn concentration(&self, d: &Vec2) -> f64 {

@@ -1,10 +1,35 @@
 //! The `[signal]` table of a scenario file, as written, and its conversion to a [`Signal`].
 
-use super::{strongest, Field, Peak, Plume, PlumeField, Signal, DEFAULT_TARGET};
+use super::{strongest, Field, Grid, GridField, Peak, Plume, PlumeField, Signal, DEFAULT_TARGET};
 use crate::geometry::Vec2;
 use crate::motion::MotionTable;
 use crate::{Expr, Motion};
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+thread_local! {
+    /// Where a grid's relative `file` is read from while a scenario is read on this thread.
+    static FILES_FROM: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
+}
+
+/// Runs `read` (the reading of a scenario whose `[signal]` may name a grid file) with a
+/// relative `file` taken from the directory `dir`, the scenario's own; outside it a relative
+/// file is taken from the current directory.
+pub fn reading_files_from<T>(dir: &Path, read: impl FnOnce() -> T) -> T {
+    let before = FILES_FROM.with(|f| f.replace(Some(dir.to_path_buf())));
+    let out = read();
+    FILES_FROM.with(|f| *f.borrow_mut() = before);
+    out
+}
+
+/// `file` as read: relative to the directory of [`reading_files_from`], if any.
+fn resolve(file: &Path) -> PathBuf {
+    match FILES_FROM.with(|f| f.borrow().clone()) {
+        Some(dir) if file.is_relative() => dir.join(file),
+        _ => file.to_path_buf(),
+    }
+}
 
 /// The name of a signal's shape.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -20,8 +45,22 @@ pub enum SignalKind {
     Mixture,
     /// A steady plume from the source in a uniform wind.
     Plume,
+    /// Values on a regular grid, from a file or inline.
+    Grid,
     /// An expression of x1, x2 and t.
     Expression,
+}
+
+/// What a grid's values are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub enum Holds {
+    /// A concentration c: J = max c - c (the default).
+    #[default]
+    Concentration,
+    /// J itself.
+    Signal,
 }
 
 impl SignalKind {
@@ -31,6 +70,7 @@ impl SignalKind {
             SignalKind::Gaussian => "gaussian",
             SignalKind::Mixture => "mixture",
             SignalKind::Plume => "plume",
+            SignalKind::Grid => "grid",
             SignalKind::Expression => "expression",
         }
     }
@@ -42,6 +82,7 @@ impl SignalKind {
             SignalKind::Gaussian => &["amplitude", "width"],
             SignalKind::Mixture => &["peaks"],
             SignalKind::Plume => &["rate", "wind", "diffusivity", "radius"],
+            SignalKind::Grid => &["file", "values", "origin", "spacing", "holds"],
             SignalKind::Expression => &["expression"],
         }
     }
@@ -83,6 +124,29 @@ pub struct SignalTable {
     /// r0 (m), a plume source's radius (default 0.05).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
+    /// A grid's file (.csv or .npy), relative to the scenario's directory; or `values`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<PathBuf>,
+    /// A grid's values inline, one array a row from the lowest x2; or `file`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<Vec<f64>>>,
+    /// A grid's node (0, 0), at the lowest x1 and x2 (default (0, 0)).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        with = "crate::point_serde::option"
+    )]
+    #[cfg_attr(feature = "schema", schemars(with = "Option<[f64; 2]>"))]
+    pub origin: Option<Vec2>,
+    /// A grid's spacing (dx, dy) between nodes (m).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        with = "crate::point_serde::option"
+    )]
+    #[cfg_attr(feature = "schema", schemars(with = "Option<[f64; 2]>"))]
+    pub spacing: Option<Vec2>,
+    /// What a grid's values are (default a concentration).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub holds: Option<Holds>,
     /// J as an expression of x1, x2 and t.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub expression: Option<String>,
@@ -144,6 +208,11 @@ impl SignalTable {
             ("wind", self.wind.is_some()),
             ("diffusivity", self.diffusivity.is_some()),
             ("radius", self.radius.is_some()),
+            ("file", self.file.is_some()),
+            ("values", self.values.is_some()),
+            ("origin", self.origin.is_some()),
+            ("spacing", self.spacing.is_some()),
+            ("holds", self.holds.is_some()),
             ("expression", self.expression.is_some()),
         ];
         keys.iter().filter(|k| k.1).map(|k| k.0).collect()
@@ -179,6 +248,7 @@ impl SignalTable {
                     radius: self.radius.unwrap_or(d.radius),
                 }))
             }
+            SignalKind::Grid => Field::Grid(self.grid()?),
             SignalKind::Expression => {
                 let Some(text) = &self.expression else {
                     return Err("kind = \"expression\" needs `expression`".into());
@@ -188,6 +258,42 @@ impl SignalTable {
             }
         })
     }
+}
+
+impl SignalTable {
+    /// A grid from `file` or `values`, at `origin` with `spacing` (docs/model.md (2.8)).
+    fn grid(&self) -> Result<GridField, String> {
+        let (nx, ny, values) = match (&self.file, &self.values) {
+            (Some(f), None) => Grid::read(&resolve(f)).map_err(|e| format!("`file`: {e}"))?,
+            (None, Some(rows)) => inline(rows)?,
+            _ => return Err("kind = \"grid\" takes either `file` or `values`".into()),
+        };
+        let Some(spacing) = self.spacing else {
+            return Err(
+                "kind = \"grid\" needs `spacing`, the distance [dx, dy] between nodes".into(),
+            );
+        };
+        let origin = self.origin.unwrap_or_else(Vec2::zeros);
+        let grid = Grid::new(origin, spacing, nx, ny, values)
+            .map_err(|e| format!("`{}`: {}", e.field, e.reason))?;
+        Ok(GridField {
+            grid,
+            concentration: self.holds.unwrap_or_default() == Holds::Concentration,
+        })
+    }
+}
+
+/// Inline rows as (nx, ny, row-major values): every row as long as the first.
+fn inline(rows: &[Vec<f64>]) -> Result<(usize, usize, Vec<f64>), String> {
+    let nx = rows.first().map_or(0, Vec::len);
+    if let Some(k) = rows.iter().position(|r| r.len() != nx) {
+        let m = format!(
+            "`values`: row {k} has {} numbers, row 0 has {nx}",
+            rows[k].len()
+        );
+        return Err(m);
+    }
+    Ok((nx, rows.len(), rows.concat()))
 }
 
 impl TryFrom<SignalTable> for Signal {
@@ -202,6 +308,7 @@ impl TryFrom<SignalTable> for Signal {
         let motion = t.motion.clone().map_or(Motion::Static, Motion::from);
         let default = match &field {
             Field::Mixture(p) => strongest(p).unwrap_or(DEFAULT_TARGET),
+            Field::Grid(g) => g.least(),
             _ => DEFAULT_TARGET,
         };
         let target = match (t.target, motion.start()) {
@@ -254,6 +361,17 @@ impl From<Signal> for SignalTable {
                     direction: p.direction,
                 });
                 (t.diffusivity, t.radius) = (Some(p.diffusivity), Some(p.radius));
+            }
+            Field::Grid(g) => {
+                t.kind = SignalKind::Grid;
+                let nx = g.grid.nx();
+                t.values = Some(g.grid.values().chunks(nx).map(<[f64]>::to_vec).collect());
+                (t.origin, t.spacing) = (Some(g.grid.origin()), Some(g.grid.spacing()));
+                t.holds = Some(if g.concentration {
+                    Holds::Concentration
+                } else {
+                    Holds::Signal
+                });
             }
             Field::Expression(e) => {
                 t.kind = SignalKind::Expression;

@@ -102,18 +102,26 @@ pub fn load(path: &Path) -> Result<Scenario, Error> {
 
 /// Parses and validates scenario text; `path` names it in errors and gives the default name.
 pub fn parse(path: &Path, text: &str) -> Result<Scenario, Error> {
-    let file: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    let file: ScenarioFile = reading_files_beside(path, || toml::from_str(text))
+        .map_err(|e| toml_error(path, text, &e))?;
     let loc = Locator::new(path, text);
     build(file, path, Source::Text(text.to_string())).map_err(|e| loc.error(&e.field, e.reason))
 }
 
 /// Validates a scenario given as a TOML table (a sweep's run): errors name the key only.
 pub fn from_table(table: toml::Table, origin: &Path) -> Result<Scenario, ParamError> {
-    let file: ScenarioFile = match toml::Value::Table(table.clone()).try_into() {
+    let read = || toml::Value::Table(table.clone()).try_into();
+    let file: ScenarioFile = match reading_files_beside(origin, read) {
         Ok(f) => f,
         Err(e) => return Err(type_error(&table, &e)),
     };
     build(file, origin, Source::Table(table))
+}
+
+/// `read` with the files a scenario names (a grid signal's) taken beside the scenario `path`.
+fn reading_files_beside<T>(path: &Path, read: impl FnOnce() -> T) -> T {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    controllers::signal::reading_files_from(dir, read)
 }
 
 /// The type error `e` of `table`, with the key it is at: a table's own errors carry no place,
