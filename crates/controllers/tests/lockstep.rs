@@ -7,8 +7,10 @@ mod common;
 use controllers::{
     run, run_lockstep, FlowLaw, HybridController, JumpKind, Limits, LockstepRun, Logic, Mode,
     Motion, Obstacle, OutcomeObserver, OutcomeParams, Perturbation, PointMassEsc, PointMassParams,
-    Sampling, Shape, Status, UnicycleEsc, UnicycleParams, Vec2,
+    Sampling, Setting, Shape, Signal, Status, UnicycleEsc, UnicycleParams, Vec2,
 };
+use controllers::signal::{Field, Grid, GridField, Peak, Plume, PlumeField};
+use controllers::Expr;
 use hybrid_core::{Observer, Sample, SimConfig, State};
 use std::collections::BTreeSet;
 use std::ops::ControlFlow;
@@ -355,4 +357,103 @@ fn unicycles_aside() -> Vec<HybridController<UnicycleEsc>> {
 #[test]
 fn lockstep_unicycle_runs_are_the_scalar_runs_to_the_bit() {
     assert_every_status(&check(&unicycles(), 60.0));
+}
+
+/// The signals of the field tests (docs/model.md §2.3): a Gaussian, two peaks, a plume toward
+/// the start, a grid of the quadratic's values, the quadratic as an expression, and a source
+/// that moves (linear, and a plume on an orbit).
+fn fields() -> Vec<Signal> {
+    let target = Vec2::new(3.0, 0.0);
+    let peaks = vec![
+        Peak {
+            center: target,
+            amplitude: 4.0,
+            width: 1.5,
+        },
+        Peak {
+            center: Vec2::new(1.0, 1.0),
+            amplitude: 1.0,
+            width: 0.4,
+        },
+    ];
+    let plume = PlumeField::new(Plume {
+        rate: 30.0,
+        direction: std::f64::consts::PI,
+        ..Default::default()
+    });
+    let (nx, ny) = (41, 21);
+    let node = |k: usize| Vec2::new(-1.0 + 0.125 * (k % nx) as f64, -1.25 + 0.125 * (k / nx) as f64);
+    let values = (0..nx * ny).map(|k| (node(k) - target).norm_squared()).collect();
+    let grid = Grid::new(Vec2::new(-1.0, -1.25), Vec2::new(0.125, 0.125), nx, ny, values).unwrap();
+    let quadratic = Expr::parse("(x1 - 3)^2 + x2^2").unwrap();
+    let linear = Motion::Linear {
+        velocity: Vec2::new(0.0, 0.01),
+        at: 0.0,
+    };
+    let orbit = Motion::Orbit {
+        center: Vec2::new(2.8, 0.0),
+        radius: 0.2,
+        rate: 0.05,
+        phase: 0.0,
+    };
+    let gaussian = Field::Gaussian {
+        amplitude: 5.0,
+        width: 2.0,
+    };
+    let moving = |field, motion: Motion| Signal {
+        field,
+        target: motion.start().unwrap_or(target),
+        motion,
+    };
+    vec![
+        Signal::fixed(gaussian, target),
+        Signal::fixed(Field::Mixture(peaks.into()), target),
+        Signal::fixed(Field::Plume(plume), target),
+        Signal::fixed(
+            Field::Grid(GridField {
+                grid,
+                concentration: false,
+            }),
+            target,
+        ),
+        Signal::fixed(Field::Expression(quadratic.into()), target),
+        moving(Field::Quadratic, linear),
+        moving(Field::Plume(plume), orbit),
+    ]
+}
+
+/// Point masses past the two obstacles in every field, each at two starts, unperturbed and
+/// perturbed: lanes of one batch with different fields.
+fn field_controllers() -> Vec<HybridController<PointMassEsc>> {
+    let sim = common::rk4(60.0);
+    let p = PointMassParams {
+        k: 0.05,
+        ..Default::default()
+    };
+    let mut out = Vec::new();
+    for signal in fields() {
+        for (start, eps) in [([-0.4, 0.45], 0.0), ([-0.45, 0.5], 0.3)] {
+            let mut setting = Setting::new(signal.clone(), common::two_obstacles());
+            setting.perturbation.epsilon = eps;
+            let law = PointMassEsc::new(p, &sim.integrator).unwrap();
+            let start = Vec2::new(start[0], start[1]);
+            out.push(HybridController::new(law, setting, start, Mode::Below).unwrap());
+        }
+    }
+    out
+}
+
+#[test]
+fn lockstep_runs_in_every_field_are_the_scalar_runs_to_the_bit() {
+    let statuses = check(&field_controllers(), 60.0);
+    assert!(!statuses.is_empty());
+    let unicycles: Vec<_> = fields()
+        .into_iter()
+        .map(|signal| {
+            let setting = Setting::new(signal, common::two_obstacles());
+            let law = unicycle(16.0, 0.1, 8.0);
+            HybridController::new(law, setting, Vec2::new(-0.5, 0.5), Mode::Below).unwrap()
+        })
+        .collect();
+    check(&unicycles, 60.0);
 }

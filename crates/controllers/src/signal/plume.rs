@@ -29,13 +29,13 @@ pub struct Plume {
 }
 
 impl Default for Plume {
-    /// Q = 1, u = 0.5 m/s toward +x1, K = 0.05 m^2/s, r0 = 0.05 m.
+    /// Q = 1, u = 0.5 m/s toward +x1, K = 0.1 m^2/s, r0 = 0.05 m.
     fn default() -> Self {
         Self {
             rate: 1.0,
             speed: 0.5,
             direction: 0.0,
-            diffusivity: 0.05,
+            diffusivity: 0.1,
             radius: 0.05,
         }
     }

@@ -118,7 +118,7 @@ pub struct SignalTable {
     /// A plume's wind.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wind: Option<WindTable>,
-    /// K (m^2/s), a plume's diffusivity (default 0.05).
+    /// K (m^2/s), a plume's diffusivity (default 0.1).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diffusivity: Option<f64>,
     /// r0 (m), a plume source's radius (default 0.05).
