@@ -4,13 +4,13 @@
 
 mod common;
 
+use controllers::signal::{Field, Grid, GridField, Peak, Plume, PlumeField};
+use controllers::Expr;
 use controllers::{
     run, run_lockstep, FlowLaw, HybridController, JumpKind, Limits, LockstepRun, Logic, Mode,
     Motion, Obstacle, OutcomeObserver, OutcomeParams, Perturbation, PointMassEsc, PointMassParams,
     Sampling, Setting, Shape, Signal, Status, UnicycleEsc, UnicycleParams, Vec2,
 };
-use controllers::signal::{Field, Grid, GridField, Peak, Plume, PlumeField};
-use controllers::Expr;
 use hybrid_core::{Observer, Sample, SimConfig, State};
 use std::collections::BTreeSet;
 use std::ops::ControlFlow;
@@ -382,9 +382,23 @@ fn fields() -> Vec<Signal> {
         ..Default::default()
     });
     let (nx, ny) = (41, 21);
-    let node = |k: usize| Vec2::new(-1.0 + 0.125 * (k % nx) as f64, -1.25 + 0.125 * (k / nx) as f64);
-    let values = (0..nx * ny).map(|k| (node(k) - target).norm_squared()).collect();
-    let grid = Grid::new(Vec2::new(-1.0, -1.25), Vec2::new(0.125, 0.125), nx, ny, values).unwrap();
+    let node = |k: usize| {
+        Vec2::new(
+            -1.0 + 0.125 * (k % nx) as f64,
+            -1.25 + 0.125 * (k / nx) as f64,
+        )
+    };
+    let values = (0..nx * ny)
+        .map(|k| (node(k) - target).norm_squared())
+        .collect();
+    let grid = Grid::new(
+        Vec2::new(-1.0, -1.25),
+        Vec2::new(0.125, 0.125),
+        nx,
+        ny,
+        values,
+    )
+    .unwrap();
     let quadratic = Expr::parse("(x1 - 3)^2 + x2^2").unwrap();
     let linear = Motion::Linear {
         velocity: Vec2::new(0.0, 0.01),

@@ -51,7 +51,7 @@ impl Plume {
         positive("diffusivity", self.diffusivity)?;
         positive("radius", self.radius)?;
         let a = self.speed * self.radius / (2.0 * self.diffusivity);
-        if !(a <= 1e6) {
+        if a > 1e6 {
             let m = format!("u r0 / (2K) = {a:e}: at most 1e6, or the plume is a line");
             return Err(ParamError::new("diffusivity", m));
         }

@@ -3,6 +3,7 @@
 //! measures beside them. Every case runs `reps` times, interleaved with its reference, and the
 //! medians are printed; peak memory is read from a child process per case.
 
+mod fields;
 mod reference;
 
 pub use reference::{reference_point_mass, Reference};
@@ -49,6 +50,9 @@ pub struct BenchOptions {
     /// Only the figures of the 16-run sweeps: lockstep against single runs.
     #[arg(long = "lockstep")]
     pub lockstep_only: bool,
+    /// Only the figures of the signal fields: a step in each against a step in the quadratic.
+    #[arg(long = "fields")]
+    pub fields_only: bool,
 }
 
 impl BenchOptions {
@@ -260,11 +264,15 @@ pub fn bench(opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     if opts.lockstep_only {
         return sweep_figures(opts, t_scale, out);
     }
+    if opts.fields_only {
+        return fields::figures(opts, t_scale, out);
+    }
     let cases = cases(t_scale)?;
     let medians = engine_cases(&cases, opts, t_scale, out)?;
     logging_figures(&medians, opts, out)?;
     memory_figures(&cases, opts, t_scale, out)?;
-    sweep_figures(opts, t_scale, out)
+    sweep_figures(opts, t_scale, out)?;
+    fields::figures(opts, t_scale, out)
 }
 
 /// Median wall times and step counts of every case, the reference's last.
