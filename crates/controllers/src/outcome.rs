@@ -215,22 +215,36 @@ impl<'a, L> OutcomeObserver<'a, L> {
     /// clearance to a (static) obstacle or arrive: 0.999 of the least margin, less 1e-9 m (far
     /// more than the rounding of either test), as a ball of the states whose first two
     /// components are the position. None where no margin is left.
+    ///
+    /// A moving source, not yet reached, is at least `d` = its distance less the tolerance
+    /// away; the disc then has at most half of `d` for radius, and the steps go unseen only
+    /// until the source can have moved the other half (the second number: the end of that
+    /// time, infinite for a source that stands).
     #[inline(never)]
-    fn keep_within<const N: usize>(&self) -> Option<Ball<N>> {
-        let (_, pos) = self.last?;
+    fn keep_within<const N: usize>(&self) -> Option<(Ball<N>, f64)> {
+        let (t, pos) = self.last?;
         let mut gap = f64::INFINITY;
         for o in &self.ctrl.setting.obstacles {
             gap = gap.min((pos - o.center).norm() - o.radius - self.min_clearance);
         }
-        if self.first_arrival.is_none() {
-            gap = gap.min((pos - self.target).norm() - self.params.tolerance);
+        let signal = &self.ctrl.setting.signal;
+        let mut until = f64::INFINITY;
+        match (self.first_arrival, self.source_moves) {
+            (Some(_), _) => {}
+            (None, false) => gap = gap.min((pos - self.target).norm() - self.params.tolerance),
+            (None, true) => {
+                let d = (pos - signal.target_at(t)).norm() - self.params.tolerance;
+                gap = gap.min(0.5 * d);
+                until = t + 0.5 * d / signal.motion.speed();
+            }
         }
         let r = 0.999 * gap - 1e-9;
-        (r > 0.0).then(|| Ball {
+        let ball = Ball {
             center: State::<N>::from_fn(|i, _| if i < 2 { pos[i] } else { 0.0 }),
             weights: State::<N>::from_fn(|i, _| if i < 2 { 1.0 } else { 0.0 }),
             radius_sq: r * r,
-        })
+        };
+        (r > 0.0 && until > t).then_some((ball, until))
     }
 
     #[inline]
@@ -357,14 +371,13 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObse
     /// mean starts from. So steps may go unseen until the window starts and, while some
     /// obstacle's clearance or the arrival is still to watch, inside the disc around the last
     /// point seen where neither can happen (`OutcomeObserver::keep_within`). Moving obstacles
-    /// are checked between every two steps, and a moving source until the vehicle first
-    /// arrives at it: every step is seen.
+    /// are checked between every two steps: every step is seen. A moving source not yet
+    /// reached shortens the disc and the stretch (`OutcomeObserver::keep_within`).
     #[inline(always)]
     fn quiet(&self) -> Quiet<N> {
         let watched = !self.ctrl.setting.obstacles.is_empty() || self.first_arrival.is_none();
         let within = match (watched, L::POSITION_IS_STATE) {
             _ if self.moving => return Quiet::NONE,
-            _ if self.source_moves && self.first_arrival.is_none() => return Quiet::NONE,
             (false, _) => None,
             (true, false) => return Quiet::NONE,
             (true, true) => match self.keep_within() {
@@ -372,9 +385,10 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for OutcomeObse
                 None => return Quiet::NONE,
             },
         };
+        let until = within.map_or(f64::INFINITY, |w| w.1);
         Quiet {
-            until: self.window_start,
-            within,
+            until: self.window_start.min(until),
+            within: within.map(|w| w.0),
         }
     }
     /// The last unseen step: the one `OutcomeObserver::visit` of each would have kept.

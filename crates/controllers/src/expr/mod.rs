@@ -25,6 +25,9 @@ enum Op {
     T,
     Neg,
     Not,
+    /// `^ 2`: a * a, the correctly rounded square that `powf(a, 2)` also gives, at a fraction
+    /// of its cost.
+    Square,
     Bin(Bin),
     Fun1(Fun1),
     Fun2(Fun2),
@@ -116,7 +119,7 @@ impl Expr {
         }
         Ok(Self {
             source: source.to_string(),
-            program: parse::compile(source)?,
+            program: squares(parse::compile(source)?),
         })
     }
 
@@ -142,6 +145,7 @@ impl Expr {
                 Op::X2 => push(&mut st, &mut n, x2),
                 Op::T => push(&mut st, &mut n, t),
                 Op::Neg => st[n - 1] = -st[n - 1],
+                Op::Square => st[n - 1] *= st[n - 1],
                 Op::Not => st[n - 1] = truth(st[n - 1] == 0.0),
                 Op::Fun1(f) => st[n - 1] = f.apply(st[n - 1]),
                 Op::Bin(b) => {
@@ -160,6 +164,21 @@ impl Expr {
         }
         st[0]
     }
+}
+
+/// The program with each `2 ^` (the number 2 raised to by the power) as [`Op::Square`].
+fn squares(program: Vec<Op>) -> Vec<Op> {
+    let mut out: Vec<Op> = Vec::with_capacity(program.len());
+    for op in program {
+        match (out.last(), op) {
+            (Some(Op::Num(v)), Op::Bin(Bin::Pow)) if *v == 2.0 => {
+                out.pop();
+                out.push(Op::Square);
+            }
+            _ => out.push(op),
+        }
+    }
+    out
 }
 
 #[inline(always)]
@@ -360,6 +379,34 @@ mod tests {
         );
         for s in ["x1 / 0", "y", "sin(t)"] {
             assert_eq!(Expr::parse(s).unwrap().constant(), None, "{s}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod square_tests {
+    use super::*;
+
+    #[test]
+    fn a_square_is_the_power_two_to_the_bit() {
+        let e = Expr::parse("(x1 - 3)^2 + x2^2 - 2^2^x1").unwrap();
+        assert!(e.program.contains(&Op::Square));
+        // 2^(2^x1) keeps its powers: only an exponent that is the number 2 squares.
+        assert_eq!(
+            e.program
+                .iter()
+                .filter(|o| **o == Op::Bin(Bin::Pow))
+                .count(),
+            2
+        );
+        for (x1, x2) in [
+            (0.1f64, -7.3f64),
+            (3.0, 1e-3),
+            (-1e150, 2.5e-200),
+            (1.7, 0.3),
+        ] {
+            let want = (x1 - 3.0f64).powf(2.0) + x2.powf(2.0) - 2f64.powf(2f64.powf(x1));
+            assert_eq!(e.eval(x1, x2, 0.0).to_bits(), want.to_bits(), "{x1}, {x2}");
         }
     }
 }

@@ -32,7 +32,7 @@ fn max_depth(program: &[Op]) -> usize {
     for op in program {
         match op {
             Op::Num(_) | Op::X1 | Op::X2 | Op::T => n += 1,
-            Op::Neg | Op::Not | Op::Fun1(_) => {}
+            Op::Neg | Op::Not | Op::Fun1(_) | Op::Square => {}
             Op::Bin(_) | Op::Fun2(_) => n -= 1,
             Op::If => n -= 2,
         }

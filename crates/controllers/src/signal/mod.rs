@@ -17,7 +17,7 @@ mod plume;
 mod table;
 
 pub use grid::{Grid, GridFileError, MAX_FILE_BYTES, MIN_SIDE};
-pub use plume::{k0_scaled, Plume};
+pub use plume::{k0_scaled, Frame, Plume};
 #[cfg(feature = "serde")]
 pub use table::{reading_files_from, Holds, PeakTable, SignalKind, SignalTable, WindTable};
 
@@ -117,6 +117,8 @@ pub struct Peak {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlumeField {
     plume: Plume,
+    /// Its constants, for the evaluation.
+    frame: Frame,
     /// c_peak, the largest concentration.
     peak: f64,
 }
@@ -125,7 +127,11 @@ impl PlumeField {
     /// The field of `plume`, with its peak.
     pub fn new(plume: Plume) -> Self {
         let peak = plume.peak().1;
-        Self { plume, peak }
+        Self {
+            plume,
+            frame: plume.frame(),
+            peak,
+        }
     }
 
     /// The plume's parameters.
@@ -248,7 +254,7 @@ impl Signal {
                 amplitude * (1.0 - (-r2() / (2.0 * width * width)).exp())
             }
             Field::Mixture(peaks) => mixture(peaks, x),
-            Field::Plume(p) => p.peak - p.plume.concentration(&(x - self.target)),
+            Field::Plume(p) => p.peak - p.frame.concentration(&(x - self.target)),
             Field::Grid(g) => g.value(x),
             Field::Expression(e) => e.eval(x[0], x[1], t),
         }

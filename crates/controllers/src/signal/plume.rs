@@ -58,30 +58,29 @@ impl Plume {
         Ok(())
     }
 
-    /// The plume's frame: the unit vector downwind and the scale u / (2K) (1/m).
-    #[inline]
-    pub(crate) fn frame(&self) -> (Vec2, f64) {
+    /// The plume's frame, computed once: the unit vector downwind, a = u / (2K), Q / (2 pi K)
+    /// and r0^2.
+    pub fn frame(&self) -> Frame {
         let (s, c) = self.direction.sin_cos();
-        (Vec2::new(c, s), self.speed / (2.0 * self.diffusivity))
+        Frame {
+            downwind: Vec2::new(c, s),
+            a: self.speed / (2.0 * self.diffusivity),
+            scale: self.rate / (std::f64::consts::TAU * self.diffusivity),
+            r0_sq: self.radius * self.radius,
+        }
     }
 
-    /// The concentration c at `d`, the position relative to the source (2.6), written as
-    /// Q/(2 pi K) exp(a (xi - rho)) [exp(a rho) K0(a rho)] so that neither factor overflows.
-    #[inline]
+    /// The concentration c at `d`, the position relative to the source (2.6).
     pub fn concentration(&self, d: &Vec2) -> f64 {
-        let (w, a) = self.frame();
-        let rho = (d.norm_squared() + self.radius * self.radius).sqrt();
-        let xi = d.dot(&w);
-        let scale = self.rate / (std::f64::consts::TAU * self.diffusivity);
-        scale * (a * (xi - rho)).exp() * k0_scaled(a * rho)
+        self.frame().concentration(d)
     }
 
     /// The largest concentration, on the axis downwind of the source at about u r0^2 / (2K)
     /// (golden-section search: c is unimodal along the axis).
     pub fn peak(&self) -> (f64, f64) {
-        let (w, a) = self.frame();
-        let r0 = self.radius;
-        let on_axis = |xi: f64| self.concentration(&(w * xi));
+        let f = self.frame();
+        let (w, a, r0) = (f.downwind, f.a, self.radius);
+        let on_axis = |xi: f64| f.concentration(&(w * xi));
         let (mut lo, mut hi) = (0.0, 4.0 * r0.max(a * r0 * r0) + r0);
         let g = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..200 {
@@ -97,30 +96,71 @@ impl Plume {
     }
 }
 
+/// A plume's constants in the form its evaluation uses ([`Plume::frame`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// The unit vector downwind.
+    pub downwind: Vec2,
+    /// a = u / (2K) (1/m).
+    pub a: f64,
+    /// Q / (2 pi K).
+    pub scale: f64,
+    /// r0^2.
+    pub r0_sq: f64,
+}
+
+impl Frame {
+    /// The concentration c at `d`, the position relative to the source (2.6), with one
+    /// exponential: near the source (a rho <= 2) as Q/(2 pi K) exp(a xi) K0(a rho), where
+    /// a xi <= a rho <= 2; farther as Q/(2 pi K) exp(a (xi - rho)) [exp(a rho) K0(a rho)], both
+    /// factors at most 1 and 1.3.
+    #[inline]
+    pub fn concentration(&self, d: &Vec2) -> f64 {
+        let (a, rho) = (self.a, (d.norm_squared() + self.r0_sq).sqrt());
+        let xi = d.dot(&self.downwind);
+        let z = a * rho;
+        match z <= 2.0 {
+            true => self.scale * (a * xi).exp() * k0_near(z),
+            false => self.scale * (a * (xi - rho)).exp() * k0_far_scaled(z),
+        }
+    }
+}
+
 /// exp(z) K0(z) for z > 0, by the polynomial approximations 9.8.5 (with 9.8.1 for I0) and 9.8.6
 /// of Abramowitz and Stegun (relative error below 2e-7).
 #[inline]
 pub fn k0_scaled(z: f64) -> f64 {
-    if z <= 2.0 {
-        let h = 0.25 * z * z;
-        let t = (z / 3.75) * (z / 3.75);
-        let i0 = 1.0
-            + t * (3.5156229
-                + t * (3.0899424
-                    + t * (1.2067492 + t * (0.2659732 + t * (0.0360768 + t * 0.0045813)))));
-        let p = -0.57721566
-            + h * (0.42278420
-                + h * (0.23069756
-                    + h * (0.03488590 + h * (0.00262698 + h * (0.00010750 + h * 0.0000074)))));
-        (-(0.5 * z).ln() * i0 + p) * z.exp()
-    } else {
-        let y = 2.0 / z;
-        let p = 1.25331414
-            + y * (-0.07832358
-                + y * (0.02189568
-                    + y * (-0.01062446 + y * (0.00587872 + y * (-0.00251540 + y * 0.00053208)))));
-        p / z.sqrt()
+    match z <= 2.0 {
+        true => k0_near(z) * z.exp(),
+        false => k0_far_scaled(z),
     }
+}
+
+/// K0(z) for 0 < z <= 2 (Abramowitz and Stegun 9.8.5, with 9.8.1 for I0).
+#[inline]
+fn k0_near(z: f64) -> f64 {
+    let h = 0.25 * z * z;
+    let t = (z / 3.75) * (z / 3.75);
+    let i0 = 1.0
+        + t * (3.5156229
+            + t * (3.0899424
+                + t * (1.2067492 + t * (0.2659732 + t * (0.0360768 + t * 0.0045813)))));
+    let p = -0.57721566
+        + h * (0.42278420
+            + h * (0.23069756
+                + h * (0.03488590 + h * (0.00262698 + h * (0.00010750 + h * 0.0000074)))));
+    -(0.5 * z).ln() * i0 + p
+}
+
+/// exp(z) K0(z) for z > 2 (Abramowitz and Stegun 9.8.6).
+#[inline]
+fn k0_far_scaled(z: f64) -> f64 {
+    let y = 2.0 / z;
+    let p = 1.25331414
+        + y * (-0.07832358
+            + y * (0.02189568
+                + y * (-0.01062446 + y * (0.00587872 + y * (-0.00251540 + y * 0.00053208)))));
+    p / z.sqrt()
 }
 
 #[cfg(test)]
@@ -158,7 +198,7 @@ mod tests {
         assert!(down > 100.0 * up, "downwind {down}, upwind {up}");
         assert!(down > across && across > 0.0);
         let (xi, c) = p.peak();
-        let (_, a) = p.frame();
+        let a = p.frame().a;
         assert!(
             xi > 0.0 && xi < 2.0 * a * p.radius * p.radius + p.radius,
             "peak at {xi}"
