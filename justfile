@@ -34,6 +34,11 @@ open-questions:
     python3 scripts/studies/robot_limits.py
     python3 scripts/studies/stochastic.py
 
+# The studies in the signal fields (plume, two peaks, moving source, grid): docs/fields.md.
+fields:
+    cargo build --release -p hsim-cli
+    python3 scripts/studies/fields.py
+
 # Formatting and lints, as CI runs them.
 lint:
     cargo fmt --all -- --check
