@@ -8,6 +8,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+mod field;
 mod panels;
 mod sweep;
 pub use panels::{window as time_window, TimeRange};
@@ -29,7 +30,13 @@ struct Geometry {
     obstacles: Vec<([f64; 2], f64)>,
     /// The moving obstacles' tracks.
     tracks: Vec<Track>,
+    /// The source at t = 0 and at the run's end.
     target: [f64; 2],
+    target_end: [f64; 2],
+    /// A moving source's track.
+    source_track: Option<Track>,
+    /// The run's last time: the field is drawn as it is then.
+    t_end: f64,
     start: [f64; 2],
     c0: f64,
     release: f64,
@@ -43,6 +50,7 @@ struct Track {
 
 fn geometry(log: &RunLog) -> Geometry {
     let p = &log.parameters;
+    let t_end = log.states.last().map_or(0.0, |s| s.t);
     let xy = |v: &controllers::Vec2| [v[0], v[1]];
     Geometry {
         obstacles: p
@@ -55,10 +63,15 @@ fn geometry(log: &RunLog) -> Geometry {
             .iter()
             .filter(|o| o.moves())
             .map(|o| Track {
-                points: track(o, &log.states),
+                points: along_run(&log.states, |t| o.position(t)),
             })
             .collect(),
         target: xy(&p.signal.target_at(0.0)),
+        target_end: xy(&p.signal.target_at(t_end)),
+        source_track: p.signal.moves().then(|| Track {
+            points: along_run(&log.states, |t| p.signal.target_at(t)),
+        }),
+        t_end,
         start: xy(&p.vehicle.start),
         c0: p.sensor.c0,
         release: p.sensor.release,
@@ -82,12 +95,15 @@ fn closest_approach(o: &controllers::Obstacle, states: &[StateSample]) -> f64 {
     best.1
 }
 
-/// The centre of a moving obstacle over the run's time, at 4000 instants.
-fn track(o: &controllers::Obstacle, states: &[StateSample]) -> Vec<(f64, f64)> {
+/// A moving point (an obstacle's centre, the source) over the run's time, at 4000 instants.
+fn along_run(
+    states: &[StateSample],
+    position: impl Fn(f64) -> controllers::Vec2,
+) -> Vec<(f64, f64)> {
     let t_end = states.last().map_or(0.0, |s| s.t);
     (0..=4000)
         .map(|k| {
-            let c = o.position(t_end * k as f64 / 4000.0);
+            let c = position(t_end * k as f64 / 4000.0);
             (c[0], c[1])
         })
         .collect()
@@ -119,6 +135,10 @@ pub struct PlotOptions {
     /// or T0:T1 in seconds.
     #[arg(long, default_value = "auto")]
     pub t_range: TimeRange,
+    /// Leave out the heat map of the field J under the path (drawn by default, from the first
+    /// run's signal).
+    #[arg(long)]
+    pub no_field: bool,
 }
 
 /// Samples each run's panels draw at most (plus the edges of q, p and c).
@@ -271,6 +291,7 @@ fn plane_bounds(
             grow(c[0] + b + g.c0, c[1] + b + g.c0);
         }
         grow(g.target[0], g.target[1]);
+        grow(g.target_end[0], g.target_end[1]);
         grow(g.start[0], g.start[1]);
     }
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
@@ -279,8 +300,9 @@ fn plane_bounds(
     ((cx - half)..(cx + half), (cy - hy)..(cy + hy), half)
 }
 
-/// The path panel: obstacles with their sensing and release circles, wedges if asked, the
-/// source, and every run's path and start.
+/// The path panel: the field J of the first run (unless `--no-field`), obstacles with their
+/// sensing and release circles, wedges if asked, the source (with its track if it moves), and
+/// every run's path and start.
 fn draw_plane(
     area: &Area<'_>,
     logs: &[RunLog],
@@ -308,7 +330,17 @@ fn draw_plane(
         .flat_map(|g| &g.tracks)
         .map(|tr| tr.points.iter().copied().filter(inside).collect())
         .collect();
-    let mut plane = chart().build_cartesian_2d(xr, yr).map_err(draw_err)?;
+    let source_track: Option<Vec<(f64, f64)>> = geos[0]
+        .source_track
+        .as_ref()
+        .map(|tr| tr.points.iter().copied().filter(inside).collect());
+    let mut plane = chart()
+        .build_cartesian_2d(xr.clone(), yr.clone())
+        .map_err(draw_err)?;
+    if !opts.no_field {
+        let signal = &logs[0].parameters.signal;
+        field::draw_field(&mut plane, signal, geos[0].t_end, &xr, &yr)?;
+    }
     plane
         .configure_mesh()
         .x_desc("x")
@@ -327,6 +359,9 @@ fn draw_plane(
         }
     }
     draw_tracks(&mut plane, &tracks)?;
+    if let Some(tr) = &source_track {
+        draw_source_track(&mut plane, tr, geos[0].target)?;
+    }
     for &(c, b, c0, release) in &drawn {
         draw_obstacle(&mut plane, c, b, c0, release)?;
         if opts.wedges {
@@ -344,6 +379,21 @@ fn draw_tracks(plane: &mut Plane<'_>, tracks: &[Vec<(f64, f64)>]) -> Result<(), 
         let line = LineSeries::new(tr.iter().copied(), red.mix(0.6).stroke_width(1));
         plane.draw_series(line).map_err(draw_err)?;
     }
+    Ok(())
+}
+
+/// A moving source's track, thin and dark, with a ring where it started; its cross is drawn
+/// where it ends.
+fn draw_source_track(
+    plane: &mut Plane<'_>,
+    tr: &[(f64, f64)],
+    start: [f64; 2],
+) -> Result<(), String> {
+    let dark = RGBColor(40, 40, 40);
+    let line = LineSeries::new(tr.iter().copied(), dark.mix(0.7).stroke_width(1));
+    plane.draw_series(line).map_err(draw_err)?;
+    let ring = Circle::new((start[0], start[1]), 4, dark.stroke_width(1));
+    plane.draw_series(std::iter::once(ring)).map_err(draw_err)?;
     Ok(())
 }
 
@@ -387,7 +437,8 @@ fn draw_wedges(plane: &mut Plane<'_>, c: [f64; 2], delta: f64, far: f64) -> Resu
 }
 
 fn draw_paths(plane: &mut Plane<'_>, logs: &[RunLog], geos: &[Geometry]) -> Result<(), String> {
-    let target = geos[0].target;
+    // Where the source is at the end (for a source that does not move, where it always is).
+    let target = geos[0].target_end;
     plane
         .draw_series(std::iter::once(Cross::new(
             (target[0], target[1]),

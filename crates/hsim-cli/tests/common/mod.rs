@@ -153,12 +153,14 @@ pub fn expect_refused(file: &str, text: &str, line: usize, key: &str, needle: &s
     assert!(m.contains(needle), "{needle:?} not in {m:?}");
 }
 
-/// `hsim plot`'s defaults: no wedges, the run names as title, the automatic time range.
+/// `hsim plot`'s defaults: no wedges, the run names as title, the automatic time range, the
+/// field drawn.
 pub fn plot_options() -> hsim::plot::PlotOptions {
     hsim::plot::PlotOptions {
         wedges: false,
         title: None,
         t_range: hsim::plot::TimeRange::Auto,
+        no_field: false,
     }
 }
 
