@@ -2,7 +2,7 @@
 //! MCAP log and the progress bar, and puts the log in place only once it is complete.
 
 use crate::log::live::{LiveOptions, LiveView};
-use crate::log::{with_background_log, Encoder, Header, McapSink, HSIM_VERSION};
+use crate::log::{with_background_log, Encoder, FieldArea, Header, McapSink, HSIM_VERSION};
 use crate::scenario::{Controller, Scenario};
 use crate::Error;
 use controllers::{
@@ -459,6 +459,8 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
         extra_names: snap.extra_names().to_vec(),
         obstacles: &sc.setting.obstacles,
         target: sc.setting.signal.target_at(0.0),
+        signal: &sc.setting.signal,
+        field: FieldArea::around(&sc.setting, sc.start, sc.sim.t_final),
         source_file: file_name(&sc.path),
         scenario_text: sc.source.text(),
         metadata: metadata(sc)?,

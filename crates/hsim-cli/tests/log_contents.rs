@@ -32,6 +32,7 @@ fn a_log_reads_back_what_the_run_did() {
         topics,
         [
             "/events",
+            "/field",
             "/state",
             "/tf",
             "/trajectory",

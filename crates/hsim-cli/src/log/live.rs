@@ -118,8 +118,9 @@ pub struct LiveView {
     speed: Speed,
     stop: Option<&'static AtomicBool>,
     started: Instant,
-    /// The latest /world and /vehicle messages, and when they were last sent.
+    /// The latest /world, /vehicle and /field messages, and when they were last sent.
     world: Vec<u8>,
+    field: Vec<u8>,
     vehicle: Vec<u8>,
     repeated: Instant,
     port: u16,
@@ -158,6 +159,7 @@ impl LiveView {
             stop: opts.stop,
             started: now,
             world: Vec::new(),
+            field: Vec::new(),
             vehicle: Vec::new(),
             repeated: now,
             port,
@@ -248,6 +250,7 @@ impl MessageSink for LiveView {
         match topic {
             Topic::World => self.world = data.to_vec(),
             Topic::Vehicle => self.vehicle = data.to_vec(),
+            Topic::Field => self.field = data.to_vec(),
             Topic::State => self.pace(ns),
             _ => {}
         }
@@ -257,6 +260,9 @@ impl MessageSink for LiveView {
             self.publish(Topic::World, ns, &self.world);
             if !self.vehicle.is_empty() {
                 self.publish(Topic::Vehicle, ns, &self.vehicle);
+            }
+            if !self.field.is_empty() {
+                self.publish(Topic::Field, ns, &self.field);
             }
         }
         Ok(())

@@ -4,11 +4,13 @@
 //! ([`McapSink`]) and the live view ([`live::LiveView`]), so that logging overlaps the
 //! simulation.
 
+pub mod field;
 pub mod foxglove;
 pub mod live;
 pub mod state;
 mod writer;
 
+pub use field::FieldArea;
 pub use writer::{Encoder, Header, McapSink, MessageSink, Topic, ENCODING};
 
 use controllers::{FlowLaw, JumpKind, Logic, Outcome, Snapshot, Snapshotter};

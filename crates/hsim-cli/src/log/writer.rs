@@ -4,12 +4,13 @@
 //! (`super::live`), or both. It knows the run only through records, so it is the same for
 //! every controller.
 
+use super::field::{self, FieldArea};
 use super::foxglove::{self as fg, timestamp};
 use super::state;
 use super::{nanos, outcome_metadata, JumpSide, Record, HSIM_VERSION};
 use crate::scenario::LogCompression;
-use controllers::{JumpKind, Obstacle, Outcome, Snapshot, Vec2};
-use foxglove::messages::{log::Level, FrameTransform, Log, PosesInFrame, SceneUpdate};
+use controllers::{JumpKind, Obstacle, Outcome, Signal, Snapshot, Vec2};
+use foxglove::messages::{log::Level, FrameTransform, Grid, Log, PosesInFrame, SceneUpdate};
 use foxglove::Encode;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, McapError, WriteOptions, Writer};
@@ -28,7 +29,7 @@ pub enum Topic {
     State,
     /// foxglove.FrameTransform map -> vehicle, every sample.
     Tf,
-    /// foxglove.SceneUpdate: the source and the obstacles.
+    /// foxglove.SceneUpdate: the source and the obstacles, at t = 0 and while they move.
     World,
     /// foxglove.Log: one per jump.
     Events,
@@ -36,17 +37,20 @@ pub enum Topic {
     Vehicle,
     /// foxglove.PosesInFrame: the decimated path, at the end.
     Trajectory,
+    /// foxglove.Grid: the field J at t = 0, once.
+    Field,
 }
 
 impl Topic {
     /// Every topic, in channel order.
-    pub const ALL: [Topic; 6] = [
+    pub const ALL: [Topic; 7] = [
         Topic::State,
         Topic::Tf,
         Topic::World,
         Topic::Events,
         Topic::Vehicle,
         Topic::Trajectory,
+        Topic::Field,
     ];
 
     /// The topic's name.
@@ -58,6 +62,7 @@ impl Topic {
             Topic::Events => "/events",
             Topic::Vehicle => "/vehicle",
             Topic::Trajectory => "/trajectory",
+            Topic::Field => "/field",
         }
     }
 
@@ -70,6 +75,7 @@ impl Topic {
             Topic::World | Topic::Vehicle => SceneUpdate::get_schema(),
             Topic::Events => Log::get_schema(),
             Topic::Trajectory => PosesInFrame::get_schema(),
+            Topic::Field => Grid::get_schema(),
         };
         // Every SDK message type has a schema.
         let s = sdk.expect("the Foxglove SDK ships a schema for each message type");
@@ -112,8 +118,12 @@ pub struct Header<'a> {
     pub extra_names: Vec<&'static str>,
     /// The obstacles and the source, drawn on /world.
     pub obstacles: &'a [Obstacle],
-    /// The source.
+    /// The source at t = 0.
     pub target: Vec2,
+    /// The signal: its field on /field, its moving source on /world.
+    pub signal: &'a Signal,
+    /// Where /field samples the signal.
+    pub field: FieldArea,
     /// The scenario file's name, for /events.
     pub source_file: String,
     /// The scenario's text, attached.
@@ -138,13 +148,13 @@ pub struct Encoder<S> {
     path_stride: u64,
     samples: u64,
     outcome: Option<Outcome>,
-    /// With moving obstacles: the obstacles and the source, for /world at every sample, and
-    /// the time /world was last sent.
-    moving: Option<(Vec<Obstacle>, Vec2, u64)>,
+    /// With moving obstacles or a moving source: the obstacles and the signal, for /world at
+    /// every sample, and the time /world was last sent.
+    moving: Option<(Vec<Obstacle>, Signal, u64)>,
 }
 
 impl<S: MessageSink> Encoder<S> {
-    /// Starts the messages of a run on `sink` with /world.
+    /// Starts the messages of a run on `sink` with /world and /field.
     pub fn new(sink: S, header: &Header<'_>) -> Result<Self, McapError> {
         let mut e = Self {
             sink,
@@ -157,17 +167,15 @@ impl<S: MessageSink> Encoder<S> {
             path_stride: 1,
             samples: 0,
             outcome: None,
-            moving: header
-                .obstacles
-                .iter()
-                .any(Obstacle::moves)
-                .then(|| (header.obstacles.to_vec(), header.target, 0)),
+            moving: (header.obstacles.iter().any(Obstacle::moves) || header.signal.moves())
+                .then(|| (header.obstacles.to_vec(), header.signal.clone(), 0)),
         };
         e.send(
             Topic::World,
             0,
             &fg::world(0, header.obstacles, header.target),
         )?;
+        e.send(Topic::Field, 0, &field::grid(&header.field, header.signal))?;
         Ok(e)
     }
 
@@ -220,17 +228,18 @@ impl<S: MessageSink> Encoder<S> {
         Ok(())
     }
 
-    /// /world again at `ns` when obstacles move and it was last sent earlier.
+    /// /world again at `ns` when obstacles or the source move and it was last sent earlier.
     fn move_world(&mut self, ns: u64) -> Result<(), McapError> {
-        let Some((obstacles, target, sent)) = self.moving.take() else {
+        let Some((obstacles, signal, sent)) = self.moving.take() else {
             return Ok(());
         };
         let r = if ns > sent {
+            let target = signal.target_at(ns as f64 * 1e-9);
             self.send(Topic::World, ns, &fg::world(ns, &obstacles, target))
         } else {
             Ok(())
         };
-        self.moving = Some((obstacles, target, ns.max(sent)));
+        self.moving = Some((obstacles, signal, ns.max(sent)));
         r
     }
 
