@@ -19,6 +19,7 @@ foxglove-schemas-protobuf, generated from the same .proto files as the npm @foxg
 - the times: log times never decrease within a channel, publish time equals log time, every
   timestamp field equals its message's log time, and /state and /tf agree on the position at
   each time;
+- the field: /field, when present, is a grid of whole rows of one float32 field J;
 - the jumps: /events has exactly one message per jump of the run's outcome, and j on /state
   advances once per jump and once per sample of a sampled controller (docs/model.md §6.5).
 Exits 1 if any file fails, after printing every failure (at most 20 per file).
@@ -184,6 +185,17 @@ class Messages:
             self.positions.setdefault(message.log_time, {})["tf"] = (tr.x, tr.y)
         elif channel.topic == "/events":
             self.events += 1
+        elif channel.topic == "/field":
+            self.add_field(at, decoded)
+
+    def add_field(self, at, g):
+        """/field: a foxglove.Grid of whole rows of float32 J (docs/log-format.md)."""
+        float32 = 7
+        fields = [(f.name, f.offset, f.type) for f in g.fields]
+        if fields != [("J", 0, float32)] or g.cell_stride != 4:
+            self.errors.append(f"{at}: fields {fields}, cell stride {g.cell_stride}: not one float32 J")
+        elif g.row_stride != 4 * g.column_count or g.column_count == 0 or len(g.data) % g.row_stride:
+            self.errors.append(f"{at}: {len(g.data)} bytes are not whole rows of {g.column_count} cells")
 
     def add_state(self, at, message, decoded):
         if decoded.q not in (1, 2):
