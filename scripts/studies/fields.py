@@ -413,7 +413,7 @@ def peaks_study():
     lines = [f"The weak minimum lies at ({WEAK_MIN[0]:.3f}, {WEAK_MIN[1]:.3f}); the gradient flow "
              f"takes {nweak} of the {len(flows)} starts to it and the other {len(flows) - nweak} "
              "to the source. With the weak peak's amplitude below "
-             f"{least_weak_amplitude():.3f} (pm_two_peaks.toml has 1) J has no minimum near it: "
+             f"{least_weak_amplitude():.3f} J has no minimum near it: "
              "the strong peak's slope there exceeds the weak peak's steepest.", "",
              "| law | at the strong peak | at the weak minimum | elsewhere | agrees with the basin "
              "| strong-basin starts trapped | weak-basin starts that escape |",
