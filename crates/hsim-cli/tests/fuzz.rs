@@ -225,7 +225,9 @@ fn at<'a>(doc: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
 
 /// Loads `text`; the mutant `what` must give `expect`. Returns the key named, if refused.
 fn expect_load(text: &str, expect: Expect, what: &str) -> Option<String> {
-    let path = Path::new("mutant.toml");
+    // Beside the shipped scenarios, so that a grid's relative `file` is found.
+    let path = scenarios().join("mutant.toml");
+    let path = path.as_path();
     let r = std::panic::catch_unwind(|| scenario::parse(path, text).map(|_| ()))
         .unwrap_or_else(|_| panic!("panic for {what}:\n{text}"));
     match (r, expect) {
