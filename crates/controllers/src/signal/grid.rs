@@ -124,6 +124,12 @@ impl Grid {
         }
     }
 
+    /// The text of a CSV grid file (the module documentation's layout), as [`Grid::read`]
+    /// reads it: (nx, ny, row-major values).
+    pub fn parse_csv(data: &[u8]) -> Result<(usize, usize, Vec<f64>), GridFileError> {
+        parse_csv(data)
+    }
+
     /// The signal at `x`: the bicubic interpolant inside the grid's rectangle, `G(p) + |x - p|^2`
     /// outside it, p being x clamped onto the rectangle (docs/model.md §2.3, (2.8)).
     #[inline]

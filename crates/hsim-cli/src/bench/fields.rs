@@ -23,19 +23,21 @@ fn signal_of(text: &str) -> Result<toml::Value, Error> {
         .ok_or_else(|| invalid("a shipped scenario without [signal]".into()))
 }
 
-/// pm_grid_field's `[signal]` with its grid inline (the binary need not run beside the repo).
+/// pm_grid_field's `[signal]` with its grid inline (the binary need not run beside the repo),
+/// read by the grid's own CSV reader.
 fn grid_signal() -> Result<toml::Value, Error> {
     let mut signal = signal_of(PM_GRID_FIELD)?;
-    let rows: Vec<toml::Value> = PLUME_GRID
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let row = l
-                .split(',')
-                .map(|c| c.trim().parse::<f64>().unwrap_or(f64::NAN));
-            toml::Value::Array(row.map(toml::Value::Float).collect())
-        })
-        .collect();
+    let (nx, _, values) =
+        controllers::signal::Grid::parse_csv(PLUME_GRID.as_bytes()).map_err(|e| {
+            Error::invalid(
+                "scenarios/fields/plume.csv",
+                0,
+                "signal.file",
+                e.to_string(),
+            )
+        })?;
+    let row = |r: &[f64]| toml::Value::Array(r.iter().map(|&v| toml::Value::Float(v)).collect());
+    let rows = values.chunks(nx).map(row).collect();
     if let Some(t) = signal.as_table_mut() {
         t.remove("file");
         t.insert("values".into(), toml::Value::Array(rows));
