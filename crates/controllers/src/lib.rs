@@ -45,6 +45,7 @@ mod columns;
 mod controller;
 mod des;
 mod dither;
+mod elementary;
 mod environment;
 mod expr;
 mod geometry;

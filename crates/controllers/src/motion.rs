@@ -235,7 +235,7 @@ impl Motion {
                 rate,
                 phase,
             } => {
-                let (s, c) = (phase + rate * t).sin_cos();
+                let (s, c) = crate::elementary::sin_cos(phase + rate * t);
                 center + Vec2::new(c, s) * *radius
             }
             Motion::Path(p) => p.at(p.start + p.speed * t),

@@ -10,6 +10,7 @@
 //! and rho = sqrt(|x - s|^2 + r0^2) its distance regularised by the source's radius r0, so that
 //! c and its gradient are finite everywhere.
 
+use crate::elementary::exp;
 use crate::geometry::Vec2;
 use hybrid_core::param::{finite, positive, ParamError};
 
@@ -120,8 +121,8 @@ impl Frame {
         let xi = d.dot(&self.downwind);
         let z = a * rho;
         match z <= 2.0 {
-            true => self.scale * (a * xi).exp() * k0_near(z),
-            false => self.scale * (a * (xi - rho)).exp() * k0_far_scaled(z),
+            true => self.scale * exp(a * xi) * k0_near(z),
+            false => self.scale * exp(a * (xi - rho)) * k0_far_scaled(z),
         }
     }
 }
@@ -131,7 +132,7 @@ impl Frame {
 #[inline]
 pub fn k0_scaled(z: f64) -> f64 {
     match z <= 2.0 {
-        true => k0_near(z) * z.exp(),
+        true => k0_near(z) * exp(z),
         false => k0_far_scaled(z),
     }
 }
