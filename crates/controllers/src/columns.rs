@@ -7,6 +7,7 @@
 use crate::barrier::{wedge_axis, wedge_distance_uv};
 use crate::geometry::Vec2;
 use crate::perturbation::Window;
+use crate::signal::Memo;
 use crate::{
     barrier, DistanceKind, Entry, HybridController, Localization, Logic, Motion, Setting, Signal,
 };
@@ -97,9 +98,13 @@ impl<'a, R: Real> Measure<'a, R> {
         &self,
         t: R,
         p: [R; 2],
+        memos: &mut Memos,
     ) -> (R, [R; 2]) {
         if let Some(signals) = &self.signals {
-            return (self.fields::<STORED>(signals, t, p), self.e::<PERTURBED>(p));
+            return (
+                self.fields::<STORED>(signals, t, p, memos),
+                self.e::<PERTURBED>(p),
+            );
         }
         let (u, v) = (p[0] - self.target[0], p[1] - self.target[1]);
         let mut jq = u * u + v * v;
@@ -124,12 +129,18 @@ impl<'a, R: Real> Measure<'a, R> {
 
     /// J_q of each lane by its own signal, as [`Setting::localization_at`] computes it: J,
     /// plus the stored obstacle's barrier where the lane has one (docs/model.md (4.1)).
-    #[inline(never)]
-    fn fields<const STORED: bool>(&self, signals: &[&Signal; MAX_LANES], t: R, p: [R; 2]) -> R {
+    #[inline(always)]
+    fn fields<const STORED: bool>(
+        &self,
+        signals: &[&Signal; MAX_LANES],
+        t: R,
+        p: [R; 2],
+        memos: &mut Memos,
+    ) -> R {
         let mut jq = [0.0; MAX_LANES];
         for (i, jq) in jq.iter_mut().enumerate().take(R::LANES) {
             let (t, x) = (t.lane(i), Vec2::new(p[0].lane(i), p[1].lane(i)));
-            *jq = signals[i].value(t, &x);
+            *jq = signals[i].value_in(t, &x, &mut memos[i]);
             let b = &self.barriers[i];
             if STORED && !matches!(b, LaneBarrier::None) {
                 *jq += b.value(t, x[0], x[1]);
@@ -137,6 +148,16 @@ impl<'a, R: Real> Measure<'a, R> {
         }
         R::from_fn(|i| jq[i])
     }
+}
+
+/// What each lane's evaluations of its signal share ([`Signal::value_in`]): kept by a kernel
+/// beside its measurement, so that the measurement stays shared (and its numbers in
+/// registers) while the memos change.
+pub(crate) type Memos = [Memo; MAX_LANES];
+
+/// No lane's memo.
+pub(crate) fn memos() -> Memos {
+    std::array::from_fn(|_| Memo::new())
 }
 
 /// A lane's stored obstacle as the kernel evaluates its barrier: for a static obstacle with the

@@ -6,7 +6,7 @@
 //! what `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, PointMassEsc};
-use crate::columns::{at_stage, LawKernel, Measure, StageLookup};
+use crate::columns::{at_stage, memos, LawKernel, Measure, Memos, StageLookup};
 use crate::lanes::{wide, Avx2};
 use crate::{Dither, HybridController, Logic};
 use hybrid_core::{rk4, FlowKernel, Real, MAX_LANES};
@@ -32,12 +32,20 @@ impl<R: Real> FlowKernel<4, R> for Columns<'_, R> {
 /// The point-mass lanes as columns: gains and measurement as lanes of `R`, and per lane what
 /// stays scalar (the dither's table, a stored obstacle's barrier).
 pub struct Columns<'a, R: Real> {
+    flow: Flow<'a, R>,
+    /// The stage times' values at the last step's end.
+    lookup: StageLookup<2>,
+    /// What each lane's evaluations of its signal share, beside the flow's shared numbers.
+    memos: Memos,
+    avx2: Option<Avx2>,
+}
+
+/// What the flow map of every lane reads: gains and measurement as lanes of `R`, and per lane
+/// what stays scalar.
+struct Flow<'a, R: Real> {
     gains: Gains<R>,
     measure: Measure<'a, R>,
     dithers: Dithers<'a>,
-    /// The dither at the last step's end.
-    lookup: StageLookup<2>,
-    avx2: Option<Avx2>,
 }
 
 impl<'a, R: Real> Columns<'a, R> {
@@ -53,14 +61,18 @@ impl<'a, R: Real> Columns<'a, R> {
         }
         let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
         let dithers: [&Dither; MAX_LANES] = std::array::from_fn(|i| &lane(i).0.law.dither);
-        Some(Columns {
+        let flow = Flow {
             gains: Gains::lanes(|i| &lane(i).0.law.params),
             measure,
             dithers: Dithers {
                 shared: (1..R::LANES).all(|i| dithers[i].same_as(dithers[0])),
                 dithers,
             },
+        };
+        Some(Columns {
+            flow,
             lookup: StageLookup::new(),
+            memos: memos(),
             avx2: Avx2::detect::<R>(),
         })
     }
@@ -71,28 +83,36 @@ impl<'a, R: Real> Columns<'a, R> {
     /// closure inlines into `wide`'s AVX2 code: one not inlined would be compiled without it.
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
+        let Columns {
+            flow,
+            lookup,
+            memos,
+            avx2,
+        } = self;
         wide(
-            self.avx2,
+            *avx2,
             #[inline(always)]
             move || {
-                let d = &self.dithers;
-                let sc = self.lookup.step(
+                let d = &flow.dithers;
+                let sc = lookup.step(
                     d.shared,
                     t,
                     h,
                     #[inline(always)]
                     |i, t, guess| d.at(i, t, guess),
                 );
-                match (self.measure.any_stored, self.measure.perturbed) {
-                    (false, false) => self.stages::<false, false>(t, x, h, &sc),
-                    (false, true) => self.stages::<false, true>(t, x, h, &sc),
-                    (true, false) => self.stages::<true, false>(t, x, h, &sc),
-                    (true, true) => self.stages::<true, true>(t, x, h, &sc),
+                match (flow.measure.any_stored, flow.measure.perturbed) {
+                    (false, false) => flow.stages::<false, false>(t, x, h, &sc, memos),
+                    (false, true) => flow.stages::<false, true>(t, x, h, &sc, memos),
+                    (true, false) => flow.stages::<true, false>(t, x, h, &sc, memos),
+                    (true, true) => flow.stages::<true, true>(t, x, h, &sc, memos),
                 }
             },
         )
     }
+}
 
+impl<R: Real> Flow<'_, R> {
     /// The four stages with the dither `sc` at t, t + h/2 and t + h.
     #[inline(always)]
     fn stages<const STORED: bool, const PERTURBED: bool>(
@@ -101,13 +121,14 @@ impl<'a, R: Real> Columns<'a, R> {
         x: &[R; 4],
         h: R,
         sc: &[[R; 2]; 3],
+        memos: &mut Memos,
     ) -> [R; 4] {
         rk4(
             t,
             x,
             h,
             #[inline(always)]
-            |stage, ts, xs| self.flow::<STORED, PERTURBED>(ts, xs, at_stage(sc, stage)),
+            |stage, ts, xs| self.flow::<STORED, PERTURBED>(ts, xs, at_stage(sc, stage), memos),
         )
     }
 
@@ -119,9 +140,10 @@ impl<'a, R: Real> Columns<'a, R> {
         t: R,
         x: &[R; 4],
         [s, c]: [R; 2],
+        memos: &mut Memos,
     ) -> [R; 4] {
         let sc = (s, c);
-        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]]);
+        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]], memos);
         let xi = [x[2], x[3]];
         self.gains.rates(sc, xi, self.gains.velocity(sc, xi), jq, e)
     }

@@ -10,7 +10,9 @@
 //! the border being extended by Keys's own boundary rule f[-1] = 3 f[0] - 3 f[1] + f[2] (and its
 //! mirror at the far side). The interpolant passes through every node, reproduces quadratic
 //! data exactly (Keys's kernel is third-order) and has a continuous gradient everywhere inside
-//! the grid's rectangle, the border cells included.
+//! the grid's rectangle, the border cells included. On each cell the interpolant is a bicubic
+//! polynomial in the cell's fractions, computed once from the cell's neighbourhood ([`Patch`]),
+//! which a run keeps while it stays in the cell.
 //!
 //! Outside the rectangle the signal is `J(x) = G(p) + |x - p|^2`, p being x clamped onto the
 //! rectangle: continuous across the border and rising away from it, so a vehicle that leaves the
@@ -54,6 +56,8 @@ pub struct Grid {
     inverse: Vec2,
     /// The upper-right corner origin + ((nx - 1) dx, (ny - 1) dy).
     upper: Vec2,
+    /// (n - 1, n - 2) along x1 and x2: the last node and the last cell.
+    last: [(f64, i32); 2],
     min: f64,
     max: f64,
 }
@@ -102,6 +106,7 @@ impl Grid {
             values: values.into(),
             inverse: Vec2::new(1.0 / spacing.x, 1.0 / spacing.y),
             upper: upper_corner(origin, spacing, nx, ny),
+            last: [nx, ny].map(|n| ((n - 1) as f64, n as i32 - 2)),
             min,
             max,
         })
@@ -134,17 +139,52 @@ impl Grid {
     /// outside it, p being x clamped onto the rectangle (docs/model.md §2.3, (2.8)).
     #[inline]
     pub fn value(&self, x: &Vec2) -> f64 {
-        let (bx, wx) = stencil(x.x, self.origin.x, self.inverse.x, self.nx);
-        let (by, wy) = stencil(x.y, self.origin.y, self.inverse.y, self.ny);
-        let start = by * self.nx + bx;
-        let row = |k: usize| {
-            let r = &self.values[start + k * self.nx..][..4];
-            (wx[0] * r[0] + wx[1] * r[1]) + (wx[2] * r[2] + wx[3] * r[3])
-        };
-        let g = (wy[0] * row(0) + wy[1] * row(1)) + (wy[2] * row(2) + wy[3] * row(3));
+        self.value_in(x, &mut Patch::new())
+    }
+
+    /// [`Grid::value`], with the interpolant's polynomial on x's cell taken from `patch` where
+    /// it holds that cell's, and left there otherwise: the same number, at a fraction of the
+    /// cost while a run stays in one cell.
+    #[inline]
+    pub fn value_in(&self, x: &Vec2, patch: &mut Patch) -> f64 {
+        let (cx, tx) = cell(x.x, self.origin.x, self.inverse.x, self.last[0]);
+        let (cy, ty) = cell(x.y, self.origin.y, self.inverse.y, self.last[1]);
+        let key = cy * self.nx + cx;
+        if patch.cell != key {
+            *patch = self.patch(cx, cy);
+        }
+        let g = patch.value(tx, ty);
         let ex = x.x - x.x.clamp(self.origin.x, self.upper.x);
         let ey = x.y - x.y.clamp(self.origin.y, self.upper.y);
         g + ex * ex + ey * ey
+    }
+
+    /// The interpolant on cell (cx, cy) as a polynomial in the cell's fractions (t, s):
+    /// G = sum a[i][j] t^i s^j, a = Wx^T F Wy, F the 4 x 4 neighbourhood and Wx, Wy the
+    /// kernel's weights as cubics ([`weights`]).
+    #[inline(never)]
+    fn patch(&self, cx: usize, cy: usize) -> Patch {
+        let (bx, wx) = weights(cx, self.nx);
+        let (by, wy) = weights(cy, self.ny);
+        // r[l][i]: row l of the neighbourhood, as a cubic in t.
+        let mut r = [[0.0; 4]; 4];
+        for (l, r) in r.iter_mut().enumerate() {
+            let f = &self.values[(by + l) * self.nx + bx..][..4];
+            for (i, r) in r.iter_mut().enumerate() {
+                *r = (f[0] * wx[0][i] + f[1] * wx[1][i]) + (f[2] * wx[2][i] + f[3] * wx[3][i]);
+            }
+        }
+        let mut a = [[0.0; 4]; 4];
+        for (i, a) in a.iter_mut().enumerate() {
+            for (j, a) in a.iter_mut().enumerate() {
+                *a = (wy[0][j] * r[0][i] + wy[1][j] * r[1][i])
+                    + (wy[2][j] * r[2][i] + wy[3][j] * r[3][i]);
+            }
+        }
+        Patch {
+            cell: cy * self.nx + cx,
+            a,
+        }
     }
 
     /// The position of node (0, 0).
@@ -252,31 +292,83 @@ fn check_values(nx: usize, ny: usize, values: &[f64]) -> Result<(), ParamError> 
     }
 }
 
-/// The first of the 4 nodes along one axis that weigh in at coordinate `x`, and their weights:
-/// Keys's cubic convolution kernel (a = -1/2) at the fraction t of the cell, with the border's
-/// extrapolated node folded into the 4 real ones. Outside the grid, the weights of the nearest
-/// border point.
+/// The cell along one axis that holds coordinate `x`, and x's fraction t in [0, 1] of it: the
+/// nearest border point's outside the grid. `last` is (n - 1, n - 2) for n nodes on the axis.
 #[inline(always)]
-fn stencil(x: f64, lower: f64, inverse: f64, n: usize) -> (usize, [f64; 4]) {
-    let u = ((x - lower) * inverse).clamp(0.0, (n - 1) as i32 as f64);
+fn cell(x: f64, lower: f64, inverse: f64, last: (f64, i32)) -> (usize, f64) {
+    let u = ((x - lower) * inverse).clamp(0.0, last.0);
     // u >= 0 (or NaN, which casts to 0), so the cast is the floor; n <= MAX_NODES fits an i32,
     // whose conversions are single instructions.
-    let cell = (u as i32).min(n as i32 - 2);
-    let t = u - cell as f64;
-    let cell = cell as usize;
-    let (t2, t3) = (t * t, t * t * t);
-    let wm = 0.5 * (-t3 + 2.0 * t2 - t);
-    let w0 = 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0);
-    let w1 = 0.5 * (-3.0 * t3 + 4.0 * t2 + t);
-    let w2 = 0.5 * (t3 - t2);
+    let cell = (u as i32).min(last.1);
+    (cell as usize, u - cell as f64)
+}
+
+/// The first of the 4 nodes along one axis that weigh in on `cell`, and their weights as cubics
+/// in the cell's fraction t (w[k][i]: node k's, of t^i): Keys's cubic convolution kernel
+/// (a = -1/2), with the border's extrapolated node folded into the 4 real ones.
+fn weights(cell: usize, n: usize) -> (usize, [[f64; 4]; 4]) {
+    // The interior's: w_-1 = (-t^3 + 2t^2 - t)/2, w_0 = (3t^3 - 5t^2 + 2)/2,
+    // w_1 = (-3t^3 + 4t^2 + t)/2, w_2 = (t^3 - t^2)/2.
     if cell == 0 {
         // f[-1] = 3 f[0] - 3 f[1] + f[2].
-        (0, [w0 + 3.0 * wm, w1 - 3.0 * wm, w2 + wm, 0.0])
+        let w = [
+            [1.0, -1.5, 0.5, 0.0],
+            [0.0, 2.0, -1.0, 0.0],
+            [0.0, -0.5, 0.5, 0.0],
+            [0.0; 4],
+        ];
+        (0, w)
     } else if cell == n - 2 {
         // f[n] = 3 f[n-1] - 3 f[n-2] + f[n-3].
-        (n - 4, [0.0, wm + w2, w0 - 3.0 * w2, w1 + 3.0 * w2])
+        let w = [
+            [0.0; 4],
+            [0.0, -0.5, 0.5, 0.0],
+            [1.0, 0.0, -1.0, 0.0],
+            [0.0, 0.5, 0.5, 0.0],
+        ];
+        (n - 4, w)
     } else {
-        (cell - 1, [wm, w0, w1, w2])
+        let w = [
+            [0.0, -0.5, 1.0, -0.5],
+            [1.0, 0.0, -2.5, 1.5],
+            [0.0, 0.5, 2.0, -1.5],
+            [0.0, 0.0, -0.5, 0.5],
+        ];
+        (cell - 1, w)
+    }
+}
+
+/// The interpolant of a grid on one of its cells, as a polynomial in the cell's fractions
+/// ([`Grid::value_in`]), or on none.
+#[derive(Debug, Clone)]
+pub struct Patch {
+    /// The cell cy nx + cx; usize::MAX for none.
+    cell: usize,
+    /// G = sum a[i][j] t^i s^j.
+    a: [[f64; 4]; 4],
+}
+
+impl Default for Patch {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Patch {
+    /// No cell's.
+    pub const fn new() -> Self {
+        Self {
+            cell: usize::MAX,
+            a: [[0.0; 4]; 4],
+        }
+    }
+
+    /// G at the fractions (t, s), by Horner's rule in t and then in s.
+    #[inline(always)]
+    fn value(&self, t: f64, s: f64) -> f64 {
+        let a = &self.a;
+        let row = |j: usize| ((a[3][j] * t + a[2][j]) * t + a[1][j]) * t + a[0][j];
+        ((row(3) * s + row(2)) * s + row(1)) * s + row(0)
     }
 }
 
@@ -583,7 +675,12 @@ mod tests {
         for k in 0..ny {
             for i in 0..nx {
                 let x = Vec2::new(-1.0 + 0.5 * i as f64, 2.0 + 0.25 * k as f64);
-                assert_eq!(grid.value(&x), values[k * nx + i], "node ({i}, {k})");
+                let (g, v) = (grid.value(&x), values[k * nx + i]);
+                // A node starts its cell (t = s = 0) but on the far borders, where it ends one.
+                match i + 1 < nx && k + 1 < ny {
+                    true => assert_eq!(g, v, "node ({i}, {k})"),
+                    false => assert!((g - v).abs() < 1e-15, "node ({i}, {k}): {g} vs {v}"),
+                }
             }
         }
         // Any spacing: to rounding.

@@ -6,6 +6,7 @@
 //! quadratic, the Gaussian and the plume are centred on the source; a mixture's peaks, a grid
 //! and an expression are written in the plane's own coordinates.
 
+use crate::elementary::exp;
 use crate::geometry::Vec2;
 use crate::{Expr, Motion};
 use hybrid_core::param::{positive, ParamError};
@@ -16,7 +17,7 @@ mod plume;
 #[cfg(feature = "serde")]
 mod table;
 
-pub use grid::{Grid, GridFileError, MAX_FILE_BYTES, MIN_SIDE};
+pub use grid::{Grid, GridFileError, Patch, MAX_FILE_BYTES, MIN_SIDE};
 pub use plume::{k0_scaled, Frame, Plume};
 #[cfg(feature = "serde")]
 pub use table::{reading_files_from, Holds, PeakTable, SignalKind, SignalTable, WindTable};
@@ -80,7 +81,13 @@ impl GridField {
     /// J at `x` (2.8): G(x), or max G - G(x) for a concentration.
     #[inline]
     pub fn value(&self, x: &Vec2) -> f64 {
-        let g = self.grid.value(x);
+        self.value_in(x, &mut Patch::new())
+    }
+
+    /// [`GridField::value`] through `patch` ([`Grid::value_in`]).
+    #[inline]
+    pub fn value_in(&self, x: &Vec2, patch: &mut Patch) -> f64 {
+        let g = self.grid.value_in(x, patch);
         match self.concentration {
             true => self.grid.max() - g,
             false => g,
@@ -227,47 +234,131 @@ impl Signal {
         }
     }
 
-    /// J(t, x) (docs/model.md §2.3, (2.1)-(2.10)).
+    /// J(t, x) (docs/model.md §2.3, (2.1)-(2.10)): the quadratic around a fixed source inline,
+    /// every other field in a call (so that the code that asks stays small).
     #[inline]
     pub fn value(&self, t: f64, x: &Vec2) -> f64 {
-        match self.motion {
-            Motion::Static => self.field_value(t, x),
-            _ => self.moving_value(t, x),
+        match self.is_static_quadratic() {
+            true => (x - self.target).norm_squared(),
+            false => self.value_of_field(t, x),
         }
     }
 
-    /// J of a moving source: the field at x less the source's displacement (2.10).
-    #[cold]
+    /// [`Signal::value`] of a field other than the static quadratic.
     #[inline(never)]
-    fn moving_value(&self, t: f64, x: &Vec2) -> f64 {
-        let shift = self.motion.position(self.target, t) - self.target;
-        self.field_value(t, &(x - shift))
+    fn value_of_field(&self, t: f64, x: &Vec2) -> f64 {
+        let shift = |t| self.motion.position(self.target, t) - self.target;
+        self.evaluate(t, x, shift, |g: &GridField, x: &Vec2| g.value(x))
     }
 
-    /// F(t, x), the field as written.
-    #[inline]
-    fn field_value(&self, t: f64, x: &Vec2) -> f64 {
+    /// [`Signal::value`], with what one run's evaluations share kept in `memo` (a moving
+    /// source's recent positions, a grid's cell): the same number, for less.
+    #[inline(always)]
+    pub fn value_in(&self, t: f64, x: &Vec2, memo: &mut Memo) -> f64 {
+        let Memo { shifts, patch } = memo;
+        let shift = |t| shifts.shift(t, || self.motion.position(self.target, t) - self.target);
+        self.evaluate(t, x, shift, |g: &GridField, x: &Vec2| g.value_in(x, patch))
+    }
+
+    /// J(t, x) with the source's shift x*(t) - x*_0 at t by `shift` (2.10) and a grid's value
+    /// by `grid`.
+    #[inline(always)]
+    fn evaluate(
+        &self,
+        t: f64,
+        x: &Vec2,
+        shift: impl FnOnce(f64) -> Vec2,
+        grid: impl FnOnce(&GridField, &Vec2) -> f64,
+    ) -> f64 {
+        match self.motion {
+            Motion::Static => self.field_value(t, x, grid),
+            _ => self.field_value(t, &(x - shift(t)), grid),
+        }
+    }
+
+    /// F(t, x), the field as written, with a grid's value by `grid`: inlined into the kernels,
+    /// the costly arms calls.
+    #[inline(always)]
+    fn field_value(&self, t: f64, x: &Vec2, grid: impl FnOnce(&GridField, &Vec2) -> f64) -> f64 {
         let r2 = || (x - self.target).norm_squared();
         match &self.field {
             Field::Quadratic => r2(),
             Field::Gaussian { amplitude, width } => {
-                amplitude * (1.0 - (-r2() / (2.0 * width * width)).exp())
+                amplitude * (1.0 - exp(-r2() / (2.0 * width * width)))
             }
             Field::Mixture(peaks) => mixture(peaks, x),
             Field::Plume(p) => p.peak - p.frame.concentration(&(x - self.target)),
-            Field::Grid(g) => g.value(x),
+            Field::Grid(g) => grid(g, x),
             Field::Expression(e) => e.eval(x[0], x[1], t),
         }
     }
 }
 
+/// What a run's evaluations of its signal share ([`Signal::value_in`]): the source's shift at
+/// the two latest times asked, and a grid's polynomial on the latest cell.
+#[derive(Debug, Clone, Default)]
+pub struct Memo {
+    shifts: Shifts,
+    patch: Patch,
+}
+
+impl Memo {
+    /// Nothing kept.
+    pub const fn new() -> Self {
+        Self {
+            shifts: Shifts::new(),
+            patch: Patch::new(),
+        }
+    }
+}
+
+/// A moving source's shift at the two latest times asked: an RK4 step asks at t, twice at
+/// t + h/2 and at t + h, and the next step starts at t + h, so two of its four are new.
+#[derive(Debug, Clone)]
+struct Shifts {
+    /// (t, x*(t) - x*_0); t NaN for none.
+    kept: [(f64, Vec2); 2],
+    /// The entry written last.
+    newest: usize,
+}
+
+impl Default for Shifts {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Shifts {
+    const fn new() -> Self {
+        Self {
+            kept: [(f64::NAN, Vec2::new(0.0, 0.0)); 2],
+            newest: 0,
+        }
+    }
+
+    /// The shift at t: kept, or computed by `shift` and kept in place of the older entry.
+    #[inline(always)]
+    fn shift(&mut self, t: f64, shift: impl FnOnce() -> Vec2) -> Vec2 {
+        // Bit equality: the same t gives the same shift (NaN never matches).
+        for (ts, v) in self.kept {
+            if ts.to_bits() == t.to_bits() {
+                return v;
+            }
+        }
+        let v = shift();
+        self.newest ^= 1;
+        self.kept[self.newest] = (t, v);
+        v
+    }
+}
+
 /// sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.7).
-#[inline(never)]
+#[inline(always)]
 fn mixture(peaks: &[Peak], x: &Vec2) -> f64 {
     let mut j = 0.0;
     for p in peaks {
         let r2 = (x - p.center).norm_squared();
-        j += p.amplitude * (1.0 - (-r2 / (2.0 * p.width * p.width)).exp());
+        j += p.amplitude * (1.0 - exp(-r2 / (2.0 * p.width * p.width)));
     }
     j
 }

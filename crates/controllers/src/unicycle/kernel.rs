@@ -7,7 +7,7 @@
 //! `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, UnicycleEsc};
-use crate::columns::{at_stage, LawKernel, Measure, StageLookup};
+use crate::columns::{at_stage, memos, LawKernel, Measure, Memos, StageLookup};
 use crate::lanes::{wide, Avx2};
 use crate::{HybridController, Logic};
 use hybrid_core::{rk4, FlowKernel, Real, MAX_LANES};
@@ -33,12 +33,20 @@ impl<R: Real> FlowKernel<4, R> for Columns<'_, R> {
 /// The unicycle lanes as columns: gains and measurement as lanes of `R`, and per lane what
 /// stays scalar (the dither's and the heading's tables, a stored obstacle's barrier).
 pub struct Columns<'a, R: Real> {
+    flow: Flow<'a, R>,
+    /// The stage times' values at the last step's end.
+    lookup: StageLookup<4>,
+    /// What each lane's evaluations of its signal share, beside the flow's shared numbers.
+    memos: Memos,
+    avx2: Option<Avx2>,
+}
+
+/// What the flow map of every lane reads: gains and measurement as lanes of `R`, and per lane
+/// what stays scalar.
+struct Flow<'a, R: Real> {
     gains: Gains<R>,
     measure: Measure<'a, R>,
     laws: Laws<'a>,
-    /// The dither and the heading at the last step's end.
-    lookup: StageLookup<4>,
-    avx2: Option<Avx2>,
 }
 
 impl<'a, R: Real> Columns<'a, R> {
@@ -55,14 +63,18 @@ impl<'a, R: Real> Columns<'a, R> {
         }
         let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
         let laws: [&UnicycleEsc; MAX_LANES] = std::array::from_fn(|i| &lane(i).0.law);
-        Some(Columns {
+        let flow = Flow {
             gains: Gains::lanes(|i| laws[i]),
             measure,
             laws: Laws {
                 shared: (1..R::LANES).all(|i| laws[i].same_trig(laws[0])),
                 laws,
             },
+        };
+        Some(Columns {
+            flow,
             lookup: StageLookup::new(),
+            memos: memos(),
             avx2: Avx2::detect::<R>(),
         })
     }
@@ -74,28 +86,36 @@ impl<'a, R: Real> Columns<'a, R> {
     /// compiled without it.
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
+        let Columns {
+            flow,
+            lookup,
+            memos,
+            avx2,
+        } = self;
         wide(
-            self.avx2,
+            *avx2,
             #[inline(always)]
             move || {
-                let laws = &self.laws;
-                let trig = self.lookup.step(
+                let laws = &flow.laws;
+                let trig = lookup.step(
                     laws.shared,
                     t,
                     h,
                     #[inline(always)]
                     |i, t, guess| laws.laws[i].trig(t, guess),
                 );
-                match (self.measure.any_stored, self.measure.perturbed) {
-                    (false, false) => self.stages::<false, false>(t, x, h, &trig),
-                    (false, true) => self.stages::<false, true>(t, x, h, &trig),
-                    (true, false) => self.stages::<true, false>(t, x, h, &trig),
-                    (true, true) => self.stages::<true, true>(t, x, h, &trig),
+                match (flow.measure.any_stored, flow.measure.perturbed) {
+                    (false, false) => flow.stages::<false, false>(t, x, h, &trig, memos),
+                    (false, true) => flow.stages::<false, true>(t, x, h, &trig, memos),
+                    (true, false) => flow.stages::<true, false>(t, x, h, &trig, memos),
+                    (true, true) => flow.stages::<true, true>(t, x, h, &trig, memos),
                 }
             },
         )
     }
+}
 
+impl<R: Real> Flow<'_, R> {
     /// The four stages with the dither and the heading `trig` at t, t + h/2 and t + h.
     #[inline(always)]
     fn stages<const STORED: bool, const PERTURBED: bool>(
@@ -104,13 +124,14 @@ impl<'a, R: Real> Columns<'a, R> {
         x: &[R; 4],
         h: R,
         trig: &[[R; 4]; 3],
+        memos: &mut Memos,
     ) -> [R; 4] {
         rk4(
             t,
             x,
             h,
             #[inline(always)]
-            |stage, ts, xs| self.flow::<STORED, PERTURBED>(ts, xs, at_stage(trig, stage)),
+            |stage, ts, xs| self.flow::<STORED, PERTURBED>(ts, xs, at_stage(trig, stage), memos),
         )
     }
 
@@ -123,8 +144,9 @@ impl<'a, R: Real> Columns<'a, R> {
         t: R,
         x: &[R; 4],
         [s, c, sh, ch]: [R; 4],
+        memos: &mut Memos,
     ) -> [R; 4] {
-        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]]);
+        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]], memos);
         let heading = ((sh, ch), self.gains.turn_rate());
         self.gains.rates((s, c), heading, x[3], jq, e)
     }
