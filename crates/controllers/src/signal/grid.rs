@@ -144,7 +144,8 @@ impl Grid {
 
     /// [`Grid::value`], with the interpolant's polynomial on x's cell taken from `patch` where
     /// it holds that cell's, and left there otherwise: the same number, at a fraction of the
-    /// cost while a run stays in one cell.
+    /// cost while a run stays in one cell. A patch serves one grid: new, or last used with this
+    /// one.
     #[inline]
     pub fn value_in(&self, x: &Vec2, patch: &mut Patch) -> f64 {
         let (cx, tx) = cell(x.x, self.origin.x, self.inverse.x, self.last[0]);

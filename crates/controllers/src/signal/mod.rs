@@ -339,9 +339,9 @@ impl Shifts {
     /// The shift at t: kept, or computed by `shift` and kept in place of the older entry.
     #[inline(always)]
     fn shift(&mut self, t: f64, shift: impl FnOnce() -> Vec2) -> Vec2 {
-        // Bit equality: the same t gives the same shift (NaN never matches).
+        // The same t gives the same shift (NaN, the empty entries' t, never matches).
         for (ts, v) in self.kept {
-            if ts.to_bits() == t.to_bits() {
+            if ts == t {
                 return v;
             }
         }
