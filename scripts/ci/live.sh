@@ -43,3 +43,28 @@ wait "$pid"
 "$hsim" run --out "$out/plain" "$scenario" > /dev/null
 cmp "$out/live/pm_two_obstacles.mcap" "$out/plain/pm_two_obstacles.mcap"
 echo "the live run's log is byte-identical to the plain run's"
+
+echo "-- playback controls and parameters, then Ctrl-C"
+"$hsim" run --live --port "$port" --speed 2 --out "$out/controls" "$scenario" &
+pid=$!
+wait_for_port
+python3 scripts/checks/live_controls.py "ws://127.0.0.1:$port" --hsim "$hsim" \
+  --scenario "$scenario" --timeout 90
+kill -INT "$pid"
+code=0
+wait "$pid" || code=$?
+test "$code" -eq 130 || { echo "Ctrl-C: exit $code, expected 130" >&2; exit 1; }
+test -z "$(ls -A "$out/controls")" || { echo "Ctrl-C left files: $(ls -A "$out/controls")" >&2; exit 1; }
+echo "Ctrl-C after the controls: exit 130, nothing left behind"
+
+echo "-- after the end (--stay): a new parameter reruns the scenario into the log; a seek replays"
+"$hsim" run --live --stay --port "$port" --speed 100000 --out "$out/stay" "$scenario" &
+pid=$!
+wait_for_port
+python3 scripts/checks/live_controls.py "ws://127.0.0.1:$port" \
+  --after-end "$out/stay/pm_two_obstacles.mcap" --speed 100000 --timeout 120
+kill -INT "$pid"
+code=0
+wait "$pid" || code=$?
+test "$code" -eq 0 || { echo "Ctrl-C after the end: exit $code, expected 0" >&2; exit 1; }
+python3 scripts/checks/check_logs.py "$out/stay/pm_two_obstacles.mcap"

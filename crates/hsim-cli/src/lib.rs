@@ -26,6 +26,7 @@ pub mod runlog;
 pub mod runner;
 pub mod scenario;
 pub mod schema;
+pub mod session;
 pub mod sweep;
 
 pub use error::{Error, Location};

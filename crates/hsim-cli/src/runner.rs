@@ -1,7 +1,7 @@
 //! Runs a validated scenario: builds the controller, streams the solution to the outcome, the
 //! MCAP log and the progress bar, and puts the log in place only once it is complete.
 
-use crate::log::live::{LiveOptions, LiveView};
+use crate::log::live::LiveView;
 use crate::log::{with_background_log, Encoder, FieldArea, Header, McapSink, HSIM_VERSION};
 use crate::scenario::{Controller, Scenario};
 use crate::Error;
@@ -42,8 +42,9 @@ pub struct RunOptions<'a> {
     pub bar: Option<&'a ProgressBar>,
     /// Set (by a signal handler) to stop the run within a simulated second.
     pub stop: Option<&'a AtomicBool>,
-    /// Serve the run live over the Foxglove WebSocket protocol (docs/foxglove.md).
-    pub live: Option<LiveOptions>,
+    /// Serve the run live over the Foxglove WebSocket protocol (docs/foxglove.md); its
+    /// control's abandon flag stops the run as the stop flag does.
+    pub live: Option<&'a LiveView>,
 }
 
 impl<'a> RunOptions<'a> {
@@ -65,18 +66,19 @@ impl<'a> RunOptions<'a> {
 }
 
 /// Once per simulated second: advances the bar; every 4096 steps it sees and once per simulated
-/// second: looks at the stop flag, so that a run stops within a simulated second. Steps in a
+/// second: looks at the stop flags, so that a run stops within a simulated second. Steps in a
 /// quiet region it sees in batch form, once a simulated second ([`Observer::quiet`]).
 struct Progress<'a> {
     bar: Option<&'a ProgressBar>,
-    stop: Option<&'a AtomicBool>,
+    /// The signal's flag, and the live view's abandon flag.
+    stop: [Option<&'a AtomicBool>; 2],
     next: f64,
     steps: u32,
 }
 
 impl<'a> Progress<'a> {
     /// Before the run's first step.
-    fn new(bar: Option<&'a ProgressBar>, stop: Option<&'a AtomicBool>) -> Self {
+    fn new(bar: Option<&'a ProgressBar>, stop: [Option<&'a AtomicBool>; 2]) -> Self {
         Self {
             bar,
             stop,
@@ -86,9 +88,14 @@ impl<'a> Progress<'a> {
     }
 
     fn stopped(&self) -> ControlFlow<()> {
-        match self.stop {
-            Some(stop) if stop.load(Ordering::Relaxed) => ControlFlow::Break(()),
-            _ => ControlFlow::Continue(()),
+        match self
+            .stop
+            .iter()
+            .flatten()
+            .any(|s| s.load(Ordering::Relaxed))
+        {
+            true => ControlFlow::Break(()),
+            false => ControlFlow::Continue(()),
         }
     }
 }
@@ -204,8 +211,6 @@ pub struct Ensemble<'a> {
     pub bars: &'a [ProgressBar],
     /// Set (by a signal handler) to stop every run within a simulated second.
     pub stop: Option<&'a AtomicBool>,
-    /// Serve the runs live over the Foxglove WebSocket protocol (docs/foxglove.md).
-    pub live: Option<LiveOptions>,
     /// Every run on its own, never in lockstep batches (the results are the same either way).
     pub scalar: bool,
 }
@@ -216,7 +221,6 @@ impl Ensemble<'_> {
         log_dir: None,
         bars: &[],
         stop: None,
-        live: None,
         scalar: false,
     };
 
@@ -226,7 +230,7 @@ impl Ensemble<'_> {
             out_dir: self.log_dir,
             bar: self.bars.get(i),
             stop: self.stop,
-            live: self.live,
+            live: None,
         }
     }
 }
@@ -239,12 +243,11 @@ enum Batch<'s> {
 }
 
 /// Which runs of `scs` go through lockstep batches, and in which batches; the others run one
-/// by one. The one place that decides: batches when `opts` asks for no logs, no live view and
-/// no `scalar`, of the runs [`lockstep_law`] accepts, each batch of one law, [`batch_size`]
+/// by one. The one place that decides: batches when `opts` asks for no logs and no `scalar`, of the runs [`lockstep_law`] accepts, each batch of one law, [`batch_size`]
 /// runs to a task and never one alone (its lanes' copies would be computed for nothing).
 /// Batches write no logs: a log streams from its run's own thread.
 fn plan<'s>(scs: &[&'s Scenario], opts: &Ensemble<'_>) -> (Vec<Batch<'s>>, Vec<usize>) {
-    let may_batch = !opts.scalar && opts.log_dir.is_none() && opts.live.is_none();
+    let may_batch = !opts.scalar && opts.log_dir.is_none();
     let (mut point_mass, mut unicycle, mut single) = (Vec::new(), Vec::new(), Vec::new());
     for (i, sc) in scs.iter().enumerate() {
         match lockstep_law(sc).filter(|_| may_batch) {
@@ -357,7 +360,7 @@ fn run_lanes<L: FlowLaw<4> + Clone>(
         ctrl,
         sim: &scs[i].sim,
         params: scs[i].outcome,
-        obs: Progress::new(opts.bars.get(i), opts.stop),
+        obs: Progress::new(opts.bars.get(i), [opts.stop, None]),
     });
     let mut outcomes = Vec::new();
     run_lockstep::<4, LANES, hybrid_core::F64x4, _, _, _>(runs, |k, r| {
@@ -395,7 +398,8 @@ fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
     let ctrl = HybridController::new(law, sc.setting.clone(), sc.start, sc.q0)
         .map_err(|e| param_error(sc, e))?;
     let started = Instant::now();
-    let mut progress = Progress::new(opts.bar, opts.stop);
+    let abandon = opts.live.map(|v| v.control().abandoned());
+    let mut progress = Progress::new(opts.bar, [opts.stop, abandon]);
     let (outcome, log) = match opts.out_dir {
         None if opts.live.is_none() => (simulate(sc, &ctrl, &mut progress)?, None),
         None => (write_log(sc, &ctrl, None, opts.live, &mut progress)?, None),
@@ -447,7 +451,7 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
     sc: &Scenario,
     ctrl: &HybridController<L>,
     tmp_path: Option<&Path>,
-    live: Option<LiveOptions>,
+    live: Option<&LiveView>,
     progress: &mut Progress<'_>,
 ) -> Result<Outcome, Error> {
     let mcap_err = |source| Error::Mcap {
@@ -475,9 +479,9 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
         None => None,
     };
     let live = live
-        .map(|o| {
-            LiveView::start(o, &header.extra_names).map_err(|source| Error::Live {
-                port: o.port,
+        .map(|v| {
+            v.sink(&header.extra_names).map_err(|source| Error::Live {
+                port: v.port(),
                 source,
             })
         })

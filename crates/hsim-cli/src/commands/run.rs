@@ -5,7 +5,7 @@ use super::{fail, stop_flag, Done, Outcome};
 use crate::log::live::{LiveOptions, Speed, DEFAULT_PORT, DEFAULT_SPEED};
 use crate::runner::{run_ensemble, Ensemble, RunReport};
 use crate::scenario::{self, Scenario};
-use crate::{outln, progress, Error};
+use crate::{outln, progress, session, Error};
 use indicatif::{MultiProgress, ProgressBar};
 use std::io::Write;
 use std::path::PathBuf;
@@ -84,6 +84,10 @@ pub struct RunArgs {
     #[arg(long, default_value_t = DEFAULT_SPEED, requires = "live",
           allow_negative_numbers = true)]
     pub speed: f64,
+    /// Keep serving the live view once the run has ended, for seeks and new parameters from
+    /// Foxglove, until Ctrl-C.
+    #[arg(long, requires = "live")]
+    pub stay: bool,
     /// With --no-log, run every point-mass or unicycle scenario on its own rather than in
     /// lockstep batches (the results are the same either way).
     #[arg(long)]
@@ -97,6 +101,7 @@ impl RunArgs {
             port: self.port,
             speed,
             stop: Some(stop),
+            stay: self.stay,
         };
         Ok(self
             .live
@@ -121,6 +126,9 @@ pub fn run(args: RunArgs, out: &mut dyn Write) -> Outcome {
         std::fs::create_dir_all(d).map_err(|e| fail(Error::write(d, e)))?;
         remove_stale(d, &scenarios).map_err(fail)?;
     }
+    if let Some(live) = live {
+        return run_live_view(&scenarios[0], live, dir, &args, out);
+    }
     let multi = MultiProgress::with_draw_target(progress::target());
     let style = progress::style(
         "{prefix:>24} [{bar:40}] {pos}/{len} s simulated  {elapsed_precise} (eta {eta})",
@@ -138,7 +146,6 @@ pub fn run(args: RunArgs, out: &mut dyn Write) -> Outcome {
         log_dir: dir,
         bars: &bars,
         stop: Some(stop),
-        live,
         scalar: args.scalar,
     };
     let scs: Vec<&Scenario> = scenarios.iter().collect();
@@ -164,6 +171,26 @@ pub fn run(args: RunArgs, out: &mut dyn Write) -> Outcome {
             "runs {} stopped; no log was written for them",
             interrupted.join(", ")
         )))
+    }
+}
+
+/// `hsim run --live`: each run that plays to its end printed as it ends.
+fn run_live_view(
+    sc: &Scenario,
+    live: LiveOptions,
+    dir: Option<&std::path::Path>,
+    args: &RunArgs,
+    out: &mut dyn Write,
+) -> Outcome {
+    let bar = ProgressBar::with_draw_target(Some(sc.sim.t_final.ceil() as u64), progress::target());
+    let print = |r: &RunReport| print_report(r, args.json, out);
+    match session::run_live(sc, live, dir, Some(&bar), print) {
+        Ok(true) => Ok(Done::Complete),
+        Ok(false) => Ok(Done::Interrupted(format!(
+            "run {} stopped; no log was written for it",
+            sc.name
+        ))),
+        Err(e) => Err(vec![e]),
     }
 }
 
