@@ -4,8 +4,9 @@
 
 use controllers::{Obstacle, Vec2};
 use foxglove::messages::{
-    ArrowPrimitive, Color, CylinderPrimitive, Duration, FrameTransform, KeyValuePair, Pose,
-    PosesInFrame, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+    line_primitive, ArrowPrimitive, Color, CylinderPrimitive, Duration, FrameTransform,
+    KeyValuePair, LinePrimitive, Point3, Pose, PosesInFrame, Quaternion, SceneEntity, SceneUpdate,
+    SpherePrimitive, Timestamp, Vector3,
 };
 
 /// The timestamp of `ns` simulated nanoseconds (from t = 0).
@@ -142,5 +143,32 @@ pub fn trajectory(ns: u64, path: &[(Vec2, f64)]) -> PosesInFrame {
         timestamp: Some(timestamp(ns)),
         frame_id: "map".into(),
         poses: path.iter().map(|(p, h)| pose(p[0], p[1], *h)).collect(),
+    }
+}
+
+/// A path drawn as one line strip in frame `map`, `px` screen pixels wide, in `rgba`: the one
+/// entity `id` of a sweep's `/runs/<run id>/trajectory` at `ns` (docs/foxglove.md).
+pub fn path_line(ns: u64, id: &str, path: &[Vec2], px: f64, [r, g, b, a]: [f64; 4]) -> SceneUpdate {
+    let mut e = entity(ns, "map", id, false);
+    e.lines.push(LinePrimitive {
+        r#type: line_primitive::Type::LineStrip as i32,
+        pose: Some(pose(0.0, 0.0, 0.0)),
+        thickness: px,
+        scale_invariant: true,
+        points: path
+            .iter()
+            .map(|p| Point3 {
+                x: p[0],
+                y: p[1],
+                z: 0.0,
+            })
+            .collect(),
+        color: Some(color(r, g, b, a)),
+        colors: vec![],
+        indices: vec![],
+    });
+    SceneUpdate {
+        deletions: vec![],
+        entities: vec![e],
     }
 }

@@ -2,8 +2,9 @@
 //! thread turns the samples it keeps into flat [`Record`]s ([`LogFront`], an observer of the
 //! engine); a writer thread encodes them into protobuf messages ([`Encoder`]) for the MCAP file
 //! ([`McapSink`]) and the live view ([`live::LiveView`]), so that logging overlaps the
-//! simulation.
+//! simulation. A sweep's runs in one view have their own file ([`ensemble`]).
 
+pub mod ensemble;
 pub mod field;
 pub mod foxglove;
 pub mod live;

@@ -307,6 +307,20 @@ impl<S: MessageSink> Encoder<S> {
     }
 }
 
+/// How hsim writes every MCAP file: its library string, and `compression` of its chunks at
+/// level 1 on the writing thread (no worker threads, so that the bytes never depend on them).
+pub(crate) fn write_options(compression: LogCompression) -> WriteOptions {
+    WriteOptions::new()
+        .library(format!("hsim {HSIM_VERSION}"))
+        .compression(match compression {
+            LogCompression::Zstd => Some(mcap::Compression::Zstd),
+            LogCompression::Lz4 => Some(mcap::Compression::Lz4),
+            LogCompression::None => None,
+        })
+        .compression_level(1)
+        .compression_threads(0)
+}
+
 /// An MCAP file: schemas, channels, metadata and attachment at the start, messages as they
 /// come, the outcome and the summary at the end.
 pub struct McapSink<W: Write + Seek> {
@@ -318,16 +332,7 @@ pub struct McapSink<W: Write + Seek> {
 impl<W: Write + Seek> McapSink<W> {
     /// Opens the log on `w` and writes the schemas, channels, metadata and attachment.
     pub fn new(w: W, header: &Header<'_>) -> Result<Self, McapError> {
-        let opts = WriteOptions::new()
-            .library(format!("hsim {HSIM_VERSION}"))
-            .compression(match header.compression {
-                LogCompression::Zstd => Some(mcap::Compression::Zstd),
-                LogCompression::Lz4 => Some(mcap::Compression::Lz4),
-                LogCompression::None => None,
-            })
-            .compression_level(1)
-            .compression_threads(0);
-        let mut writer = opts.create(w)?;
+        let mut writer = write_options(header.compression).create(w)?;
         let mut channels = [0u16; Topic::ALL.len()];
         let mut schema_ids: BTreeMap<String, u16> = BTreeMap::new();
         for topic in Topic::ALL {
