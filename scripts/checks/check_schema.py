@@ -94,6 +94,7 @@ BAD_SWEEPS = [
     ("unknown axis key", 'base = "{base}"\n[[axis]]\nkey = "perturbation.epsilon"\nvalues = [0.0]\nstep = 1\n'),
     ("limit without high", 'base = "{base}"\n[limit]\nkey = "perturbation.epsilon"\nlow = 0.0\ntolerance = 0.01\n'),
     ("max_runs as a string", 'base = "{base}"\nmax_runs = "many"\n[[axis]]\nkey = "perturbation.epsilon"\nvalues = [0.0]\n'),
+    ("mcap_ensemble not a path", 'base = "{base}"\nmcap_ensemble = 3\n[[axis]]\nkey = "perturbation.epsilon"\nvalues = [0.0]\n'),
 ]
 
 

@@ -1,6 +1,7 @@
 //! Running a sweep: every run of this shard in parallel (a limit search bisects per grid
 //! point), rows appended as runs complete, resume from an earlier summary, stop on a signal.
 
+use super::ensemble::Target;
 use super::plan::{Point, Points, Run, Sweep};
 use super::summary::{self, LimitResult, LimitRow, Row, RowLog};
 use super::{canonical, McapMode, SweepOptions};
@@ -395,6 +396,8 @@ pub fn sweep(
         return Ok(SweepEnd::Complete);
     }
     let (stem, _) = summary::file_names(shard);
+    // Before anything is written: an ensemble file that cannot be written is refused.
+    let ensemble = Target::open(&sweep, opts, shard)?;
     let previous = prepare(&sweep, opts, &stem)?;
     let total = if sweep.limit.is_none() {
         mine.len() as u64
@@ -438,9 +441,20 @@ pub fn sweep(
         sweep.name,
         csv.display()
     )?;
-    Ok(if complete {
-        SweepEnd::Complete
-    } else {
-        SweepEnd::Interrupted
-    })
+    if !complete {
+        return Ok(SweepEnd::Interrupted);
+    }
+    if let Some(target) = ensemble {
+        let jsonl = opts.out.join(format!("{stem}.jsonl"));
+        match target.write(&sweep, &rows, &jsonl, shard, &pool, stop)? {
+            Some(p) => outln!(
+                out,
+                "{}: {n} runs in one view -> {}",
+                sweep.name,
+                p.display()
+            )?,
+            None => return Ok(SweepEnd::Interrupted),
+        }
+    }
+    Ok(SweepEnd::Complete)
 }

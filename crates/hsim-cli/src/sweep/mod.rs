@@ -2,6 +2,7 @@
 //! scenario, in parallel on one machine or sharded over a cluster (docs/sweeps.md). The plan
 //! (what runs) is apart from the execution (running them) and the summary (what they gave).
 
+mod ensemble;
 mod exec;
 mod memory;
 mod merge;
@@ -58,6 +59,11 @@ pub struct SweepOptions {
     /// results are the same either way).
     #[arg(long)]
     pub scalar: bool,
+    /// Write every run's path into one MCAP file, for one view in Foxglove (relative to the
+    /// current folder; overrides the sweep file's `mcap_ensemble`, which is relative to
+    /// --out).
+    #[arg(long, value_name = "FILE")]
+    pub mcap_ensemble: Option<PathBuf>,
 }
 
 impl SweepOptions {

@@ -20,6 +20,8 @@ pub(crate) struct RawSweep {
     #[serde(default)]
     mcap: Option<McapMode>,
     #[serde(default)]
+    mcap_ensemble: Option<PathBuf>,
+    #[serde(default)]
     #[schemars(with = "BTreeMap<String, serde_json::Value>")]
     set: BTreeMap<String, toml::Value>,
     #[serde(default)]
@@ -141,6 +143,9 @@ pub struct Sweep {
     pub limit: Option<(String, LimitSpec)>,
     /// Which runs write logs.
     pub mcap: McapMode,
+    /// The file of the sweep's runs in one view (docs/foxglove.md), as the sweep file gives
+    /// it: relative to the output folder.
+    pub mcap_ensemble: Option<PathBuf>,
 }
 
 /// One point of the product of the axes.
@@ -469,6 +474,13 @@ impl Sweep {
             return Err(Error::invalid(path, 0, "axis", m));
         };
         let limit = raw.limit.map(|l| limit(path, l, &axes)).transpose()?;
+        if raw
+            .mcap_ensemble
+            .as_ref()
+            .is_some_and(|p| p.as_os_str().is_empty())
+        {
+            return Err(Error::invalid(path, 0, "mcap_ensemble", "an empty path"));
+        }
         Ok(Sweep {
             path: path.to_path_buf(),
             text,
@@ -481,6 +493,7 @@ impl Sweep {
             count,
             limit,
             mcap: raw.mcap.unwrap_or(McapMode::None),
+            mcap_ensemble: raw.mcap_ensemble,
         })
     }
 
@@ -545,6 +558,11 @@ impl Sweep {
                 l.scan.max(2) + halvings as usize
             }
         }
+    }
+
+    /// The sweep file's text.
+    pub fn text(&self) -> &str {
+        &self.text
     }
 
     /// The number of grid points (the product of the axes' lengths).

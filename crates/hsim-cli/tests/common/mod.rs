@@ -173,6 +173,7 @@ pub fn sweep_options(out: &Path, threads: usize) -> hsim::sweep::SweepOptions {
         shard: None,
         threads: Some(threads),
         scalar: false,
+        mcap_ensemble: None,
     }
 }
 
