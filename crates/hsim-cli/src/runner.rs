@@ -155,29 +155,50 @@ fn file_name(p: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Runs `sc` as `opts` says; a log is written to a temporary file, renamed into place when
-/// complete, and removed on failure.
-pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Error> {
+/// What to do with a scenario's law, at the state dimension its controller takes.
+pub trait WithLaw {
+    /// What it gives.
+    type Output;
+    /// Called with the law of the scenario's controller.
+    fn call<const N: usize, L: FlowLaw<N> + Sync>(self, law: L) -> Result<Self::Output, Error>;
+}
+
+/// Calls `f` with the law of `sc`'s controller, at its state dimension: the one place that
+/// maps a controller to its law.
+pub fn with_law<F: WithLaw>(sc: &Scenario, f: F) -> Result<F::Output, Error> {
     match &sc.controller {
-        Controller::PointMass(law) => run_law::<4, _>(sc, law.clone(), opts),
-        Controller::Unicycle(law) => run_law::<4, _>(sc, law.clone(), opts),
-        Controller::StochasticPointMass(law) => run_law::<4, _>(sc, law.clone(), opts),
-        Controller::StochasticUnicycle(law) => run_law::<3, _>(sc, law.clone(), opts),
+        Controller::PointMass(law) => f.call::<4, _>(law.clone()),
+        Controller::Unicycle(law) => f.call::<4, _>(law.clone()),
+        Controller::StochasticPointMass(law) => f.call::<4, _>(law.clone()),
+        Controller::StochasticUnicycle(law) => f.call::<3, _>(law.clone()),
         Controller::Des(params, data) => {
-            /// Runs the DES law at the const state dimension `with_des_law` picks from its
-            /// order. A single path over nalgebra's dynamic dimension would cost 14 to 40 % more
+            /// The DES law at the const state dimension `with_des_law` picks from its order. A
+            /// single path over nalgebra's dynamic dimension would cost 14 to 40 % more
             /// instructions a step (docs/performance.md, "The DES law's state dimension").
-            struct Des<'a>(&'a Scenario, RunOptions<'a>);
-            impl WithDesLaw for Des<'_> {
-                type Output = Result<RunReport, Error>;
+            struct Des<F>(F);
+            impl<F: WithLaw> WithDesLaw for Des<F> {
+                type Output = Result<F::Output, Error>;
                 fn call<const N: usize>(self, law: DesLaw<N>) -> Self::Output {
-                    run_law::<N, _>(self.0, law, self.1)
+                    self.0.call::<N, _>(law)
                 }
             }
-            with_des_law(*params, data.clone(), &sc.setting, Des(sc, opts))
+            with_des_law(*params, data.clone(), &sc.setting, Des(f))
                 .map_err(|e| Error::invalid(&sc.path, 0, "controller", e.to_string()))?
         }
     }
+}
+
+/// Runs `sc` as `opts` says; a log is written to a temporary file, renamed into place when
+/// complete, and removed on failure.
+pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Error> {
+    struct Run<'a>(&'a Scenario, RunOptions<'a>);
+    impl WithLaw for Run<'_> {
+        type Output = RunReport;
+        fn call<const N: usize, L: FlowLaw<N> + Sync>(self, law: L) -> Result<RunReport, Error> {
+            run_law::<N, _>(self.0, law, self.1)
+        }
+    }
+    with_law(sc, Run(sc, opts))
 }
 
 /// How many runs a lockstep batch advances together (docs/performance.md, "Sweeps in

@@ -11,12 +11,10 @@ use super::summary::{self, Row};
 use super::SweepOptions;
 use crate::log::ensemble::{EnsembleHeader, EnsembleSink};
 use crate::log::HSIM_VERSION;
-use crate::scenario::{Controller, Scenario};
+use crate::runner::{with_law, WithLaw};
+use crate::scenario::Scenario;
 use crate::{progress, Error};
-use controllers::{
-    run, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, Logic, Outcome, Vec2,
-    WithDesLaw,
-};
+use controllers::{run, FlowLaw, HybridController, JumpKind, Logic, Outcome, Vec2};
 use hybrid_core::{Observer, Quiet, Sample, Termination};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -283,26 +281,16 @@ struct Traced {
     path: Vec<Vec2>,
 }
 
-/// Runs `sc` again with a [`PathRecorder`], at the state dimension `runner::run_scenario`
-/// picks for its controller.
+/// Runs `sc` again with a [`PathRecorder`], at the state dimension its controller takes.
 fn trace(sc: &Scenario, stop: &AtomicBool) -> Result<Traced, Error> {
-    match &sc.controller {
-        Controller::PointMass(law) => trace_law::<4, _>(sc, law.clone(), stop),
-        Controller::Unicycle(law) => trace_law::<4, _>(sc, law.clone(), stop),
-        Controller::StochasticPointMass(law) => trace_law::<4, _>(sc, law.clone(), stop),
-        Controller::StochasticUnicycle(law) => trace_law::<3, _>(sc, law.clone(), stop),
-        Controller::Des(params, data) => {
-            struct Des<'a>(&'a Scenario, &'a AtomicBool);
-            impl WithDesLaw for Des<'_> {
-                type Output = Result<Traced, Error>;
-                fn call<const N: usize>(self, law: DesLaw<N>) -> Self::Output {
-                    trace_law::<N, _>(self.0, law, self.1)
-                }
-            }
-            with_des_law(*params, data.clone(), &sc.setting, Des(sc, stop))
-                .map_err(|e| Error::invalid(&sc.path, 0, "controller", e.to_string()))?
+    struct Trace<'a>(&'a Scenario, &'a AtomicBool);
+    impl WithLaw for Trace<'_> {
+        type Output = Traced;
+        fn call<const N: usize, L: FlowLaw<N> + Sync>(self, law: L) -> Result<Traced, Error> {
+            trace_law::<N, _>(self.0, law, self.1)
         }
     }
+    with_law(sc, Trace(sc, stop))
 }
 
 fn trace_law<const N: usize, L: FlowLaw<N>>(
