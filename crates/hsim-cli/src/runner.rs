@@ -499,7 +499,7 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
         }
         None => None,
     };
-    let live = live
+    let sink = live
         .map(|v| {
             v.sink(&header.extra_names).map_err(|source| Error::Live {
                 port: v.port(),
@@ -507,23 +507,42 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
             })
         })
         .transpose()?;
-    let encoder = Encoder::new((file, live), &header).map_err(mcap_err)?;
-    let (outcome, finished) = with_background_log(encoder, snap, sc.log.rate, |mut front| {
-        let outcome = simulate(sc, ctrl, &mut (&mut front, &mut *progress))?;
-        front.close(&outcome);
-        Ok::<_, Error>(outcome)
-    });
-    let outcome = outcome?;
-    let ((file, live), recorded) = finished.map_err(mcap_err)?;
-    drop(live);
-    if let (Some(file), Some(p)) = (file, tmp_path) {
-        // Flushed and closed before the rename: a crash or an interrupt never leaves a partial
-        // file under the final name. (No fsync: it would cost more than the whole log at 100
-        // samples/s.)
-        file.finish(recorded.as_ref())
-            .map_err(mcap_err)?
-            .into_inner()
-            .map_err(|e| Error::write(p, e.into_error()))?;
-    }
-    Ok(outcome)
+    std::thread::scope(|s| {
+        // The live view's player sends what the run computes, paced, while it computes.
+        let player = live.map(|v| s.spawn(move || v.play()));
+        let logged = (|| {
+            let encoder = Encoder::new((file, sink), &header).map_err(mcap_err)?;
+            let (outcome, finished) =
+                with_background_log(encoder, snap, sc.log.rate, |mut front| {
+                    let outcome = simulate(sc, ctrl, &mut (&mut front, &mut *progress))?;
+                    front.close(&outcome);
+                    Ok::<_, Error>(outcome)
+                });
+            let outcome = outcome?;
+            let ((file, sink), recorded) = finished.map_err(mcap_err)?;
+            drop(sink); // the run is complete: the player plays to its end
+            if let (Some(file), Some(p)) = (file, tmp_path) {
+                // Flushed and closed before the rename: a crash or an interrupt never leaves
+                // a partial file under the final name. (No fsync: it would cost more than the
+                // whole log at 100 samples/s.)
+                file.finish(recorded.as_ref())
+                    .map_err(mcap_err)?
+                    .into_inner()
+                    .map_err(|e| Error::write(p, e.into_error()))?;
+            }
+            Ok(outcome)
+        })();
+        if let (Err(_), Some(v)) = (&logged, live) {
+            v.control().abandoned().store(true, Ordering::SeqCst);
+        }
+        let played = player.is_none_or(|p| p.join().unwrap_or(false));
+        // A live run is a result once it has played to its end: stopped before (a signal, a
+        // seek past memory, a new parameter), it is not, and its log is not kept.
+        logged.map(|mut o| {
+            if !played {
+                o.status = Status::Cancelled;
+            }
+            o
+        })
+    })
 }

@@ -20,9 +20,9 @@ use control::{Listener, Parameters, Playback};
 use foxglove::{
     ChannelBuilder, Context, RawChannel, Schema, WebSocketServer, WebSocketServerHandle,
 };
-use sink::History;
+use sink::{Feed, FeedGuard, Player};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 /// Default port of the live view (Foxglove's usual one).
@@ -131,8 +131,11 @@ pub struct LiveView {
     control: Arc<Control>,
     tunable: Arc<dyn Tunable>,
     channels: Mutex<Option<Channels>>,
-    /// The latest run's messages, once its sink is gone: seeks after the end replay them.
-    history: Mutex<History>,
+    /// The current run's messages, from its sink to its player; after the end, what a seek
+    /// replays.
+    feed: Mutex<Feed>,
+    /// Signalled when the feed changes.
+    fed: Condvar,
     stop: Option<&'static AtomicBool>,
     stay: bool,
     port: u16,
@@ -169,7 +172,8 @@ impl LiveView {
             control,
             tunable,
             channels: Mutex::new(None),
-            history: Mutex::new(History::default()),
+            feed: Mutex::new(Feed::default()),
+            fed: Condvar::new(),
             stop: opts.stop,
             stay: opts.stay,
             port,
@@ -191,62 +195,78 @@ impl LiveView {
         self.stop.is_some_and(|s| s.load(Ordering::SeqCst))
     }
 
+    /// Whether the current run is to stop playing: a signal or a request came.
+    fn halted(&self) -> bool {
+        self.stopped() || self.control.abandon.load(Ordering::SeqCst)
+    }
+
+    fn feed(&self) -> FeedGuard<'_> {
+        // Each change to the feed is whole before the guard is let go.
+        self.feed.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Waits for the feed to change, at most a [`SLICE`].
+    fn wait_fed<'g>(&self, f: FeedGuard<'g>) -> FeedGuard<'g> {
+        let (f, _) = self
+            .fed
+            .wait_timeout(f, SLICE)
+            .unwrap_or_else(|e| e.into_inner());
+        f
+    }
+
     /// Before a run: it is served from simulated time `from` (ns) on.
     pub fn begin(&self, from: u64) {
         let mut g = self.control.lock();
         g.skip = from;
         g.now = 0;
         g.ended = false;
+        self.feed().reset();
         // A request that came between two runs stops the next one at once.
         self.control
             .abandon
             .store(g.request.is_some(), Ordering::SeqCst);
     }
 
-    /// The sink of a run whose /state has the extra fields `extra`: the channels of the run
-    /// before if their schemas fit, else new ones (the first time, once a client subscribes).
+    /// The sink of a run whose /state has the extra fields `extra`, into the channels of the
+    /// run before if their schemas fit, else new ones (the first time, once a client
+    /// subscribes); [`LiveView::play`] sends what it takes.
     pub fn sink(&self, extra: &[&'static str]) -> Result<LiveSink<'_>, foxglove::FoxgloveError> {
-        let list = {
-            let mut slot = self.channels.lock().unwrap_or_else(|e| e.into_inner());
-            let first = slot.is_none();
-            if slot.as_ref().is_none_or(|c| c.extra != extra) {
-                *slot = None; // the old channels close before the new ones open
-                *slot = Some(Channels {
-                    extra: extra.to_vec(),
-                    list: self.open_channels(extra)?,
-                });
-            }
-            if first {
-                self.wait_for_subscriber();
-            }
-            slot.as_ref().map(|c| c.list.clone()).unwrap_or_default()
-        };
-        let mut g = self.control.lock();
-        g.anchor = (Instant::now(), 0);
-        let skip = g.skip;
-        Ok(self.sink_with(list, History::default(), skip))
+        let mut slot = self.channels.lock().unwrap_or_else(|e| e.into_inner());
+        let first = slot.is_none();
+        if slot.as_ref().is_none_or(|c| c.extra != extra) {
+            *slot = None; // the old channels close before the new ones open
+            *slot = Some(Channels {
+                extra: extra.to_vec(),
+                list: self.open_channels(extra)?,
+            });
+        }
+        drop(slot);
+        if first {
+            self.wait_for_subscriber();
+        }
+        self.control.lock().anchor = (Instant::now(), 0);
+        Ok(LiveSink::new(self))
     }
 
-    fn sink_with(
-        &self,
-        channels: Vec<Arc<RawChannel>>,
-        history: History,
-        skip: u64,
-    ) -> LiveSink<'_> {
-        LiveSink::new(self, channels, history, skip)
+    /// The channels of the current run.
+    fn channel_list(&self) -> Vec<Arc<RawChannel>> {
+        let slot = self.channels.lock().unwrap_or_else(|e| e.into_inner());
+        slot.as_ref().map(|c| c.list.clone()).unwrap_or_default()
     }
 
-    /// After the end: plays the latest run's history from `from` (ns) on, as playback says.
+    /// Plays the current run as its sink feeds it (on a thread of its own while the run
+    /// computes), paced as playback says, until its end; false when a request or a signal
+    /// ended it first.
+    pub fn play(&self) -> bool {
+        let skip = self.control.lock().skip;
+        Player::new(self, self.channel_list(), skip).play()
+    }
+
+    /// After the end: plays the run again from `from` (ns) on, as playback says.
     fn replay(&self, from: u64) {
-        let channels = self.channels.lock().unwrap_or_else(|e| e.into_inner());
-        let Some(list) = channels.as_ref().map(|c| c.list.clone()) else {
-            return;
-        };
-        drop(channels);
-        let history = std::mem::take(&mut *self.history.lock().unwrap_or_else(|e| e.into_inner()));
-        let mut sink = self.sink_with(list, history, 0);
-        if sink.seek_to(from) {
-            sink.play(None, false);
+        let mut player = Player::new(self, self.channel_list(), 0);
+        if player.seek_to(from) {
+            player.play();
         }
     }
 

@@ -1,52 +1,135 @@
-//! One run's messages into the live view, paced as playback says, with the run's history for
-//! seeks back (docs/foxglove.md, "Playback and parameters").
+//! One run's messages into the live view (docs/foxglove.md, "Playback and parameters"). The
+//! writer thread's [`LiveSink`] keeps every message in the run's [`Feed`] as it comes, without
+//! waiting: the run computes at full speed. A [`Player`] on a thread of its own sends them,
+//! paced as playback says: a seek within what has been computed moves it through the history,
+//! a seek past it waits for the run to get there.
 
 use super::control::Request;
 use super::{LiveView, MIN_SLEEP, REPEAT, SLICE, TIME_EVERY};
 use crate::log::writer::{MessageSink, Topic};
 use foxglove::{PartialMetadata, RawChannel};
 use mcap::McapError;
-use std::sync::atomic::Ordering;
-use std::sync::Arc;
+use std::sync::{Arc, MutexGuard};
 use std::time::Instant;
 
-/// Most bytes of messages a run keeps for seeks back (512 MiB); a seek back to a time past
-/// them reruns the scenario from t = 0 instead.
+/// Most bytes of messages a run keeps (512 MiB). When they are full the run waits until the
+/// player has sent them all, then keeps the latest /world, /vehicle and /field and starts
+/// again; a seek back to a time before what is kept reruns the scenario.
 const HISTORY_BYTES: usize = 512 << 20;
 
-/// Every message of the run so far, in the order it came, for seeks back: one buffer of bytes
-/// and an index into it.
+/// The messages of the run so far, in the order they came: one buffer of bytes and an index.
 #[derive(Default)]
 pub(super) struct History {
     index: Vec<(Topic, u64, std::ops::Range<usize>)>,
     bytes: Vec<u8>,
-    /// A message did not fit: the history ends before the run's latest time.
-    full: bool,
+    /// After a trim: the time of the first message kept since (earlier ones are gone).
+    trimmed_at: Option<u64>,
+    trimmed: bool,
 }
 
 impl History {
-    /// Keeps a message; false when it does not fit.
-    fn push(&mut self, topic: Topic, ns: u64, data: &[u8]) -> bool {
-        if self.full || self.bytes.len() + data.len() > HISTORY_BYTES {
-            self.full = true;
-            return false;
+    /// Whether `len` more bytes fit.
+    fn fits(&self, len: usize) -> bool {
+        self.bytes.len() + len <= HISTORY_BYTES || self.index.is_empty()
+    }
+
+    fn push(&mut self, topic: Topic, ns: u64, data: &[u8]) {
+        if self.trimmed && self.trimmed_at.is_none() {
+            self.trimmed_at = Some(ns);
         }
         let start = self.bytes.len();
         self.bytes.extend_from_slice(data);
         self.index.push((topic, ns, start..self.bytes.len()));
-        true
     }
 
-    /// The first message at or after `ns`, if the history reaches that far.
+    /// Forgets every message but the latest /world, /vehicle and /field.
+    fn trim(&mut self) {
+        let n = self.index.len();
+        let kept: Vec<_> = [Topic::World, Topic::Vehicle, Topic::Field]
+            .into_iter()
+            .map(|t| (t, self.latest_before(n, t)))
+            .collect();
+        let at = self.index.last().map_or(0, |e| e.1);
+        self.index.clear();
+        self.bytes.clear();
+        for (topic, data) in kept.iter().filter(|(_, d)| !d.is_empty()) {
+            self.push(*topic, at, data);
+        }
+        self.trimmed = true;
+        self.trimmed_at = None;
+    }
+
+    /// The first message at or after `ns` (the end of the history when past it); None when
+    /// `ns` lies before what is kept.
     fn from(&self, ns: u64) -> Option<usize> {
-        let i = self.index.partition_point(|e| e.1 < ns);
-        (i < self.index.len() || !self.full).then_some(i)
+        if self.trimmed_at.is_some_and(|t| ns < t) || (self.trimmed && self.trimmed_at.is_none()) {
+            return None;
+        }
+        Some(self.index.partition_point(|e| e.1 < ns))
     }
 
     /// The latest message on `topic` before message `i`.
     fn latest_before(&self, i: usize, topic: Topic) -> Vec<u8> {
         let found = self.index[..i].iter().rev().find(|e| e.0 == topic);
         found.map_or_else(Vec::new, |e| self.bytes[e.2.clone()].to_vec())
+    }
+
+    fn newest(&self) -> Option<u64> {
+        self.index.last().map(|e| e.1)
+    }
+}
+
+/// A run's messages between the writer thread and the player.
+#[derive(Default)]
+pub(super) struct Feed {
+    history: History,
+    /// Every message of the run is in.
+    done: bool,
+    /// How many messages the player has taken.
+    taken: usize,
+}
+
+impl Feed {
+    /// Empty, for a new run.
+    pub(super) fn reset(&mut self) {
+        *self = Feed::default();
+    }
+}
+
+/// The writer thread's side: every message into the [`Feed`]; dropped, the run is complete.
+pub struct LiveSink<'v> {
+    view: &'v LiveView,
+}
+
+impl<'v> LiveSink<'v> {
+    pub(super) fn new(view: &'v LiveView) -> Self {
+        Self { view }
+    }
+}
+
+impl MessageSink for LiveSink<'_> {
+    fn message(&mut self, topic: Topic, ns: u64, data: &[u8]) -> Result<(), McapError> {
+        let view = self.view;
+        let mut f = view.feed();
+        if !f.history.fits(data.len()) {
+            // Full: once the player has sent it all (or stopped), start again.
+            while f.taken < f.history.index.len() && !view.halted() {
+                f = view.wait_fed(f);
+            }
+            f.history.trim();
+            f.taken = f.history.index.len();
+        }
+        f.history.push(topic, ns, data);
+        drop(f);
+        view.fed.notify_all();
+        Ok(())
+    }
+}
+
+impl Drop for LiveSink<'_> {
+    fn drop(&mut self) {
+        self.view.feed().done = true;
+        self.view.fed.notify_all();
     }
 }
 
@@ -56,20 +139,19 @@ enum Gate {
     Send,
     /// The first sent after a seek: the latest /world, /vehicle and /field go before it.
     Resume,
-    /// Not sent: it lies before a seek's time, or the run is being abandoned.
+    /// Not sent: it lies before a seek's time.
     Drop,
     /// A seek came: playback goes on from this time.
     Seek(u64),
+    /// A request or a signal ends the playing.
+    Halt,
 }
 
-/// One run's messages into the [`LiveView`], paced by simulated time, as playback says. A seek
-/// back replays the run's [`History`]; a seek forward skips what the run computes until then.
-pub struct LiveSink<'v> {
+/// The player's side: the feed's messages sent from a cursor, paced by simulated time.
+pub(super) struct Player<'v> {
     view: &'v LiveView,
     channels: Vec<Arc<RawChannel>>,
-    history: History,
-    /// The history's message being replayed, while a seek back plays.
-    cursor: Option<usize>,
+    cursor: usize,
     /// Messages before this time (ns) are not sent.
     skip_until: u64,
     /// Between a seek and the first /state at or past its time.
@@ -81,23 +163,17 @@ pub struct LiveSink<'v> {
     repeated: Instant,
     /// When the simulated time was last broadcast.
     timed: Option<Instant>,
-    /// A replayed message's bytes.
+    /// The message being sent.
     scratch: Vec<u8>,
 }
 
-impl<'v> LiveSink<'v> {
-    /// A sink into `view`'s `channels` with `history`, sending from `skip` (ns) on.
-    pub(super) fn new(
-        view: &'v LiveView,
-        channels: Vec<Arc<RawChannel>>,
-        history: History,
-        skip: u64,
-    ) -> Self {
+impl<'v> Player<'v> {
+    /// A player into `channels`, sending from `skip` (ns) on.
+    pub(super) fn new(view: &'v LiveView, channels: Vec<Arc<RawChannel>>, skip: u64) -> Self {
         Self {
             view,
             channels,
-            history,
-            cursor: None,
+            cursor: 0,
             skip_until: skip,
             skipping: skip > 0,
             world: Vec::new(),
@@ -108,75 +184,86 @@ impl<'v> LiveSink<'v> {
             scratch: Vec::new(),
         }
     }
-}
 
-impl LiveSink<'_> {
-    fn publish(&self, topic: Topic, ns: u64, data: &[u8]) {
-        self.channels[topic.index()].log_with_meta(data, PartialMetadata::with_log_time(ns));
-    }
-
-    /// Serves the history from the cursor on, then `live` (the newest message, already in the
-    /// history when `in_history`), as playback says.
-    pub(super) fn play(&mut self, live: Option<(Topic, u64, &[u8])>, in_history: bool) {
+    /// Sends the feed to the run's end; false when a request or a signal ended it first.
+    pub(super) fn play(&mut self) -> bool {
         loop {
-            let end = self.history.index.len() - usize::from(live.is_some() && in_history);
-            let served = match (self.cursor, live) {
-                (Some(i), _) if i < end => {
-                    let (topic, ns, range) = self.history.index[i].clone();
-                    let mut data = std::mem::take(&mut self.scratch);
-                    data.clear();
-                    data.extend_from_slice(&self.history.bytes[range]);
-                    let served = self.serve(topic, ns, &data);
-                    self.scratch = data;
-                    served.or_else(|| {
-                        self.cursor = Some(i + 1);
-                        None
-                    })
-                }
-                (_, Some((topic, ns, data))) => {
-                    self.cursor = None;
-                    match self.serve(topic, ns, data) {
-                        None => return,
-                        seek => seek,
+            let Some((topic, ns)) = self.take() else {
+                return !self.view.halted();
+            };
+            let data = std::mem::take(&mut self.scratch);
+            let served = self.serve(topic, ns, &data);
+            self.scratch = data;
+            match served {
+                Ok(None) => self.cursor += 1,
+                Ok(Some(seek)) => {
+                    if !self.seek_to(seek) {
+                        return false;
                     }
                 }
-                (_, None) => {
-                    self.cursor = None;
-                    return;
-                }
-            };
-            if let Some(seek) = served {
+                Err(()) => return false,
+            }
+        }
+    }
+
+    /// The message at the cursor, its bytes in the scratch buffer, once the run has computed
+    /// it; None at the run's end, or when a request or a signal came.
+    fn take(&mut self) -> Option<(Topic, u64)> {
+        let view = self.view;
+        loop {
+            if view.halted() {
+                return None;
+            }
+            let mut f = view.feed();
+            if let Some((topic, ns, range)) = f.history.index.get(self.cursor).cloned() {
+                self.scratch.clear();
+                self.scratch.extend_from_slice(&f.history.bytes[range]);
+                f.taken = f.taken.max(self.cursor + 1);
+                return Some((topic, ns));
+            }
+            if f.done {
+                return None;
+            }
+            // At what the run has computed: a seek may come meanwhile.
+            let f = view.wait_fed(f);
+            drop(f);
+            let seek = view.control.lock().seek.take();
+            if let Some(seek) = seek {
                 if !self.seek_to(seek) {
-                    return;
+                    return None;
                 }
             }
         }
     }
 
-    /// Playback goes on from `ns`: from the history when it reaches that far back, else from
-    /// the run as it computes; past a full history, by a rerun (false: the run is abandoned).
+    /// Playback goes on from `ns`: from the history when the run has computed that far, else
+    /// once it has; before what is kept, by a rerun (false: this run is abandoned).
     pub(super) fn seek_to(&mut self, ns: u64) -> bool {
-        let newest = self.history.index.last().map_or(0, |e| e.1);
         self.skip_until = ns;
         self.skipping = true;
-        if ns > newest && !self.history.full {
-            self.cursor = None;
-            return true;
-        }
-        let Some(i) = self.history.from(ns) else {
+        let f = self.view.feed();
+        let Some(i) = f.history.from(ns) else {
+            drop(f);
             let control = &self.view.control;
             control.ask(&mut control.lock(), Request::Rerun { from: ns });
             return false;
         };
-        self.cursor = Some(i);
-        self.world = self.history.latest_before(i, Topic::World);
-        self.vehicle = self.history.latest_before(i, Topic::Vehicle);
-        self.field = self.history.latest_before(i, Topic::Field);
+        self.cursor = i;
+        if f.history.newest().is_some_and(|t| ns <= t) {
+            self.world = f.history.latest_before(i, Topic::World);
+            self.vehicle = f.history.latest_before(i, Topic::Vehicle);
+            self.field = f.history.latest_before(i, Topic::Field);
+        }
         true
     }
 
-    /// One message, paced; a seek that came instead of it.
-    fn serve(&mut self, topic: Topic, ns: u64, data: &[u8]) -> Option<u64> {
+    fn publish(&self, topic: Topic, ns: u64, data: &[u8]) {
+        self.channels[topic.index()].log_with_meta(data, PartialMetadata::with_log_time(ns));
+    }
+
+    /// One message, paced: Ok(None) when sent or passed over, Ok(Some(t)) for a seek to t
+    /// that came instead, Err when a request or a signal ends the playing.
+    fn serve(&mut self, topic: Topic, ns: u64, data: &[u8]) -> Result<Option<u64>, ()> {
         match topic {
             Topic::World => self.world = data.to_vec(),
             Topic::Vehicle => self.vehicle = data.to_vec(),
@@ -185,8 +272,9 @@ impl LiveSink<'_> {
         }
         match topic {
             Topic::State => match self.gate(ns) {
-                Gate::Drop => return None,
-                Gate::Seek(t) => return Some(t),
+                Gate::Drop => return Ok(None),
+                Gate::Seek(t) => return Ok(Some(t)),
+                Gate::Halt => return Err(()),
                 Gate::Resume => {
                     self.repeat(ns);
                     self.timed = None;
@@ -195,7 +283,7 @@ impl LiveSink<'_> {
             },
             // The path comes once, at the end: it is sent whatever was skipped.
             Topic::Trajectory => {}
-            _ if self.skipping || ns < self.skip_until => return None,
+            _ if self.skipping || ns < self.skip_until => return Ok(None),
             _ => {}
         }
         if topic == Topic::State && self.timed.is_none_or(|t| t.elapsed() >= TIME_EVERY) {
@@ -208,24 +296,18 @@ impl LiveSink<'_> {
         if self.repeated.elapsed() >= REPEAT {
             self.repeat(ns);
         }
-        None
+        Ok(None)
     }
 
     /// Waits until the /state at `ns` is due: while paused, and until the wall clock reaches
-    /// `ns` at the chosen speed. Once the stop flag is set, nothing waits, so the rest of the
-    /// run goes out at once.
+    /// `ns` at the chosen speed.
     fn gate(&mut self, ns: u64) -> Gate {
         let control = &self.view.control;
         let mut g = control.lock();
         let mut resumed = false;
         loop {
-            if self.view.stopped() {
-                g.now = ns;
-                self.skipping = false;
-                return Gate::Send;
-            }
-            if control.abandon.load(Ordering::SeqCst) {
-                return Gate::Drop;
+            if self.view.halted() {
+                return Gate::Halt;
             }
             if let Some(seek) = g.seek.take() {
                 return Gate::Seek(seek);
@@ -271,23 +353,8 @@ impl LiveSink<'_> {
     }
 }
 
-impl MessageSink for LiveSink<'_> {
-    fn message(&mut self, topic: Topic, ns: u64, data: &[u8]) -> Result<(), McapError> {
-        let kept = self.history.push(topic, ns, data);
-        if !self.view.control.abandon.load(Ordering::Relaxed) {
-            self.play(Some((topic, ns, data)), kept);
-        }
-        Ok(())
-    }
-}
-
-/// The run's history goes back to the view, for seeks once the run has ended.
-impl Drop for LiveSink<'_> {
-    fn drop(&mut self) {
-        let history = std::mem::take(&mut self.history);
-        *self.view.history.lock().unwrap_or_else(|e| e.into_inner()) = history;
-    }
-}
+/// The feed's guard, for [`LiveView`]'s waits.
+pub(super) type FeedGuard<'a> = MutexGuard<'a, Feed>;
 
 #[cfg(test)]
 mod tests {
@@ -302,7 +369,7 @@ mod tests {
             (Topic::World, 10, b"w1"),
             (Topic::State, 20, b"s2"),
         ] {
-            assert!(h.push(topic, ns, data));
+            h.push(topic, ns, data);
         }
         h
     }
@@ -313,7 +380,7 @@ mod tests {
         assert_eq!(h.from(0), Some(0));
         assert_eq!(h.from(10), Some(2));
         assert_eq!(h.from(15), Some(4));
-        // Past the newest message: the run has not computed it yet, and nothing is missing.
+        // Past the newest message: the run has not computed it yet.
         assert_eq!(h.from(25), Some(5));
         assert_eq!(h.latest_before(2, Topic::World), b"w0");
         assert_eq!(h.latest_before(4, Topic::World), b"w1");
@@ -323,12 +390,14 @@ mod tests {
     }
 
     #[test]
-    fn a_full_history_keeps_nothing_more_and_cannot_serve_a_seek_past_it() {
+    fn a_trimmed_history_keeps_the_latest_world_and_serves_no_seek_before_what_it_kept() {
         let mut h = history();
-        h.full = true;
-        assert!(!h.push(Topic::State, 30, b"s3"));
-        assert_eq!(h.index.len(), 5);
-        assert_eq!(h.from(15), Some(4));
+        h.trim();
+        assert_eq!(h.index.len(), 1);
+        assert_eq!(h.from(5), None);
+        h.push(Topic::State, 30, b"s3");
         assert_eq!(h.from(25), None);
+        assert_eq!(h.from(30), Some(1));
+        assert_eq!(h.latest_before(1, Topic::World), b"w1");
     }
 }
