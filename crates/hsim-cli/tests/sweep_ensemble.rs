@@ -167,6 +167,21 @@ fn a_limit_search_in_one_view_whatever_the_thread_count() {
             "{printed}"
         );
         files.push(std::fs::read(&ens).unwrap());
+        // The layout beside it names /world and every run's topic in its one 3D panel.
+        let layout = d.join(format!("ens{t}.layout.json"));
+        let layout: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&layout).unwrap()).unwrap();
+        let topics = &layout["configById"]["3D!hsimensemble"]["topics"];
+        let mut named: Vec<String> = topics.as_object().unwrap().keys().cloned().collect();
+        let mut expected: Vec<String> = csv_ids(&out)
+            .iter()
+            .map(|id| format!("/runs/{id}/trajectory"))
+            .chain(["/world".to_string()])
+            .collect();
+        named.sort();
+        expected.sort();
+        assert_eq!(named, expected);
+        assert_eq!(layout["layout"], "3D!hsimensemble");
         let colours = check(&read(&ens), &out, "ci_limit.toml");
         assert_eq!(colours.len(), 16, "two points, eight runs each");
         let green = [44, 160, 44, 204];
@@ -182,7 +197,17 @@ fn a_limit_search_in_one_view_whatever_the_thread_count() {
         files[0] == files[1],
         "the ensemble depends on the thread count"
     );
-    assert_eq!(files_in(&d), ["ens1.mcap", "ens2.mcap", "out1", "out2"]);
+    assert_eq!(
+        files_in(&d),
+        [
+            "ens1.layout.json",
+            "ens1.mcap",
+            "ens2.layout.json",
+            "ens2.mcap",
+            "out1",
+            "out2"
+        ]
+    );
 }
 
 /// A grid with collided, converged and held runs (sampled slowly, the vehicle runs into the

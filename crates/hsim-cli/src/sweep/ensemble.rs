@@ -179,10 +179,64 @@ impl Target {
                 .into_inner()
                 .map_err(|e| Error::write(&self.path, e.into_error()))?,
         );
+        write_layout(&self.path, &sweep.name, rows)?;
         std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::write(&self.path, e))?;
         self.kept = true;
         Ok(Some(path))
     }
+}
+
+/// The Foxglove layout of an ensemble file `path`: `<stem>.layout.json` beside it, one 3D
+/// panel, top-down on `map`, that shows /world and every run's topic by name (a layout names
+/// topics one by one). Written under a temporary name and renamed.
+fn write_layout(path: &Path, name: &str, rows: &[Row]) -> Result<(), Error> {
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    let target = path.with_file_name(format!("{stem}.layout.json"));
+    let tmp = path.with_file_name(format!(".{stem}.layout.json.tmp"));
+    let text = serde_json::to_string_pretty(&layout(name, rows)).unwrap_or_default() + "\n";
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, &target))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            Error::write(&target, e)
+        })
+}
+
+/// The layout's JSON: the 3D panel of docs/foxglove-layout.json with the run topics.
+fn layout(name: &str, rows: &[Row]) -> serde_json::Value {
+    let mut topics = serde_json::Map::new();
+    topics.insert("/world".into(), serde_json::json!({ "visible": true }));
+    for r in rows {
+        let topic = format!("/runs/{}/trajectory", r.run_id);
+        topics.insert(topic, serde_json::json!({ "visible": true }));
+    }
+    let panel = serde_json::json!({
+        "followTf": "map",
+        "followMode": "follow-none",
+        "cameraState": {
+            "perspective": false, "distance": 6, "phi": 0, "thetaOffset": 0,
+            "target": [0, 0, 0], "targetOffset": [1.25, 0.2, 0],
+            "targetOrientation": [0, 0, 0, 1], "fovy": 45, "near": 0.01, "far": 5000
+        },
+        "scene": { "enableStats": false },
+        "transforms": {},
+        "topics": topics,
+        "layers": {
+            "grid": {
+                "visible": true, "layerId": "foxglove.Grid", "frameId": "map", "size": 10,
+                "divisions": 20, "position": [1.5, 0, 0]
+            }
+        },
+        "publish": { "type": "point" },
+        "foxglovePanelTitle": format!("{name}: {} runs (top-down, frame map)", rows.len()),
+    });
+    serde_json::json!({
+        "configById": { "3D!hsimensemble": panel },
+        "globalVariables": {},
+        "userNodes": {},
+        "playbackConfig": { "speed": 1 },
+        "layout": "3D!hsimensemble",
+    })
 }
 
 /// The run of summary row `row`: its point, with the limit key at the row's value in a limit
