@@ -1,9 +1,10 @@
 //! `hsim run --live`: one scenario served to Foxglove run after run (docs/foxglove.md, "Playback
-//! and parameters"). The scenario as given runs first. A seek back, or a seek or a play after
-//! the end, runs it again from t = 0 and sends from the seek's time on: runs are deterministic,
-//! so the rerun is the same run. A parameter set in Foxglove's Parameters panel is validated as
-//! the loader validates a file ([`Tuner`]) and reruns the scenario with it. A log, if asked
-//! for, is the log of the latest run that played to its end.
+//! and parameters"). The scenario as given runs first. A parameter set in Foxglove's Parameters
+//! panel is validated as the loader validates a file ([`Tuner`]) and reruns the scenario with
+//! it. Seeks are served from the run's messages in memory; a seek to before what memory keeps
+//! runs the scenario again from t = 0 and sends from the seek's time on (runs are
+//! deterministic: the rerun is the same run). A log, if asked for, is the log of the latest run
+//! that played to its end.
 
 use crate::keys;
 use crate::log::live::{LiveOptions, LiveView, Request, Tunable};

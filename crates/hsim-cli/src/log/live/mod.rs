@@ -4,9 +4,10 @@
 //!
 //! The server advertises the run's time range and its simulated time (Foxglove's timeline),
 //! takes Foxglove's play, pause, speed and seek requests ([`Control`]), and, through a
-//! [`Tunable`], exposes the scenario's keys in Foxglove's Parameters panel. What to run again
-//! after a seek back or a new parameter is the session's to decide (`crate::session`); this
-//! module serves, paces and records what was asked.
+//! [`Tunable`], exposes the scenario's keys in Foxglove's Parameters panel. A run's messages
+//! are kept as it computes ([`LiveSink`]) and sent by a player, paced ([`LiveView::play`]), so
+//! seeks are served from memory. What to run again (a new parameter, a seek before what memory
+//! keeps) is the session's to decide (`crate::session`).
 
 mod control;
 mod sink;
