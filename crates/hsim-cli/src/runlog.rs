@@ -1,5 +1,5 @@
 //! Reading an hsim log back: the scenario, the outcome, the jumps and the /state samples (for
-//! `hsim inspect` and `hsim plot`).
+//! `hsim inspect` and `hsim plot`); or a sweep's runs in one file ([`Ensemble`], for `hsim plot`).
 
 use crate::log::state::StateSample;
 use crate::scenario::ScenarioFile;
@@ -11,8 +11,10 @@ use std::io::{Seek, Write};
 use std::path::Path;
 
 mod check;
+mod ensemble;
 
 pub use check::{Covered, Damage, LogRecord};
+pub use ensemble::{Disc, Ensemble, EnsembleRun, Point};
 
 /// One /events entry.
 #[derive(Debug, Clone, Serialize)]
@@ -151,6 +153,10 @@ struct Collected {
     states: Kept,
     topics: BTreeMap<String, u64>,
     messages: u64,
+    /// The first /world message (protobuf): an ensemble's source and obstacles.
+    world: Option<Vec<u8>>,
+    /// The path of each `/runs/<run id>/trajectory` message (an ensemble's), with its run id.
+    paths: Vec<(String, Vec<Point>)>,
 }
 
 impl Collected {
@@ -206,7 +212,15 @@ impl Collected {
                 let s = enc.state(data).map_err(|e| format!("/state: {e}"))?;
                 self.states.push(s)
             }
-            _ => {}
+            "/world" if self.world.is_none() && enc == Encoding::Protobuf => {
+                self.world = Some(data.to_vec());
+            }
+            _ => {
+                if let Some(id) = ensemble::run_of_topic(topic) {
+                    let path = ensemble::path(data).map_err(|e| format!("{topic}: {e}"))?;
+                    self.paths.push((id.to_string(), path));
+                }
+            }
         }
         Ok(())
     }
@@ -270,6 +284,33 @@ pub fn read_window(
     samples: Samples,
     window: Option<(f64, f64)>,
 ) -> Result<RunLog, Error> {
+    match read_file(path, samples, window)? {
+        Log::Run(log) => Ok(*log),
+        Log::Ensemble(_) => Err(Error::NotALog {
+            path: path.to_path_buf(),
+            reason: "a sweep's runs in one file (metadata `sweep`), not a run's log".into(),
+        }),
+    }
+}
+
+/// What an hsim file holds: a run's log, or a sweep's runs in one file (`hsim sweep
+/// --mcap-ensemble`).
+#[derive(Debug, Clone)]
+pub enum Log {
+    /// A run's log.
+    Run(Box<RunLog>),
+    /// A sweep's runs in one file.
+    Ensemble(Ensemble),
+}
+
+/// Reads `path` as [`read_with`] does, and also an ensemble file: which one it is, by its
+/// metadata (`scenario` for a run's log, else `sweep`). An ensemble's runs each need their
+/// metadata record `runs/<run id>`, with a status.
+pub fn read_log(path: &Path, samples: Samples) -> Result<Log, Error> {
+    read_file(path, samples, None)
+}
+
+fn read_file(path: &Path, samples: Samples, window: Option<(f64, f64)>) -> Result<Log, Error> {
     let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
     if !meta.is_file() {
         return Err(Error::NotALog {
@@ -288,6 +329,8 @@ pub fn read_window(
         states: Kept::new(samples, window),
         topics: BTreeMap::new(),
         messages: 0,
+        world: None,
+        paths: Vec::new(),
     };
     Pass {
         path,
@@ -429,11 +472,17 @@ fn causes(e: &dyn std::error::Error) -> String {
     text
 }
 
-fn finish(path: &Path, mut got: Collected) -> Result<RunLog, Error> {
+fn finish(path: &Path, mut got: Collected) -> Result<Log, Error> {
     let not = |reason: &str| Error::NotALog {
         path: path.to_path_buf(),
         reason: reason.to_string(),
     };
+    if !got.metadata.contains_key("scenario") && got.metadata.contains_key("sweep") {
+        let file = path.display().to_string();
+        return ensemble::finish(file, got.metadata, got.world.as_deref(), got.paths)
+            .map(Log::Ensemble)
+            .map_err(|reason| not(&reason));
+    }
     let scenario = got
         .metadata
         .remove("scenario")
@@ -446,7 +495,7 @@ fn finish(path: &Path, mut got: Collected) -> Result<RunLog, Error> {
         .metadata
         .remove("outcome")
         .ok_or_else(|| not("no `outcome` metadata: the run did not finish writing it"))?;
-    Ok(RunLog {
+    Ok(Log::Run(Box::new(RunLog {
         file: path.display().to_string(),
         scenario,
         parameters,
@@ -455,7 +504,7 @@ fn finish(path: &Path, mut got: Collected) -> Result<RunLog, Error> {
         events: got.events,
         states: got.states.finish(),
         topics: got.topics,
-    })
+    })))
 }
 
 /// `hsim inspect`: the scenario, the outcome and the jumps of a log, as text or JSON.

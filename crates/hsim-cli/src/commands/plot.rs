@@ -7,7 +7,8 @@ use std::path::PathBuf;
 /// `hsim plot`: the inputs, the figure and how it is drawn.
 #[derive(clap::Args)]
 pub struct PlotArgs {
-    /// Logs (.mcap) or scenarios (.toml); several runs share one figure.
+    /// Logs (.mcap) or scenarios (.toml); several runs share one figure. A sweep's output
+    /// folder, or its runs in one file (`hsim sweep --mcap-ensemble`), is drawn alone.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// The SVG to write.

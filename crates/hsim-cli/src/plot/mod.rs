@@ -8,6 +8,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+mod ensemble;
 mod field;
 mod panels;
 mod sweep;
@@ -145,7 +146,8 @@ pub struct PlotOptions {
 const PANEL_SAMPLES: usize = 1500;
 
 /// Reads each input (a log, or a scenario that is run first into `scratch`) and draws them into
-/// one SVG at `out`.
+/// one SVG at `out`; a sweep's output folder or a sweep's runs in one file (`hsim sweep
+/// --mcap-ensemble`), given alone, is drawn as a sweep.
 pub fn plot(
     inputs: &[PathBuf],
     out: &Path,
@@ -168,7 +170,21 @@ pub fn plot(
         } else {
             input.clone()
         };
-        let mut log = runlog::read_with(&path, runlog::Samples::Decimated(PANEL_SAMPLES))?;
+        let mut log = match runlog::read_log(&path, runlog::Samples::Decimated(PANEL_SAMPLES))? {
+            runlog::Log::Run(log) => *log,
+            runlog::Log::Ensemble(e) if inputs.len() == 1 => {
+                return ensemble::plot_ensemble(&e, out, opts.title.as_deref());
+            }
+            runlog::Log::Ensemble(_) => {
+                return Err(Error::Plot {
+                    path: out.to_path_buf(),
+                    reason: format!(
+                        "{}: a sweep's runs in one file, drawn alone (not with other inputs)",
+                        path.display()
+                    ),
+                })
+            }
+        };
         let dropped = drawable(&mut log.states);
         if dropped > 0 {
             crate::errln!("warning: {}: {dropped} samples beyond +-{MAX_PLOTTED:e} or not finite are not drawn", path.display());
@@ -294,6 +310,16 @@ fn plane_bounds(
         grow(g.target_end[0], g.target_end[1]);
         grow(g.start[0], g.start[1]);
     }
+    square_bounds([x0, x1], [y0, y1], aspect)
+}
+
+/// The plane around the box [x0, x1] x [y0, y1] with a margin, at one scale on both axes for a
+/// plotting area `aspect` = width / height pixels. Returns (x range, y range, half-width).
+fn square_bounds(
+    [x0, x1]: [f64; 2],
+    [y0, y1]: [f64; 2],
+    aspect: f64,
+) -> (std::ops::Range<f64>, std::ops::Range<f64>, f64) {
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
     let half = (0.5 * (x1 - x0)).max(0.5 * (y1 - y0) * aspect).max(0.1) * 1.08;
     let hy = half / aspect;

@@ -356,7 +356,7 @@ fn draw_limit_point(
     Ok(())
 }
 
-fn status_color(s: Status) -> RGBColor {
+pub(super) fn status_color(s: Status) -> RGBColor {
     match s {
         Status::Converged => RGBColor(44, 160, 44),
         Status::NotConverged => RGBColor(255, 127, 14),
