@@ -4,7 +4,7 @@
 //! each outcome.
 
 use super::sweep::status_color;
-use super::{circle, draw_err, square_bounds, XyChart, MAX_PLOTTED};
+use super::{draw_disc, draw_err, draw_source, square_bounds, XyChart, MAX_PLOTTED};
 use crate::runlog::{Ensemble, Point};
 use crate::{errln, Error};
 use controllers::Status;
@@ -186,8 +186,7 @@ fn draw(e: &Ensemble, paths: &[Vec<(f64, f64)>], title: &str) -> Result<String, 
             .draw()
             .map_err(draw_err)?;
         for &(c, r) in &e.obstacles {
-            let disc = Polygon::new(circle(c, r), RGBColor(200, 60, 60).mix(0.7).filled());
-            plane.draw_series(std::iter::once(disc)).map_err(draw_err)?;
+            draw_disc(&mut plane, c, r)?;
         }
         let mut order: Vec<usize> = (0..e.runs.len()).collect();
         order.sort_by_key(|&i| rank(e.runs[i].status));
@@ -208,15 +207,7 @@ fn draw(e: &Ensemble, paths: &[Vec<(f64, f64)>], title: &str) -> Result<String, 
             .draw_series(starts.iter().map(|&p| Circle::new(p, 3, BLACK.filled())))
             .map_err(draw_err)?;
         if let Some(s) = e.source {
-            plane
-                .draw_series(std::iter::once(Cross::new(
-                    (s[0], s[1]),
-                    8,
-                    BLACK.stroke_width(2),
-                )))
-                .map_err(draw_err)?
-                .label("source")
-                .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
+            draw_source(&mut plane, [s[0], s[1]])?;
         }
         // One entry per outcome, with its count (a square of its colour: every polyline of
         // the plane is a run's path).

@@ -430,8 +430,7 @@ fn draw_obstacle(
     c0: f64,
     release: f64,
 ) -> Result<(), String> {
-    let disc = Polygon::new(circle(c, b), RGBColor(200, 60, 60).mix(0.7).filled());
-    plane.draw_series(std::iter::once(disc)).map_err(draw_err)?;
+    draw_disc(plane, c, b)?;
     // Where the sensor first sees it, and where it is forgotten.
     for (r, grey) in [(b + c0, 120), (b + release * c0, 190)] {
         let style = RGBColor(grey, grey, grey).stroke_width(1);
@@ -439,6 +438,27 @@ fn draw_obstacle(
             .draw_series(LineSeries::new(circle(c, r), style))
             .map_err(draw_err)?;
     }
+    Ok(())
+}
+
+/// An obstacle of radius `b` at `c`, as a filled disc.
+fn draw_disc(plane: &mut Plane<'_>, c: [f64; 2], b: f64) -> Result<(), String> {
+    let disc = Polygon::new(circle(c, b), RGBColor(200, 60, 60).mix(0.7).filled());
+    plane.draw_series(std::iter::once(disc)).map_err(draw_err)?;
+    Ok(())
+}
+
+/// The source at `s`, as a cross, with its legend entry.
+fn draw_source(plane: &mut Plane<'_>, s: [f64; 2]) -> Result<(), String> {
+    plane
+        .draw_series(std::iter::once(Cross::new(
+            (s[0], s[1]),
+            8,
+            BLACK.stroke_width(2),
+        )))
+        .map_err(draw_err)?
+        .label("source")
+        .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
     Ok(())
 }
 
@@ -465,15 +485,7 @@ fn draw_wedges(plane: &mut Plane<'_>, c: [f64; 2], delta: f64, far: f64) -> Resu
 fn draw_paths(plane: &mut Plane<'_>, logs: &[RunLog], geos: &[Geometry]) -> Result<(), String> {
     // Where the source is at the end (for a source that does not move, where it always is).
     let target = geos[0].target_end;
-    plane
-        .draw_series(std::iter::once(Cross::new(
-            (target[0], target[1]),
-            8,
-            BLACK.stroke_width(2),
-        )))
-        .map_err(draw_err)?
-        .label("source")
-        .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
+    draw_source(plane, [target[0], target[1]])?;
     for (i, (log, g)) in logs.iter().zip(geos).enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         plane
