@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 mod common;
 
 use common::{files_in, grid, hsim, hsim_json, hsim_ok, hsim_refused, rows_without_wall};
-use common::{write, SHORT};
+use common::{spawn, write, SHORT};
 
 fn tmpdir(tag: &str) -> PathBuf {
     common::tmpdir("cli", tag)
@@ -265,16 +265,6 @@ fn plot_draws_a_deterministic_svg_from_logs_and_scenarios() {
         "-o",
         f1.to_str().unwrap(),
     ]);
-}
-
-/// Starts `hsim` with `args`, its standard output discarded and its standard error piped.
-fn spawn(args: &[&str]) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_hsim"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
 }
 
 /// Starts `hsim sweep` of `g` into `out` on one thread.

@@ -5,13 +5,13 @@
 
 mod common;
 
-use common::{files_in, grid, hsim_ok, hsim_refused, tmpdir, write};
+use common::{files_in, grid, hsim_ok, hsim_refused, spawn, tmpdir, write};
 use foxglove::messages::SceneUpdate;
 use hsim::sweep::{read_rows, Row};
 use prost::Message;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 fn shipped(file: &str) -> PathBuf {
@@ -289,16 +289,6 @@ fn an_ensemble_that_cannot_be_written_exits_2_and_leaves_nothing() {
         // Refused before anything ran or was written.
         assert_eq!(files_in(&d), ["a-file"], "{err}");
     }
-}
-
-/// Runs `hsim` with `args` in the background.
-fn spawn(args: &[&str]) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_hsim"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
 }
 
 /// Sends SIGINT to `child` once `ready` holds (or after two minutes).

@@ -2,7 +2,18 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
+
+/// Starts the `hsim` binary with `args`, its standard output discarded and its standard error
+/// piped.
+pub fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_hsim"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
 
 /// Runs the `hsim` binary with `args` and returns its output.
 pub fn hsim(args: &[&str]) -> Output {
