@@ -22,16 +22,26 @@ wait_for_port() {
   return 1
 }
 
+# Ctrl-C to `$pid`: it must exit with code $1.
+interrupt() {
+  kill -INT "$pid"
+  local code=0
+  wait "$pid" || code=$?
+  test "$code" -eq "$1" || { echo "Ctrl-C: exit $code, expected $1" >&2; exit 1; }
+}
+
+# Nothing left in folder $1.
+left_nothing() {
+  test -z "$(ls -A "$1")" || { echo "Ctrl-C left files: $(ls -A "$1")" >&2; exit 1; }
+}
+
 echo "-- interrupted live run"
 "$hsim" run --live --port "$port" --speed 200 --out "$out/interrupted" "$scenario" &
 pid=$!
 wait_for_port
 python3 scripts/checks/live_client.py "ws://127.0.0.1:$port" --count 100 --timeout 60
-kill -INT "$pid"
-code=0
-wait "$pid" || code=$?
-test "$code" -eq 130 || { echo "Ctrl-C: exit $code, expected 130" >&2; exit 1; }
-test -z "$(ls -A "$out/interrupted")" || { echo "Ctrl-C left files: $(ls -A "$out/interrupted")" >&2; exit 1; }
+interrupt 130
+left_nothing "$out/interrupted"
 echo "Ctrl-C: exit 130, nothing left behind"
 
 echo "-- live run to the end, and the same run without --live"
@@ -50,11 +60,8 @@ pid=$!
 wait_for_port
 python3 scripts/checks/live_controls.py "ws://127.0.0.1:$port" --hsim "$hsim" \
   --scenario "$scenario" --timeout 90
-kill -INT "$pid"
-code=0
-wait "$pid" || code=$?
-test "$code" -eq 130 || { echo "Ctrl-C: exit $code, expected 130" >&2; exit 1; }
-test -z "$(ls -A "$out/controls")" || { echo "Ctrl-C left files: $(ls -A "$out/controls")" >&2; exit 1; }
+interrupt 130
+left_nothing "$out/controls"
 echo "Ctrl-C after the controls: exit 130, nothing left behind"
 
 echo "-- after the end (--stay): a new parameter reruns the scenario into the log; a seek replays"
@@ -63,8 +70,5 @@ pid=$!
 wait_for_port
 python3 scripts/checks/live_controls.py "ws://127.0.0.1:$port" \
   --after-end "$out/stay/pm_two_obstacles.mcap" --speed 100000 --timeout 120
-kill -INT "$pid"
-code=0
-wait "$pid" || code=$?
-test "$code" -eq 0 || { echo "Ctrl-C after the end: exit $code, expected 0" >&2; exit 1; }
+interrupt 0
 python3 scripts/checks/check_logs.py "$out/stay/pm_two_obstacles.mcap"
