@@ -4,7 +4,7 @@
 //! each outcome.
 
 use super::sweep::status_color;
-use super::{draw_disc, draw_err, draw_source, square_bounds, XyChart, MAX_PLOTTED};
+use super::{draw_disc, draw_err, draw_mesh, draw_source, square_bounds, XyChart, MAX_PLOTTED};
 use crate::runlog::{Ensemble, Point};
 use crate::{errln, Error};
 use controllers::Status;
@@ -178,13 +178,7 @@ fn draw(e: &Ensemble, paths: &[Vec<(f64, f64)>], title: &str) -> Result<String, 
         let (w, h) = plot_pixels(title, &caption, height)?;
         let (xr, yr, _) = square_bounds([x0, x1], [y0, y1], w as f64 / h.max(1) as f64);
         let mut plane = chart(&area).build_cartesian_2d(xr, yr).map_err(draw_err)?;
-        plane
-            .configure_mesh()
-            .x_desc("x")
-            .y_desc("y")
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(draw_err)?;
+        draw_mesh(&mut plane)?;
         for &(c, r) in &e.obstacles {
             draw_disc(&mut plane, c, r)?;
         }

@@ -367,13 +367,7 @@ fn draw_plane(
         let signal = &logs[0].parameters.signal;
         field::draw_field(&mut plane, signal, geos[0].t_end, &xr, &yr)?;
     }
-    plane
-        .configure_mesh()
-        .x_desc("x")
-        .y_desc("y")
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(draw_err)?;
+    draw_mesh(&mut plane)?;
     // Every run's obstacles (runs may differ, as in the thesis's figures with 0 to 7 obstacles),
     // each distinct one drawn once, with the sensing radii of the first run that has it.
     let mut drawn: Vec<([f64; 2], f64, f64, f64)> = Vec::new();
@@ -439,6 +433,17 @@ fn draw_obstacle(
             .map_err(draw_err)?;
     }
     Ok(())
+}
+
+/// The x-y plane's grid and axis labels.
+fn draw_mesh(plane: &mut Plane<'_>) -> Result<(), String> {
+    plane
+        .configure_mesh()
+        .x_desc("x")
+        .y_desc("y")
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(draw_err)
 }
 
 /// An obstacle of radius `b` at `c`, as a filled disc.
