@@ -1,17 +1,19 @@
-//! What the extremum-seeking laws' flow kernels share (docs/model.md §1.4): the measurement of
-//! the lanes as columns ([`Measure`]: J_q of the quadratic signal, each lane's stored obstacle's
-//! barrier, and the perturbation's window) and the lookups at a step's three stage times
+//! What the extremum-seeking laws' flow kernels share (docs/model.md §1.4): one RK4 step of a
+//! law's lanes as columns, written once ([`Columns`] of the law's [`ColumnFlow`]), the measurement
+//! of the lanes ([`Measure`]: J_q of the quadratic signal, each lane's stored obstacle's barrier,
+//! and the perturbation's window) and the lookups at a step's three stage times
 //! ([`StageLookup`]). Each computes, on every lane, what the scalar flow map computes through
 //! [`crate::Setting::measure`], operation for operation.
 
 use crate::barrier::{wedge_axis, wedge_distance_uv};
 use crate::geometry::Vec2;
+use crate::lanes::{wide, Avx2};
 use crate::perturbation::Window;
 use crate::signal::Memo;
 use crate::{
     barrier, DistanceKind, Entry, HybridController, Localization, Logic, Motion, Setting, Signal,
 };
-use hybrid_core::{ByLane, FlowKernel, Real, Stage, MAX_LANES};
+use hybrid_core::{rk4, ByLane, FlowKernel, Real, Stage, MAX_LANES};
 
 /// A law's kernel: its own columns `C` where they cover every lane, otherwise the lanes one
 /// after the other through the law `L`'s scalar flow map (what the columns leave out: sampled
@@ -45,6 +47,118 @@ impl<R: Real, C: FlowKernel<4, R>, L: crate::FlowLaw<4>> FlowKernel<4, R> for La
             LawKernel::ByLane(b) => b.step(t, x, h),
         }
     }
+}
+
+/// A law's flow map on the lanes of `R` (docs/model.md §1.4), written once for a single run and
+/// for runs in lockstep: what it looks up at a step's stage times, M numbers at a time (the
+/// dither's sin and cos, the unicycle's heading), and its rates at a stage given those.
+pub(crate) trait ColumnFlow<R: Real, const M: usize> {
+    /// Every lane's [`ColumnFlow::look`] gives lane 0's.
+    fn shared(&self) -> bool;
+
+    /// Lane i's values at time t and t's grid index, where t is expected at the index `guess`
+    /// (where given).
+    fn look(&self, i: usize, t: f64, guess: Option<i64>) -> ([f64; M], Option<i64>);
+
+    /// The lanes' measurement, whose flags say what the stages are compiled for.
+    fn measure(&self) -> &Measure<'_, R>;
+
+    /// The flow map of every lane at its time `t` and state `x` with the values `v` looked up
+    /// at t; a stored obstacle's barrier where `STORED`, the perturbation where `PERTURBED`.
+    fn rates<const STORED: bool, const PERTURBED: bool>(
+        &self,
+        t: R,
+        x: &[R; 4],
+        v: [R; M],
+        memos: &mut Memos,
+    ) -> [R; 4];
+}
+
+/// A law's lanes as columns: its [`ColumnFlow`] `F`, the lookups at the stage times and the
+/// signal's memos.
+pub struct Columns<R: Real, F, const M: usize> {
+    flow: F,
+    /// The stage times' values at the last step's end.
+    lookup: StageLookup<M>,
+    /// What each lane's evaluations of its signal share, beside the flow's shared numbers.
+    memos: Memos,
+    avx2: Option<Avx2>,
+    lanes: std::marker::PhantomData<R>,
+}
+
+impl<R: Real, F, const M: usize> Columns<R, F, M> {
+    /// The columns of the flow `flow`, nothing looked up yet.
+    pub(crate) fn new(flow: F) -> Self {
+        Columns {
+            flow,
+            lookup: StageLookup::new(),
+            memos: memos(),
+            avx2: Avx2::detect::<R>(),
+            lanes: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<R: Real, F: ColumnFlow<R, M>, const M: usize> FlowKernel<4, R> for Columns<R, F, M> {
+    /// One RK4 step, in vector registers where the lanes are several ([`wide`]): the values at
+    /// the three stage times ([`StageLookup`]), then the stages, compiled for what the lanes
+    /// have: a stored obstacle, a perturbation (each costs nothing where no lane has it). Every
+    /// closure inlines into `wide`'s AVX2 code: one not inlined would be compiled without it.
+    #[inline(always)]
+    fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
+        let Columns {
+            flow,
+            lookup,
+            memos,
+            avx2,
+            ..
+        } = self;
+        wide(
+            *avx2,
+            #[inline(always)]
+            move || {
+                let v = lookup.step(
+                    flow.shared(),
+                    t,
+                    h,
+                    #[inline(always)]
+                    |i, t, guess| flow.look(i, t, guess),
+                );
+                let m = flow.measure();
+                match (m.any_stored, m.perturbed) {
+                    (false, false) => stages::<R, F, M, false, false>(flow, t, x, h, &v, memos),
+                    (false, true) => stages::<R, F, M, false, true>(flow, t, x, h, &v, memos),
+                    (true, false) => stages::<R, F, M, true, false>(flow, t, x, h, &v, memos),
+                    (true, true) => stages::<R, F, M, true, true>(flow, t, x, h, &v, memos),
+                }
+            },
+        )
+    }
+}
+
+/// The four stages of `flow` with the values `v` at t, t + h/2 and t + h.
+#[inline(always)]
+fn stages<
+    R: Real,
+    F: ColumnFlow<R, M>,
+    const M: usize,
+    const STORED: bool,
+    const PERTURBED: bool,
+>(
+    flow: &F,
+    t: R,
+    x: &[R; 4],
+    h: R,
+    v: &[[R; M]; 3],
+    memos: &mut Memos,
+) -> [R; 4] {
+    rk4(
+        t,
+        x,
+        h,
+        #[inline(always)]
+        |stage, ts, xs| flow.rates::<STORED, PERTURBED>(ts, xs, at_stage(v, stage), memos),
+    )
 }
 
 /// J_q and the perturbation e of lanes whose signal is the quadratic and whose perturbation is

@@ -3,54 +3,38 @@
 //! gains, the quadratic signal and the perturbation's window gathered once for a stretch of steps
 //! in which no lane's logic state changes. The law's rates are [`Gains`]' (the scalar flow map's
 //! own), the dither's and the heading's (sin, cos) [`UnicycleEsc::trig`]'s, the stages
-//! [`hybrid_core::rk4`]'s, the measurement [`Measure`]'s: each lane computes what
+//! [`crate::columns::Columns`]', the measurement [`Measure`]'s: each lane computes what
 //! `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, UnicycleEsc};
-use crate::columns::{at_stage, memos, LawKernel, Measure, Memos, StageLookup};
-use crate::lanes::{wide, Avx2};
+use crate::columns::{ColumnFlow, Columns, LawKernel, Measure, Memos};
 use crate::{HybridController, Logic};
-use hybrid_core::{rk4, FlowKernel, Real, MAX_LANES};
+use hybrid_core::{Real, MAX_LANES};
 
-/// [`UnicycleEsc`]'s kernel: its own [`Columns`] where they cover every lane, otherwise the lanes
+/// [`UnicycleEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
 /// one after the other through the scalar flow map.
-pub type UnicycleKernel<'a, R> = LawKernel<'a, Columns<'a, R>, UnicycleEsc>;
+pub type UnicycleKernel<'a, R> = LawKernel<'a, Columns<R, Flow<'a, R>, 4>, UnicycleEsc>;
 
 impl<'a, R: Real> UnicycleKernel<'a, R> {
     /// The kernel of the controllers `c` with logic states `d`.
     pub(crate) fn of(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Self {
-        LawKernel::new(Columns::gather(c, d), c, d)
+        LawKernel::new(Flow::gather(c, d).map(Columns::new), c, d)
     }
-}
-
-impl<R: Real> FlowKernel<4, R> for Columns<'_, R> {
-    #[inline(always)]
-    fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
-        Columns::step(self, t, x, h)
-    }
-}
-
-/// The unicycle lanes as columns: gains and measurement as lanes of `R`, and per lane what
-/// stays scalar (the dither's and the heading's tables, a stored obstacle's barrier).
-pub struct Columns<'a, R: Real> {
-    flow: Flow<'a, R>,
-    /// The stage times' values at the last step's end.
-    lookup: StageLookup<4>,
-    /// What each lane's evaluations of its signal share, beside the flow's shared numbers.
-    memos: Memos,
-    avx2: Option<Avx2>,
 }
 
 /// What the flow map of every lane reads: gains and measurement as lanes of `R`, and per lane
-/// what stays scalar.
-struct Flow<'a, R: Real> {
+/// what stays scalar (the dither's and the heading's tables, a stored obstacle's barrier).
+pub struct Flow<'a, R: Real> {
     gains: Gains<R>,
     measure: Measure<'a, R>,
-    laws: Laws<'a>,
+    /// Each lane's law, for its dither and heading.
+    laws: [&'a UnicycleEsc; MAX_LANES],
+    /// Every lane's looks up what lane 0's does.
+    shared: bool,
 }
 
-impl<'a, R: Real> Columns<'a, R> {
-    /// The columns, or None if a lane is outside what they cover.
+impl<'a, R: Real> Flow<'a, R> {
+    /// The lanes' flow, or None if a lane is outside what the columns cover.
     fn gather(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Option<Self> {
         let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
         let covered = |i: usize| {
@@ -63,83 +47,37 @@ impl<'a, R: Real> Columns<'a, R> {
         }
         let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
         let laws: [&UnicycleEsc; MAX_LANES] = std::array::from_fn(|i| &lane(i).0.law);
-        let flow = Flow {
+        Some(Flow {
             gains: Gains::lanes(|i| laws[i]),
             measure,
-            laws: Laws {
-                shared: (1..R::LANES).all(|i| laws[i].same_trig(laws[0])),
-                laws,
-            },
-        };
-        Some(Columns {
-            flow,
-            lookup: StageLookup::new(),
-            memos: memos(),
-            avx2: Avx2::detect::<R>(),
+            shared: (1..R::LANES).all(|i| laws[i].same_trig(laws[0])),
+            laws,
         })
-    }
-
-    /// One RK4 step, in vector registers where the lanes are several ([`wide`]): the dither
-    /// and the heading at the three stage times ([`StageLookup`]), then the stages, compiled
-    /// for what the lanes have: a stored obstacle, a perturbation (each costs nothing where no
-    /// lane has it). Every closure inlines into `wide`'s AVX2 code: one not inlined would be
-    /// compiled without it.
-    #[inline(always)]
-    fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
-        let Columns {
-            flow,
-            lookup,
-            memos,
-            avx2,
-        } = self;
-        wide(
-            *avx2,
-            #[inline(always)]
-            move || {
-                let laws = &flow.laws;
-                let trig = lookup.step(
-                    laws.shared,
-                    t,
-                    h,
-                    #[inline(always)]
-                    |i, t, guess| laws.laws[i].trig(t, guess),
-                );
-                match (flow.measure.any_stored, flow.measure.perturbed) {
-                    (false, false) => flow.stages::<false, false>(t, x, h, &trig, memos),
-                    (false, true) => flow.stages::<false, true>(t, x, h, &trig, memos),
-                    (true, false) => flow.stages::<true, false>(t, x, h, &trig, memos),
-                    (true, true) => flow.stages::<true, true>(t, x, h, &trig, memos),
-                }
-            },
-        )
     }
 }
 
-impl<R: Real> Flow<'_, R> {
-    /// The four stages with the dither and the heading `trig` at t, t + h/2 and t + h.
+impl<'a, R: Real> ColumnFlow<R, 4> for Flow<'a, R> {
     #[inline(always)]
-    fn stages<const STORED: bool, const PERTURBED: bool>(
-        &self,
-        t: R,
-        x: &[R; 4],
-        h: R,
-        trig: &[[R; 4]; 3],
-        memos: &mut Memos,
-    ) -> [R; 4] {
-        rk4(
-            t,
-            x,
-            h,
-            #[inline(always)]
-            |stage, ts, xs| self.flow::<STORED, PERTURBED>(ts, xs, at_stage(trig, stage), memos),
-        )
+    fn shared(&self) -> bool {
+        self.shared
+    }
+
+    /// (sin wt, cos wt, sin theta, cos theta) of lane i at t ([`UnicycleEsc::trig`]).
+    #[inline(always)]
+    fn look(&self, i: usize, t: f64, guess: Option<i64>) -> ([f64; 4], Option<i64>) {
+        self.laws[i].trig(t, guess)
+    }
+
+    #[inline(always)]
+    fn measure(&self) -> &Measure<'_, R> {
+        &self.measure
     }
 
     /// The flow map (6.3) of every lane at its time `t` with the dither and the heading
     /// (sin wt, cos wt, sin theta, cos theta): J_q and the perturbation ([`Measure::at`]) and the
     /// law's rates.
     #[inline(always)]
-    fn flow<const STORED: bool, const PERTURBED: bool>(
+    fn rates<const STORED: bool, const PERTURBED: bool>(
         &self,
         t: R,
         x: &[R; 4],
@@ -150,11 +88,4 @@ impl<R: Real> Flow<'_, R> {
         let heading = ((sh, ch), self.gains.turn_rate());
         self.gains.rates((s, c), heading, x[3], jq, e)
     }
-}
-
-/// Each lane's law, for its dither and heading; `shared`: every lane's look up what lane 0's
-/// does.
-struct Laws<'a> {
-    laws: [&'a UnicycleEsc; MAX_LANES],
-    shared: bool,
 }
