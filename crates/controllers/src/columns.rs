@@ -21,14 +21,14 @@ use hybrid_core::{rk4, ByLane, FlowKernel, Real, Stage, MAX_LANES};
 /// enters elsewhere than the velocity).
 // Not boxed: a kernel is gathered after every jump, and the hot loop allocates nothing.
 #[allow(clippy::large_enum_variant)]
-pub enum LawKernel<'a, C, L: crate::FlowLaw<4>> {
+pub enum LawKernel<'a, C, const N: usize, L: crate::FlowLaw<N>> {
     /// The columns of every lane.
     Columns(C),
     /// Lane by lane.
-    ByLane(ByLane<'a, 4, HybridController<L>>),
+    ByLane(ByLane<'a, N, HybridController<L>>),
 }
 
-impl<'a, C, L: crate::FlowLaw<4>> LawKernel<'a, C, L> {
+impl<'a, C, const N: usize, L: crate::FlowLaw<N>> LawKernel<'a, C, N, L> {
     /// The columns `cols` where they cover the controllers `c` with logic states `d`, or those
     /// lane by lane.
     pub(crate) fn new(cols: Option<C>, c: &[&'a HybridController<L>], d: &[&'a Logic]) -> Self {
@@ -39,9 +39,11 @@ impl<'a, C, L: crate::FlowLaw<4>> LawKernel<'a, C, L> {
     }
 }
 
-impl<R: Real, C: FlowKernel<4, R>, L: crate::FlowLaw<4>> FlowKernel<4, R> for LawKernel<'_, C, L> {
+impl<R: Real, C: FlowKernel<N, R>, const N: usize, L: crate::FlowLaw<N>> FlowKernel<N, R>
+    for LawKernel<'_, C, N, L>
+{
     #[inline(always)]
-    fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
+    fn step(&mut self, t: R, x: &[R; N], h: R) -> [R; N] {
         match self {
             LawKernel::Columns(c) => c.step(t, x, h),
             LawKernel::ByLane(b) => b.step(t, x, h),
@@ -52,7 +54,7 @@ impl<R: Real, C: FlowKernel<4, R>, L: crate::FlowLaw<4>> FlowKernel<4, R> for La
 /// A law's flow map on the lanes of `R` (docs/model.md §1.4), written once for a single run and
 /// for runs in lockstep: what it looks up at a step's stage times, M numbers at a time (the
 /// dither's sin and cos, the unicycle's heading), and its rates at a stage given those.
-pub(crate) trait ColumnFlow<R: Real, const M: usize> {
+pub(crate) trait ColumnFlow<R: Real, const N: usize, const M: usize> {
     /// Every lane's [`ColumnFlow::look`] gives lane 0's.
     fn shared(&self) -> bool;
 
@@ -68,15 +70,15 @@ pub(crate) trait ColumnFlow<R: Real, const M: usize> {
     fn rates<const STORED: bool, const PERTURBED: bool>(
         &self,
         t: R,
-        x: &[R; 4],
+        x: &[R; N],
         v: [R; M],
         memos: &mut Memos,
-    ) -> [R; 4];
+    ) -> [R; N];
 }
 
 /// A law's lanes as columns: its [`ColumnFlow`] `F`, the lookups at the stage times and the
 /// signal's memos.
-pub struct Columns<R: Real, F, const M: usize> {
+pub struct Columns<R: Real, F, const N: usize, const M: usize> {
     flow: F,
     /// The stage times' values at the last step's end.
     lookup: StageLookup<M>,
@@ -86,7 +88,7 @@ pub struct Columns<R: Real, F, const M: usize> {
     lanes: std::marker::PhantomData<R>,
 }
 
-impl<R: Real, F, const M: usize> Columns<R, F, M> {
+impl<R: Real, F, const N: usize, const M: usize> Columns<R, F, N, M> {
     /// The columns of the flow `flow`, nothing looked up yet.
     pub(crate) fn new(flow: F) -> Self {
         Columns {
@@ -99,13 +101,15 @@ impl<R: Real, F, const M: usize> Columns<R, F, M> {
     }
 }
 
-impl<R: Real, F: ColumnFlow<R, M>, const M: usize> FlowKernel<4, R> for Columns<R, F, M> {
+impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel<N, R>
+    for Columns<R, F, N, M>
+{
     /// One RK4 step, in vector registers where the lanes are several ([`wide`]): the values at
     /// the three stage times ([`StageLookup`]), then the stages, compiled for what the lanes
     /// have: a stored obstacle, a perturbation (each costs nothing where no lane has it). Every
     /// closure inlines into `wide`'s AVX2 code: one not inlined would be compiled without it.
     #[inline(always)]
-    fn step(&mut self, t: R, x: &[R; 4], h: R) -> [R; 4] {
+    fn step(&mut self, t: R, x: &[R; N], h: R) -> [R; N] {
         let Columns {
             flow,
             lookup,
@@ -126,10 +130,10 @@ impl<R: Real, F: ColumnFlow<R, M>, const M: usize> FlowKernel<4, R> for Columns<
                 );
                 let m = flow.measure();
                 match (m.any_stored, m.perturbed) {
-                    (false, false) => stages::<R, F, M, false, false>(flow, t, x, h, &v, memos),
-                    (false, true) => stages::<R, F, M, false, true>(flow, t, x, h, &v, memos),
-                    (true, false) => stages::<R, F, M, true, false>(flow, t, x, h, &v, memos),
-                    (true, true) => stages::<R, F, M, true, true>(flow, t, x, h, &v, memos),
+                    (false, false) => stages::<R, F, N, M, false, false>(flow, t, x, h, &v, memos),
+                    (false, true) => stages::<R, F, N, M, false, true>(flow, t, x, h, &v, memos),
+                    (true, false) => stages::<R, F, N, M, true, false>(flow, t, x, h, &v, memos),
+                    (true, true) => stages::<R, F, N, M, true, true>(flow, t, x, h, &v, memos),
                 }
             },
         )
@@ -138,20 +142,18 @@ impl<R: Real, F: ColumnFlow<R, M>, const M: usize> FlowKernel<4, R> for Columns<
 
 /// The four stages of `flow` with the values `v` at t, t + h/2 and t + h.
 #[inline(always)]
-fn stages<
-    R: Real,
-    F: ColumnFlow<R, M>,
-    const M: usize,
-    const STORED: bool,
-    const PERTURBED: bool,
->(
+fn stages<R, F, const N: usize, const M: usize, const STORED: bool, const PERTURBED: bool>(
     flow: &F,
     t: R,
-    x: &[R; 4],
+    x: &[R; N],
     h: R,
     v: &[[R; M]; 3],
     memos: &mut Memos,
-) -> [R; 4] {
+) -> [R; N]
+where
+    R: Real,
+    F: ColumnFlow<R, N, M>,
+{
     rk4(
         t,
         x,

@@ -8,8 +8,8 @@ use controllers::signal::{Field, Grid, GridField, Peak, Plume, PlumeField};
 use controllers::Expr;
 use controllers::{
     run, run_lockstep, FlowLaw, HybridController, JumpKind, Limits, LockstepRun, Logic, Mode,
-    Motion, Obstacle, OutcomeObserver, OutcomeParams, Perturbation, PointMassEsc, PointMassParams,
-    Sampling, Setting, Shape, Signal, Status, UnicycleEsc, UnicycleParams, Vec2,
+    Motion, Obstacle, OutcomeObserver, OutcomeParams, Perturbation, PhaseNoise, PointMassEsc,
+    PointMassParams, Sampling, Setting, Shape, Signal, Status, UnicycleEsc, UnicycleParams, Vec2,
 };
 use hybrid_core::{Observer, Sample, SimConfig, State};
 use std::collections::BTreeSet;
@@ -17,21 +17,21 @@ use std::ops::ControlFlow;
 
 /// Every jump (t, j, kind) and every hundredth accepted step (t, x) of a run.
 #[derive(Default, Debug, PartialEq)]
-struct Trace {
+struct Trace<const N: usize> {
     jumps: Vec<(f64, u64, JumpKind)>,
-    steps: Vec<(f64, State<4>)>,
+    steps: Vec<(f64, State<N>)>,
     n: u64,
 }
 
-impl Observer<4, Logic, JumpKind> for Trace {
-    fn on_step(&mut self, s: Sample<'_, 4, Logic>) -> ControlFlow<()> {
+impl<const N: usize> Observer<N, Logic, JumpKind> for Trace<N> {
+    fn on_step(&mut self, s: Sample<'_, N, Logic>) -> ControlFlow<()> {
         if self.n.is_multiple_of(100) {
             self.steps.push((s.time.t, *s.x));
         }
         self.n += 1;
         ControlFlow::Continue(())
     }
-    fn on_jump(&mut self, b: Sample<'_, 4, Logic>, _a: Sample<'_, 4, Logic>, e: &JumpKind) {
+    fn on_jump(&mut self, b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, e: &JumpKind) {
         self.jumps.push((b.time.t, b.time.j, *e));
     }
 }
@@ -125,7 +125,7 @@ impl Observer<4, Logic, JumpKind> for Seen {
 /// processor has it; one: the kernel on one f64), against the single run and against the
 /// engine's own RK4 step through the scalar flow map ([`hybrid_core::simulate`]); the statuses
 /// seen.
-fn check_lanes<const L: usize, R: hybrid_core::Real, F: FlowLaw<4>>(
+fn check_lanes<const N: usize, const L: usize, R: hybrid_core::Real, F: FlowLaw<N>>(
     ctrls: &[HybridController<F>],
     sims: &[SimConfig],
 ) -> BTreeSet<String> {
@@ -137,13 +137,13 @@ fn check_lanes<const L: usize, R: hybrid_core::Real, F: FlowLaw<4>>(
         params,
         obs: Trace::default(),
     });
-    run_lockstep::<4, L, R, _, _, _>(runs, |i, r| lockstep[i] = Some(r.unwrap()));
+    run_lockstep::<N, L, R, _, _, _>(runs, |i, r| lockstep[i] = Some(r.unwrap()));
     let mut statuses = BTreeSet::new();
     for (i, (ctrl, sim)) in ctrls.iter().zip(sims).enumerate() {
         let mut trace = Trace::default();
-        let (outcome, sol) = run::<4, _, _>(ctrl, sim, &params, &mut trace).unwrap();
+        let (outcome, sol) = run::<N, _, _>(ctrl, sim, &params, &mut trace).unwrap();
         // The single run (the kernel on one f64) is the engine's RK4 through the flow map.
-        let (x0, d0) = ctrl.initial::<4>();
+        let (x0, d0) = ctrl.initial::<N>();
         let mut plain = (
             OutcomeObserver::new(ctrl, sim.t_final, params),
             Trace::default(),
@@ -215,12 +215,9 @@ fn check_unseen<const L: usize, R: hybrid_core::Real, F: FlowLaw<4>>(
     );
 }
 
-/// Every run of `ctrls` (to `t_final`; the Zeno guard at one jump per instant on every other
-/// run, so that it ends the runs whose first detection is followed by a switch at the same
-/// instant) in lockstep batches of four lanes and of one, against the single run and the plain
-/// engine: the statuses seen.
-fn check<F: FlowLaw<4>>(ctrls: &[HybridController<F>], t_final: f64) -> BTreeSet<String> {
-    let sims: Vec<SimConfig> = (0..ctrls.len())
+/// `n` runs to `t_final`, the Zeno guard at one jump per instant on every other one.
+fn sims(n: usize, t_final: f64) -> Vec<SimConfig> {
+    (0..n)
         .map(|i| {
             let sim = common::rk4(t_final);
             match i % 2 {
@@ -228,10 +225,28 @@ fn check<F: FlowLaw<4>>(ctrls: &[HybridController<F>], t_final: f64) -> BTreeSet
                 _ => sim,
             }
         })
-        .collect();
-    let statuses = check_lanes::<4, hybrid_core::F64x4, F>(ctrls, &sims);
-    assert_eq!(check_lanes::<1, f64, F>(ctrls, &sims), statuses);
+        .collect()
+}
+
+/// Every run of `ctrls` (to `t_final`; the Zeno guard at one jump per instant on every other
+/// run, so that it ends the runs whose first detection is followed by a switch at the same
+/// instant) in lockstep batches of four lanes and of one, against the single run and the plain
+/// engine: the statuses seen.
+fn check<F: FlowLaw<4>>(ctrls: &[HybridController<F>], t_final: f64) -> BTreeSet<String> {
+    let sims = sims(ctrls.len(), t_final);
+    let statuses = check_flows(ctrls, &sims);
     check_unseen::<4, hybrid_core::F64x4, F>(ctrls, &sims);
+    statuses
+}
+
+/// Every run of `ctrls` in lockstep batches of four lanes and of one, against the single run and
+/// the plain engine: the statuses seen.
+fn check_flows<const N: usize, F: FlowLaw<N>>(
+    ctrls: &[HybridController<F>],
+    sims: &[SimConfig],
+) -> BTreeSet<String> {
+    let statuses = check_lanes::<N, 4, hybrid_core::F64x4, F>(ctrls, sims);
+    assert_eq!(check_lanes::<N, 1, f64, F>(ctrls, sims), statuses);
     statuses
 }
 
@@ -470,4 +485,57 @@ fn lockstep_runs_in_every_field_are_the_scalar_runs_to_the_bit() {
         })
         .collect();
     check(&unicycles, 60.0);
+}
+
+/// The settings of the stochastic dither's runs: past the thesis's two obstacles unperturbed and
+/// perturbed at two starts, past an obstacle that crosses the path, into one that the sensing
+/// never stores, and with sampled data (lane by lane).
+fn stochastic_settings() -> Vec<(Setting, Vec2)> {
+    let mut out = Vec::new();
+    for (eps, start) in [(0.0, [-0.4, 0.45]), (0.3, [-0.45, 0.5]), (4.0, [-0.5, 0.5])] {
+        let mut setting = common::setting(common::two_obstacles());
+        setting.perturbation.epsilon = eps;
+        out.push((setting, Vec2::new(start[0], start[1])));
+    }
+    out.push((common::setting(vec![crossing(0.5)]), Vec2::new(-0.5, 0.1)));
+    out.push((blind_to(crossing(2.0)), Vec2::new(-0.5, 0.1)));
+    let mut sampled = common::setting(common::two_obstacles());
+    sampled.sampling = Some(Sampling {
+        rate: 200.0,
+        j_noise: 0.0,
+        range_noise: 0.0,
+        seed: 0,
+    });
+    out.push((sampled, Vec2::new(-0.5, 0.5)));
+    out
+}
+
+/// Phase noise of size `sigma` drawn from `seed` over 60 s.
+fn noise(sigma: f64, seed: u64) -> PhaseNoise {
+    PhaseNoise::new(sigma, seed, 60.0, 1e-3).unwrap().unwrap()
+}
+
+#[test]
+fn lockstep_stochastic_runs_are_the_scalar_runs_to_the_bit() {
+    let sim = common::rk4(60.0);
+    let p = PointMassParams {
+        k: 0.05,
+        ..Default::default()
+    };
+    let mut point_masses = Vec::new();
+    let mut unicycles = Vec::new();
+    for (k, (setting, start)) in stochastic_settings().into_iter().enumerate() {
+        let sigma = [0.5, 2.0][k % 2];
+        let law = PointMassEsc::new(p, &sim.integrator).unwrap();
+        let law = law.with_phase_noise(noise(sigma, k as u64));
+        let c = HybridController::new(law, setting.clone(), start, Mode::Below).unwrap();
+        point_masses.push(c);
+        let law = unicycle(16.0, 0.1, 8.0).with_phase_noise(noise(sigma, 10 + k as u64));
+        unicycles.push(HybridController::new(law, setting, start, Mode::Below).unwrap());
+    }
+    let sims = sims(point_masses.len(), 60.0);
+    let statuses = check_flows(&point_masses, &sims);
+    assert!(statuses.len() >= 2, "{statuses:?}");
+    let statuses = check_flows(&unicycles, &sims);
+    assert!(statuses.len() >= 2, "{statuses:?}");
 }

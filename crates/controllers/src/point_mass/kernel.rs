@@ -12,7 +12,7 @@ use hybrid_core::{Real, MAX_LANES};
 
 /// [`PointMassEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
 /// one after the other through the scalar flow map.
-pub type PointMassKernel<'a, R> = LawKernel<'a, Columns<R, Flow<'a, R>, 2>, PointMassEsc>;
+pub type PointMassKernel<'a, R> = LawKernel<'a, Columns<R, Flow<'a, R>, 4, 2>, 4, PointMassEsc>;
 
 impl<'a, R: Real> PointMassKernel<'a, R> {
     /// The kernel of the controllers `c` with logic states `d`.
@@ -54,7 +54,7 @@ impl<'a, R: Real> Flow<'a, R> {
     }
 }
 
-impl<'a, R: Real> ColumnFlow<R, 2> for Flow<'a, R> {
+impl<'a, R: Real> ColumnFlow<R, 4, 2> for Flow<'a, R> {
     #[inline(always)]
     fn shared(&self) -> bool {
         self.shared

@@ -1,10 +1,11 @@
 //! Point-mass hybrid extremum seeking H_pm (docs/model.md §6.1, (6.1), (6.2)).
 
 mod kernel;
+mod stochastic;
 
 pub use kernel::PointMassKernel;
+pub use stochastic::StochasticPointMassEsc;
 
-use crate::controller::by_lane_kernel;
 use crate::geometry::{State, Vec2};
 use crate::{Dither, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::param::{positive, ParamError};
@@ -210,54 +211,6 @@ impl FlowLaw<4> for PointMassEsc {
 
     fn state_names(&self) -> Vec<&'static str> {
         vec!["x", "y", "xi_x", "xi_y"]
-    }
-}
-
-/// The point-mass law with a stochastic dither (docs/model.md §6.6, (6.13)): the state holds the
-/// mean position m, the vehicle is at m + a (sin phi, cos phi), and m moves by the descent alone,
-/// so that no derivative of the Brownian phase enters. Its own type, so that the sinusoidal law's
-/// hot loop has no branch for it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StochasticPointMassEsc {
-    law: PointMassEsc,
-    noise: PhaseNoise,
-}
-
-impl StochasticPointMassEsc {
-    /// (sin phi(t), cos phi(t)).
-    fn dither(&self, t: f64) -> (f64, f64) {
-        self.noise.sin_cos(self.law.params.omega, t)
-    }
-}
-
-impl FlowLaw<4> for StochasticPointMassEsc {
-    by_lane_kernel!(4);
-
-    #[inline]
-    fn flow_map(&self, t: f64, x: &State<4>, logic: &Logic, setting: &Setting) -> State<4> {
-        let p = &self.law.params;
-        let sc = self.dither(t);
-        let pos = Vec2::new(x[0] + p.a * sc.0, x[1] + p.a * sc.1);
-        let (jq, e) = setting.measure(t, &pos, logic);
-        let v = Vec2::new(-p.k * x[2], -p.k * x[3]);
-        self.law.rates(sc, x, v, jq, e)
-    }
-
-    /// m + a (sin phi(t), cos phi(t)).
-    #[inline]
-    fn position(&self, t: f64, x: &State<4>) -> Vec2 {
-        let (s, c) = self.dither(t);
-        let a = self.law.params.a;
-        Vec2::new(x[0] + a * s, x[1] + a * c)
-    }
-
-    /// m(0) = x0, so that the vehicle starts at x0 + a (0, 1), as with the sinusoid.
-    fn initial_state(&self, start: &Vec2, _setting: &Setting) -> State<4> {
-        State::<4>::new(start[0], start[1], 0.0, 0.0)
-    }
-
-    fn state_names(&self) -> Vec<&'static str> {
-        vec!["m_x", "m_y", "xi_x", "xi_y"]
     }
 }
 

@@ -13,7 +13,7 @@ use hybrid_core::{Real, MAX_LANES};
 
 /// [`UnicycleEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
 /// one after the other through the scalar flow map.
-pub type UnicycleKernel<'a, R> = LawKernel<'a, Columns<R, Flow<'a, R>, 4>, UnicycleEsc>;
+pub type UnicycleKernel<'a, R> = LawKernel<'a, Columns<R, Flow<'a, R>, 4, 4>, 4, UnicycleEsc>;
 
 impl<'a, R: Real> UnicycleKernel<'a, R> {
     /// The kernel of the controllers `c` with logic states `d`.
@@ -56,7 +56,7 @@ impl<'a, R: Real> Flow<'a, R> {
     }
 }
 
-impl<'a, R: Real> ColumnFlow<R, 4> for Flow<'a, R> {
+impl<'a, R: Real> ColumnFlow<R, 4, 4> for Flow<'a, R> {
     #[inline(always)]
     fn shared(&self) -> bool {
         self.shared

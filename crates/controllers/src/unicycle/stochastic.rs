@@ -1,9 +1,12 @@
-//! The unicycle law with a stochastic dither (docs/model.md §6.6, (6.14)).
+//! The unicycle law with a stochastic dither (docs/model.md §6.6, (6.14)) and its flow kernel
+//! (§1.4): the lanes' phases, headings and dither displacements looked up at the stage times,
+//! the rates written once for a single run and for runs in lockstep.
 
 use super::UnicycleEsc;
-use crate::controller::by_lane_kernel;
+use crate::columns::{ColumnFlow, Columns, LawKernel, Measure, Memos};
 use crate::geometry::{State, Vec2};
-use crate::{FlowLaw, Logic, PhaseNoise, Setting};
+use crate::{FlowLaw, HybridController, Logic, PhaseNoise, Setting};
+use hybrid_core::{Real, MAX_LANES};
 
 /// The unicycle law with a stochastic dither (docs/model.md §6.6, (6.14)): the phase
 /// phi(t) = w t + sigma B(t) drives the speed's dither, the demodulation and the heading
@@ -18,6 +21,7 @@ pub struct StochasticUnicycleEsc {
 
 impl StochasticUnicycleEsc {
     /// The phase phi(t), its (sin, cos) and the heading's (sin, cos) at time t.
+    #[inline(always)]
     fn phase(&self, t: f64) -> (f64, (f64, f64), (f64, f64)) {
         let phi = self.noise.phase(self.law.params.omega, t);
         let heading = self.law.theta0 + phi / self.law.params.k1;
@@ -26,6 +30,7 @@ impl StochasticUnicycleEsc {
 
     /// The dither displacement D(phi) = a int_0^phi cos(psi) (cos, sin)(theta0 + psi / k1) dpsi
     /// in closed form (6.14).
+    #[inline(always)]
     fn displacement(&self, phi: f64) -> Vec2 {
         let p = &self.law.params;
         let (a, th0) = (p.a, self.law.theta0);
@@ -49,9 +54,24 @@ impl StochasticUnicycleEsc {
     }
 }
 
-impl FlowLaw<3> for StochasticUnicycleEsc {
-    by_lane_kernel!(3);
+/// [`StochasticUnicycleEsc`]'s kernel: its columns where they cover every lane (no lane holds a
+/// sample), otherwise the lanes one after the other through the scalar flow map.
+pub type StochasticUnicycleKernel<'a, R> =
+    LawKernel<'a, Columns<R, Flow<'a, R>, 3, 5>, 3, StochasticUnicycleEsc>;
 
+impl FlowLaw<3> for StochasticUnicycleEsc {
+    /// The law's own kernel ([`StochasticUnicycleKernel`]).
+    type Kernel<'a, R: Real> = StochasticUnicycleKernel<'a, R>;
+
+    fn kernel<'a, R: Real>(
+        c: &[&'a HybridController<Self>],
+        d: &[&'a Logic],
+    ) -> StochasticUnicycleKernel<'a, R> {
+        LawKernel::new(Flow::gather(c, d).map(Columns::new), c, d)
+    }
+
+    /// (6.14): m' = u (cos theta, sin theta) - e with u = -c_g (J_q - nu) sin phi at the vehicle
+    /// m + D(phi), nu' = h (J_q - nu).
     #[inline]
     fn flow_map(&self, t: f64, x: &State<3>, logic: &Logic, setting: &Setting) -> State<3> {
         let p = &self.law.params;
@@ -81,5 +101,72 @@ impl FlowLaw<3> for StochasticUnicycleEsc {
 
     fn state_names(&self) -> Vec<&'static str> {
         vec!["m_x", "m_y", "nu"]
+    }
+}
+
+/// What the flow map (6.14) of every lane reads: -c_g, h and the measurement as lanes of `R`,
+/// and each lane's law for its phase, heading and displacement.
+pub struct Flow<'a, R: Real> {
+    neg_cg: R,
+    h: R,
+    measure: Measure<'a, R>,
+    laws: [&'a StochasticUnicycleEsc; MAX_LANES],
+}
+
+impl<'a, R: Real> Flow<'a, R> {
+    /// The lanes' flow, or None if a lane is outside what the columns cover: a held sample, or
+    /// a measurement [`Measure::gather`] does not cover.
+    fn gather(c: &[&'a HybridController<StochasticUnicycleEsc>], d: &[&'a Logic]) -> Option<Self> {
+        let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
+        if !(0..R::LANES).all(|i| lane(i).1.held.is_none()) {
+            return None;
+        }
+        let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
+        let params = |i: usize| &lane(i).0.law.law.params;
+        Some(Flow {
+            neg_cg: R::from_fn(|i| -params(i).c_g),
+            h: R::from_fn(|i| params(i).h),
+            measure,
+            laws: std::array::from_fn(|i| &lane(i).0.law),
+        })
+    }
+}
+
+impl<R: Real> ColumnFlow<R, 3, 5> for Flow<'_, R> {
+    /// Each lane has a phase path of its own.
+    #[inline(always)]
+    fn shared(&self) -> bool {
+        false
+    }
+
+    /// Lane i's (sin phi, sin theta, cos theta) and displacement D(phi) at t; the phase is on no
+    /// grid.
+    #[inline(always)]
+    fn look(&self, i: usize, t: f64, _guess: Option<i64>) -> ([f64; 5], Option<i64>) {
+        let law = self.laws[i];
+        let (phi, (s, _), (sh, ch)) = law.phase(t);
+        let d = law.displacement(phi);
+        ([s, sh, ch, d[0], d[1]], None)
+    }
+
+    #[inline(always)]
+    fn measure(&self) -> &Measure<'_, R> {
+        &self.measure
+    }
+
+    /// The flow map (6.14) of every lane at its time `t` with the values `look` gives, as
+    /// [`StochasticUnicycleEsc::flow_map`] computes it, operation for operation.
+    #[inline(always)]
+    fn rates<const STORED: bool, const PERTURBED: bool>(
+        &self,
+        t: R,
+        x: &[R; 3],
+        [s, sh, ch, d0, d1]: [R; 5],
+        memos: &mut Memos,
+    ) -> [R; 3] {
+        let pos = [x[0] + d0, x[1] + d1];
+        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, pos, memos);
+        let u = self.neg_cg * (jq - x[2]) * s;
+        [u * ch - e[0], u * sh - e[1], self.h * (jq - x[2])]
     }
 }
