@@ -16,8 +16,8 @@ use crate::{
 use hybrid_core::{rk4, ByLane, FlowKernel, Real, Stage, MAX_LANES};
 
 /// A law's kernel: its own columns `C` where they cover every lane, otherwise the lanes one
-/// after the other through the law `L`'s scalar flow map (what the columns leave out: sampled
-/// data, limits, a signal other than the quadratic, a perturbation that is an expression or
+/// after the other through the law `L`'s scalar flow map (what the columns leave out: limits,
+/// lanes of which some hold a sample and others do not, a perturbation that is an expression or
 /// enters elsewhere than the velocity).
 // Not boxed: a kernel is gathered after every jump, and the hot loop allocates nothing.
 #[allow(clippy::large_enum_variant)]
@@ -66,8 +66,9 @@ pub(crate) trait ColumnFlow<R: Real, const N: usize, const M: usize> {
     fn measure(&self) -> &Measure<'_, R>;
 
     /// The flow map of every lane at its time `t` and state `x` with the values `v` looked up
-    /// at t; a stored obstacle's barrier where `STORED`, the perturbation where `PERTURBED`.
-    fn rates<const STORED: bool, const PERTURBED: bool>(
+    /// at t: between samples, as held ([`Measure::held`]), where `HELD`; a stored obstacle's
+    /// barrier where `STORED`, the perturbation where `PERTURBED`.
+    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
         &self,
         t: R,
         x: &[R; N],
@@ -106,7 +107,8 @@ impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel
 {
     /// One RK4 step, in vector registers where the lanes are several ([`wide`]): the values at
     /// the three stage times ([`StageLookup`]), then the stages, compiled for what the lanes
-    /// have: a stored obstacle, a perturbation (each costs nothing where no lane has it). Every
+    /// have: held samples, a stored obstacle, a perturbation (each costs nothing where no lane
+    /// has it). Every
     /// closure inlines into `wide`'s AVX2 code: one not inlined would be compiled without it.
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; N], h: R) -> [R; N] {
@@ -129,11 +131,26 @@ impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel
                     |i, t, guess| flow.look(i, t, guess),
                 );
                 let m = flow.measure();
-                match (m.any_stored, m.perturbed) {
-                    (false, false) => stages::<R, F, N, M, false, false>(flow, t, x, h, &v, memos),
-                    (false, true) => stages::<R, F, N, M, false, true>(flow, t, x, h, &v, memos),
-                    (true, false) => stages::<R, F, N, M, true, false>(flow, t, x, h, &v, memos),
-                    (true, true) => stages::<R, F, N, M, true, true>(flow, t, x, h, &v, memos),
+                // Held lanes measure nothing between samples: no barrier to compile in.
+                match (m.held.is_some(), m.any_stored, m.perturbed) {
+                    (true, _, false) => {
+                        stages::<R, F, N, M, true, false, false>(flow, t, x, h, &v, memos)
+                    }
+                    (true, _, true) => {
+                        stages::<R, F, N, M, true, false, true>(flow, t, x, h, &v, memos)
+                    }
+                    (false, false, false) => {
+                        stages::<R, F, N, M, false, false, false>(flow, t, x, h, &v, memos)
+                    }
+                    (false, false, true) => {
+                        stages::<R, F, N, M, false, false, true>(flow, t, x, h, &v, memos)
+                    }
+                    (false, true, false) => {
+                        stages::<R, F, N, M, false, true, false>(flow, t, x, h, &v, memos)
+                    }
+                    (false, true, true) => {
+                        stages::<R, F, N, M, false, true, true>(flow, t, x, h, &v, memos)
+                    }
                 }
             },
         )
@@ -142,7 +159,15 @@ impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel
 
 /// The four stages of `flow` with the values `v` at t, t + h/2 and t + h.
 #[inline(always)]
-fn stages<R, F, const N: usize, const M: usize, const STORED: bool, const PERTURBED: bool>(
+fn stages<
+    R,
+    F,
+    const N: usize,
+    const M: usize,
+    const HELD: bool,
+    const STORED: bool,
+    const PERTURBED: bool,
+>(
     flow: &F,
     t: R,
     x: &[R; N],
@@ -159,7 +184,7 @@ where
         x,
         h,
         #[inline(always)]
-        |stage, ts, xs| flow.rates::<STORED, PERTURBED>(ts, xs, at_stage(v, stage), memos),
+        |stage, ts, xs| flow.rates::<HELD, STORED, PERTURBED>(ts, xs, at_stage(v, stage), memos),
     )
 }
 
@@ -177,11 +202,47 @@ pub(crate) struct Measure<'a, R: Real> {
     /// Each lane's stored obstacle, as its barrier is evaluated; some lane has one.
     barriers: [LaneBarrier<'a>; MAX_LANES],
     pub(crate) any_stored: bool,
+    /// What every lane holds between samples, where every lane holds one (sampled-data
+    /// control, docs/model.md (6.10)).
+    pub(crate) held: Option<HeldLanes<R>>,
+}
+
+/// What the lanes hold between samples (docs/model.md (6.10)): J_q as sampled, with the stored
+/// obstacle's barrier at the sensed position ([`Setting::held_localization`]), and the command.
+#[derive(Clone, Copy)]
+pub(crate) struct HeldLanes<R> {
+    pub(crate) jq: R,
+    pub(crate) u: [R; 2],
+}
+
+impl<R: Real> HeldLanes<R> {
+    /// The held values of lane i's setting and logic state `lane(i)`: None if no lane holds a
+    /// sample; Err(()) if some lanes do and others do not (the lanes then go one by one).
+    fn gather<'a>(lane: impl Fn(usize) -> (&'a Setting, &'a Logic)) -> Result<Option<Self>, ()> {
+        let held = |i: usize| lane(i).1.held.as_ref();
+        match (0..R::LANES).filter(|&i| held(i).is_some()).count() {
+            0 => return Ok(None),
+            n if n < R::LANES => return Err(()),
+            _ => {}
+        }
+        let mut jq = [0.0; MAX_LANES];
+        let mut u = [[0.0; 2]; MAX_LANES];
+        for i in 0..R::LANES {
+            let ((st, d), h) = (lane(i), held(i).ok_or(())?);
+            jq[i] = st.held_localization(h, d.q, d);
+            u[i] = [h.u[0], h.u[1]];
+        }
+        Ok(Some(HeldLanes {
+            jq: R::from_fn(|i| jq[i]),
+            u: [R::from_fn(|i| u[i][0]), R::from_fn(|i| u[i][1])],
+        }))
+    }
 }
 
 impl<'a, R: Real> Measure<'a, R> {
     /// The measurement of lane i's setting and logic state `lane(i)`, or None if a lane's
-    /// perturbation enters elsewhere than the velocity, or is an expression.
+    /// perturbation enters elsewhere than the velocity, or is an expression, or if some lanes
+    /// hold a sample and others do not.
     #[inline]
     pub(crate) fn gather(lane: impl Fn(usize) -> (&'a Setting, &'a Logic)) -> Option<Self> {
         let mut target = [Vec2::zeros(); MAX_LANES];
@@ -195,7 +256,9 @@ impl<'a, R: Real> Measure<'a, R> {
         let window = Window::lanes(|i| &lane(i).0.perturbation)?;
         let barriers = std::array::from_fn(|i| LaneBarrier::of(lane(i).0, lane(i).1));
         let quadratic = (0..R::LANES).all(|i| lane(i).0.signal.is_static_quadratic());
+        let held = HeldLanes::gather(&lane).ok()?;
         Some(Measure {
+            held,
             signals: (!quadratic)
                 .then(|| std::array::from_fn(|i| &lane(i.min(R::LANES - 1)).0.signal)),
             target: [R::from_fn(|i| target[i][0]), R::from_fn(|i| target[i][1])],
@@ -236,7 +299,7 @@ impl<'a, R: Real> Measure<'a, R> {
 
     /// The window's perturbation (0 on every lane unless `PERTURBED`).
     #[inline(always)]
-    fn e<const PERTURBED: bool>(&self, p: [R; 2]) -> [R; 2] {
+    pub(crate) fn e<const PERTURBED: bool>(&self, p: [R; 2]) -> [R; 2] {
         match PERTURBED {
             true => self.window.e(p),
             false => [R::splat(0.0); 2],

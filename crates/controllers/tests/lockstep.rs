@@ -97,6 +97,19 @@ fn controllers() -> Vec<HybridController<PointMassEsc>> {
         let setting = blind_to(crossing(speed));
         out.push(HybridController::new(law(), setting, start, Mode::Below).unwrap());
     }
+    // Sampled data: the held velocity and J_q between samples, noisy samples, perturbed.
+    for (rate, eps, noise) in [(200.0, 0.0, 0.0), (500.0, 0.0, 0.01), (1000.0, 0.1, 0.001)] {
+        let mut setting = common::setting(common::two_obstacles());
+        setting.perturbation.epsilon = eps;
+        setting.sampling = Some(Sampling {
+            rate,
+            j_noise: noise,
+            range_noise: noise,
+            seed: 7,
+        });
+        let start = Vec2::new(-0.45, 0.5);
+        out.push(HybridController::new(law(), setting, start, Mode::Below).unwrap());
+    }
     // No obstacle: the outcome watches only the arrival.
     for start in [[2.5, 0.2], [-0.5, 0.5]] {
         let setting = common::setting(vec![]);
@@ -150,21 +163,22 @@ fn check_lanes<const N: usize, const L: usize, R: hybrid_core::Real, F: FlowLaw<
         );
         let psol = hybrid_core::simulate(ctrl, x0, d0, sim, &mut plain).unwrap();
         assert_eq!(plain.0.finish(&psol), outcome, "run {i}, plain engine");
-        assert_eq!(
-            (psol.time, psol.x, psol.steps),
-            (sol.time, sol.x, sol.steps)
-        );
-        assert_eq!(plain.1, trace, "run {i}, plain engine");
+        let end = (sol.time, sol.x, sol.steps);
+        assert_bits(&(psol.time, psol.x, psol.steps), &end, "plain engine");
+        assert_bits(&plain.1, &trace, "plain engine's trace");
         let (lo, lsol, ltrace) = lockstep[i].take().expect("every run ends");
         assert_eq!(lo, outcome, "run {i}, {L} lanes");
-        assert_eq!(
-            (lsol.time, lsol.x, lsol.steps),
-            (sol.time, sol.x, sol.steps)
-        );
-        assert_eq!(ltrace, trace, "run {i}, {L} lanes");
+        assert_bits(&(lsol.time, lsol.x, lsol.steps), &end, "lanes");
+        assert_bits(&ltrace, &trace, "lanes' trace");
         statuses.insert(format!("{:?}", outcome.status));
     }
     statuses
+}
+
+/// `a` and `b` are the same to the bit, NaN included (a diverging run's state): Debug prints
+/// every f64 so that it reads back to its bits, and NaN as NaN.
+fn assert_bits<T: std::fmt::Debug>(a: &T, b: &T, what: &str) {
+    assert_eq!(format!("{a:?}"), format!("{b:?}"), "{what}");
 }
 
 /// With no observer of their own, runs leave the steps of their quiet stretches unseen where the
@@ -195,13 +209,11 @@ fn check_unseen<const L: usize, R: hybrid_core::Real, F: FlowLaw<4>>(
         );
         let psol = hybrid_core::simulate(ctrl, x0, d0, sim, &mut plain).unwrap();
         assert_eq!(outcome, plain.0.finish(&psol), "run {i}, single");
-        assert_eq!(
-            (sol.time, sol.x, sol.steps),
-            (psol.time, psol.x, psol.steps)
-        );
+        let end = (sol.time, sol.x, sol.steps);
+        assert_bits(&(psol.time, psol.x, psol.steps), &end, "single");
         let (lo, lsol, lseen) = lockstep[i].take().expect("every run ends");
         assert_eq!(lo, outcome, "run {i}, {L} lanes");
-        assert_eq!((lsol.time, lsol.x), (sol.time, sol.x));
+        assert_bits(&(lsol.time, lsol.x), &(sol.time, sol.x), "lanes");
         // Which steps are seen may differ (a lane takes the step after a jump in scalar code,
         // seen); the outcome does not.
         lane_unseen += (lseen.0 * 2 < lsol.steps) as usize;
@@ -331,7 +343,7 @@ fn unicycles() -> Vec<HybridController<UnicycleEsc>> {
 }
 
 /// Unicycles past the two obstacles with k1 off the dither's grid (the heading computed), and
-/// with a turn rate limit, a speed limit and sampled data (lane by lane).
+/// with a turn rate limit, a speed limit (lane by lane) and sampled data.
 fn unicycles_aside() -> Vec<HybridController<UnicycleEsc>> {
     let mut out = Vec::new();
     let start = Vec2::new(-0.5, 0.5);
@@ -356,16 +368,18 @@ fn unicycles_aside() -> Vec<HybridController<UnicycleEsc>> {
         };
         push(unicycle(16.0, 0.1, 8.0), limited);
     }
-    let sampled = controllers::Setting {
-        sampling: Some(Sampling {
-            rate: 200.0,
-            j_noise: 0.0,
-            range_noise: 0.0,
-            seed: 0,
-        }),
-        ..setting
-    };
-    push(unicycle(16.0, 0.1, 8.0), sampled);
+    for (rate, noise) in [(200.0, 0.0), (500.0, 0.01)] {
+        let sampled = controllers::Setting {
+            sampling: Some(Sampling {
+                rate,
+                j_noise: noise,
+                range_noise: noise,
+                seed: 0,
+            }),
+            ..setting.clone()
+        };
+        push(unicycle(16.0, 0.1, 8.0), sampled);
+    }
     out
 }
 

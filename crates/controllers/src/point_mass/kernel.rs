@@ -36,11 +36,7 @@ impl<'a, R: Real> Flow<'a, R> {
     /// The lanes' flow, or None if a lane is outside what the columns cover.
     fn gather(c: &[&'a HybridController<PointMassEsc>], d: &[&'a Logic]) -> Option<Self> {
         let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
-        let covered = |i: usize| {
-            let (ci, di) = lane(i);
-            di.held.is_none() && ci.setting.limits.max_speed.is_none()
-        };
-        if !(0..R::LANES).all(covered) {
+        if !(0..R::LANES).all(|i| lane(i).0.setting.limits.max_speed.is_none()) {
             return None;
         }
         let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
@@ -78,9 +74,10 @@ impl<'a, R: Real> ColumnFlow<R, 4, 2> for Flow<'a, R> {
     }
 
     /// The flow map (6.1)-(6.2) of every lane at its time `t` with the dither `[s, c]`: J_q and
-    /// the perturbation ([`Measure::at`]) and the law's rates.
+    /// the perturbation ([`Measure::at`]) and the law's rates; between samples (`HELD`), the
+    /// held velocity and J_q (6.10).
     #[inline(always)]
-    fn rates<const STORED: bool, const PERTURBED: bool>(
+    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
         &self,
         t: R,
         x: &[R; 4],
@@ -88,8 +85,12 @@ impl<'a, R: Real> ColumnFlow<R, 4, 2> for Flow<'a, R> {
         memos: &mut Memos,
     ) -> [R; 4] {
         let sc = (s, c);
-        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]], memos);
         let xi = [x[2], x[3]];
+        if let (true, Some(held)) = (HELD, &self.measure.held) {
+            let e = self.measure.e::<PERTURBED>([x[0], x[1]]);
+            return self.gains.rates(sc, xi, held.u, held.jq, e);
+        }
+        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]], memos);
         self.gains.rates(sc, xi, self.gains.velocity(sc, xi), jq, e)
     }
 }

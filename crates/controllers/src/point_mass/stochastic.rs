@@ -122,9 +122,10 @@ impl<R: Real> ColumnFlow<R, 4, 2> for Flow<'_, R> {
     }
 
     /// The flow map (6.13) of every lane at its time `t` with (sin phi, cos phi) = `[s, c]`, as
-    /// [`StochasticPointMassEsc::flow_map`] computes it, operation for operation.
+    /// [`StochasticPointMassEsc::flow_map`] computes it, operation for operation (no lane holds
+    /// a sample: `HELD` is never set).
     #[inline(always)]
-    fn rates<const STORED: bool, const PERTURBED: bool>(
+    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
         &self,
         t: R,
         x: &[R; 4],

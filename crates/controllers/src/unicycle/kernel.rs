@@ -38,9 +38,8 @@ impl<'a, R: Real> Flow<'a, R> {
     fn gather(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Option<Self> {
         let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
         let covered = |i: usize| {
-            let (ci, di) = lane(i);
-            let st = &ci.setting;
-            di.held.is_none() && st.limits.max_speed.is_none() && ci.law.turns_freely(st)
+            let st = &lane(i).0.setting;
+            st.limits.max_speed.is_none() && lane(i).0.law.turns_freely(st)
         };
         if !(0..R::LANES).all(covered) {
             return None;
@@ -75,15 +74,20 @@ impl<'a, R: Real> ColumnFlow<R, 4, 4> for Flow<'a, R> {
 
     /// The flow map (6.3) of every lane at its time `t` with the dither and the heading
     /// (sin wt, cos wt, sin theta, cos theta): J_q and the perturbation ([`Measure::at`]) and the
-    /// law's rates.
+    /// law's rates; between samples (`HELD`), the held forward speed along the heading and the
+    /// washout driven by J_q as held (6.10).
     #[inline(always)]
-    fn rates<const STORED: bool, const PERTURBED: bool>(
+    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
         &self,
         t: R,
         x: &[R; 4],
         [s, c, sh, ch]: [R; 4],
         memos: &mut Memos,
     ) -> [R; 4] {
+        if let (true, Some(held)) = (HELD, &self.measure.held) {
+            let e = self.measure.e::<PERTURBED>([x[0], x[1]]);
+            return self.gains.held_rates((sh, ch), held.u[0], x[3], held.jq, e);
+        }
         let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]], memos);
         let heading = ((sh, ch), self.gains.turn_rate());
         self.gains.rates((s, c), heading, x[3], jq, e)

@@ -181,6 +181,12 @@ impl<R: Real> Gains<R> {
             self.h * dj,
         ]
     }
+    /// The rates between samples (6.10): the held forward speed `u` along the heading (sin, cos)
+    /// `(sh, ch)`, which turns at w0, and the washout `nu` driven by J_q as held, `jq`.
+    #[inline(always)]
+    pub(crate) fn held_rates(&self, (sh, ch): (R, R), u: R, nu: R, jq: R, e: [R; 2]) -> [R; 4] {
+        [u * ch - e[0], u * sh - e[1], self.w0, self.h * (jq - nu)]
+    }
 }
 
 impl UnicycleEsc {

@@ -155,9 +155,10 @@ impl<R: Real> ColumnFlow<R, 3, 5> for Flow<'_, R> {
     }
 
     /// The flow map (6.14) of every lane at its time `t` with the values `look` gives, as
-    /// [`StochasticUnicycleEsc::flow_map`] computes it, operation for operation.
+    /// [`StochasticUnicycleEsc::flow_map`] computes it, operation for operation (no lane holds
+    /// a sample: `HELD` is never set).
     #[inline(always)]
-    fn rates<const STORED: bool, const PERTURBED: bool>(
+    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
         &self,
         t: R,
         x: &[R; 3],
