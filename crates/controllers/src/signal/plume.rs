@@ -153,15 +153,17 @@ fn k0_near(z: f64) -> f64 {
     -(0.5 * z).ln() * i0 + p
 }
 
-/// exp(z) K0(z) for z > 2 (Abramowitz and Stegun 9.8.6).
+/// exp(z) K0(z) for z > 2 (Abramowitz and Stegun 9.8.6): the polynomial in y = 2/z in Estrin's
+/// scheme (five dependent operations where Horner's rule takes twelve), divided by sqrt(z) as
+/// multiplied by sqrt(y/2), which runs beside the polynomial.
 #[inline]
 fn k0_far_scaled(z: f64) -> f64 {
     let y = 2.0 / z;
-    let p = 1.25331414
-        + y * (-0.07832358
-            + y * (0.02189568
-                + y * (-0.01062446 + y * (0.00587872 + y * (-0.00251540 + y * 0.00053208)))));
-    p / z.sqrt()
+    let (y2, rsqrt) = (y * y, (0.5 * y).sqrt());
+    let y4 = y2 * y2;
+    let low = (1.25331414 - 0.07832358 * y) + y2 * (0.02189568 - 0.01062446 * y);
+    let high = (0.00587872 - 0.00251540 * y) + y2 * 0.00053208;
+    (low + y4 * high) * rsqrt
 }
 
 #[cfg(test)]
