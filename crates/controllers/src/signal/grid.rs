@@ -139,24 +139,30 @@ impl Grid {
     /// outside it, p being x clamped onto the rectangle (docs/model.md §2.3, (2.8)).
     #[inline]
     pub fn value(&self, x: &Vec2) -> f64 {
-        self.value_in(x, &mut Patch::new())
+        self.evaluate(x, |cx, cy, t, s| self.bicubic(cx, cy).value(t, s))
     }
 
     /// [`Grid::value`], with the interpolant's polynomial on x's cell taken from `patch` where
-    /// it holds that cell's, and left there otherwise: the same number, at a fraction of the
-    /// cost while a run stays in one cell. A patch serves one grid: new, or last used with this
-    /// one.
-    #[inline]
+    /// it holds that cell's, and kept there otherwise: the same number, at a fraction of the
+    /// cost while a run stays in the cells it was last in. A patch serves one grid: new, or last
+    /// used with this one.
+    #[inline(always)]
     pub fn value_in(&self, x: &Vec2, patch: &mut Patch) -> f64 {
+        self.evaluate(x, |cx, cy, t, s| {
+            let key = cy * self.nx + cx;
+            patch.on(cx, cy, key, || self.bicubic(cx, cy)).value(t, s)
+        })
+    }
+
+    /// J at `x` with the interpolant on cell (cx, cy) at its fractions (t, s) by
+    /// `g(cx, cy, t, s)`.
+    #[inline(always)]
+    fn evaluate(&self, x: &Vec2, g: impl FnOnce(usize, usize, f64, f64) -> f64) -> f64 {
         let (cx, tx) = cell(x.x, self.origin.x, self.inverse.x, self.last[0]);
         let (cy, ty) = cell(x.y, self.origin.y, self.inverse.y, self.last[1]);
-        let key = cy * self.nx + cx;
-        if patch.cell != key {
-            *patch = self.patch(cx, cy);
-        }
-        let g = patch.value(tx, ty);
-        let ex = x.x - x.x.clamp(self.origin.x, self.upper.x);
-        let ey = x.y - x.y.clamp(self.origin.y, self.upper.y);
+        let g = g(cx, cy, tx, ty);
+        let ex = x.x - clamp(x.x, self.origin.x, self.upper.x);
+        let ey = x.y - clamp(x.y, self.origin.y, self.upper.y);
         g + ex * ex + ey * ey
     }
 
@@ -164,7 +170,7 @@ impl Grid {
     /// G = sum a[i][j] t^i s^j, a = Wx^T F Wy, F the 4 x 4 neighbourhood and Wx, Wy the
     /// kernel's weights as cubics ([`weights`]).
     #[inline(never)]
-    fn patch(&self, cx: usize, cy: usize) -> Patch {
+    fn bicubic(&self, cx: usize, cy: usize) -> Bicubic {
         let (bx, wx) = weights(cx, self.nx);
         let (by, wy) = weights(cy, self.ny);
         // r[l][i]: row l of the neighbourhood, as a cubic in t.
@@ -182,7 +188,7 @@ impl Grid {
                     + (wy[2][j] * r[2][i] + wy[3][j] * r[3][i]);
             }
         }
-        Patch {
+        Bicubic {
             cell: cy * self.nx + cx,
             a,
         }
@@ -297,11 +303,23 @@ fn check_values(nx: usize, ny: usize, values: &[f64]) -> Result<(), ParamError> 
 /// nearest border point's outside the grid. `last` is (n - 1, n - 2) for n nodes on the axis.
 #[inline(always)]
 fn cell(x: f64, lower: f64, inverse: f64, last: (f64, i32)) -> (usize, f64) {
-    let u = ((x - lower) * inverse).clamp(0.0, last.0);
+    let u = clamp((x - lower) * inverse, 0.0, last.0);
     // u >= 0 (or NaN, which casts to 0), so the cast is the floor; n <= MAX_NODES fits an i32,
     // whose conversions are single instructions.
     let cell = (u as i32).min(last.1);
     (cell as usize, u - cell as f64)
+}
+
+/// x clamped onto [lo, hi] (lo <= hi), NaN onto lo: two comparisons that compile to a maximum
+/// and a minimum, where `f64::clamp` also checks its bounds.
+#[inline(always)]
+fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if x > lo { x } else { lo };
+    if x < hi {
+        x
+    } else {
+        hi
+    }
 }
 
 /// The first of the 4 nodes along one axis that weigh in on `cell`, and their weights as cubics
@@ -339,14 +357,13 @@ fn weights(cell: usize, n: usize) -> (usize, [[f64; 4]; 4]) {
     }
 }
 
-/// The interpolant of a grid on one of its cells, as a polynomial in the cell's fractions
-/// ([`Grid::value_in`]), or on none.
+/// The interpolant of a grid on the cells it was last evaluated in, each as a polynomial in
+/// the cell's fractions ([`Grid::value_in`]): one entry for each parity of (cx, cy), so that
+/// the four cells round a node, between which a vehicle's dither carries it back and forth,
+/// are kept together, and a lookup is one comparison.
 #[derive(Debug, Clone)]
 pub struct Patch {
-    /// The cell cy nx + cx; usize::MAX for none.
-    cell: usize,
-    /// G = sum a[i][j] t^i s^j.
-    a: [[f64; 4]; 4],
+    cells: [Bicubic; 4],
 }
 
 impl Default for Patch {
@@ -359,17 +376,44 @@ impl Patch {
     /// No cell's.
     pub const fn new() -> Self {
         Self {
-            cell: usize::MAX,
-            a: [[0.0; 4]; 4],
+            cells: [Bicubic::NONE; 4],
         }
     }
 
-    /// G at the fractions (t, s), by Horner's rule in t and then in s.
+    /// The polynomial on cell (cx, cy), whose key is `key`: kept, or made by `make`.
+    #[inline(always)]
+    fn on(&mut self, cx: usize, cy: usize, key: usize, make: impl FnOnce() -> Bicubic) -> &Bicubic {
+        let entry = &mut self.cells[(cx & 1) | (cy & 1) << 1];
+        if entry.cell != key {
+            *entry = make();
+        }
+        entry
+    }
+}
+
+/// The interpolant on one cell, as a polynomial in the cell's fractions, or on none.
+#[derive(Debug, Clone)]
+struct Bicubic {
+    /// The cell cy nx + cx; usize::MAX for none.
+    cell: usize,
+    /// G = sum a[i][j] t^i s^j.
+    a: [[f64; 4]; 4],
+}
+
+impl Bicubic {
+    const NONE: Bicubic = Bicubic {
+        cell: usize::MAX,
+        a: [[0.0; 4]; 4],
+    };
+
+    /// G at the fractions (t, s), in Estrin's scheme in t and then in s: (a0 + a1 t) +
+    /// t^2 (a2 + a3 t), four dependent operations where Horner's rule takes six.
     #[inline(always)]
     fn value(&self, t: f64, s: f64) -> f64 {
         let a = &self.a;
-        let row = |j: usize| ((a[3][j] * t + a[2][j]) * t + a[1][j]) * t + a[0][j];
-        ((row(3) * s + row(2)) * s + row(1)) * s + row(0)
+        let (t2, s2) = (t * t, s * s);
+        let row = |j: usize| (a[0][j] + a[1][j] * t) + t2 * (a[2][j] + a[3][j] * t);
+        (row(0) + row(1) * s) + s2 * (row(2) + row(3) * s)
     }
 }
 
