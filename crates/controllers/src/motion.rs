@@ -225,6 +225,7 @@ impl Motion {
     }
 
     /// r_i(t) for an obstacle whose `center` is `c0`.
+    #[inline(always)]
     pub fn position(&self, c0: Vec2, t: f64) -> Vec2 {
         match self {
             Motion::Static => c0,

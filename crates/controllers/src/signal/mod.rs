@@ -45,8 +45,10 @@ pub struct Signal {
     pub motion: Motion,
 }
 
-/// The shape of J (docs/model.md §2.3, (2.1), (2.2), (2.6)-(2.9)).
+/// The shape of J (docs/model.md §2.3, (2.1), (2.2), (2.6)-(2.9)). With a tag of its own (rather
+/// than one in a niche of its variants), so that the evaluation's dispatch loads a byte.
 #[derive(Debug, Clone, PartialEq)]
+#[repr(u8)]
 pub enum Field {
     /// J(x) = |x - x*|^2 (2.1).
     Quadratic,
@@ -59,7 +61,7 @@ pub enum Field {
     },
     /// J(x) = sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.7): a local minimum at each
     /// peak far enough from the others.
-    Mixture(Arc<[Peak]>),
+    Mixture(Mixture),
     /// J(x) = c_peak - c(x - x*) (2.6): a plume from the source x*.
     Plume(PlumeField),
     /// J(x) from a grid of values, interpolated (2.8).
@@ -85,7 +87,7 @@ impl GridField {
     }
 
     /// [`GridField::value`] through `patch` ([`Grid::value_in`]).
-    #[inline]
+    #[inline(always)]
     pub fn value_in(&self, x: &Vec2, patch: &mut Patch) -> f64 {
         let g = self.grid.value_in(x, patch);
         match self.concentration {
@@ -118,6 +120,48 @@ pub struct Peak {
     pub amplitude: f64,
     /// s_k > 0.
     pub width: f64,
+}
+
+/// A mixture's peaks (a slice of them, by `Deref`), each with -1/(2 s_k^2) found once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mixture {
+    peaks: Arc<[Peak]>,
+    /// (c_k, A_k, -1/(2 s_k^2)) of each peak, for the evaluation.
+    terms: Arc<[(Vec2, f64, f64)]>,
+}
+
+impl Mixture {
+    /// The mixture of `peaks`.
+    pub fn new(peaks: Arc<[Peak]>) -> Self {
+        let term = |p: &Peak| (p.center, p.amplitude, -0.5 / (p.width * p.width));
+        let terms = peaks.iter().map(term).collect();
+        Self { peaks, terms }
+    }
+}
+
+impl std::ops::Deref for Mixture {
+    type Target = [Peak];
+    fn deref(&self) -> &[Peak] {
+        &self.peaks
+    }
+}
+
+impl From<Vec<Peak>> for Mixture {
+    fn from(peaks: Vec<Peak>) -> Self {
+        Self::new(peaks.into())
+    }
+}
+
+impl From<Arc<[Peak]>> for Mixture {
+    fn from(peaks: Arc<[Peak]>) -> Self {
+        Self::new(peaks)
+    }
+}
+
+impl FromIterator<Peak> for Mixture {
+    fn from_iter<I: IntoIterator<Item = Peak>>(peaks: I) -> Self {
+        Self::new(peaks.into_iter().collect())
+    }
 }
 
 /// A plume with its peak concentration found once.
@@ -194,7 +238,7 @@ impl Signal {
                 positive("amplitude", *amplitude)?;
                 positive("width", *width)
             }
-            Field::Mixture(peaks) => validate_peaks(peaks),
+            Field::Mixture(m) => validate_peaks(m),
             Field::Plume(p) => p.plume.validate(),
         }
     }
@@ -247,8 +291,12 @@ impl Signal {
     /// [`Signal::value`] of a field other than the static quadratic.
     #[inline(never)]
     fn value_of_field(&self, t: f64, x: &Vec2) -> f64 {
-        let shift = |t| self.motion.position(self.target, t) - self.target;
-        self.evaluate(t, x, shift, |g: &GridField, x: &Vec2| g.value(x))
+        self.evaluate(
+            t,
+            x,
+            |t| self.shift(t),
+            |g: &GridField, x: &Vec2| g.value(x),
+        )
     }
 
     /// [`Signal::value`], with what one run's evaluations share kept in `memo` (a moving
@@ -256,8 +304,21 @@ impl Signal {
     #[inline(always)]
     pub fn value_in(&self, t: f64, x: &Vec2, memo: &mut Memo) -> f64 {
         let Memo { shifts, patch } = memo;
-        let shift = |t| shifts.shift(t, || self.motion.position(self.target, t) - self.target);
-        self.evaluate(t, x, shift, |g: &GridField, x: &Vec2| g.value_in(x, patch))
+        let shift = |t| shifts.shift(t, || self.shift(t));
+        self.evaluate(
+            t,
+            x,
+            shift,
+            #[inline(always)]
+            |g: &GridField, x: &Vec2| g.value_in(x, patch),
+        )
+    }
+
+    /// The source's shift x*(t) - x*_0 (2.10): out of line, so that the kernels that look it up
+    /// in a [`Memo`] keep only the lookup inline.
+    #[inline(never)]
+    fn shift(&self, t: f64) -> Vec2 {
+        self.motion.position(self.target, t) - self.target
     }
 
     /// J(t, x) with the source's shift x*(t) - x*_0 at t by `shift` (2.10) and a grid's value
@@ -284,9 +345,9 @@ impl Signal {
         match &self.field {
             Field::Quadratic => r2(),
             Field::Gaussian { amplitude, width } => {
-                amplitude * (1.0 - exp(-r2() / (2.0 * width * width)))
+                gaussian(*amplitude, -0.5 / (width * width), r2())
             }
-            Field::Mixture(peaks) => mixture(peaks, x),
+            Field::Mixture(m) => mixture(&m.terms, x),
             Field::Plume(p) => p.peak - p.frame.concentration(&(x - self.target)),
             Field::Grid(g) => grid(g, x),
             Field::Expression(e) => e.eval(x[0], x[1], t),
@@ -312,14 +373,13 @@ impl Memo {
     }
 }
 
-/// A moving source's shift at the two latest times asked: an RK4 step asks at t, twice at
-/// t + h/2 and at t + h, and the next step starts at t + h, so two of its four are new.
+/// A moving source's shift at the two latest times asked, the newer first: an RK4 step asks
+/// at t, twice at t + h/2 and at t + h, and the next step starts at t + h, so two of its four
+/// are new, and each of the others is the newer entry.
 #[derive(Debug, Clone)]
 struct Shifts {
     /// (t, x*(t) - x*_0); t NaN for none.
     kept: [(f64, Vec2); 2],
-    /// The entry written last.
-    newest: usize,
 }
 
 impl Default for Shifts {
@@ -332,33 +392,41 @@ impl Shifts {
     const fn new() -> Self {
         Self {
             kept: [(f64::NAN, Vec2::new(0.0, 0.0)); 2],
-            newest: 0,
         }
     }
 
-    /// The shift at t: kept, or computed by `shift` and kept in place of the older entry.
+    /// The shift at t: kept, or computed by `shift` and kept as the newer entry.
     #[inline(always)]
     fn shift(&mut self, t: f64, shift: impl FnOnce() -> Vec2) -> Vec2 {
         // The same t gives the same shift (NaN, the empty entries' t, never matches).
-        for (ts, v) in self.kept {
-            if ts == t {
-                return v;
-            }
+        let [newer, older] = self.kept;
+        if newer.0 == t {
+            return newer.1;
+        }
+        if older.0 == t {
+            return older.1;
         }
         let v = shift();
-        self.newest ^= 1;
-        self.kept[self.newest] = (t, v);
+        self.kept = [(t, v), newer];
         v
     }
 }
 
-/// sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.7).
+/// A (1 - exp(c r^2)) (2.2) with c = -1/(2 s^2) < 0, r^2 the distance squared: c depends on s
+/// alone, so that its division (where it is not found once) runs beside r^2's operations
+/// rather than after them (a stage's position waits on the previous stage's J).
 #[inline(always)]
-fn mixture(peaks: &[Peak], x: &Vec2) -> f64 {
+fn gaussian(amplitude: f64, c: f64, r2: f64) -> f64 {
+    amplitude * (1.0 - exp(r2 * c))
+}
+
+/// sum_k A_k (1 - exp(-|x - c_k|^2 / (2 s_k^2))) (2.7), from each peak's (c_k, A_k,
+/// -1/(2 s_k^2)): the peaks independent of each other, so that their exponentials overlap.
+#[inline(always)]
+fn mixture(terms: &[(Vec2, f64, f64)], x: &Vec2) -> f64 {
     let mut j = 0.0;
-    for p in peaks {
-        let r2 = (x - p.center).norm_squared();
-        j += p.amplitude * (1.0 - exp(-r2 / (2.0 * p.width * p.width)));
+    for (center, amplitude, c) in terms {
+        j += gaussian(*amplitude, *c, (x - center).norm_squared());
     }
     j
 }
@@ -425,7 +493,7 @@ mod tests {
             },
         ]);
         assert_eq!(strongest(&peaks), Some(Vec2::new(3.0, 0.0)));
-        let s = Signal::fixed(Field::Mixture(peaks), Vec2::new(3.0, 0.0));
+        let s = Signal::fixed(Field::Mixture(peaks.into()), Vec2::new(3.0, 0.0));
         for c in [Vec2::new(3.0, 0.0), Vec2::new(0.0, 2.0)] {
             let j = s.value(0.0, &c);
             for d in [Vec2::new(0.05, 0.0), Vec2::new(0.0, -0.05)] {
