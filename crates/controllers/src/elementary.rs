@@ -107,7 +107,7 @@ const EXP2_256_LESS_J: [u64; 256] = {
 /// docs/model.md (2.2), (2.6), (2.7)): x = (256 m + j) ln2/256 + r with |r| <= ln2/512,
 /// exp(x) = 2^m 2^(j/256) exp(r), exp(r) - 1 by its Taylor polynomial to r^4 (truncation below
 /// 4e-17, a sixth of an ulp) evaluated in Estrin's scheme, so that its chain of dependent
-/// operations is five long where Horner's rule to r^6 was twelve. Within 2 ulp of the exact
+/// operations is five long where Horner's rule takes seven. Within 2 ulp of the exact
 /// value for |x| <= 708, where the result is a normal number; below -708, and for NaN, std's
 /// `exp`. Bounded above, its range takes one comparison.
 #[inline(always)]
