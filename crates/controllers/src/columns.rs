@@ -51,6 +51,17 @@ impl<R: Real, C: FlowKernel<N, R>, const N: usize, L: crate::FlowLaw<N>> FlowKer
     }
 }
 
+/// Lane i's controller and logic state among the lanes `c`, `d`; a lane past them is the last
+/// one (an empty slot of a batch computes a copy, which is dropped).
+#[inline]
+pub(crate) fn lane<'a, L>(
+    c: &[&'a HybridController<L>],
+    d: &[&'a Logic],
+    i: usize,
+) -> (&'a HybridController<L>, &'a Logic) {
+    (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)])
+}
+
 /// A law's flow map on the lanes of `R` (docs/model.md §1.4), written once for a single run and
 /// for runs in lockstep: what it looks up at a step's stage times, M numbers at a time (the
 /// dither's sin and cos, the unicycle's heading), and its rates at a stage given those.
@@ -240,6 +251,15 @@ impl<R: Real> HeldLanes<R> {
 }
 
 impl<'a, R: Real> Measure<'a, R> {
+    /// The measurement of the controllers `c` with logic states `d` ([`Measure::gather`]).
+    #[inline]
+    pub(crate) fn of<L>(c: &[&'a HybridController<L>], d: &[&'a Logic]) -> Option<Self> {
+        Self::gather(|i| {
+            let (c, d) = lane(c, d, i);
+            (&c.setting, d)
+        })
+    }
+
     /// The measurement of lane i's setting and logic state `lane(i)`, or None if a lane's
     /// perturbation enters elsewhere than the velocity, or is an expression, or if some lanes
     /// hold a sample and others do not.

@@ -199,3 +199,26 @@ macro_rules! by_lane_kernel {
     };
 }
 pub(crate) use by_lane_kernel;
+
+/// The [`FlowLaw`] kernel of a law with a [`crate::columns::ColumnFlow`] `$flow` of `$n` states
+/// and `$m` looked-up values (`columns_kernel!(Flow, N, M)` inside the impl): its columns where
+/// `$flow::gather` covers every lane, otherwise its lanes one after the other.
+macro_rules! columns_kernel {
+    ($flow:ident, $n:expr, $m:expr) => {
+        type Kernel<'a, R: hybrid_core::Real> = $crate::columns::LawKernel<
+            'a,
+            $crate::columns::Columns<R, $flow<'a, R>, $n, $m>,
+            $n,
+            Self,
+        >;
+
+        fn kernel<'a, R: hybrid_core::Real>(
+            c: &[&'a $crate::HybridController<Self>],
+            d: &[&'a $crate::Logic],
+        ) -> Self::Kernel<'a, R> {
+            let cols = $flow::gather(c, d).map($crate::columns::Columns::new);
+            $crate::columns::LawKernel::new(cols, c, d)
+        }
+    };
+}
+pub(crate) use columns_kernel;

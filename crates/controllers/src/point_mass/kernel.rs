@@ -6,20 +6,9 @@
 //! computes what `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, PointMassEsc};
-use crate::columns::{ColumnFlow, Columns, LawKernel, Measure, Memos};
+use crate::columns::{lane, ColumnFlow, Measure, Memos};
 use crate::{Dither, HybridController, Logic};
 use hybrid_core::{Real, MAX_LANES};
-
-/// [`PointMassEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
-/// one after the other through the scalar flow map.
-pub type PointMassKernel<'a, R> = LawKernel<'a, Columns<R, Flow<'a, R>, 4, 2>, 4, PointMassEsc>;
-
-impl<'a, R: Real> PointMassKernel<'a, R> {
-    /// The kernel of the controllers `c` with logic states `d`.
-    pub(crate) fn of(c: &[&'a HybridController<PointMassEsc>], d: &[&'a Logic]) -> Self {
-        LawKernel::new(Flow::gather(c, d).map(Columns::new), c, d)
-    }
-}
 
 /// What the flow map of every lane reads: gains and measurement as lanes of `R`, and per lane
 /// what stays scalar (the dither's table, a stored obstacle's barrier).
@@ -34,12 +23,15 @@ pub struct Flow<'a, R: Real> {
 
 impl<'a, R: Real> Flow<'a, R> {
     /// The lanes' flow, or None if a lane is outside what the columns cover.
-    fn gather(c: &[&'a HybridController<PointMassEsc>], d: &[&'a Logic]) -> Option<Self> {
-        let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
+    pub(super) fn gather(
+        c: &[&'a HybridController<PointMassEsc>],
+        d: &[&'a Logic],
+    ) -> Option<Self> {
+        let lane = |i: usize| lane(c, d, i);
         if !(0..R::LANES).all(|i| lane(i).0.setting.limits.max_speed.is_none()) {
             return None;
         }
-        let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
+        let measure = Measure::of(c, d)?;
         let dithers: [&Dither; MAX_LANES] = std::array::from_fn(|i| &lane(i).0.law.dither);
         Some(Flow {
             gains: Gains::lanes(|i| &lane(i).0.law.params),

@@ -3,11 +3,11 @@
 mod kernel;
 mod stochastic;
 
-pub use kernel::PointMassKernel;
+use kernel::Flow;
 pub use stochastic::StochasticPointMassEsc;
 
 use crate::geometry::{State, Vec2};
-use crate::{Dither, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting};
+use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting};
 use hybrid_core::param::{positive, ParamError};
 use hybrid_core::{Integrator, Real};
 
@@ -188,15 +188,8 @@ impl FlowLaw<4> for PointMassEsc {
         self.rates(self.dither.sin_cos(t), x, held.u, jq, e)
     }
 
-    /// The point mass's own kernel (`PointMassKernel`).
-    type Kernel<'a, R: Real> = PointMassKernel<'a, R>;
-
-    fn kernel<'a, R: Real>(
-        c: &[&'a HybridController<Self>],
-        d: &[&'a Logic],
-    ) -> PointMassKernel<'a, R> {
-        PointMassKernel::of(c, d)
-    }
+    // The law's own kernel: its `kernel::Flow` as columns.
+    crate::controller::columns_kernel!(Flow, 4, 2);
 
     /// The dithered position: the state's first two components.
     #[inline]

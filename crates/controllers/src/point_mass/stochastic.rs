@@ -3,7 +3,7 @@
 //! run and for runs in lockstep.
 
 use super::{Gains, PointMassEsc};
-use crate::columns::{ColumnFlow, Columns, LawKernel, Measure, Memos};
+use crate::columns::{lane, ColumnFlow, Measure, Memos};
 use crate::geometry::{State, Vec2};
 use crate::{FlowLaw, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::{Real, MAX_LANES};
@@ -26,21 +26,8 @@ impl StochasticPointMassEsc {
     }
 }
 
-/// [`StochasticPointMassEsc`]'s kernel: its columns where they cover every lane (no lane holds
-/// a sample), otherwise the lanes one after the other through the scalar flow map.
-pub type StochasticPointMassKernel<'a, R> =
-    LawKernel<'a, Columns<R, Flow<'a, R>, 4, 2>, 4, StochasticPointMassEsc>;
-
 impl FlowLaw<4> for StochasticPointMassEsc {
-    /// The law's own kernel ([`StochasticPointMassKernel`]).
-    type Kernel<'a, R: Real> = StochasticPointMassKernel<'a, R>;
-
-    fn kernel<'a, R: Real>(
-        c: &[&'a HybridController<Self>],
-        d: &[&'a Logic],
-    ) -> StochasticPointMassKernel<'a, R> {
-        LawKernel::new(Flow::gather(c, d).map(Columns::new), c, d)
-    }
+    crate::controller::columns_kernel!(Flow, 4, 2);
 
     /// (6.13): m' = -k xi - e at the vehicle m + a (sin phi, cos phi), xi as the sinusoid's
     /// filter demodulating with (sin phi, cos phi).
@@ -86,11 +73,11 @@ impl<'a, R: Real> Flow<'a, R> {
     /// The lanes' flow, or None if a lane is outside what the columns cover: a held sample, or
     /// a measurement [`Measure::gather`] does not cover.
     fn gather(c: &[&'a HybridController<StochasticPointMassEsc>], d: &[&'a Logic]) -> Option<Self> {
-        let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
-        if !(0..R::LANES).all(|i| lane(i).1.held.is_none()) {
+        let lane = |i: usize| lane(c, d, i);
+        let measure = Measure::of(c, d)?;
+        if measure.held.is_some() {
             return None;
         }
-        let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
         let params = |i: usize| &lane(i).0.law.law.params;
         Some(Flow {
             gains: Gains::lanes(params),

@@ -7,20 +7,9 @@
 //! `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, UnicycleEsc};
-use crate::columns::{ColumnFlow, Columns, LawKernel, Measure, Memos};
+use crate::columns::{lane, ColumnFlow, Measure, Memos};
 use crate::{HybridController, Logic};
 use hybrid_core::{Real, MAX_LANES};
-
-/// [`UnicycleEsc`]'s kernel: its own columns where they cover every lane, otherwise the lanes
-/// one after the other through the scalar flow map.
-pub type UnicycleKernel<'a, R> = LawKernel<'a, Columns<R, Flow<'a, R>, 4, 4>, 4, UnicycleEsc>;
-
-impl<'a, R: Real> UnicycleKernel<'a, R> {
-    /// The kernel of the controllers `c` with logic states `d`.
-    pub(crate) fn of(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Self {
-        LawKernel::new(Flow::gather(c, d).map(Columns::new), c, d)
-    }
-}
 
 /// What the flow map of every lane reads: gains and measurement as lanes of `R`, and per lane
 /// what stays scalar (the dither's and the heading's tables, a stored obstacle's barrier).
@@ -35,8 +24,8 @@ pub struct Flow<'a, R: Real> {
 
 impl<'a, R: Real> Flow<'a, R> {
     /// The lanes' flow, or None if a lane is outside what the columns cover.
-    fn gather(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Option<Self> {
-        let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
+    pub(super) fn gather(c: &[&'a HybridController<UnicycleEsc>], d: &[&'a Logic]) -> Option<Self> {
+        let lane = |i: usize| lane(c, d, i);
         let covered = |i: usize| {
             let st = &lane(i).0.setting;
             st.limits.max_speed.is_none() && lane(i).0.law.turns_freely(st)
@@ -44,7 +33,7 @@ impl<'a, R: Real> Flow<'a, R> {
         if !(0..R::LANES).all(covered) {
             return None;
         }
-        let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
+        let measure = Measure::of(c, d)?;
         let laws: [&UnicycleEsc; MAX_LANES] = std::array::from_fn(|i| &lane(i).0.law);
         Some(Flow {
             gains: Gains::lanes(|i| laws[i]),

@@ -7,11 +7,11 @@
 mod kernel;
 mod stochastic;
 
-pub use kernel::UnicycleKernel;
+use kernel::Flow;
 pub use stochastic::StochasticUnicycleEsc;
 
 use crate::geometry::{State, Vec2};
-use crate::{Dither, FlowLaw, Held, HybridController, Logic, PhaseNoise, Setting};
+use crate::{Dither, FlowLaw, Held, Logic, PhaseNoise, Setting};
 use hybrid_core::param::{finite, positive, ParamError};
 use hybrid_core::{Integrator, Real};
 
@@ -329,15 +329,8 @@ impl FlowLaw<4> for UnicycleEsc {
         self.rates(heading, x, held.u[0], jq, e)
     }
 
-    /// The unicycle's own kernel (`UnicycleKernel`).
-    type Kernel<'a, R: Real> = UnicycleKernel<'a, R>;
-
-    fn kernel<'a, R: Real>(
-        c: &[&'a HybridController<Self>],
-        d: &[&'a Logic],
-    ) -> UnicycleKernel<'a, R> {
-        UnicycleKernel::of(c, d)
-    }
+    // The law's own kernel: its `kernel::Flow` as columns.
+    crate::controller::columns_kernel!(Flow, 4, 4);
 
     #[inline]
     fn position(&self, _t: f64, x: &State<4>) -> Vec2 {

@@ -3,7 +3,7 @@
 //! the rates written once for a single run and for runs in lockstep.
 
 use super::UnicycleEsc;
-use crate::columns::{ColumnFlow, Columns, LawKernel, Measure, Memos};
+use crate::columns::{lane, ColumnFlow, Measure, Memos};
 use crate::geometry::{State, Vec2};
 use crate::{FlowLaw, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::{Real, MAX_LANES};
@@ -54,21 +54,8 @@ impl StochasticUnicycleEsc {
     }
 }
 
-/// [`StochasticUnicycleEsc`]'s kernel: its columns where they cover every lane (no lane holds a
-/// sample), otherwise the lanes one after the other through the scalar flow map.
-pub type StochasticUnicycleKernel<'a, R> =
-    LawKernel<'a, Columns<R, Flow<'a, R>, 3, 5>, 3, StochasticUnicycleEsc>;
-
 impl FlowLaw<3> for StochasticUnicycleEsc {
-    /// The law's own kernel ([`StochasticUnicycleKernel`]).
-    type Kernel<'a, R: Real> = StochasticUnicycleKernel<'a, R>;
-
-    fn kernel<'a, R: Real>(
-        c: &[&'a HybridController<Self>],
-        d: &[&'a Logic],
-    ) -> StochasticUnicycleKernel<'a, R> {
-        LawKernel::new(Flow::gather(c, d).map(Columns::new), c, d)
-    }
+    crate::controller::columns_kernel!(Flow, 3, 5);
 
     /// (6.14): m' = u (cos theta, sin theta) - e with u = -c_g (J_q - nu) sin phi at the vehicle
     /// m + D(phi), nu' = h (J_q - nu).
@@ -117,11 +104,11 @@ impl<'a, R: Real> Flow<'a, R> {
     /// The lanes' flow, or None if a lane is outside what the columns cover: a held sample, or
     /// a measurement [`Measure::gather`] does not cover.
     fn gather(c: &[&'a HybridController<StochasticUnicycleEsc>], d: &[&'a Logic]) -> Option<Self> {
-        let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
-        if !(0..R::LANES).all(|i| lane(i).1.held.is_none()) {
+        let lane = |i: usize| lane(c, d, i);
+        let measure = Measure::of(c, d)?;
+        if measure.held.is_some() {
             return None;
         }
-        let measure = Measure::gather(|i| (&lane(i).0.setting, lane(i).1))?;
         let params = |i: usize| &lane(i).0.law.law.params;
         Some(Flow {
             neg_cg: R::from_fn(|i| -params(i).c_g),
