@@ -119,8 +119,8 @@ impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel
     /// One RK4 step, in vector registers where the lanes are several ([`wide`]): the values at
     /// the three stage times ([`StageLookup`]), then the stages, compiled for what the lanes
     /// have: held samples, a stored obstacle, a perturbation (each costs nothing where no lane
-    /// has it). Every
-    /// closure inlines into `wide`'s AVX2 code: one not inlined would be compiled without it.
+    /// has it). Every closure inlines into `wide`'s AVX2 code: one not inlined would be compiled
+    /// without it.
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; N], h: R) -> [R; N] {
         let Columns {
@@ -227,44 +227,33 @@ pub(crate) struct HeldLanes<R> {
 }
 
 impl<R: Real> HeldLanes<R> {
-    /// The held values of lane i's setting and logic state `lane(i)`: None if no lane holds a
-    /// sample; Err(()) if some lanes do and others do not (the lanes then go one by one).
-    fn gather<'a>(lane: impl Fn(usize) -> (&'a Setting, &'a Logic)) -> Result<Option<Self>, ()> {
-        let held = |i: usize| lane(i).1.held.as_ref();
-        match (0..R::LANES).filter(|&i| held(i).is_some()).count() {
-            0 => return Ok(None),
-            n if n < R::LANES => return Err(()),
-            _ => {}
-        }
+    /// What lane i's setting and logic state `lane(i)` hold, or None if a lane holds no sample.
+    fn gather<'a>(lane: impl Fn(usize) -> (&'a Setting, &'a Logic)) -> Option<Self> {
         let mut jq = [0.0; MAX_LANES];
         let mut u = [[0.0; 2]; MAX_LANES];
         for i in 0..R::LANES {
-            let ((st, d), h) = (lane(i), held(i).ok_or(())?);
+            let (st, d) = lane(i);
+            let h = d.held.as_ref()?;
             jq[i] = st.held_localization(h, d.q, d);
             u[i] = [h.u[0], h.u[1]];
         }
-        Ok(Some(HeldLanes {
+        Some(HeldLanes {
             jq: R::from_fn(|i| jq[i]),
             u: [R::from_fn(|i| u[i][0]), R::from_fn(|i| u[i][1])],
-        }))
+        })
     }
 }
 
 impl<'a, R: Real> Measure<'a, R> {
-    /// The measurement of the controllers `c` with logic states `d` ([`Measure::gather`]).
-    #[inline]
-    pub(crate) fn of<L>(c: &[&'a HybridController<L>], d: &[&'a Logic]) -> Option<Self> {
-        Self::gather(|i| {
-            let (c, d) = lane(c, d, i);
-            (&c.setting, d)
-        })
-    }
-
-    /// The measurement of lane i's setting and logic state `lane(i)`, or None if a lane's
+    /// The measurement of the controllers `c` with logic states `d`, or None if a lane's
     /// perturbation enters elsewhere than the velocity, or is an expression, or if some lanes
     /// hold a sample and others do not.
     #[inline]
-    pub(crate) fn gather(lane: impl Fn(usize) -> (&'a Setting, &'a Logic)) -> Option<Self> {
+    pub(crate) fn of<L>(c: &[&'a HybridController<L>], d: &[&'a Logic]) -> Option<Self> {
+        let lane = |i: usize| {
+            let (c, d) = lane(c, d, i);
+            (&c.setting, d)
+        };
         let mut target = [Vec2::zeros(); MAX_LANES];
         for (i, target) in target.iter_mut().enumerate().take(R::LANES) {
             let st = lane(i).0;
@@ -276,7 +265,10 @@ impl<'a, R: Real> Measure<'a, R> {
         let window = Window::lanes(|i| &lane(i).0.perturbation)?;
         let barriers = std::array::from_fn(|i| LaneBarrier::of(lane(i).0, lane(i).1));
         let quadratic = (0..R::LANES).all(|i| lane(i).0.signal.is_static_quadratic());
-        let held = HeldLanes::gather(&lane).ok()?;
+        let held = match (0..R::LANES).any(|i| lane(i).1.held.is_some()) {
+            true => Some(HeldLanes::gather(lane)?),
+            false => None,
+        };
         Some(Measure {
             held,
             signals: (!quadratic)

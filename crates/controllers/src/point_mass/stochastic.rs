@@ -71,7 +71,7 @@ pub struct Flow<'a, R: Real> {
 
 impl<'a, R: Real> Flow<'a, R> {
     /// The lanes' flow, or None if a lane is outside what the columns cover: a held sample, or
-    /// a measurement [`Measure::gather`] does not cover.
+    /// a measurement [`Measure::of`] does not cover.
     fn gather(c: &[&'a HybridController<StochasticPointMassEsc>], d: &[&'a Logic]) -> Option<Self> {
         let lane = |i: usize| lane(c, d, i);
         let measure = Measure::of(c, d)?;
