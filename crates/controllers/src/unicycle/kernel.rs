@@ -75,7 +75,8 @@ impl<'a, R: Real> ColumnFlow<R, 4, 4> for Flow<'a, R> {
     ) -> [R; 4] {
         if let (true, Some(held)) = (HELD, &self.measure.held) {
             let e = self.measure.e::<PERTURBED>([x[0], x[1]]);
-            return self.gains.held_rates((sh, ch), held.u[0], x[3], held.jq, e);
+            let heading = ((sh, ch), self.gains.turn_rate());
+            return self.gains.speed_rates(heading, held.u[0], x[3], held.jq, e);
         }
         let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]], memos);
         let heading = ((sh, ch), self.gains.turn_rate());

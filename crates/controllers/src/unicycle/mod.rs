@@ -181,11 +181,20 @@ impl<R: Real> Gains<R> {
             self.h * dj,
         ]
     }
-    /// The rates between samples (6.10): the held forward speed `u` along the heading (sin, cos)
-    /// `(sh, ch)`, which turns at w0, and the washout `nu` driven by J_q as held, `jq`.
+
+    /// The vehicle at forward speed u along the heading whose (sin, cos) and rate are `heading`,
+    /// under the perturbation e, the washout `nu` driven by J_q (between samples, (6.10): u and
+    /// J_q as held).
     #[inline(always)]
-    pub(crate) fn held_rates(&self, (sh, ch): (R, R), u: R, nu: R, jq: R, e: [R; 2]) -> [R; 4] {
-        [u * ch - e[0], u * sh - e[1], self.w0, self.h * (jq - nu)]
+    pub(crate) fn speed_rates(
+        &self,
+        ((sh, ch), rate): ((R, R), R),
+        u: R,
+        nu: R,
+        jq: R,
+        e: [R; 2],
+    ) -> [R; 4] {
+        [u * ch - e[0], u * sh - e[1], rate, self.h * (jq - nu)]
     }
 }
 
@@ -284,12 +293,10 @@ impl UnicycleEsc {
         e: Vec2,
     ) -> State<4> {
         // x[2] integrates the same heading, for the log.
-        State::<4>::new(
-            u * ch - e[0],
-            u * sh - e[1],
-            rate,
-            self.params.h * (jq - x[3]),
-        )
+        let r = self
+            .gains()
+            .speed_rates(((sh, ch), rate), u, x[3], jq, [e[0], e[1]]);
+        State::<4>::from(r)
     }
 }
 
