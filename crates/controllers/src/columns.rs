@@ -13,7 +13,7 @@ use crate::signal::Memo;
 use crate::{
     barrier, DistanceKind, Entry, HybridController, Localization, Logic, Motion, Setting, Signal,
 };
-use hybrid_core::{rk4, ByLane, FlowKernel, Real, Stage, MAX_LANES};
+use hybrid_core::{rk4, ByLane, FlowKernel, OneStep, Real, Stage, Stretch, MAX_LANES};
 
 /// A law's kernel: its own columns `C` where they cover every lane, otherwise the lanes one
 /// after the other through the law `L`'s scalar flow map (what the columns leave out: limits,
@@ -44,9 +44,14 @@ impl<R: Real, C: FlowKernel<N, R>, const N: usize, L: crate::FlowLaw<N>> FlowKer
 {
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; N], h: R) -> [R; N] {
+        self.stretch(OneStep { t, x: *x, h })
+    }
+
+    #[inline(always)]
+    fn stretch<S: Stretch<N, R>>(&mut self, stretch: S) -> S::Output {
         match self {
-            LawKernel::Columns(c) => c.step(t, x, h),
-            LawKernel::ByLane(b) => b.step(t, x, h),
+            LawKernel::Columns(c) => c.stretch(stretch),
+            LawKernel::ByLane(b) => b.stretch(stretch),
         }
     }
 }
@@ -77,15 +82,33 @@ pub(crate) trait ColumnFlow<R: Real, const N: usize, const M: usize> {
     fn measure(&self) -> &Measure<'_, R>;
 
     /// The flow map of every lane at its time `t` and state `x` with the values `v` looked up
-    /// at t: between samples, as held ([`Measure::held`]), where `HELD`; a stored obstacle's
-    /// barrier where `STORED`, the perturbation where `PERTURBED`.
-    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
-        &self,
-        t: R,
-        x: &[R; N],
-        v: [R; M],
-        memos: &mut Memos,
-    ) -> [R; N];
+    /// at t, compiled for the variant `V`: between samples, as held ([`Measure::held`]), where
+    /// `V::HELD`; a stored obstacle's barrier where `V::STORED`, the perturbation where
+    /// `V::PERTURBED`, a signal other than the fixed quadratic where `V::FIELD`.
+    fn rates<V: Variant>(&self, t: R, x: &[R; N], v: [R; M], memos: &mut Memos) -> [R; N];
+}
+
+/// What a kernel's stages are compiled for (docs/model.md §1.4), chosen once for a stretch of
+/// steps from what its lanes have: each flag costs nothing where it is false.
+pub(crate) trait Variant {
+    /// Every lane holds a sample: its rates use the held command and J_q (6.10).
+    const HELD: bool;
+    /// Some lane has a stored obstacle, whose barrier enters J_q (4.1).
+    const STORED: bool;
+    /// Some lane's perturbation is on.
+    const PERTURBED: bool;
+    /// Some lane's signal is other than the quadratic around a fixed source.
+    const FIELD: bool;
+}
+
+/// The variant of the four flags.
+pub(crate) struct Compiled<const H: bool, const S: bool, const P: bool, const F: bool>;
+
+impl<const H: bool, const S: bool, const P: bool, const F: bool> Variant for Compiled<H, S, P, F> {
+    const HELD: bool = H;
+    const STORED: bool = S;
+    const PERTURBED: bool = P;
+    const FIELD: bool = F;
 }
 
 /// A law's lanes as columns: its [`ColumnFlow`] `F`, the lookups at the stage times and the
@@ -116,13 +139,18 @@ impl<R: Real, F, const N: usize, const M: usize> Columns<R, F, N, M> {
 impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel<N, R>
     for Columns<R, F, N, M>
 {
-    /// One RK4 step, in vector registers where the lanes are several ([`wide`]): the values at
-    /// the three stage times ([`StageLookup`]), then the stages, compiled for what the lanes
-    /// have: held samples, a stored obstacle, a perturbation (each costs nothing where no lane
-    /// has it). Every closure inlines into `wide`'s AVX2 code: one not inlined would be compiled
-    /// without it.
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; N], h: R) -> [R; N] {
+        self.stretch(OneStep { t, x: *x, h })
+    }
+
+    /// The stretch `s`, in vector registers where the lanes are several ([`wide`]), each step
+    /// [`step`]: compiled for what the lanes have (held samples, a stored obstacle, a
+    /// perturbation; each costs nothing where no lane has it), the variant chosen once for the
+    /// stretch. Every closure inlines into `wide`'s AVX2 code: one not inlined would be
+    /// compiled without it.
+    #[inline(always)]
+    fn stretch<S: Stretch<N, R>>(&mut self, s: S) -> S::Output {
         let Columns {
             flow,
             lookup,
@@ -134,51 +162,75 @@ impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel
             *avx2,
             #[inline(always)]
             move || {
-                let v = lookup.step(
-                    flow.shared(),
-                    t,
-                    h,
-                    #[inline(always)]
-                    |i, t, guess| flow.look(i, t, guess),
-                );
                 let m = flow.measure();
-                // Held lanes measure nothing between samples: no barrier to compile in.
-                match (m.held.is_some(), m.any_stored, m.perturbed) {
-                    (true, _, false) => {
-                        stages::<R, F, N, M, true, false, false>(flow, t, x, h, &v, memos)
-                    }
-                    (true, _, true) => {
-                        stages::<R, F, N, M, true, false, true>(flow, t, x, h, &v, memos)
-                    }
-                    (false, false, false) => {
-                        stages::<R, F, N, M, false, false, false>(flow, t, x, h, &v, memos)
-                    }
-                    (false, false, true) => {
-                        stages::<R, F, N, M, false, false, true>(flow, t, x, h, &v, memos)
-                    }
-                    (false, true, false) => {
-                        stages::<R, F, N, M, false, true, false>(flow, t, x, h, &v, memos)
-                    }
-                    (false, true, true) => {
-                        stages::<R, F, N, M, false, true, true>(flow, t, x, h, &v, memos)
-                    }
+                // The lookup's last end in a local, which the loop can keep in registers.
+                let mut look = *lookup;
+                macro_rules! run {
+                    ($held:literal, $stored:literal, $perturbed:literal) => {
+                        match m.signals.is_some() {
+                            true => s.run(
+                                #[inline(always)]
+                                |t, x, h| {
+                                    step::<R, F, N, M, Compiled<$held, $stored, $perturbed, true>>(
+                                        flow, &mut look, memos, t, x, h,
+                                    )
+                                },
+                            ),
+                            false => s.run(
+                                #[inline(always)]
+                                |t, x, h| {
+                                    step::<R, F, N, M, Compiled<$held, $stored, $perturbed, false>>(
+                                        flow, &mut look, memos, t, x, h,
+                                    )
+                                },
+                            ),
+                        }
+                    };
                 }
+                // Held lanes measure nothing between samples: no barrier to compile in.
+                let out = match (m.held.is_some(), m.any_stored, m.perturbed) {
+                    (true, _, false) => run!(true, false, false),
+                    (true, _, true) => run!(true, false, true),
+                    (false, false, false) => run!(false, false, false),
+                    (false, false, true) => run!(false, false, true),
+                    (false, true, false) => run!(false, true, false),
+                    (false, true, true) => run!(false, true, true),
+                };
+                *lookup = look;
+                out
             },
         )
     }
 }
 
+/// One RK4 step of `flow`: the values at the three stage times ([`StageLookup`]), then the
+/// stages.
+#[inline(always)]
+fn step<R, F, const N: usize, const M: usize, V: Variant>(
+    flow: &F,
+    lookup: &mut StageLookup<M>,
+    memos: &mut Memos,
+    t: R,
+    x: &[R; N],
+    h: R,
+) -> [R; N]
+where
+    R: Real,
+    F: ColumnFlow<R, N, M>,
+{
+    let v = lookup.step(
+        flow.shared(),
+        t,
+        h,
+        #[inline(always)]
+        |i, t, guess| flow.look(i, t, guess),
+    );
+    stages::<R, F, N, M, V>(flow, t, x, h, &v, memos)
+}
+
 /// The four stages of `flow` with the values `v` at t, t + h/2 and t + h.
 #[inline(always)]
-fn stages<
-    R,
-    F,
-    const N: usize,
-    const M: usize,
-    const HELD: bool,
-    const STORED: bool,
-    const PERTURBED: bool,
->(
+fn stages<R, F, const N: usize, const M: usize, V: Variant>(
     flow: &F,
     t: R,
     x: &[R; N],
@@ -195,7 +247,7 @@ where
         x,
         h,
         #[inline(always)]
-        |stage, ts, xs| flow.rates::<HELD, STORED, PERTURBED>(ts, xs, at_stage(v, stage), memos),
+        |stage, ts, xs| flow.rates::<V>(ts, xs, at_stage(v, stage), memos),
     )
 }
 
@@ -281,38 +333,31 @@ impl<'a, R: Real> Measure<'a, R> {
         })
     }
 
-    /// (J_q, e) of every lane at its time `t` and position `p`: J = |p - x*|^2, plus a stored
-    /// obstacle's barrier on the lanes that have one (J + 0 is J on the others: J is never -0)
-    /// where `STORED`, and the window's perturbation (0 on every lane unless `PERTURBED`).
+    /// (J_q, e) of every lane at its time `t` and position `p`: J = |p - x*|^2 (each lane's own
+    /// signal where `V::FIELD`), plus a stored obstacle's barrier on the lanes that have one
+    /// (J + 0 is J on the others: J is never -0) where `V::STORED`, and the window's
+    /// perturbation (0 on every lane unless `V::PERTURBED`).
     #[inline(always)]
-    pub(crate) fn at<const STORED: bool, const PERTURBED: bool>(
-        &self,
-        t: R,
-        p: [R; 2],
-        memos: &mut Memos,
-    ) -> (R, [R; 2]) {
-        if let Some(signals) = &self.signals {
-            return (
-                self.fields::<STORED>(signals, t, p, memos),
-                self.e::<PERTURBED>(p),
-            );
+    pub(crate) fn at<V: Variant>(&self, t: R, p: [R; 2], memos: &mut Memos) -> (R, [R; 2]) {
+        if let (true, Some(signals)) = (V::FIELD, &self.signals) {
+            return (self.fields::<V>(signals, t, p, memos), self.e::<V>(p));
         }
         let (u, v) = (p[0] - self.target[0], p[1] - self.target[1]);
         let mut jq = u * u + v * v;
-        if STORED {
+        if V::STORED {
             let mut b = [0.0; MAX_LANES];
             for (i, b) in b.iter_mut().enumerate().take(R::LANES) {
                 *b = self.barriers[i].value(t.lane(i), p[0].lane(i), p[1].lane(i));
             }
             jq = jq + R::from_fn(|i| b[i]);
         }
-        (jq, self.e::<PERTURBED>(p))
+        (jq, self.e::<V>(p))
     }
 
-    /// The window's perturbation (0 on every lane unless `PERTURBED`).
+    /// The window's perturbation (0 on every lane unless `V::PERTURBED`).
     #[inline(always)]
-    pub(crate) fn e<const PERTURBED: bool>(&self, p: [R; 2]) -> [R; 2] {
-        match PERTURBED {
+    pub(crate) fn e<V: Variant>(&self, p: [R; 2]) -> [R; 2] {
+        match V::PERTURBED {
             true => self.window.e(p),
             false => [R::splat(0.0); 2],
         }
@@ -321,7 +366,7 @@ impl<'a, R: Real> Measure<'a, R> {
     /// J_q of each lane by its own signal, as [`Setting::localization_at`] computes it: J,
     /// plus the stored obstacle's barrier where the lane has one (docs/model.md (4.1)).
     #[inline(always)]
-    fn fields<const STORED: bool>(
+    fn fields<V: Variant>(
         &self,
         signals: &[&Signal; MAX_LANES],
         t: R,
@@ -333,7 +378,7 @@ impl<'a, R: Real> Measure<'a, R> {
             let (t, x) = (t.lane(i), Vec2::new(p[0].lane(i), p[1].lane(i)));
             *jq = signals[i].value_in(t, &x, &mut memos[i]);
             let b = &self.barriers[i];
-            if STORED && !matches!(b, LaneBarrier::None) {
+            if V::STORED && !matches!(b, LaneBarrier::None) {
                 *jq += b.value(t, x[0], x[1]);
             }
         }
@@ -418,6 +463,7 @@ impl<'a> LaneBarrier<'a> {
 /// What a kernel looks up at the three stage times of an RK4 step (t, t + h/2, t + h), M numbers
 /// at a time (the dither's sin and cos, for example), each next to the grid index of the one
 /// before, with the end's kept for the next step's start where that step starts there.
+#[derive(Clone, Copy)]
 pub(crate) struct StageLookup<const M: usize> {
     /// The end of the last step where the lanes shared it.
     last: Option<StageEnd<M>>,

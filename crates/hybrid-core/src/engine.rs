@@ -298,9 +298,7 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
         (n, next)
     }
 
-    /// The loop of [`Run::unseen_steps`]; `PLANAR`: the region's and the observers' balls
-    /// weigh the first two components by 1 and no other (a position's disc), so that their
-    /// tests are two squares, the same sums as the weighted ones.
+    /// The loop of [`Run::unseen_steps`], run by the kernel as one stretch ([`Unseen`]).
     #[inline(always)]
     fn unseen_loop<K: FlowKernel<N, f64>, const PLANAR: bool>(
         &mut self,
@@ -308,7 +306,45 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
         region: &crate::QuietRegion<N>,
         quiet: &crate::Quiet<N>,
     ) -> (u64, Option<(f64, State<N>)>) {
-        let inside = |c: &State<N>, w: &State<N>, r_sq: f64, x: &State<N>| match PLANAR {
+        let (grid, t, x, n, next) = kernel.stretch(Unseen::<N, PLANAR> {
+            grid: self.stepper.clone(),
+            t: self.t,
+            x: self.x,
+            t_final: self.cfg.t_final,
+            room: self.check_at - self.steps,
+            region,
+            quiet,
+        });
+        self.stepper = grid;
+        (self.t, self.x, self.steps) = (t, x, self.steps + n);
+        (n, next)
+    }
+}
+
+/// The steps of [`Run::unseen_steps`] from (t, x) on the grid `grid`, in local variables, each
+/// accepted unseen while it ends finite inside the quiet region and the observers' `quiet` lets
+/// it pass, up to `room` of them or t_final. `PLANAR`: the region's and the observers' balls
+/// weigh the first two components by 1 and no other (a position's disc), so that their tests
+/// are two squares, the same sums as the weighted ones.
+struct Unseen<'r, const N: usize, const PLANAR: bool> {
+    grid: Rk4,
+    t: f64,
+    x: State<N>,
+    t_final: f64,
+    room: u64,
+    region: &'r crate::QuietRegion<N>,
+    quiet: &'r crate::Quiet<N>,
+}
+
+/// The grid, time and state after the steps taken, how many, and the first step that is not
+/// taken (not accepted), or None where t_final or the room stops first.
+type UnseenEnd<const N: usize> = (Rk4, f64, State<N>, u64, Option<(f64, State<N>)>);
+
+impl<const N: usize, const PLANAR: bool> Unseen<'_, N, PLANAR> {
+    /// Whether x lies in the ball of centre c, weights w and squared radius r_sq.
+    #[inline(always)]
+    fn inside(c: &State<N>, w: &State<N>, r_sq: f64, x: &State<N>) -> bool {
+        match PLANAR {
             true => {
                 let (u, v) = (x[0] - c[0], x[1] - c[1]);
                 u * u + v * v < r_sq
@@ -319,30 +355,44 @@ impl<const N: usize, S: LaneFlow<N>> Run<'_, N, S, Rk4> {
                 radius_sq: r_sq,
             }
             .contains(x),
-        };
-        let (t_final, room) = (self.cfg.t_final, self.check_at - self.steps);
-        let (mut grid, mut t, mut x) = (self.stepper.clone(), self.t, self.x);
+        }
+    }
+}
+
+impl<const N: usize, const PLANAR: bool> crate::Stretch<N, f64> for Unseen<'_, N, PLANAR> {
+    type Output = UnseenEnd<N>;
+
+    #[inline(always)]
+    fn run<F: FnMut(f64, &[f64; N], f64) -> [f64; N]>(self, mut step: F) -> UnseenEnd<N> {
+        let Unseen {
+            mut grid,
+            mut t,
+            mut x,
+            t_final,
+            room,
+            region,
+            quiet,
+        } = self;
         let mut n = 0;
         let next = loop {
             if !(t < t_final && n < room) {
                 break None;
             }
             let t_new = grid.next_time(t, t_final);
-            let x_new = State::<N>::from(kernel.step(t, &x.into(), t_new - t));
+            let x_new = State::<N>::from(step(t, &x.into(), t_new - t));
             let lets = t_new < quiet.until
                 && quiet
                     .within
                     .as_ref()
-                    .is_none_or(|b| inside(&b.center, &b.weights, b.radius_sq, &x_new));
-            let quiet_region = inside(&region.center, &region.weights, region.radius_sq, &x_new);
+                    .is_none_or(|b| Self::inside(&b.center, &b.weights, b.radius_sq, &x_new));
+            let quiet_region =
+                Self::inside(&region.center, &region.weights, region.radius_sq, &x_new);
             if !(is_finite(&x_new) && quiet_region && lets) {
                 break Some((t_new, x_new));
             }
             (t, x, n) = (t_new, x_new, n + 1);
         };
-        self.stepper = grid;
-        (self.t, self.x, self.steps) = (t, x, self.steps + n);
-        (n, next)
+        (grid, t, x, n, next)
     }
 }
 

@@ -11,6 +11,45 @@ pub trait FlowKernel<const N: usize, R: Real> {
     /// One classical RK4 step of size h from (t, x), x's components each across the lanes:
     /// lane i must be [`rk4_step`] of lane i's system and discrete state, to the last bit.
     fn step(&mut self, t: R, x: &[R; N], h: R) -> [R; N];
+
+    /// The loop `stretch`, each of its steps by this kernel's [`FlowKernel::step`]. A kernel
+    /// compiled in variants (for what its lanes have) overrides it to choose the variant once
+    /// for the whole stretch rather than at every step: its discrete states hold throughout.
+    #[inline(always)]
+    fn stretch<S: Stretch<N, R>>(&mut self, stretch: S) -> S::Output {
+        stretch.run(
+            #[inline(always)]
+            |t, x, h| self.step(t, x, h),
+        )
+    }
+}
+
+/// A loop of flow steps taken by one kernel (the engine's quiet stretches, docs/model.md §1.4),
+/// handed to [`FlowKernel::stretch`] so that the kernel's variant is chosen outside it.
+pub trait Stretch<const N: usize, R: Real> {
+    /// What the loop gives back.
+    type Output;
+
+    /// The loop, each step of size h from (t, x) by `step(t, x, h)`.
+    fn run<F: FnMut(R, &[R; N], R) -> [R; N]>(self, step: F) -> Self::Output;
+}
+
+/// One step: a kernel's [`FlowKernel::step`] as a stretch of one, for kernels whose `step` is
+/// their [`FlowKernel::stretch`].
+pub struct OneStep<const N: usize, R> {
+    /// The step's start time, state and size.
+    pub t: R,
+    pub x: [R; N],
+    pub h: R,
+}
+
+impl<const N: usize, R: Real> Stretch<N, R> for OneStep<N, R> {
+    type Output = [R; N];
+
+    #[inline(always)]
+    fn run<F: FnMut(R, &[R; N], R) -> [R; N]>(self, mut step: F) -> [R; N] {
+        step(self.t, &self.x, self.h)
+    }
 }
 
 /// A hybrid system that gathers its flow into kernels.

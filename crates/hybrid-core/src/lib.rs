@@ -62,7 +62,7 @@ pub use config::{Priority, SimConfig, DEFAULT_MAX_STEPS, DEFAULT_STEP_FLOOR, STE
 pub use engine::simulate_fused;
 pub use engine::{simulate, simulate_with, Solution, Termination};
 pub use integrator::{rk4_step, Dopri5, Dopri5Options, Integrator, Rk4, StepError, Stepper};
-pub use kernel::{ByLane, FlowKernel, LaneFlow};
+pub use kernel::{ByLane, FlowKernel, LaneFlow, OneStep, Stretch};
 pub use lockstep::{simulate_lockstep, Job};
 pub use observer::{Ball, Observer, Quiet, Recorder, Sample};
 pub use param::ParamError;

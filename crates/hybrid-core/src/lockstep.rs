@@ -352,6 +352,34 @@ impl<const N: usize, R: Real> QuietLanes<N, R> {
     }
 }
 
+/// The loop of [`quiet_rounds`], run by the kernel as one stretch: the lanes' time, state and
+/// the steps taken.
+impl<const N: usize, R: Real> crate::Stretch<N, R> for QuietLanes<N, R> {
+    type Output = (R, [R; N], u64);
+
+    #[inline(always)]
+    fn run<F: FnMut(R, &[R; N], R) -> [R; N]>(self, mut step: F) -> (R, [R; N], u64) {
+        let q = self;
+        let (mut t, mut x, mut n, mut steps) = (q.t, q.x, q.n, 0);
+        while steps < q.room {
+            let n_next = n + R::splat(1.0);
+            // As `Rk4::next_time`: the next grid point, unless a sliver or t_final is near.
+            let t_next = q.anchor + n_next * q.h;
+            if !((t + q.sliver).all_lt(t_next) && t_next.all_lt(q.t_final - q.sliver)) {
+                break;
+            }
+            let x_next = step(t, &x, t_next - t);
+            let finite = x_next.iter().all(|c| c.all_finite());
+            let unseen = t_next.all_lt(q.until) && Self::inside(&x_next, &q.within);
+            if !(finite && Self::inside(&x_next, &q.region) && unseen) {
+                break;
+            }
+            (t, x, n, steps) = (t_next, x_next, n_next, steps + 1);
+        }
+        (t, x, steps)
+    }
+}
+
 /// Steps of every lane together, in lane form, while each lane's ends finite inside its quiet
 /// region, on its grid (no sliver, not at t_final), before its end checks and where its
 /// observer lets it go unseen ([`crate::Quiet::lets`]): nothing per lane but the kernel's step
@@ -373,22 +401,7 @@ where
     let Some(q) = QuietLanes::<N, R>::gather(ls, regions) else {
         return 0;
     };
-    let (mut t, mut x, mut n, mut steps) = (q.t, q.x, q.n, 0);
-    while steps < q.room {
-        let n_next = n + R::splat(1.0);
-        // As `Rk4::next_time`: the next grid point, unless a sliver or t_final is near.
-        let t_next = q.anchor + n_next * q.h;
-        if !((t + q.sliver).all_lt(t_next) && t_next.all_lt(q.t_final - q.sliver)) {
-            break;
-        }
-        let x_next = kernel.step(t, &x, t_next - t);
-        let finite = x_next.iter().all(|c| c.all_finite());
-        let unseen = t_next.all_lt(q.until) && QuietLanes::inside(&x_next, &q.within);
-        if !(finite && QuietLanes::inside(&x_next, &q.region) && unseen) {
-            break;
-        }
-        (t, x, n, steps) = (t_next, x_next, n_next, steps + 1);
-    }
+    let (t, x, steps) = kernel.stretch(q);
     if steps == 0 {
         return 0;
     }

@@ -6,7 +6,7 @@
 //! computes what `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, PointMassEsc};
-use crate::columns::{lane, ColumnFlow, Measure, Memos};
+use crate::columns::{lane, ColumnFlow, Measure, Memos, Variant};
 use crate::{Dither, HybridController, Logic};
 use hybrid_core::{Real, MAX_LANES};
 
@@ -66,23 +66,17 @@ impl<'a, R: Real> ColumnFlow<R, 4, 2> for Flow<'a, R> {
     }
 
     /// The flow map (6.1)-(6.2) of every lane at its time `t` with the dither `[s, c]`: J_q and
-    /// the perturbation ([`Measure::at`]) and the law's rates; between samples (`HELD`), the
+    /// the perturbation ([`Measure::at`]) and the law's rates; between samples (`V::HELD`), the
     /// held velocity and J_q (6.10).
     #[inline(always)]
-    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
-        &self,
-        t: R,
-        x: &[R; 4],
-        [s, c]: [R; 2],
-        memos: &mut Memos,
-    ) -> [R; 4] {
+    fn rates<V: Variant>(&self, t: R, x: &[R; 4], [s, c]: [R; 2], memos: &mut Memos) -> [R; 4] {
         let sc = (s, c);
         let xi = [x[2], x[3]];
-        if let (true, Some(held)) = (HELD, &self.measure.held) {
-            let e = self.measure.e::<PERTURBED>([x[0], x[1]]);
+        if let (true, Some(held)) = (V::HELD, &self.measure.held) {
+            let e = self.measure.e::<V>([x[0], x[1]]);
             return self.gains.rates(sc, xi, held.u, held.jq, e);
         }
-        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]], memos);
+        let (jq, e) = self.measure.at::<V>(t, [x[0], x[1]], memos);
         self.gains.rates(sc, xi, self.gains.velocity(sc, xi), jq, e)
     }
 }

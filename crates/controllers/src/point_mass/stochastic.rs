@@ -3,7 +3,7 @@
 //! run and for runs in lockstep.
 
 use super::{Gains, PointMassEsc};
-use crate::columns::{lane, ColumnFlow, Measure, Memos};
+use crate::columns::{lane, ColumnFlow, Measure, Memos, Variant};
 use crate::geometry::{State, Vec2};
 use crate::{FlowLaw, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::{Real, MAX_LANES};
@@ -110,17 +110,11 @@ impl<R: Real> ColumnFlow<R, 4, 2> for Flow<'_, R> {
 
     /// The flow map (6.13) of every lane at its time `t` with (sin phi, cos phi) = `[s, c]`, as
     /// [`StochasticPointMassEsc::flow_map`] computes it, operation for operation (no lane holds
-    /// a sample: `HELD` is never set).
+    /// a sample: `V::HELD` is never set).
     #[inline(always)]
-    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
-        &self,
-        t: R,
-        x: &[R; 4],
-        [s, c]: [R; 2],
-        memos: &mut Memos,
-    ) -> [R; 4] {
+    fn rates<V: Variant>(&self, t: R, x: &[R; 4], [s, c]: [R; 2], memos: &mut Memos) -> [R; 4] {
         let pos = [x[0] + self.a * s, x[1] + self.a * c];
-        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, pos, memos);
+        let (jq, e) = self.measure.at::<V>(t, pos, memos);
         let v = [self.neg_k * x[2], self.neg_k * x[3]];
         self.gains.rates((s, c), [x[2], x[3]], v, jq, e)
     }

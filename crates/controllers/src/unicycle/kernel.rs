@@ -7,7 +7,7 @@
 //! `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, UnicycleEsc};
-use crate::columns::{lane, ColumnFlow, Measure, Memos};
+use crate::columns::{lane, ColumnFlow, Measure, Memos, Variant};
 use crate::{HybridController, Logic};
 use hybrid_core::{Real, MAX_LANES};
 
@@ -63,22 +63,22 @@ impl<'a, R: Real> ColumnFlow<R, 4, 4> for Flow<'a, R> {
 
     /// The flow map (6.3) of every lane at its time `t` with the dither and the heading
     /// (sin wt, cos wt, sin theta, cos theta): J_q and the perturbation ([`Measure::at`]) and the
-    /// law's rates; between samples (`HELD`), the held forward speed along the heading and the
+    /// law's rates; between samples (`V::HELD`), the held forward speed along the heading and the
     /// washout driven by J_q as held (6.10).
     #[inline(always)]
-    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
+    fn rates<V: Variant>(
         &self,
         t: R,
         x: &[R; 4],
         [s, c, sh, ch]: [R; 4],
         memos: &mut Memos,
     ) -> [R; 4] {
-        if let (true, Some(held)) = (HELD, &self.measure.held) {
-            let e = self.measure.e::<PERTURBED>([x[0], x[1]]);
+        if let (true, Some(held)) = (V::HELD, &self.measure.held) {
+            let e = self.measure.e::<V>([x[0], x[1]]);
             let heading = ((sh, ch), self.gains.turn_rate());
             return self.gains.speed_rates(heading, held.u[0], x[3], held.jq, e);
         }
-        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, [x[0], x[1]], memos);
+        let (jq, e) = self.measure.at::<V>(t, [x[0], x[1]], memos);
         let heading = ((sh, ch), self.gains.turn_rate());
         self.gains.rates((s, c), heading, x[3], jq, e)
     }

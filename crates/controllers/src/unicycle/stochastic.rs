@@ -3,7 +3,7 @@
 //! the rates written once for a single run and for runs in lockstep.
 
 use super::UnicycleEsc;
-use crate::columns::{lane, ColumnFlow, Measure, Memos};
+use crate::columns::{lane, ColumnFlow, Measure, Memos, Variant};
 use crate::geometry::{State, Vec2};
 use crate::{FlowLaw, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::{Real, MAX_LANES};
@@ -143,9 +143,9 @@ impl<R: Real> ColumnFlow<R, 3, 5> for Flow<'_, R> {
 
     /// The flow map (6.14) of every lane at its time `t` with the values `look` gives, as
     /// [`StochasticUnicycleEsc::flow_map`] computes it, operation for operation (no lane holds
-    /// a sample: `HELD` is never set).
+    /// a sample: `V::HELD` is never set).
     #[inline(always)]
-    fn rates<const HELD: bool, const STORED: bool, const PERTURBED: bool>(
+    fn rates<V: Variant>(
         &self,
         t: R,
         x: &[R; 3],
@@ -153,7 +153,7 @@ impl<R: Real> ColumnFlow<R, 3, 5> for Flow<'_, R> {
         memos: &mut Memos,
     ) -> [R; 3] {
         let pos = [x[0] + d0, x[1] + d1];
-        let (jq, e) = self.measure.at::<STORED, PERTURBED>(t, pos, memos);
+        let (jq, e) = self.measure.at::<V>(t, pos, memos);
         let u = self.neg_cg * (jq - x[2]) * s;
         [u * ch - e[0], u * sh - e[1], self.h * (jq - x[2])]
     }
