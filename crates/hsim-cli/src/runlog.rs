@@ -1,7 +1,8 @@
 //! Reading an hsim log back: the scenario, the outcome, the jumps and the /state samples (for
 //! `hsim inspect` and `hsim plot`); or a sweep's runs in one file ([`Ensemble`], for `hsim plot`).
 
-use crate::log::state::StateSample;
+use crate::log::state::{StateSample, SCHEMA_NAME};
+use crate::log::trajectory::{extra_names, Trajectory};
 use crate::scenario::ScenarioFile;
 use crate::{outln, Error};
 use prost::Message;
@@ -48,6 +49,10 @@ pub struct RunLog {
     pub states: Vec<StateSample>,
     /// Message counts by topic.
     pub topics: BTreeMap<String, u64>,
+    /// Every /state sample with the law's own states, and every jump, as columns (read by
+    /// [`read_trajectory`] only).
+    #[serde(skip)]
+    pub trajectory: Option<Trajectory>,
 }
 
 impl RunLog {
@@ -157,6 +162,8 @@ struct Collected {
     world: Option<Vec<u8>>,
     /// The path of each `/runs/<run id>/trajectory` message (an ensemble's), with its run id.
     paths: Vec<(String, Vec<Point>)>,
+    /// The trajectory, when asked for: every protobuf /state and /events message.
+    trajectory: Option<Trajectory>,
 }
 
 impl Collected {
@@ -173,6 +180,12 @@ impl Collected {
             }
             Record::Metadata(m) => {
                 self.metadata.insert(m.name, m.metadata);
+            }
+            Record::Schema { header, data } if header.name == SCHEMA_NAME => {
+                if let Some(t) = self.trajectory.as_mut() {
+                    let names = extra_names(&data).map_err(|e| format!("{SCHEMA_NAME}: {e}"))?;
+                    *t = Trajectory::new(names);
+                }
             }
             Record::Attachment { header, data, .. } if header.name == "scenario.toml" => {
                 self.scenario_toml = Some(String::from_utf8_lossy(&data).into_owned());
@@ -199,6 +212,15 @@ impl Collected {
         log_time: u64,
         data: &[u8],
     ) -> Result<(), String> {
+        if let (Some(t), Encoding::Protobuf) = (self.trajectory.as_mut(), enc) {
+            match topic {
+                "/state" => t.push_state(data).map_err(|e| format!("/state: {e}"))?,
+                "/events" => t
+                    .push_event(log_time, data)
+                    .map_err(|e| format!("/events: {e}"))?,
+                _ => {}
+            }
+        }
         match topic {
             "/events" => {
                 let (kind, message) = enc.event(data).map_err(|e| format!("/events: {e}"))?;
@@ -284,7 +306,20 @@ pub fn read_window(
     samples: Samples,
     window: Option<(f64, f64)>,
 ) -> Result<RunLog, Error> {
-    match read_file(path, samples, window)? {
+    match read_file(path, samples, window, false)? {
+        Log::Run(log) => Ok(*log),
+        Log::Ensemble(_) => Err(Error::NotALog {
+            path: path.to_path_buf(),
+            reason: "a sweep's runs in one file (metadata `sweep`), not a run's log".into(),
+        }),
+    }
+}
+
+/// Reads `path` as [`read_with`] does without keeping [`StateSample`]s, and with its
+/// [`RunLog::trajectory`]: every /state sample with the law's own states and every jump, as
+/// a run asked for its trajectory gives them ([`crate::runner::RunOptions::trajectory`]).
+pub fn read_trajectory(path: &Path) -> Result<RunLog, Error> {
+    match read_file(path, Samples::None, None, true)? {
         Log::Run(log) => Ok(*log),
         Log::Ensemble(_) => Err(Error::NotALog {
             path: path.to_path_buf(),
@@ -307,10 +342,15 @@ pub enum Log {
 /// metadata (`scenario` for a run's log, else `sweep`). An ensemble's runs each need their
 /// metadata record `runs/<run id>`, with a status.
 pub fn read_log(path: &Path, samples: Samples) -> Result<Log, Error> {
-    read_file(path, samples, None)
+    read_file(path, samples, None, false)
 }
 
-fn read_file(path: &Path, samples: Samples, window: Option<(f64, f64)>) -> Result<Log, Error> {
+fn read_file(
+    path: &Path,
+    samples: Samples,
+    window: Option<(f64, f64)>,
+    trajectory: bool,
+) -> Result<Log, Error> {
     let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
     if !meta.is_file() {
         return Err(Error::NotALog {
@@ -331,6 +371,7 @@ fn read_file(path: &Path, samples: Samples, window: Option<(f64, f64)>) -> Resul
         messages: 0,
         world: None,
         paths: Vec::new(),
+        trajectory: trajectory.then(Trajectory::default),
     };
     Pass {
         path,
@@ -395,7 +436,9 @@ impl Pass<'_> {
     /// Parses a record of the data section that `got` uses.
     fn record(&self, opcode: u8, data: &[u8], got: &mut Collected) -> Result<(), Error> {
         use mcap::records::op;
-        if ![op::CHANNEL, op::METADATA, op::ATTACHMENT, op::MESSAGE].contains(&opcode) {
+        // The /state schema only for a trajectory: it names the law's own states.
+        let schema = opcode == op::SCHEMA && got.trajectory.is_some();
+        if ![op::CHANNEL, op::METADATA, op::ATTACHMENT, op::MESSAGE].contains(&opcode) && !schema {
             return Ok(());
         }
         check::fields(opcode, data).map_err(|d| self.damaged(d))?;
@@ -504,6 +547,7 @@ fn finish(path: &Path, mut got: Collected) -> Result<Log, Error> {
         events: got.events,
         states: got.states.finish(),
         topics: got.topics,
+        trajectory: got.trajectory,
     })))
 }
 

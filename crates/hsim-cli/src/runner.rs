@@ -2,7 +2,9 @@
 //! MCAP log and the progress bar, and puts the log in place only once it is complete.
 
 use crate::log::live::LiveView;
-use crate::log::{with_background_log, Encoder, FieldArea, Header, McapSink, HSIM_VERSION};
+use crate::log::{
+    with_background_log, Encoder, FieldArea, Header, McapSink, Trajectory, HSIM_VERSION,
+};
 use crate::scenario::{Controller, Scenario};
 use crate::Error;
 use controllers::{
@@ -31,6 +33,9 @@ pub struct RunReport {
     pub log: Option<PathBuf>,
     /// Wall time of the run, logging included (s).
     pub wall_seconds: f64,
+    /// The sampled trajectory, when [`RunOptions::trajectory`] asked for it: the /state and
+    /// /events messages of the log, decoded.
+    pub trajectory: Option<Trajectory>,
 }
 
 /// How to run: where the log goes, what shows progress, what stops the run.
@@ -45,6 +50,9 @@ pub struct RunOptions<'a> {
     /// Serve the run live over the Foxglove WebSocket protocol (docs/foxglove.md); its
     /// control's abandon flag stops the run as the stop flag does.
     pub live: Option<&'a LiveView>,
+    /// Keep the sampled trajectory ([`RunReport::trajectory`]), as the log would hold it,
+    /// whether a log is written or not.
+    pub trajectory: bool,
 }
 
 impl<'a> RunOptions<'a> {
@@ -54,6 +62,7 @@ impl<'a> RunOptions<'a> {
         bar: None,
         stop: None,
         live: None,
+        trajectory: false,
     };
 
     /// With the log written into `dir`.
@@ -252,6 +261,7 @@ impl Ensemble<'_> {
             bar: self.bars.get(i),
             stop: self.stop,
             live: None,
+            trajectory: false,
         }
     }
 }
@@ -399,6 +409,7 @@ fn run_lanes<L: FlowLaw<4> + Clone>(
                 outcome,
                 log: None,
                 wall_seconds: share,
+                trajectory: None,
             })
             .map_err(|e| param_error(sc, e));
         reports.push((i, report));
@@ -421,26 +432,34 @@ fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
     let started = Instant::now();
     let abandon = opts.live.map(|v| v.control().abandoned());
     let mut progress = Progress::new(opts.bar, [opts.stop, abandon]);
-    let (outcome, log) = match opts.out_dir {
-        None if opts.live.is_none() => (simulate(sc, &ctrl, &mut progress)?, None),
-        None => (write_log(sc, &ctrl, None, opts.live, &mut progress)?, None),
+    let quiet = opts.live.is_none() && !opts.trajectory;
+    let traced = opts
+        .trajectory
+        .then(|| Trajectory::new(Snapshotter::new::<N>(&ctrl).extra_names().iter().copied()));
+    let (outcome, log, trajectory) = match opts.out_dir {
+        None if quiet => (simulate(sc, &ctrl, &mut progress)?, None, None),
+        None => {
+            let (o, t) = write_log(sc, &ctrl, None, opts.live, traced, &mut progress)?;
+            (o, None, t)
+        }
         Some(dir) => {
             let final_path = dir.join(format!("{}.mcap", sc.name));
             let tmp_path = dir.join(format!(".{}.mcap.tmp", sc.name));
-            let result = write_log(sc, &ctrl, Some(&tmp_path), opts.live, &mut progress);
+            let result = write_log(sc, &ctrl, Some(&tmp_path), opts.live, traced, &mut progress);
             match result {
                 // A run stopped by a signal is not a result: its log is not kept.
-                Ok(o) if o.status != Status::Cancelled => {
+                Ok((o, t)) if o.status != Status::Cancelled => {
                     let kept = std::fs::rename(&tmp_path, &final_path);
                     if let Err(e) = kept {
                         let _ = std::fs::remove_file(&tmp_path);
                         return Err(Error::write(&final_path, e));
                     }
-                    (o, Some(final_path))
+                    (o, Some(final_path), t)
                 }
                 other => {
                     let _ = std::fs::remove_file(&tmp_path);
-                    (other?, None)
+                    let (o, t) = other?;
+                    (o, None, t)
                 }
             }
         }
@@ -453,6 +472,7 @@ fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
         outcome,
         log,
         wall_seconds: started.elapsed().as_secs_f64(),
+        trajectory,
     })
 }
 
@@ -466,15 +486,16 @@ fn simulate<const N: usize, L: FlowLaw<N>, O: Observer<N, Logic, JumpKind>>(
         .map_err(|e| param_error(sc, e))
 }
 
-/// Runs `sc` with its messages written to `tmp_path` (when given) and served live (when
-/// asked), both from one encoder on the writer thread.
+/// Runs `sc` with its messages written to `tmp_path` (when given), served live (when asked)
+/// and decoded into `trajectory` (when given), all from one encoder on the writer thread.
 fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
     sc: &Scenario,
     ctrl: &HybridController<L>,
     tmp_path: Option<&Path>,
     live: Option<&LiveView>,
+    trajectory: Option<Trajectory>,
     progress: &mut Progress<'_>,
-) -> Result<Outcome, Error> {
+) -> Result<(Outcome, Option<Trajectory>), Error> {
     let mcap_err = |source| Error::Mcap {
         path: tmp_path.unwrap_or(&sc.path).to_path_buf(),
         source,
@@ -511,7 +532,7 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
         // The live view's player sends what the run computes, paced, while it computes.
         let player = live.map(|v| s.spawn(move || v.play()));
         let logged = (|| {
-            let encoder = Encoder::new((file, sink), &header).map_err(mcap_err)?;
+            let encoder = Encoder::new(((file, sink), trajectory), &header).map_err(mcap_err)?;
             let (outcome, finished) =
                 with_background_log(encoder, snap, sc.log.rate, |mut front| {
                     let outcome = simulate(sc, ctrl, &mut (&mut front, &mut *progress))?;
@@ -519,7 +540,7 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
                     Ok::<_, Error>(outcome)
                 });
             let outcome = outcome?;
-            let ((file, sink), recorded) = finished.map_err(mcap_err)?;
+            let (((file, sink), trajectory), recorded) = finished.map_err(mcap_err)?;
             drop(sink); // the run is complete: the player plays to its end
             if let (Some(file), Some(p)) = (file, tmp_path) {
                 // Flushed and closed before the rename: a crash or an interrupt never leaves
@@ -530,7 +551,7 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
                     .into_inner()
                     .map_err(|e| Error::write(p, e.into_error()))?;
             }
-            Ok(outcome)
+            Ok((outcome, trajectory))
         })();
         if let (Err(_), Some(v)) = (&logged, live) {
             v.control().abandoned().store(true, Ordering::SeqCst);
@@ -538,11 +559,11 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
         let played = player.is_none_or(|p| p.join().unwrap_or(false));
         // A live run is a result once it has played to its end: stopped before (a signal, a
         // seek past memory, a new parameter), it is not, and its log is not kept.
-        logged.map(|mut o| {
+        logged.map(|(mut o, t)| {
             if !played {
                 o.status = Status::Cancelled;
             }
-            o
+            (o, t)
         })
     })
 }

@@ -6,16 +6,15 @@
 //! deterministic: the rerun is the same run). A log, if asked for, is the log of the latest run
 //! that played to its end.
 
-use crate::keys;
 use crate::log::live::{LiveOptions, LiveView, Request, Tunable};
 use crate::log::nanos;
 use crate::runner::{run_scenario, RunOptions, RunReport};
-use crate::scenario::{self, Scenario, Source};
+use crate::scenario::Scenario;
 use crate::Error;
 use controllers::Status;
 use foxglove::websocket::{Parameter, ParameterValue};
 use indicatif::ProgressBar;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 
 /// Runs `sc` live as `opts` says, with its log in `out_dir` (when given), until a run ends and
@@ -44,6 +43,7 @@ pub fn run_live(
             bar,
             stop: opts.stop,
             live: Some(&view),
+            trajectory: false,
         };
         let report = run_scenario(&current, run)?;
         let ended = report.outcome.status != Status::Cancelled;
@@ -83,49 +83,33 @@ const TUNABLE: [&str; 11] = [
 
 /// The scenario's numeric and boolean keys as Foxglove parameters, by their dotted names
 /// (`perturbation.epsilon`, `obstacles[1].center`), with the values of the next run; a value is
-/// set into the scenario's table as a sweep sets it and validated by the loader.
+/// set into the scenario as a sweep sets it and validated by the loader ([`Scenario::with_key`]).
 pub struct Tuner {
-    origin: PathBuf,
-    next: Mutex<Next>,
-}
-
-/// The next run: its table (the scenario as given, with the values set since) and the
-/// scenario the loader made of it.
-struct Next {
-    table: toml::Table,
-    scenario: Scenario,
+    /// The scenario of the next run: the one given, with the values set since.
+    next: Mutex<Scenario>,
 }
 
 impl Tuner {
     /// The parameters of `sc`.
     pub fn new(sc: &Scenario) -> Result<Self, Error> {
-        let table = match &sc.source {
-            Source::Table(t) => t.clone(),
-            Source::Text(text) => toml::from_str(text)
-                .map_err(|e| Error::invalid(&sc.path, 0, "", e.message().to_string()))?,
-        };
         Ok(Self {
-            origin: sc.path.clone(),
-            next: Mutex::new(Next {
-                table,
-                scenario: sc.clone(),
-            }),
+            next: Mutex::new(sc.clone()),
         })
     }
 
     /// The scenario with every value set so far.
     pub fn next_scenario(&self) -> Scenario {
-        self.lock().scenario.clone()
+        self.lock().clone()
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, Next> {
-        // Each change replaces the whole state at once: it is whole after any panic.
+    fn lock(&self) -> std::sync::MutexGuard<'_, Scenario> {
+        // Each change replaces the whole scenario at once: it is whole after any panic.
         self.next.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// The parameters' names and values, in the order of the resolved scenario.
     pub fn values(&self) -> Vec<(String, toml::Value)> {
-        let resolved = toml::Value::try_from(&self.lock().scenario.resolved);
+        let resolved = toml::Value::try_from(&self.lock().resolved);
         let mut out = Vec::new();
         if let Ok(toml::Value::Table(t)) = resolved {
             for (k, v) in t.iter().filter(|(k, _)| TUNABLE.contains(&k.as_str())) {
@@ -214,13 +198,8 @@ impl Tunable for Tuner {
         };
         let v = to_toml(value, like)?;
         let mut next = self.lock();
-        let mut table = next.table.clone();
-        keys::set(&mut table, name, v)?;
-        let scenario = scenario::from_table(table.clone(), &self.origin).map_err(|e| {
-            // A name the loader gives from the file's own text, as `hsim run` would.
-            e.to_string()
-        })?;
-        *next = Next { table, scenario };
+        // A message the loader gives, naming the file and key, as `hsim run` would.
+        *next = next.with_key(name, v).map_err(|e| e.to_string())?;
         Ok(())
     }
 }
@@ -232,7 +211,7 @@ mod tests {
     fn tuner() -> Tuner {
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/pm_two_obstacles.toml");
-        Tuner::new(&scenario::load(&path).unwrap()).unwrap()
+        Tuner::new(&crate::scenario::load(&path).unwrap()).unwrap()
     }
 
     #[test]

@@ -9,9 +9,11 @@ pub mod field;
 pub mod foxglove;
 pub mod live;
 pub mod state;
+pub mod trajectory;
 mod writer;
 
 pub use field::FieldArea;
+pub use trajectory::Trajectory;
 pub use writer::{Encoder, Header, McapSink, MessageSink, Topic, ENCODING};
 
 use controllers::{FlowLaw, JumpKind, Logic, Outcome, Snapshot, Snapshotter};

@@ -403,6 +403,13 @@ pub(super) fn fields(opcode: u8, body: &[u8]) -> Result<(), Damage> {
             f.skip(4, "CRC").map(drop)
         }
         op::MESSAGE => f.skip(22, "message header").map(drop),
+        op::SCHEMA => {
+            f.skip(2, "id")?;
+            f.string("name")?;
+            f.string("encoding")?;
+            let n = f.u32("data length")?;
+            f.skip(n.into(), "data").map(drop)
+        }
         _ => Ok(()),
     }
 }

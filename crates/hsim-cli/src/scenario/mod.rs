@@ -65,6 +65,23 @@ impl Source {
     }
 }
 
+impl Scenario {
+    /// This scenario with the dotted `key` (`perturbation.epsilon`, `obstacles[1].center`) set
+    /// to `value`, as a sweep sets a key: into the table of the scenario as given, validated by
+    /// the loader. Errors name the file and the key.
+    pub fn with_key(&self, key: &str, value: toml::Value) -> Result<Scenario, Error> {
+        let mut table = match &self.source {
+            Source::Table(t) => t.clone(),
+            Source::Text(text) => {
+                toml::from_str(text).map_err(|e| toml_error(&self.path, text, &e))?
+            }
+        };
+        crate::keys::set(&mut table, key, value)
+            .map_err(|m| Error::invalid(&self.path, 0, key, m))?;
+        from_table(table, &self.path).map_err(|e| Error::invalid(&self.path, 0, e.field, e.reason))
+    }
+}
+
 /// Longest run name: the log's temporary name `.<name>.mcap.tmp` must fit a file name.
 pub const MAX_NAME_LEN: usize = 200;
 

@@ -51,6 +51,7 @@ impl Ctx<'_> {
             bar: None,
             stop: Some(self.stop),
             live: None,
+            trajectory: false,
         };
         run_scenario(&run.scenario, opts)
     }
