@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# CI: the Python package (crates/hsim-py, docs/python.md). Builds the wheel with maturin,
+# installs it into a fresh virtual environment with the test dependencies, and runs the pytest
+# suite against the CLI (target/release/hsim, built first) and the official MCAP reader; then
+# the example of docs/python.md on a coarse grid.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+cargo build --release -q -p hsim-cli
+export HSIM_BIN="$PWD/target/release/hsim"
+
+work=out/python
+rm -rf "$work" && mkdir -p "$work"
+python3 -m venv "$work/build-env"
+"$work/build-env/bin/pip" install --quiet --disable-pip-version-check "maturin>=1.9.4,<2"
+"$work/build-env/bin/maturin" build --release --quiet -m crates/hsim-py/Cargo.toml -o "$work/wheels"
+
+python3 -m venv "$work/venv"
+py="$work/venv/bin/python"
+"$py" -m pip install --quiet --disable-pip-version-check "$work"/wheels/hsim-*.whl \
+  "pytest>=7,<10" "numpy>=1.21,<3" "pandas>=1.5,<4" "matplotlib>=3.5,<4" \
+  "mcap>=1.2,<2" "mcap-protobuf-support>=0.5,<1"
+"$py" -c "import hsim; print('hsim', hsim.__version__, 'from', hsim.__file__)"
+"$py" -m pytest -q crates/hsim-py/tests
+
+echo "== the example of docs/python.md, on a coarse grid"
+HSIM_EXAMPLE_COARSE=1 "$py" examples/python_limits.py
+test -s out/python_limits.png
