@@ -82,7 +82,9 @@ fn interruptible<T: Send>(
                 Ok(Ok(v)) => return interrupted.map_or(Ok(v), Err),
                 Ok(Err(_)) => return Err(PyRuntimeError::new_err("hsim: the run panicked")),
                 Err(RecvTimeoutError::Disconnected) => {
-                    return Err(PyRuntimeError::new_err("hsim: the run ended without a result"))
+                    return Err(PyRuntimeError::new_err(
+                        "hsim: the run ended without a result",
+                    ))
                 }
                 Err(RecvTimeoutError::Timeout) if interrupted.is_none() => {
                     if let Err(e) = py.check_signals() {
@@ -175,7 +177,11 @@ impl Scenario {
     }
 
     fn __repr__(&self) -> String {
-        format!("Scenario(name={:?}, path={:?})", self.inner.name, self.path())
+        format!(
+            "Scenario(name={:?}, path={:?})",
+            self.inner.name,
+            self.path()
+        )
     }
 }
 
@@ -243,7 +249,9 @@ fn run<'py>(
     let report = interruptible(py, &stop, || run_scenario(&sc, opts))?;
     let report = report.map_err(|e| py_err(py, e))?;
     if report.outcome.status == controllers::Status::Cancelled {
-        return Err(PyKeyboardInterrupt::new_err("the run was stopped; no log was kept"));
+        return Err(PyKeyboardInterrupt::new_err(
+            "the run was stopped; no log was kept",
+        ));
     }
     let outcome = serde_json::to_string(&report.outcome)
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
@@ -283,7 +291,10 @@ fn sweep(
     let stop = AtomicBool::new(false);
     let (end, printed) = interruptible(py, &stop, || {
         let mut printed = Vec::new();
-        (hsim::sweep::sweep(&path, &opts, &stop, &mut printed), printed)
+        (
+            hsim::sweep::sweep(&path, &opts, &stop, &mut printed),
+            printed,
+        )
     })?;
     match end.map_err(|e| py_err(py, e))? {
         SweepEnd::Complete => Ok(String::from_utf8_lossy(&printed).into_owned()),
