@@ -10,9 +10,14 @@ export HSIM_BIN="$PWD/target/release/hsim"
 
 work=out/python
 rm -rf "$work" && mkdir -p "$work"
+# Debian's python3 makes virtual environments only with its venv package.
+if ! python3 -c "import ensurepip" 2>/dev/null; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv >/dev/null
+fi
 python3 -m venv "$work/build-env"
 "$work/build-env/bin/pip" install --quiet --disable-pip-version-check "maturin>=1.9.4,<2"
-"$work/build-env/bin/maturin" build --release --quiet -m crates/hsim-py/Cargo.toml -o "$work/wheels"
+"$work/build-env/bin/maturin" build --release -m crates/hsim-py/Cargo.toml -o "$work/wheels"
 
 python3 -m venv "$work/venv"
 py="$work/venv/bin/python"
