@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# CI: the Python package (crates/hsim-py, docs/python.md). Builds the wheel with maturin,
-# installs it into a fresh virtual environment with the test dependencies, and runs the pytest
-# suite against the CLI (target/release/hsim, built first) and the official MCAP reader; then
-# the example of docs/python.md on a coarse grid.
+# CI: the Python package (crates/hsim-py, docs/python.md). Installs it into a fresh virtual
+# environment by README.md's command (pip builds the wheel with maturin), with the test
+# dependencies, and runs the pytest suite against the CLI (target/release/hsim, built first)
+# and the official MCAP reader; then the example of docs/python.md on a coarse grid.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release -q -p hsim-cli
@@ -15,13 +15,12 @@ if ! python3 -c "import ensurepip" 2>/dev/null; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv >/dev/null
 fi
-python3 -m venv "$work/build-env"
-"$work/build-env/bin/pip" install --quiet --disable-pip-version-check "maturin>=1.9.4,<2"
-"$work/build-env/bin/maturin" build --release -m crates/hsim-py/Cargo.toml -o "$work/wheels"
-
 python3 -m venv "$work/venv"
 py="$work/venv/bin/python"
-"$py" -m pip install --quiet --disable-pip-version-check "$work"/wheels/hsim-*.whl \
+# README.md's install command, in the fresh environment: pip builds the wheel with maturin, the
+# build backend of crates/hsim-py/pyproject.toml, and installs it.
+"$py" -m pip install --quiet --disable-pip-version-check ./crates/hsim-py
+"$py" -m pip install --quiet --disable-pip-version-check \
   "pytest>=7,<10" "numpy>=1.21,<3" "pandas>=1.5,<4" "matplotlib>=3.5,<4" \
   "mcap>=1.2,<2" "mcap-protobuf-support>=0.5,<1"
 "$py" -c "import hsim; print('hsim', hsim.__version__, 'from', hsim.__file__)"
