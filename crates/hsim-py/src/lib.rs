@@ -98,8 +98,16 @@ fn interruptible<T: Send>(
     })
 }
 
-/// A Python value as TOML: bool, int, float, str, or a sequence of them.
+/// A Python value as TOML: bool, int, float, str, a dict with str keys (a table), or a
+/// sequence of them.
 fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut table = toml::Table::new();
+        for (k, v) in d.iter() {
+            table.insert(k.extract::<String>()?, to_toml(&v)?);
+        }
+        return Ok(toml::Value::Table(table));
+    }
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
@@ -113,7 +121,7 @@ fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         return Ok(toml::Value::String(s));
     }
     let items = v.try_iter().map_err(|_| {
-        PyValueError::new_err("a key's value is a bool, int, float, str or a list of them")
+        PyValueError::new_err("a value is a bool, int, float, str, a dict or a list of them")
     })?;
     let values = items.map(|x| to_toml(&x?)).collect::<PyResult<_>>()?;
     Ok(toml::Value::Array(values))
@@ -320,6 +328,17 @@ fn read_log(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
+/// A dict with str keys (a sweep's grid, for example) as TOML text.
+#[pyfunction]
+fn toml_text(table: &Bound<'_, PyDict>) -> PyResult<String> {
+    match to_toml(table.as_any())? {
+        toml::Value::Table(t) => {
+            toml::to_string(&t).map_err(|e| PyValueError::new_err(e.to_string()))
+        }
+        _ => unreachable!("a dict is a table"),
+    }
+}
+
 /// The extension module.
 #[pymodule]
 fn _hsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -332,5 +351,6 @@ fn _hsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(toml_text, m)?)?;
     Ok(())
 }

@@ -149,6 +149,23 @@ def test_a_sweeps_rows_are_the_clis_summary(tmp_path: Path):
     assert got.limits is None and "8 runs in the summary" in got.report
 
 
+def test_a_grid_given_as_a_dict_is_the_sweep_file(tmp_path: Path):
+    import tomllib
+
+    grid = tomllib.loads((SWEEPS / "ci_grid.toml").read_text())
+    grid["base"] = str(SWEEPS / grid["base"])
+    got = hsim.sweep(grid, threads=2)
+    want = hsim.sweep(SWEEPS / "ci_grid.toml", threads=2)
+    assert len(got.rows) == 8
+    pd.testing.assert_frame_equal(
+        got.rows.drop(columns="wall_seconds"), want.rows.drop(columns="wall_seconds")
+    )
+    bad = dict(grid, axis=[{"key": "perturbation.epsilon", "values": [-1.0]}])
+    with pytest.raises(hsim.ScenarioError) as e:
+        hsim.sweep(bad)
+    assert "epsilon" in str(e.value)
+
+
 def test_a_limit_search_gives_its_limits(tmp_path: Path):
     got = hsim.sweep(SWEEPS / "ci_limit.toml", out=tmp_path / "py")
     cli("sweep", str(SWEEPS / "ci_limit.toml"), "--out", str(tmp_path / "cli"))

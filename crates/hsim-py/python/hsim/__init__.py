@@ -12,7 +12,7 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Optional, Union
+from typing import Any, Dict, Mapping, Optional, Union
 
 import numpy as np
 
@@ -131,25 +131,43 @@ def _read_sweep(out: Path, report: str) -> Sweep:
 
 
 def sweep(
-    path: PathLike,
+    path_or_grid: Union[PathLike, Mapping[str, Any]],
     out: Optional[PathLike] = None,
     threads: Optional[int] = None,
     scalar: bool = False,
     resume: bool = False,
 ) -> Sweep:
-    """Runs the sweep file ``path`` as ``hsim sweep`` does; its rows as a pandas DataFrame.
+    """Runs a sweep as ``hsim sweep`` does; its rows as a pandas DataFrame.
 
-    ``out``: the output folder (None: a temporary one, removed after reading); ``threads``,
-    ``scalar`` and ``resume`` as the CLI's flags. The progress bar shows on a terminal as the
-    CLI's does. Ctrl-C stops it cleanly and raises KeyboardInterrupt: a temporary folder is
-    removed, a given one keeps the completed runs for ``resume=True``, as the CLI does.
+    ``path_or_grid``: a sweep file, or its table as a dict (the file's keys: ``base``,
+    ``set``, ``axis``, ``limit``, ...; a relative ``base`` is taken from the working
+    directory). ``out``: the output folder (None: a temporary one, removed after reading);
+    ``threads``, ``scalar`` and ``resume`` as the CLI's flags. The progress bar shows on a
+    terminal as the CLI's does. Ctrl-C stops it cleanly and raises KeyboardInterrupt: a
+    temporary folder is removed, a given one keeps the completed runs for ``resume=True``, as
+    the CLI does.
     """
+    if isinstance(path_or_grid, Mapping):
+        with tempfile.TemporaryDirectory(prefix="hsim-grid-") as tmp:
+            return sweep(_grid_file(path_or_grid, Path(tmp)), out, threads, scalar, resume)
+    path = os.fspath(path_or_grid)
     if out is not None:
-        report = _hsim.sweep(os.fspath(path), os.fspath(out), threads, scalar, resume)
+        report = _hsim.sweep(path, os.fspath(out), threads, scalar, resume)
         return _read_sweep(Path(out), report)
     with tempfile.TemporaryDirectory(prefix="hsim-sweep-") as tmp:
-        report = _hsim.sweep(os.fspath(path), tmp, threads, scalar, False)
+        report = _hsim.sweep(path, tmp, threads, scalar, False)
         return _read_sweep(Path(tmp), report)
+
+
+def _grid_file(grid: Mapping[str, Any], folder: Path) -> Path:
+    """The grid ``grid`` written as a sweep file in ``folder``, its base made absolute."""
+    table = dict(grid)
+    if "base" in table:
+        table["base"] = os.path.abspath(os.fspath(table["base"]))
+    table.setdefault("name", "grid")
+    path = folder / "sweep.toml"
+    path.write_text(_hsim.toml_text(table), encoding="utf-8")
+    return path
 
 
 @dataclass
