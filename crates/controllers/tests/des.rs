@@ -1,6 +1,6 @@
 //! Behaviour of the hybrid DES controller (docs/model.md §6.3) with its defaults.
 
-mod common;
+use crate::common;
 
 use controllers::{
     run, Acceleration, DesLaw, DesParams, FlowLaw, HybridController, JumpKind, Logic, Mode,

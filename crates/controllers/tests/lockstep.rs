@@ -2,7 +2,7 @@
 //! status, the same jumps at the same instants, the same final state, whatever the lanes a run
 //! shared its batch with; for the point mass and for the unicycle.
 
-mod common;
+use crate::common;
 
 use controllers::signal::{Field, Grid, GridField, Peak, Plume, PlumeField};
 use controllers::Expr;

@@ -1,7 +1,7 @@
 //! Moving obstacles (docs/model.md §2.1): sensing, barrier and event location follow the
 //! obstacle's position at the current time.
 
-mod common;
+use crate::common;
 
 use controllers::{
     run, HybridController, JumpKind, Logic, Mode, Motion, Obstacle, ObstacleId, OutcomeParams,

@@ -6,7 +6,7 @@ use controllers::{
     Vec2,
 };
 
-mod common;
+use crate::common;
 use common::two_obstacles;
 
 fn controller(obstacles: Vec<Obstacle>, sensor: Sensor) -> HybridController<PointMassEsc> {

@@ -1,7 +1,7 @@
 //! The sets' quiet region (docs/model.md (1.2)): inside it the sets are those at its centre, and
 //! runs that use it are the runs that evaluate the sets at every step, to the last bit.
 
-mod common;
+use crate::common;
 
 use controllers::{
     FlowLaw, HybridController, JumpKind, Logic, Mode, Motion, Obstacle, PointMassEsc,

@@ -1,7 +1,7 @@
 //! A real robot's limits and sampled-data control (docs/model.md §6.5): saturation, the
 //! zero-order hold at the controller's rate, and seeded sensor noise.
 
-mod common;
+use crate::common;
 
 use controllers::{
     run, HybridController, JumpKind, Limits, Logic, Mode, OutcomeParams, PointMassEsc,

@@ -2,7 +2,7 @@
 //! adversarial signal; the hybrid controller, with the same signal, reaches the source
 //! (docs/model.md §5 and §6.4). Long simulations: run with `cargo test --release`.
 
-mod common;
+use crate::common;
 
 use controllers::{
     run, HybridController, Localization, Mode, Obstacle, Outcome, OutcomeParams, Perturbation,

@@ -1,6 +1,6 @@
 //! The stochastic dither (docs/model.md §6.6): a Brownian phase on the dither, seeded.
 
-mod common;
+use crate::common;
 
 use controllers::{
     run, FlowLaw, HybridController, Mode, Outcome, OutcomeParams, PhaseNoise, PointMassEsc,

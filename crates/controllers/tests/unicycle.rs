@@ -1,7 +1,7 @@
 //! Behaviour of the unicycle hybrid ESC (docs/model.md §6.2) with its defaults.
 //! Long simulations: run with `cargo test --release`.
 
-mod common;
+use crate::common;
 
 use controllers::{
     run, HybridController, Mode, Outcome, OutcomeParams, Status, UnicycleEsc, Vec2, DEFAULT_HEADING,

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-mod common;
+use crate::common;
 
 use common::{files_in, grid, hsim, hsim_json, hsim_ok, hsim_refused, rows_without_wall};
 use common::{spawn, write, SHORT};

@@ -2,7 +2,7 @@
 //! pages and help, refused or printed the same way as everything else (exit 2 naming the option,
 //! 141 into a closed pipe).
 
-mod common;
+use crate::common;
 
 use common::{files_in, grid, hsim, tmpdir, write, SHORT};
 use std::process::{Command, Stdio};

@@ -3,7 +3,7 @@
 //! colour, a legend counting each outcome; a file it cannot draw ends with exit code 2, naming
 //! it, and leaves no SVG.
 
-mod common;
+use crate::common;
 
 use common::{hsim, hsim_ok, hsim_refused, tmpdir, write};
 use controllers::{Obstacle, Status, Vec2};

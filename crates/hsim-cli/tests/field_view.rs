@@ -1,7 +1,7 @@
 //! The field J under the path: `hsim plot`'s heat map (and `--no-field`), and the log's /field
 //! grid and moving source (docs/log-format.md, docs/foxglove.md).
 
-mod common;
+use crate::common;
 
 use common::{plot_options, tmpdir};
 use hsim::runner::{run_scenario, RunOptions};

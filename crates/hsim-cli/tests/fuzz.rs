@@ -4,7 +4,7 @@
 //! valid one is accepted. Every mutant, whatever it is, is accepted or refused with a scenario
 //! error naming the file and a line; never a panic, an abort or a hang. Nothing is run.
 
-mod common;
+use crate::common;
 
 use common::{hsim, scenarios, tmpdir, write};
 use hsim::{scenario, sweep, Error};

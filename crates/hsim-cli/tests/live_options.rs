@@ -4,7 +4,7 @@
 //! the binary refuses every other one with exit code 2, naming the option, before it serves,
 //! runs or writes anything.
 
-mod common;
+use crate::common;
 
 use common::hsim;
 use hsim::log::live::Speed;

@@ -3,7 +3,7 @@
 //! the live options are checked before anything runs. (scripts/ci/live.sh drives the same
 //! server with a client that is not Rust.)
 
-mod common;
+use crate::common;
 
 use common::{files_in, scenarios, tmpdir, write};
 use hsim::log::live::Speed;

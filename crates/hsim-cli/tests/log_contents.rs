@@ -2,7 +2,7 @@
 //! run had them, a moving obstacle where its motion puts it, and the same bytes for the same
 //! seed.
 
-mod common;
+use crate::common;
 
 use common::{files_in, scenarios, tmpdir, write, SHORT};
 use hsim::runner::{run_scenario, RunOptions};

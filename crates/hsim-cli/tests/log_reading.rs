@@ -9,7 +9,7 @@ use hsim::runner::{run_scenario, RunOptions};
 use hsim::{scenario, Error};
 use std::path::{Path, PathBuf};
 
-mod common;
+use crate::common;
 
 use common::{hsim, tmpdir, write, SHORT};
 

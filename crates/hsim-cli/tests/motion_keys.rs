@@ -1,7 +1,7 @@
 //! The keys of an obstacle's `motion` (docs/scenario-format.md, `[[obstacles]]`): a bad value
 //! ends `hsim run` with exit code 2 and names the key the file holds, with its line.
 
-mod common;
+use crate::common;
 
 use common::{hsim, tmpdir, write};
 

@@ -3,7 +3,7 @@
 //! its key, as is a syntax error, an unknown name or a missing or misplaced expression; one that
 //! stops being finite later is the run's to report.
 
-mod common;
+use crate::common;
 
 use hsim::{scenario, Error};
 use std::path::Path;

@@ -1,7 +1,7 @@
 //! `hsim plot` of runs: one scale on both axes of the map, time panels that show the action and
 //! every jump, constants drawn as constants, and values too large to draw that do not hang it.
 
-mod common;
+use crate::common;
 
 use common::{plot_options, scenarios, tmpdir, SHORT};
 use hsim::runner::{run_scenario, RunOptions};

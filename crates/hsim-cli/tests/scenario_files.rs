@@ -1,7 +1,7 @@
 //! The files the loader reads: every shipped scenario loads and is named after its file; a file
 //! that is not regular or is larger than a scenario may be is refused before it is read.
 
-mod common;
+use crate::common;
 
 use common::{files_in, scenarios, tmpdir, write};
 use hsim::scenario;

@@ -3,7 +3,7 @@
 //! that is not a file name, a key of the wrong type or given twice; each is refused at load time
 //! naming its file, line and key (docs/scenario-format.md).
 
-mod common;
+use crate::common;
 
 use hsim::scenario;
 use std::path::Path;

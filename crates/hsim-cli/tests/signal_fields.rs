@@ -2,7 +2,7 @@
 //! expression of the quadratic gives the quadratic's outcome, a grid file is read beside its
 //! scenario, and each bad value ends the run with exit code 2, its line and its key.
 
-mod common;
+use crate::common;
 
 use common::{hsim, tmpdir, write};
 use std::path::Path;

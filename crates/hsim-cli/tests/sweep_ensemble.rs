@@ -3,7 +3,7 @@
 //! are the summary's, the same bytes whatever the thread count; a path that cannot be written
 //! and an interrupt leave no file.
 
-mod common;
+use crate::common;
 
 use common::{files_in, grid, hsim_ok, hsim_refused, spawn, tmpdir, write};
 use foxglove::messages::SceneUpdate;

@@ -1,7 +1,7 @@
 //! A sweep file's errors name the sweep file, the line of the axis or setting, its key and the
 //! value that is out of range; a missing base names the base.
 
-mod common;
+use crate::common;
 
 use common::{run_sweep, scenarios, sweep_options, tmpdir, write};
 use hsim::Error;

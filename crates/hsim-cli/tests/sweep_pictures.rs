@@ -2,7 +2,7 @@
 //! match the header, swept values spanning more than the largest double, no limit results.
 //! Each draws a whole picture or ends with exit code 2 and a clear message, leaving no SVG.
 
-mod common;
+use crate::common;
 
 use common::{tmpdir, write};
 use hsim::sweep::{csv_header, LimitResult, LimitRow};

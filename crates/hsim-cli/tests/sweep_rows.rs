@@ -1,7 +1,7 @@
 //! A sweep's rows: a run that diverged is a complete row of the summary, read back by resume,
 //! merge and plot like any other.
 
-mod common;
+use crate::common;
 
 use common::{plot_options, rows_without_wall, run_sweep, sweep_options, tmpdir, write};
 use hsim::sweep::{self, SweepOptions};

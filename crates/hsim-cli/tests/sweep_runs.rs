@@ -2,7 +2,7 @@
 //! count, shards merge into the single machine's summary, and a limit search brackets the
 //! largest converging value, in lockstep as in scalar runs.
 
-mod common;
+use crate::common;
 
 use common::{grid, plot_options, rows_without_wall, run_sweep, scenarios, sweep_options};
 use common::{tmpdir, write};

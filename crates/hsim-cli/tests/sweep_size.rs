@@ -3,7 +3,7 @@
 //! end, is refused before anything is allocated or run; a sweep's size is checked before it is
 //! expanded.
 
-mod common;
+use crate::common;
 
 use common::{hsim, scenarios, tmpdir, write};
 use hsim::{sweep, Error};

@@ -7,7 +7,7 @@ use hsim::runlog;
 use hsim::runner::{run_scenario, RunOptions};
 use hsim::scenario;
 
-mod common;
+use crate::common;
 
 use common::{scenarios, tmpdir, SHORT};
 

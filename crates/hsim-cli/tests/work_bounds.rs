@@ -3,7 +3,7 @@
 //! floor (docs/scenario-format.md, "Limits on work"); what is too much is refused with an
 //! estimate, and a run that reaches its step limit ends with an honest status.
 
-mod common;
+use crate::common;
 
 use common::hsim;
 use controllers::{HybridController, Mode, OutcomeParams, PointMassEsc, PointMassParams};
