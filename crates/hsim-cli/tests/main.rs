@@ -1,6 +1,6 @@
-//! The integration tests of the `hsim` library and binary, one module a file, built as one test binary:
-//! linked and optimised once, where a binary for each file took the release profile's
-//! whole-program optimisation once for each.
+//! The integration tests of the `hsim` library and binary, one module a file, built as one
+//! test binary: linked and optimised once, where a binary for each file took the release
+//! profile's whole-program optimisation once for each.
 
 mod common;
 
