@@ -67,11 +67,16 @@ impl Barrier {
     /// B(d_q(x; r)) for mode `q` and a stored obstacle centred at `r` (4.1).
     #[inline]
     pub fn value(&self, x: &Vec2, r: &Vec2, q: Mode) -> f64 {
-        let d = match self.distance {
+        barrier(self.distance(x, r, q), self.rho)
+    }
+
+    /// d_q(x; r), exact (4.2) or as the thesis prints it (4.3).
+    #[inline]
+    pub fn distance(&self, x: &Vec2, r: &Vec2, q: Mode) -> f64 {
+        match self.distance {
             DistanceKind::Wedge => wedge_distance(x, r, self.delta, q),
             DistanceKind::Thesis => thesis_distance(x, r, self.ds.unwrap_or(self.delta), q),
-        };
-        barrier(d, self.rho)
+        }
     }
 }
 

@@ -13,7 +13,9 @@ use crate::signal::Memo;
 use crate::{
     barrier, DistanceKind, Entry, HybridController, Localization, Logic, Motion, Setting, Signal,
 };
-use hybrid_core::{rk4, ByLane, FlowKernel, OneStep, Real, Stage, Stretch, MAX_LANES};
+use hybrid_core::{
+    rk4, ByLane, FlowKernel, HybridSystem, OneStep, Real, Stage, Stretch, MAX_LANES,
+};
 
 /// A law's kernel: its own columns `C` where they cover every lane, otherwise the lanes one
 /// after the other through the law `L`'s scalar flow map (what the columns leave out: limits,
@@ -21,17 +23,17 @@ use hybrid_core::{rk4, ByLane, FlowKernel, OneStep, Real, Stage, Stretch, MAX_LA
 /// enters elsewhere than the velocity).
 // Not boxed: a kernel is gathered after every jump, and the hot loop allocates nothing.
 #[allow(clippy::large_enum_variant)]
-pub enum LawKernel<'a, C, const N: usize, L: crate::FlowLaw<N>> {
+pub enum LawKernel<'a, C, const N: usize, S: HybridSystem<N>> {
     /// The columns of every lane.
     Columns(C),
     /// Lane by lane.
-    ByLane(ByLane<'a, N, HybridController<L>>),
+    ByLane(ByLane<'a, N, S>),
 }
 
-impl<'a, C, const N: usize, L: crate::FlowLaw<N>> LawKernel<'a, C, N, L> {
-    /// The columns `cols` where they cover the controllers `c` with logic states `d`, or those
-    /// lane by lane.
-    pub(crate) fn new(cols: Option<C>, c: &[&'a HybridController<L>], d: &[&'a Logic]) -> Self {
+impl<'a, C, const N: usize, S: HybridSystem<N>> LawKernel<'a, C, N, S> {
+    /// The columns `cols` where they cover the controllers `c` with discrete states `d`, or
+    /// those lane by lane.
+    pub(crate) fn new(cols: Option<C>, c: &[&'a S], d: &[&'a S::Discrete]) -> Self {
         match cols {
             Some(cols) => LawKernel::Columns(cols),
             None => LawKernel::ByLane(ByLane::new(c, d)),
@@ -39,8 +41,8 @@ impl<'a, C, const N: usize, L: crate::FlowLaw<N>> LawKernel<'a, C, N, L> {
     }
 }
 
-impl<R: Real, C: FlowKernel<N, R>, const N: usize, L: crate::FlowLaw<N>> FlowKernel<N, R>
-    for LawKernel<'_, C, N, L>
+impl<R: Real, C: FlowKernel<N, R>, const N: usize, S: HybridSystem<N>> FlowKernel<N, R>
+    for LawKernel<'_, C, N, S>
 {
     #[inline(always)]
     fn step(&mut self, t: R, x: &[R; N], h: R) -> [R; N] {
@@ -48,7 +50,7 @@ impl<R: Real, C: FlowKernel<N, R>, const N: usize, L: crate::FlowLaw<N>> FlowKer
     }
 
     #[inline(always)]
-    fn stretch<S: Stretch<N, R>>(&mut self, stretch: S) -> S::Output {
+    fn stretch<T: Stretch<N, R>>(&mut self, stretch: T) -> T::Output {
         match self {
             LawKernel::Columns(c) => c.stretch(stretch),
             LawKernel::ByLane(b) => b.stretch(stretch),
@@ -78,14 +80,27 @@ pub(crate) trait ColumnFlow<R: Real, const N: usize, const M: usize> {
     /// (where given).
     fn look(&self, i: usize, t: f64, guess: Option<i64>) -> ([f64; M], Option<i64>);
 
-    /// The lanes' measurement, whose flags say what the stages are compiled for.
-    fn measure(&self) -> &Measure<'_, R>;
+    /// What the lanes have, which says what the stages are compiled for.
+    fn flags(&self) -> Flags;
 
     /// The flow map of every lane at its time `t` and state `x` with the values `v` looked up
     /// at t, compiled for the variant `V`: between samples, as held ([`Measure::held`]), where
     /// `V::HELD`; a stored obstacle's barrier where `V::STORED`, the perturbation where
     /// `V::PERTURBED`, a signal other than the fixed quadratic where `V::FIELD`.
     fn rates<V: Variant>(&self, t: R, x: &[R; N], v: [R; M], memos: &mut Memos) -> [R; N];
+}
+
+/// What a kernel's lanes have, from which the variant of its stages is chosen ([`Variant`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Flags {
+    /// Every lane holds a sample.
+    pub(crate) held: bool,
+    /// Some lane has a stored obstacle.
+    pub(crate) stored: bool,
+    /// Some lane's perturbation is on.
+    pub(crate) perturbed: bool,
+    /// Some lane's signal is other than the quadratic around a fixed source.
+    pub(crate) field: bool,
 }
 
 /// What a kernel's stages are compiled for (docs/model.md §1.4), chosen once for a stretch of
@@ -162,12 +177,12 @@ impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel
             *avx2,
             #[inline(always)]
             move || {
-                let m = flow.measure();
+                let m = flow.flags();
                 // The lookup's last end in a local, which the loop can keep in registers.
                 let mut look = *lookup;
                 macro_rules! run {
                     ($held:literal, $stored:literal, $perturbed:literal) => {
-                        match m.signals.is_some() {
+                        match m.field {
                             true => s.run(
                                 #[inline(always)]
                                 |t, x, h| {
@@ -188,7 +203,7 @@ impl<R: Real, F: ColumnFlow<R, N, M>, const N: usize, const M: usize> FlowKernel
                     };
                 }
                 // Held lanes measure nothing between samples: no barrier to compile in.
-                let out = match (m.held.is_some(), m.any_stored, m.perturbed) {
+                let out = match (m.held, m.stored, m.perturbed) {
                     (true, _, false) => run!(true, false, false),
                     (true, _, true) => run!(true, false, true),
                     (false, false, false) => run!(false, false, false),
@@ -331,6 +346,17 @@ impl<'a, R: Real> Measure<'a, R> {
             any_stored: (0..R::LANES).any(|i| !matches!(barriers[i], LaneBarrier::None)),
             barriers,
         })
+    }
+
+    /// What the lanes have ([`ColumnFlow::flags`]).
+    #[inline(always)]
+    pub(crate) fn flags(&self) -> Flags {
+        Flags {
+            held: self.held.is_some(),
+            stored: self.any_stored,
+            perturbed: self.perturbed,
+            field: self.signals.is_some(),
+        }
     }
 
     /// (J_q, e) of every lane at its time `t` and position `p`: J = |p - x*|^2 (each lane's own

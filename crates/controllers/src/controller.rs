@@ -209,7 +209,7 @@ macro_rules! columns_kernel {
             'a,
             $crate::columns::Columns<R, $flow<'a, R>, $n, $m>,
             $n,
-            Self,
+            $crate::HybridController<Self>,
         >;
 
         fn kernel<'a, R: hybrid_core::Real>(

@@ -17,22 +17,26 @@ fn default_radius() -> f64 {
 /// squared distances stay far from overflow.
 pub const MAX_POSITION: f64 = 1e9;
 
-/// Every coordinate of `p` finite and at most [`MAX_POSITION`] in size.
-pub(crate) fn within_plane(p: &Vec2) -> bool {
+/// Every coordinate of `p` (in the plane or in space) finite and at most [`MAX_POSITION`] in
+/// size.
+pub(crate) fn within_plane<const D: usize>(p: &nalgebra::SVector<f64, D>) -> bool {
     p.iter().all(|c| c.abs() <= MAX_POSITION)
 }
 
-/// `p`, the value of `field`, is finite and within [`MAX_POSITION`] of the origin in each
-/// coordinate.
-pub(crate) fn in_plane(field: &str, p: &Vec2) -> Result<(), ParamError> {
+/// `p`, the value of `field` (in the plane or in space), is finite and within [`MAX_POSITION`]
+/// of the origin in each coordinate.
+pub(crate) fn in_plane<const D: usize>(
+    field: &str,
+    p: &nalgebra::SVector<f64, D>,
+) -> Result<(), ParamError> {
     finite(field, p.as_slice())?;
     if within_plane(p) {
         return Ok(());
     }
     let m = format!(
-        "[{:?}, {:?}] lies more than {MAX_POSITION:e} m from the origin along an axis: at most \
-         that, so that distances to the obstacle keep their precision",
-        p[0], p[1]
+        "{:?} lies more than {MAX_POSITION:e} m from the origin along an axis: at most that, so \
+         that distances to the obstacle keep their precision",
+        p.as_slice()
     );
     Err(ParamError::new(field, m))
 }
@@ -198,11 +202,47 @@ impl Obstacle {
     }
 }
 
+/// What the sensing logic of docs/model.md §3 asks of an obstacle, in the plane or in space
+/// (§10): its radius and, at time t, its centre's squared distance and its surface's signed
+/// distance from a point. The logic is written once over this trait, for discs and spheres.
+pub trait Body {
+    /// A point of the space the obstacle is in.
+    type Point;
+    /// The radius b_i.
+    fn radius(&self) -> f64;
+    /// |x - r_i(t)|^2.
+    fn distance_sq(&self, t: f64, x: &Self::Point) -> f64;
+    /// |x - r_i(t)| - b_i (negative inside).
+    fn clearance(&self, t: f64, x: &Self::Point) -> f64;
+}
+
+impl Body for Obstacle {
+    type Point = Vec2;
+
+    #[inline(always)]
+    fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    #[inline(always)]
+    fn distance_sq(&self, t: f64, x: &Vec2) -> f64 {
+        (x - self.position(t)).norm_squared()
+    }
+
+    #[inline(always)]
+    fn clearance(&self, t: f64, x: &Vec2) -> f64 {
+        Obstacle::clearance(self, t, x)
+    }
+}
+
 /// Most chords of an orbit's or a path's course in one step of [`Obstacle::swept_clearance`].
 pub const MAX_CHORDS: usize = 256;
 
-/// The distance from the origin to the segment from `a` to `b`.
-fn distance_to_segment(a: &Vec2, b: &Vec2) -> f64 {
+/// The distance from the origin to the segment from `a` to `b`, in the plane or in space.
+pub(crate) fn distance_to_segment<const D: usize>(
+    a: &nalgebra::SVector<f64, D>,
+    b: &nalgebra::SVector<f64, D>,
+) -> f64 {
     let u = b - a;
     let uu = u.norm_squared();
     let s = if uu > 0.0 {

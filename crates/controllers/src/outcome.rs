@@ -101,7 +101,7 @@ impl JumpCounts {
         self.d1a + self.d1b + self.d2 + self.d3
     }
 
-    fn add(&mut self, k: JumpKind) {
+    pub(crate) fn add(&mut self, k: JumpKind) {
         match k {
             JumpKind::D1a => self.d1a += 1,
             JumpKind::D1b => self.d1b += 1,
@@ -321,10 +321,33 @@ impl<'a, L> OutcomeObserver<'a, L> {
             true => (last_pos - self.ctrl.setting.signal.target_at(sol.time.t)).norm(),
             false => (mean - self.target).norm(),
         };
-        let collided = self.min_clearance < 0.0;
+        Outcome::judge(
+            sol,
+            final_distance,
+            self.min_clearance,
+            self.jumps,
+            self.first_arrival,
+            self.params.tolerance,
+        )
+    }
+}
+
+impl Outcome {
+    /// The outcome of the solution `sol` from what an observer measured of it: the final
+    /// distance, the least clearance (infinite without obstacles), the jumps and the first
+    /// arrival within `tolerance` (docs/model.md §7; the same rule in the plane and in space).
+    pub(crate) fn judge<const N: usize>(
+        sol: &Solution<N, Logic>,
+        final_distance: f64,
+        min_clearance: f64,
+        jumps: JumpCounts,
+        first_arrival: Option<f64>,
+        tolerance: f64,
+    ) -> Outcome {
+        let collided = min_clearance < 0.0;
         let converged = sol.termination == Termination::TFinal
             && final_distance.is_finite()
-            && final_distance <= self.params.tolerance;
+            && final_distance <= tolerance;
         // The collision came first: whatever ended the run after it (docs/model.md §7).
         let status = match sol.termination {
             Termination::Cancelled => Status::Cancelled,
@@ -345,9 +368,9 @@ impl<'a, L> OutcomeObserver<'a, L> {
             final_distance,
             converged: converged && !collided,
             collided,
-            min_clearance: self.min_clearance.is_finite().then_some(self.min_clearance),
-            jumps: self.jumps,
-            first_arrival: self.first_arrival,
+            min_clearance: min_clearance.is_finite().then_some(min_clearance),
+            jumps,
+            first_arrival,
             t_end: sol.time.t,
             steps: sol.steps,
         }

@@ -75,11 +75,7 @@ impl Setting {
             o.validate()
                 .map_err(|e| e.within(&format!("obstacles[{i}]")))?;
         }
-        self.sensor.validate().map_err(|e| e.within("sensor"))?;
-        self.hysteresis
-            .validate()
-            .map_err(|e| e.within("hysteresis"))?;
-        self.barrier.validate().map_err(|e| e.within("barrier"))?;
+        validate_logic(&self.sensor, &self.hysteresis, &self.barrier)?;
         self.perturbation
             .validate()
             .map_err(|e| e.within("perturbation"))?;
@@ -104,34 +100,10 @@ impl Setting {
         Ok(())
     }
 
-    /// sqrt(2) b_max <= delta < c0 + b_min (docs/model.md §4): each disc lies inside both wedges,
-    /// and the box around an obstacle lies inside its detection circle, so that the obstacle is
-    /// stored before the vehicle can enter the box, where both J_q are infinite.
+    /// sqrt(2) b_max <= delta < c0 + b_min ([`validate_delta`]).
     fn validate_delta(&self) -> Result<(), ParamError> {
-        let delta = self.barrier.delta;
-        let b_max = self.obstacles.iter().map(|o| o.radius).fold(0.0, f64::max);
-        let b_min = self
-            .obstacles
-            .iter()
-            .map(|o| o.radius)
-            .fold(f64::INFINITY, f64::min);
-        let low = std::f64::consts::SQRT_2 * b_max;
-        let high = self.sensor.c0 + b_min;
-        let reason = if delta < low {
-            format!(
-                "must be >= sqrt(2) times the largest obstacle radius ({low}), so that the disc \
-                 lies inside both wedges (got {delta})"
-            )
-        } else if self.sensor.mode == SensorMode::Range && delta >= high {
-            format!(
-                "must be < c0 + the smallest obstacle radius ({high}), so that an obstacle is \
-                 detected before the vehicle reaches the box where both J_q are infinite (got \
-                 {delta})"
-            )
-        } else {
-            return Ok(());
-        };
-        Err(ParamError::new("barrier.delta", reason))
+        let radii = self.obstacles.iter().map(|o| o.radius);
+        validate_delta(&self.barrier, &self.sensor, radii, Dimension::Plane)
     }
 
     /// No two obstacles are the same disc (overlapping discs are allowed: docs/scenario-format.md).
@@ -210,4 +182,77 @@ impl Setting {
             .map(|o| o.clearance(t, x))
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// The parameters of the jump logic and the barrier, in the plane or in space, each error named
+/// under its table (`sensor.eta`).
+pub(crate) fn validate_logic(
+    sensor: &Sensor,
+    hysteresis: &Hysteresis,
+    barrier: &Barrier,
+) -> Result<(), ParamError> {
+    sensor.validate().map_err(|e| e.within("sensor"))?;
+    hysteresis.validate().map_err(|e| e.within("hysteresis"))?;
+    barrier.validate().map_err(|e| e.within("barrier"))
+}
+
+/// Where the obstacles are: the box of §4 around each has a different reach in each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Dimension {
+    /// Discs: the box's corners are delta from the centre.
+    Plane,
+    /// Spheres: the box of §10.2, the square times [-delta / sqrt(2), delta / sqrt(2)], has its
+    /// corners sqrt(3/2) delta from the centre.
+    Space,
+}
+
+impl Dimension {
+    fn shape(self) -> &'static str {
+        match self {
+            Dimension::Plane => "disc",
+            Dimension::Space => "sphere",
+        }
+    }
+
+    /// The box's farthest point from the centre, over delta, and its name.
+    fn reach(self) -> (f64, &'static str) {
+        match self {
+            Dimension::Plane => (1.0, ""),
+            Dimension::Space => (1.5f64.sqrt(), " over sqrt(3/2)"),
+        }
+    }
+}
+
+/// sqrt(2) b_max <= delta < (c0 + b_min) / reach over the obstacles' `radii` (docs/model.md §4,
+/// §10.2): each obstacle lies inside both wedges (or prisms), and the box around it inside its
+/// detection circle (or ball), so that the obstacle is stored before the vehicle can enter the
+/// box, where both J_q are infinite.
+pub(crate) fn validate_delta(
+    barrier: &Barrier,
+    sensor: &Sensor,
+    radii: impl Iterator<Item = f64> + Clone,
+    dimension: Dimension,
+) -> Result<(), ParamError> {
+    let delta = barrier.delta;
+    let b_max = radii.clone().fold(0.0, f64::max);
+    let b_min = radii.fold(f64::INFINITY, f64::min);
+    let low = std::f64::consts::SQRT_2 * b_max;
+    let (reach, over) = dimension.reach();
+    let high = (sensor.c0 + b_min) / reach;
+    let shape = dimension.shape();
+    let reason = if delta < low {
+        format!(
+            "must be >= sqrt(2) times the largest obstacle radius ({low}), so that the {shape} \
+             lies inside both wedges (got {delta})"
+        )
+    } else if sensor.mode == SensorMode::Range && delta >= high {
+        format!(
+            "must be < c0 + the smallest obstacle radius{over} ({high}), so that an obstacle is \
+             detected before the vehicle reaches the box where both J_q are infinite (got \
+             {delta})"
+        )
+    } else {
+        return Ok(());
+    };
+    Err(ParamError::new("barrier.delta", reason))
 }

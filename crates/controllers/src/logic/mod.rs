@@ -7,11 +7,11 @@ mod sensing;
 mod sets;
 
 pub use sensing::Detection;
+pub(crate) use sensing::{nearest, sensing_jump, sensing_update};
 
-use crate::geometry::Vec2;
-use crate::{Held, Obstacle};
+use crate::environment::Body;
+use crate::Held;
 use hybrid_core::param::{at_least, non_negative, open_interval, positive, ParamError};
-use sensing::nearest;
 
 /// How obstacles become known to the controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -126,6 +126,20 @@ impl Hysteresis {
         }
         Ok(())
     }
+
+    /// Whether the flow set's condition of mode q holds at (J_q, J_{3-q}) = `(jq, jo)`:
+    /// J_q <= mu J_{3-q} + beta ((4.4)-(4.6)).
+    #[inline]
+    pub fn keeps(&self, (jq, jo): (f64, f64)) -> bool {
+        jq <= self.mu * jo + self.band
+    }
+
+    /// D2 at (J_q, J_{3-q}) = `(jq, jo)`: J_q >= (mu - lambda) J_{3-q} + beta ((4.4), (4.6)).
+    /// Where J_{3-q} is infinite as well there is nothing to switch to, and no jump.
+    #[inline]
+    pub fn switch_due(&self, (jq, jo): (f64, f64)) -> bool {
+        jo.is_finite() && jq >= (self.mu - self.lambda) * jo + self.band
+    }
 }
 
 /// The mode q: which way round the stored obstacle the vehicle goes (docs/model.md §3).
@@ -198,7 +212,13 @@ impl Logic {
 
     /// The initial logic state of a vehicle at `x`: as [`Logic::initial`], except that with
     /// known obstacles the nearest one is stored from the start.
-    pub fn initial_at(t: f64, q: Mode, sensor: &Sensor, x: &Vec2, obstacles: &[Obstacle]) -> Self {
+    pub fn initial_at<B: Body>(
+        t: f64,
+        q: Mode,
+        sensor: &Sensor,
+        x: &B::Point,
+        obstacles: &[B],
+    ) -> Self {
         let mut l = Self::initial(q, sensor);
         if sensor.mode == SensorMode::Known {
             l.stored = nearest(t, x, obstacles);

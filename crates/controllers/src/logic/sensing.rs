@@ -1,12 +1,16 @@
 //! Sensing (docs/model.md §3): the detection set P(x, c) (3.1), the sensing part of the jump
 //! set (D1b, D1a, D3; (3.2)-(3.4)) and its update of the logic state (3.5).
 
+//!
+//! Every function here is generic over the obstacle ([`Body`]): the same code senses discs in
+//! the plane and spheres in space (§10).
+
 use super::{JumpKind, Logic, ObstacleId, SensorMode};
-use crate::geometry::Vec2;
-use crate::{Obstacle, Sensor};
+use crate::environment::Body;
+use crate::Sensor;
 
 /// The obstacle with the smallest clearance from `x` at time t, if any.
-pub(super) fn nearest(t: f64, x: &Vec2, obstacles: &[Obstacle]) -> Option<ObstacleId> {
+pub(crate) fn nearest<B: Body>(t: f64, x: &B::Point, obstacles: &[B]) -> Option<ObstacleId> {
     let mut best = f64::INFINITY;
     let mut idx = None;
     for (i, o) in obstacles.iter().enumerate() {
@@ -33,16 +37,16 @@ pub struct Detection {
 impl Detection {
     /// Computes P(x, c) over `obstacles` at their positions at time t.
     #[inline]
-    pub fn of(t: f64, x: &Vec2, c: f64, obstacles: &[Obstacle]) -> Self {
+    pub fn of<B: Body>(t: f64, x: &B::Point, c: f64, obstacles: &[B]) -> Self {
         let mut count = 0;
         let mut nearest = None;
         let mut best = f64::INFINITY;
         for (i, o) in obstacles.iter().enumerate() {
-            let reach = c + o.radius;
-            let d2 = (x - o.position(t)).norm_squared();
+            let reach = c + o.radius();
+            let d2 = o.distance_sq(t, x);
             if d2 <= reach * reach {
                 count += 1;
-                let clearance = d2.sqrt() - o.radius;
+                let clearance = d2.sqrt() - o.radius();
                 if clearance < best {
                     best = clearance;
                     nearest = Some(ObstacleId(i));
@@ -65,12 +69,12 @@ impl Detection {
 /// The sensing part of the jump set, D1b, D1a and D3 in jump priority order (docs/model.md §3,
 /// (3.2)-(3.4)), or None. D2 depends on the localization function and is checked by the caller.
 #[inline(always)]
-pub fn sensing_jump(
+pub fn sensing_jump<B: Body>(
     t: f64,
-    x: &Vec2,
+    x: &B::Point,
     logic: &Logic,
     sensor: &Sensor,
-    obstacles: &[Obstacle],
+    obstacles: &[B],
 ) -> Option<JumpKind> {
     // No obstacles: nothing to sense, inline, without the frame of the detection loops.
     if obstacles.is_empty() {
@@ -81,12 +85,12 @@ pub fn sensing_jump(
 
 /// [`sensing_jump`] with at least one obstacle.
 #[inline(never)]
-fn sensing_jump_among(
+fn sensing_jump_among<B: Body>(
     t: f64,
-    x: &Vec2,
+    x: &B::Point,
     logic: &Logic,
     sensor: &Sensor,
-    obstacles: &[Obstacle],
+    obstacles: &[B],
 ) -> Option<JumpKind> {
     if sensor.mode == SensorMode::Known {
         let i = nearest(t, x, obstacles)?;
@@ -120,13 +124,13 @@ fn sensing_jump_among(
 /// D1b deviates from the specification in one case: when the shrunk radius eta c sees no
 /// obstacle at all, keeping c (c+ = c) would leave the state in D1b and jump forever. hsim
 /// stores the nearest obstacle of P(x, c) and keeps the shrunk radius (docs/model.md §8, item 8).
-pub fn sensing_update(
+pub fn sensing_update<B: Body>(
     t: f64,
     kind: JumpKind,
-    x: &Vec2,
+    x: &B::Point,
     logic: &Logic,
     sensor: &Sensor,
-    obstacles: &[Obstacle],
+    obstacles: &[B],
 ) -> Logic {
     let mut next = *logic;
     match kind {
@@ -160,7 +164,8 @@ pub fn sensing_update(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Hysteresis, Mode};
+    use crate::geometry::Vec2;
+    use crate::{Hysteresis, Mode, Obstacle};
 
     fn obstacles() -> Vec<Obstacle> {
         vec![
@@ -184,7 +189,8 @@ mod tests {
             (2, Some(ObstacleId(0)), None)
         );
         // No obstacles at all.
-        assert_eq!(Detection::of(0.0, &Vec2::zeros(), 1.0, &[]).count, 0);
+        let none: &[Obstacle] = &[];
+        assert_eq!(Detection::of(0.0, &Vec2::zeros(), 1.0, none).count, 0);
     }
 
     #[test]

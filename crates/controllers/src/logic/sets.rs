@@ -55,14 +55,6 @@ impl Setting {
         }
     }
 
-    /// D2 on (J_q, J_{3-q}): J_q >= (mu - lambda) J_{3-q} + beta ((4.4), (4.6)). Where J_{3-q}
-    /// is infinite as well there is nothing to switch to, and no jump.
-    #[inline]
-    fn switch_due(&self, (jq, jo): (f64, f64)) -> bool {
-        let h = &self.hysteresis;
-        jo.is_finite() && jq >= (h.mu - h.lambda) * jo + h.band
-    }
-
     /// Which part of D the state is in, in jump priority order D1b, D1a, D3, D2 (docs/model.md
     /// §3), or None outside D.
     /// With sampled-data control a due sample comes first, and the rest is decided on what the
@@ -75,7 +67,7 @@ impl Setting {
         let (ts, xs) = self.sensing_point(t, x, logic);
         sensing_jump(ts, xs, logic, &self.sensor, &self.obstacles).or_else(|| {
             self.both_modes(t, x, logic)
-                .filter(|&j| self.switch_due(j))
+                .filter(|&j| self.hysteresis.switch_due(j))
                 .map(|_| JumpKind::D2)
         })
     }
@@ -95,9 +87,9 @@ impl Setting {
         }
         match self.both_modes(t, x, logic) {
             None => Sets::FLOW,
-            Some((jq, jo)) => Sets {
-                flow: jq <= self.hysteresis.mu * jo + self.hysteresis.band,
-                jump: self.switch_due((jq, jo)),
+            Some(j) => Sets {
+                flow: self.hysteresis.keeps(j),
+                jump: self.hysteresis.switch_due(j),
             },
         }
     }

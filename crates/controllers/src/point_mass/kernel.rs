@@ -6,7 +6,7 @@
 //! computes what `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, PointMassEsc};
-use crate::columns::{lane, ColumnFlow, Measure, Memos, Variant};
+use crate::columns::{lane, ColumnFlow, Flags, Measure, Memos, Variant};
 use crate::{Dither, HybridController, Logic};
 use hybrid_core::{Real, MAX_LANES};
 
@@ -61,8 +61,8 @@ impl<'a, R: Real> ColumnFlow<R, 4, 2> for Flow<'a, R> {
     }
 
     #[inline(always)]
-    fn measure(&self) -> &Measure<'_, R> {
-        &self.measure
+    fn flags(&self) -> Flags {
+        self.measure.flags()
     }
 
     /// The flow map (6.1)-(6.2) of every lane at its time `t` with the dither `[s, c]`: J_q and

@@ -3,7 +3,7 @@
 //! run and for runs in lockstep.
 
 use super::{Gains, PointMassEsc};
-use crate::columns::{lane, ColumnFlow, Measure, Memos, Variant};
+use crate::columns::{lane, ColumnFlow, Flags, Measure, Memos, Variant};
 use crate::geometry::{State, Vec2};
 use crate::{FlowLaw, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::{Real, MAX_LANES};
@@ -104,8 +104,8 @@ impl<R: Real> ColumnFlow<R, 4, 2> for Flow<'_, R> {
     }
 
     #[inline(always)]
-    fn measure(&self) -> &Measure<'_, R> {
-        &self.measure
+    fn flags(&self) -> Flags {
+        self.measure.flags()
     }
 
     /// The flow map (6.13) of every lane at its time `t` with (sin phi, cos phi) = `[s, c]`, as

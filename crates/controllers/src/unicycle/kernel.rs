@@ -7,7 +7,7 @@
 //! `hybrid_core::rk4_step` of its controller computes, to the last bit.
 
 use super::{Gains, UnicycleEsc};
-use crate::columns::{lane, ColumnFlow, Measure, Memos, Variant};
+use crate::columns::{lane, ColumnFlow, Flags, Measure, Memos, Variant};
 use crate::{HybridController, Logic};
 use hybrid_core::{Real, MAX_LANES};
 
@@ -57,8 +57,8 @@ impl<'a, R: Real> ColumnFlow<R, 4, 4> for Flow<'a, R> {
     }
 
     #[inline(always)]
-    fn measure(&self) -> &Measure<'_, R> {
-        &self.measure
+    fn flags(&self) -> Flags {
+        self.measure.flags()
     }
 
     /// The flow map (6.3) of every lane at its time `t` with the dither and the heading

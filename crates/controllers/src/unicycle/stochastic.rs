@@ -3,7 +3,7 @@
 //! the rates written once for a single run and for runs in lockstep.
 
 use super::UnicycleEsc;
-use crate::columns::{lane, ColumnFlow, Measure, Memos, Variant};
+use crate::columns::{lane, ColumnFlow, Flags, Measure, Memos, Variant};
 use crate::geometry::{State, Vec2};
 use crate::{FlowLaw, HybridController, Logic, PhaseNoise, Setting};
 use hybrid_core::{Real, MAX_LANES};
@@ -137,8 +137,8 @@ impl<R: Real> ColumnFlow<R, 3, 5> for Flow<'_, R> {
     }
 
     #[inline(always)]
-    fn measure(&self) -> &Measure<'_, R> {
-        &self.measure
+    fn flags(&self) -> Flags {
+        self.measure.flags()
     }
 
     /// The flow map (6.14) of every lane at its time `t` with the values `look` gives, as
