@@ -63,6 +63,7 @@ mod sampling;
 mod setting;
 pub mod signal;
 mod snapshot;
+pub mod space;
 mod unicycle;
 mod work;
 

@@ -11,5 +11,6 @@ mod point_mass;
 mod quiet;
 mod sampling;
 mod smooth_vs_hybrid;
+mod space;
 mod stochastic;
 mod unicycle;

@@ -1,0 +1,166 @@
+//! A run in space and its outcome (docs/model.md §7, §10.5): the plane's rule of judgement on
+//! the distance and clearances in three coordinates.
+
+use super::{SpaceController, Vec3};
+use crate::environment::distance_to_segment;
+use crate::geometry::State;
+use crate::{JumpCounts, JumpKind, Logic, Outcome, OutcomeParams, Work};
+use hybrid_core::param::ParamError;
+use hybrid_core::{simulate_fused, Ball, Observer, Quiet, Sample, SimConfig, Solution};
+use std::ops::ControlFlow;
+
+/// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
+/// docs/model.md §7 with the solution's end. Fails before anything runs if `sim` or `params`
+/// is invalid, or the run's planned work is more than `sim.max_steps`.
+pub fn run3<O>(
+    ctrl: &SpaceController,
+    sim: &SimConfig,
+    params: &OutcomeParams,
+    obs: &mut O,
+) -> Result<(Outcome, Solution<6, Logic>), ParamError>
+where
+    O: Observer<6, Logic, JumpKind>,
+{
+    params.validate().map_err(|e| e.within("outcome"))?;
+    Work::plan(sim, None).check(sim)?;
+    let (x0, d0) = ctrl.initial();
+    let mut outcome = SpaceOutcomeObserver::new(ctrl, sim.t_final, *params);
+    let sol = simulate_fused(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
+    Ok((outcome.finish(&sol), sol))
+}
+
+/// Computes the [`Outcome`] of a run in space while it streams past; O(1) memory. The least
+/// clearance is that of the segments between the steps' positions, which the spheres, standing
+/// still, cannot cross unseen.
+pub struct SpaceOutcomeObserver<'a> {
+    ctrl: &'a SpaceController,
+    params: OutcomeParams,
+    window_start: f64,
+    min_clearance: f64,
+    jumps: JumpCounts,
+    first_arrival: Option<f64>,
+    last: Option<(f64, Vec3)>,
+    weighted_sum: Vec3,
+    weight: f64,
+}
+
+impl<'a> SpaceOutcomeObserver<'a> {
+    /// An observer for a run of `ctrl` that should end at `t_final`.
+    pub fn new(ctrl: &'a SpaceController, t_final: f64, params: OutcomeParams) -> Self {
+        Self {
+            ctrl,
+            params,
+            window_start: t_final - params.window,
+            min_clearance: f64::INFINITY,
+            jumps: JumpCounts::default(),
+            first_arrival: None,
+            last: None,
+            weighted_sum: Vec3::zeros(),
+            weight: 0.0,
+        }
+    }
+
+    /// The ball of positions around the last point seen in which no step can lower the least
+    /// clearance or arrive: 0.999 of the least margin, less 1e-9 m (far more than the rounding
+    /// of either test), as a ball of the states whose first three components are the position.
+    /// None where no margin is left.
+    fn keep_within(&self) -> Option<Ball<6>> {
+        let (_, pos) = self.last?;
+        let mut gap = f64::INFINITY;
+        for o in &self.ctrl.setting.obstacles {
+            gap = gap.min(o.clearance(&pos) - self.min_clearance);
+        }
+        if self.first_arrival.is_none() {
+            let target = self.ctrl.setting.signal.target;
+            gap = gap.min((pos - target).norm() - self.params.tolerance);
+        }
+        let r = 0.999 * gap - 1e-9;
+        let ball = Ball {
+            center: State::<6>::from_fn(|i, _| if i < 3 { pos[i] } else { 0.0 }),
+            weights: State::<6>::from_fn(|i, _| if i < 3 { 1.0 } else { 0.0 }),
+            radius_sq: r * r,
+        };
+        (r > 0.0).then_some(ball)
+    }
+
+    fn visit(&mut self, t: f64, pos: Vec3) {
+        let from = self.last.map_or(pos, |(_, p)| p);
+        let reach = (pos - from).norm();
+        for o in &self.ctrl.setting.obstacles {
+            // Only a sphere the step's segment can bring nearer than the least clearance.
+            let bound = self.min_clearance + o.radius + reach;
+            if bound > 0.0 && (pos - o.center).norm_squared() >= bound * bound {
+                continue;
+            }
+            let cl = distance_to_segment(&(from - o.center), &(pos - o.center)) - o.radius;
+            self.min_clearance = self.min_clearance.min(cl);
+        }
+        let target = self.ctrl.setting.signal.target;
+        let tolerance_sq = self.params.tolerance * self.params.tolerance;
+        if self.first_arrival.is_none() && (pos - target).norm_squared() <= tolerance_sq {
+            self.first_arrival = Some(t);
+        }
+        if let Some((t_prev, p_prev)) = self.last {
+            if t > self.window_start && t > t_prev {
+                let w = t - t_prev.max(self.window_start);
+                self.weighted_sum += (p_prev + pos) * (0.5 * w);
+                self.weight += w;
+            }
+        }
+        self.last = Some((t, pos));
+    }
+
+    /// The outcome, given how the solution ended: the final distance is that of the mean
+    /// position over the window (of the last position if the run ended early).
+    pub fn finish(&self, sol: &Solution<6, Logic>) -> Outcome {
+        let last = SpaceController::position(&sol.x);
+        let complete = sol.termination == hybrid_core::Termination::TFinal;
+        let mean = match self.weight > 0.0 && complete {
+            true => self.weighted_sum / self.weight,
+            false => last,
+        };
+        let distance = (mean - self.ctrl.setting.signal.target).norm();
+        let jumps = self.jumps;
+        let tolerance = self.params.tolerance;
+        Outcome::judge(
+            sol,
+            distance,
+            self.min_clearance,
+            jumps,
+            self.first_arrival,
+            tolerance,
+        )
+    }
+}
+
+impl Observer<6, Logic, JumpKind> for SpaceOutcomeObserver<'_> {
+    fn on_start(&mut self, s: Sample<'_, 6, Logic>) {
+        self.visit(s.time.t, SpaceController::position(s.x));
+    }
+    #[inline]
+    fn on_step(&mut self, s: Sample<'_, 6, Logic>) -> ControlFlow<()> {
+        self.visit(s.time.t, SpaceController::position(s.x));
+        ControlFlow::Continue(())
+    }
+    fn on_jump(&mut self, _b: Sample<'_, 6, Logic>, _a: Sample<'_, 6, Logic>, e: &JumpKind) {
+        self.jumps.add(*e);
+    }
+    /// Before the final window, a step changes the outcome only where it lowers the least
+    /// clearance or arrives; otherwise only the last of them counts. So steps may go unseen
+    /// until the window starts, inside the ball around the last point seen where neither can
+    /// happen (`SpaceOutcomeObserver::keep_within`): the segments between them lie in it.
+    #[inline]
+    fn quiet(&self) -> Quiet<6> {
+        match self.keep_within() {
+            Some(ball) => Quiet {
+                until: self.window_start,
+                within: Some(ball),
+            },
+            None => Quiet::NONE,
+        }
+    }
+    /// The last unseen step: the one `SpaceOutcomeObserver::visit` of each would have kept.
+    fn on_quiet(&mut self, s: Sample<'_, 6, Logic>, _steps: u64) {
+        self.visit(s.time.t, SpaceController::position(s.x));
+    }
+}
