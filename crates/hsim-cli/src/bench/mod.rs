@@ -5,6 +5,7 @@
 
 mod fields;
 mod reference;
+mod space;
 
 pub use reference::{reference_point_mass, Reference};
 
@@ -53,6 +54,9 @@ pub struct BenchOptions {
     /// Only the figures of the signal fields: a step in each against a step in the quadratic.
     #[arg(long = "fields")]
     pub fields_only: bool,
+    /// Only the figures of space: a step in space against a step in the plane.
+    #[arg(long = "space")]
+    pub space_only: bool,
 }
 
 impl BenchOptions {
@@ -267,12 +271,16 @@ pub fn bench(opts: &BenchOptions, out: &mut dyn Write) -> Result<(), Error> {
     if opts.fields_only {
         return fields::figures(opts, t_scale, out);
     }
+    if opts.space_only {
+        return space::figures(opts, t_scale, out);
+    }
     let cases = cases(t_scale)?;
     let medians = engine_cases(&cases, opts, t_scale, out)?;
     logging_figures(&medians, opts, out)?;
     memory_figures(&cases, opts, t_scale, out)?;
     sweep_figures(opts, t_scale, out)?;
-    fields::figures(opts, t_scale, out)
+    fields::figures(opts, t_scale, out)?;
+    space::figures(opts, t_scale, out)
 }
 
 /// Median wall times and step counts of every case, the reference's last.
