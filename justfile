@@ -33,6 +33,7 @@ open-questions:
     python3 scripts/studies/moving_obstacles.py
     python3 scripts/studies/robot_limits.py
     python3 scripts/studies/stochastic.py
+    cargo run --release -p controllers --example space_limits
 
 # The studies in the signal fields (plume, two peaks, moving source, grid): docs/fields.md.
 fields:
