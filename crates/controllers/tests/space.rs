@@ -186,7 +186,7 @@ fn bad_settings_name_their_key() {
     assert_eq!(e.field, "a_z");
 }
 
-/// The pair of docs/model.md §10.5: the single sphere at (1, 0, 0) in the straight path from
+/// The pair of docs/model.md §10.2: the single sphere at (1, 0, 0) in the straight path from
 /// (-0.5, 0, 0) to the source (3, 0, 0), under the line-holding signal of (10.7) at
 /// epsilon = 0.1. The smooth law (known obstacles) is held in front of the sphere; the hybrid
 /// law (range sensing) passes it.

@@ -1,4 +1,4 @@
-//! The point mass in space with the hybrid ESC law (docs/model.md §10.4, (10.4)-(10.6)), and the
+//! The point mass in space with the hybrid ESC law (docs/model.md §10.3, (10.4)-(10.6)), and the
 //! controller that joins it to [`Setting3`] into a hybrid system.
 
 use super::kernel::Flow3;

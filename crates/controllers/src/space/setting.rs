@@ -1,4 +1,4 @@
-//! The setting in space (docs/model.md §10.1-§10.3): the signal, the spheres and the
+//! The setting in space (docs/model.md §10.1, §10.2): the signal, the spheres and the
 //! parameters of sensing, hysteresis and barrier, validated in one place, and what they decide:
 //! the localization functions on the prisms, the flow and jump sets and the jump map.
 
@@ -22,7 +22,7 @@ pub struct Setting3 {
     pub signal: Signal3,
     /// The spheres.
     pub obstacles: Vec<Sphere>,
-    /// Sensor parameters; the detection set is of balls of radius c + b_i (10.3).
+    /// Sensor parameters; the detection set is of balls of radius c + b_i (§10.1).
     pub sensor: Sensor,
     /// Hysteresis of the mode switch.
     pub hysteresis: Hysteresis,
