@@ -74,7 +74,7 @@ pub use des::{
     DesLaw, DesParams, PoorData, WithDesLaw, MAX_ORDER,
 };
 pub use dither::{Dither, PhaseNoise, MAX_NOISE_POINTS};
-pub use environment::{Obstacle, DEFAULT_RADIUS, MAX_CHORDS, MAX_POSITION};
+pub use environment::{Body, Obstacle, DEFAULT_RADIUS, MAX_CHORDS, MAX_POSITION};
 pub use expr::{Expr, ExprError};
 pub use geometry::Vec2;
 pub use hybrid_core::ParamError;
