@@ -18,9 +18,9 @@ use hybrid_core::{
 };
 
 /// A law's kernel: its own columns `C` where they cover every lane, otherwise the lanes one
-/// after the other through the law `L`'s scalar flow map (what the columns leave out: limits,
-/// lanes of which some hold a sample and others do not, a perturbation that is an expression or
-/// enters elsewhere than the velocity).
+/// after the other through the scalar flow map of the system `S` (what the columns leave out:
+/// limits, lanes of which some hold a sample and others do not, a perturbation that is an
+/// expression or enters elsewhere than the velocity; in space, a vertical channel turned off).
 // Not boxed: a kernel is gathered after every jump, and the hot loop allocates nothing.
 #[allow(clippy::large_enum_variant)]
 pub enum LawKernel<'a, C, const N: usize, S: HybridSystem<N>> {
