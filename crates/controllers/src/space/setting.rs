@@ -3,7 +3,6 @@
 //! the localization functions on the prisms, the flow and jump sets and the jump map.
 
 use super::{Signal3, Sphere, Tube, Vec3};
-
 use crate::geometry::Vec2;
 use crate::logic::{sensing_jump, sensing_update};
 use crate::setting::{validate_delta, validate_logic, Dimension};
