@@ -87,6 +87,6 @@ pub use run::{run, run_lockstep, LockstepResult, LockstepRun};
 pub use sampling::{gaussian, Held, Limits, Sampling};
 pub use setting::{Localization, Setting};
 pub use signal::{Field, Signal, DEFAULT_TARGET};
-pub use snapshot::{Snapshot, Snapshotter, MAX_EXTRA};
+pub use snapshot::{Snapshot, Snapshotter, SpaceSnapshotter, TakeSnapshot, MAX_EXTRA};
 pub use unicycle::{StochasticUnicycleEsc, UnicycleEsc, UnicycleParams, DEFAULT_HEADING};
 pub use work::{Work, SAMPLE_STEPS};

@@ -14,8 +14,10 @@ pub const MAX_EXTRA: usize = 47;
 pub struct Snapshot {
     /// Hybrid time.
     pub time: HybridTime,
-    /// Vehicle position.
+    /// Vehicle position (x1, x2).
     pub position: Vec2,
+    /// Height x3 in space (docs/model.md §10); 0 in the plane.
+    pub z: f64,
     /// Vehicle heading (rad; 0 without one).
     pub heading: f64,
     /// Mode q.
@@ -45,6 +47,7 @@ impl Snapshot {
         [
             self.position[0],
             self.position[1],
+            self.z,
             self.heading,
             self.signal,
             self.localization,
@@ -55,6 +58,15 @@ impl Snapshot {
         .chain(self.extra())
         .all(|v| v.is_finite())
     }
+}
+
+/// What takes the snapshots of one run at state dimension N: the log's front end is generic
+/// over it, so that it records a run in the plane and a run in space alike.
+pub trait TakeSnapshot<const N: usize> {
+    /// Names of the extra states, in the order of [`Snapshot::extra`].
+    fn extra_names(&self) -> &[&'static str];
+    /// The snapshot of (x, d) at `time`.
+    fn take(&self, time: HybridTime, x: &State<N>, d: &Logic) -> Snapshot;
 }
 
 /// Takes snapshots of one controller's run; which states are "extra" is worked out once.
@@ -105,6 +117,7 @@ impl<'a, L> Snapshotter<'a, L> {
         Snapshot {
             time,
             position: pos,
+            z: 0.0,
             heading: self.ctrl.law.heading(time.t, x),
             q: d.q,
             stored: d.stored,
@@ -114,6 +127,58 @@ impl<'a, L> Snapshotter<'a, L> {
             distance: (pos - setting.signal.target_at(time.t)).norm(),
             extra,
             n_extra: self.extra_idx.len(),
+        }
+    }
+}
+
+impl<const N: usize, L: FlowLaw<N>> TakeSnapshot<N> for Snapshotter<'_, L> {
+    fn extra_names(&self) -> &[&'static str] {
+        Snapshotter::extra_names(self)
+    }
+
+    #[inline]
+    fn take(&self, time: HybridTime, x: &State<N>, d: &Logic) -> Snapshot {
+        Snapshotter::take(self, time, x, d)
+    }
+}
+
+/// Takes snapshots of a run in space (docs/model.md §10): the height in [`Snapshot::z`], the
+/// gradient filter (xi_x, xi_y, xi_z) as the extra states.
+#[derive(Debug, Clone, Copy)]
+pub struct SpaceSnapshotter<'a> {
+    ctrl: &'a crate::space::SpaceController,
+}
+
+impl<'a> SpaceSnapshotter<'a> {
+    /// The snapshotter of `ctrl`.
+    pub fn new(ctrl: &'a crate::space::SpaceController) -> Self {
+        Self { ctrl }
+    }
+}
+
+impl TakeSnapshot<6> for SpaceSnapshotter<'_> {
+    fn extra_names(&self) -> &[&'static str] {
+        &["xi_x", "xi_y", "xi_z"]
+    }
+
+    fn take(&self, time: HybridTime, x: &State<6>, d: &Logic) -> Snapshot {
+        let setting = &self.ctrl.setting;
+        let pos = crate::space::SpaceController::position(x);
+        let mut extra = [0.0; MAX_EXTRA];
+        extra[..3].copy_from_slice(&[x[3], x[4], x[5]]);
+        Snapshot {
+            time,
+            position: Vec2::new(pos[0], pos[1]),
+            z: pos[2],
+            heading: 0.0,
+            q: d.q,
+            stored: d.stored,
+            c: d.c,
+            signal: setting.signal.value(&pos),
+            localization: setting.localization(&pos, d.q, d),
+            distance: (pos - setting.signal.target).norm(),
+            extra,
+            n_extra: 3,
         }
     }
 }

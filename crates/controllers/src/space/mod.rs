@@ -14,7 +14,7 @@ mod point_mass;
 mod setting;
 
 pub use kernel::Flow3;
-pub use outcome::{run3, SpaceOutcomeObserver};
+pub use outcome::{run3, run3_lockstep, LockstepRun3, SpaceOutcomeObserver};
 pub use point_mass::{PointMass3Esc, PointMass3Params, SpaceController};
 pub use setting::Setting3;
 

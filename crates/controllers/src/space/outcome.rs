@@ -6,7 +6,7 @@ use crate::environment::distance_to_segment;
 use crate::geometry::State;
 use crate::{JumpCounts, JumpKind, Logic, Outcome, OutcomeParams, Work};
 use hybrid_core::param::ParamError;
-use hybrid_core::{simulate_fused, Ball, Observer, Quiet, Sample, SimConfig, Solution};
+use hybrid_core::{simulate_fused, Ball, Observer, Quiet, Real, Sample, SimConfig, Solution};
 use std::ops::ControlFlow;
 
 /// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
@@ -27,6 +27,56 @@ where
     let mut outcome = SpaceOutcomeObserver::new(ctrl, sim.t_final, *params);
     let sol = simulate_fused(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
     Ok((outcome.finish(&sol), sol))
+}
+
+/// One run of a lockstep batch in space: the controller, its engine settings (RK4), how its
+/// outcome is judged, and its own observer.
+pub struct LockstepRun3<'a, O> {
+    /// The controller.
+    pub ctrl: &'a SpaceController,
+    /// The simulation configuration (RK4).
+    pub sim: &'a SimConfig,
+    /// How the outcome is judged.
+    pub params: OutcomeParams,
+    /// The run's own observer.
+    pub obs: O,
+}
+
+/// Simulates `runs` in lockstep, K lanes at a time (the lanes of `R`; docs/model.md §1.4), and
+/// hands each run's result to `done` with its index as it ends: what [`run3`] gives for that
+/// run, to the last bit, and the run's observer.
+pub fn run3_lockstep<'a, const K: usize, R, O, F>(
+    runs: impl IntoIterator<Item = LockstepRun3<'a, O>>,
+    mut done: F,
+) where
+    R: Real,
+    O: Observer<6, Logic, JumpKind>,
+    F: FnMut(usize, Result<(Outcome, Solution<6, Logic>, O), ParamError>),
+{
+    let (mut jobs, mut ids) = (Vec::new(), Vec::new());
+    for (id, r) in runs.into_iter().enumerate() {
+        let valid = r.params.validate().map_err(|e| e.within("outcome"));
+        if let Err(e) = valid.and_then(|()| Work::plan(r.sim, None).check(r.sim)) {
+            done(id, Err(e));
+            continue;
+        }
+        let (x0, d0) = r.ctrl.initial();
+        let outcome = SpaceOutcomeObserver::new(r.ctrl, r.sim.t_final, r.params);
+        ids.push(id);
+        jobs.push(hybrid_core::Job {
+            sys: r.ctrl,
+            x0,
+            d0,
+            cfg: r.sim,
+            obs: (outcome, r.obs),
+        });
+    }
+    hybrid_core::simulate_lockstep::<6, K, R, _, _, _>(jobs, |i, r| {
+        done(
+            ids[i],
+            r.map(|(sol, (outcome, obs))| (outcome.finish(&sol), sol, obs)),
+        )
+    });
 }
 
 /// Computes the [`Outcome`] of a run in space while it streams past; O(1) memory. The least
