@@ -3,7 +3,7 @@
 
 use crate::log::state::{StateSample, SCHEMA_NAME};
 use crate::log::trajectory::{extra_names, Trajectory};
-use crate::scenario::ScenarioFile;
+use crate::scenario::{ScenarioFile, SpaceFile};
 use crate::{outln, Error};
 use prost::Message;
 use serde::Serialize;
@@ -28,6 +28,44 @@ pub struct Event {
     pub message: String,
 }
 
+/// The resolved scenario of a log: in the plane or in space.
+#[derive(Debug, Clone)]
+pub enum Parameters {
+    /// A run in the plane.
+    Plane(Box<ScenarioFile>),
+    /// A run in space.
+    Space(Box<SpaceFile>),
+}
+
+impl Parameters {
+    /// Reads the JSON of the metadata's `parameters`: a scenario in space where its points
+    /// have three coordinates.
+    fn from_json(text: &str) -> Option<Self> {
+        match serde_json::from_str::<ScenarioFile>(text) {
+            Ok(p) => Some(Parameters::Plane(Box::new(p))),
+            Err(_) => serde_json::from_str::<SpaceFile>(text)
+                .ok()
+                .map(|p| Parameters::Space(Box::new(p))),
+        }
+    }
+
+    /// The scenario in the plane (None in space).
+    pub fn plane(&self) -> Option<&ScenarioFile> {
+        match self {
+            Parameters::Plane(p) => Some(p),
+            Parameters::Space(_) => None,
+        }
+    }
+
+    /// The outcome's settings.
+    pub fn outcome(&self) -> &controllers::OutcomeParams {
+        match self {
+            Parameters::Plane(p) => &p.outcome,
+            Parameters::Space(p) => &p.outcome,
+        }
+    }
+}
+
 /// What a log holds, read back.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunLog {
@@ -37,7 +75,7 @@ pub struct RunLog {
     pub scenario: BTreeMap<String, String>,
     /// The scenario the run used, every default filled in (metadata "scenario", "parameters").
     #[serde(skip)]
-    pub parameters: ScenarioFile,
+    pub parameters: Parameters,
     /// The attached scenario file as given.
     pub scenario_toml: String,
     /// Metadata "outcome".
@@ -532,7 +570,7 @@ fn finish(path: &Path, mut got: Collected) -> Result<Log, Error> {
         .ok_or_else(|| not("no `scenario` metadata"))?;
     let parameters = scenario
         .get("parameters")
-        .and_then(|p| serde_json::from_str(p).ok())
+        .and_then(|p| Parameters::from_json(p))
         .ok_or_else(|| not("the `scenario` metadata has no readable `parameters`"))?;
     let outcome = got
         .metadata

@@ -3,13 +3,15 @@
 
 use crate::log::live::LiveView;
 use crate::log::{
-    with_background_log, Encoder, FieldArea, Header, McapSink, Trajectory, HSIM_VERSION,
+    with_background_log, Encoder, FieldArea, Header, McapSink, Trajectory, World, HSIM_VERSION,
 };
-use crate::scenario::{Controller, Scenario};
+use crate::scenario::{Controller, Scenario, System};
 use crate::Error;
+use controllers::space::{run3, run3_lockstep, LockstepRun3, SpaceController};
 use controllers::{
     run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, LockstepRun,
-    Logic, Outcome, PointMassEsc, Snapshotter, Status, UnicycleEsc, WithDesLaw,
+    Logic, Outcome, PointMassEsc, Snapshotter, SpaceSnapshotter, Status, TakeSnapshot, UnicycleEsc,
+    WithDesLaw,
 };
 use hybrid_core::{Integrator, Observer, Quiet, Sample};
 use indicatif::ProgressBar;
@@ -141,7 +143,7 @@ impl<const N: usize> Observer<N, Logic, JumpKind> for Progress<'_> {
 
 fn metadata(sc: &Scenario) -> Result<BTreeMap<String, String>, Error> {
     let revision = option_env!("HSIM_GIT_REVISION").filter(|s| !s.is_empty());
-    let parameters = serde_json::to_string(&sc.resolved).map_err(|e| {
+    let parameters = sc.resolved_json().map_err(|e| {
         Error::invalid(
             &sc.path,
             0,
@@ -173,9 +175,14 @@ pub trait WithLaw {
 }
 
 /// Calls `f` with the law of `sc`'s controller, at its state dimension: the one place that
-/// maps a controller to its law.
+/// maps a controller in the plane to its law. A scenario in space has one law, the
+/// [`SpaceController`]'s, and is an error here.
 pub fn with_law<F: WithLaw>(sc: &Scenario, f: F) -> Result<F::Output, Error> {
-    match &sc.controller {
+    let Some(plane) = sc.plane() else {
+        let m = "this command takes scenarios in the plane; this one is in space";
+        return Err(Error::invalid(&sc.path, 0, "", m));
+    };
+    match &plane.controller {
         Controller::PointMass(law) => f.call::<4, _>(law.clone()),
         Controller::Unicycle(law) => f.call::<4, _>(law.clone()),
         Controller::StochasticPointMass(law) => f.call::<4, _>(law.clone()),
@@ -191,7 +198,7 @@ pub fn with_law<F: WithLaw>(sc: &Scenario, f: F) -> Result<F::Output, Error> {
                     self.0.call::<N, _>(law)
                 }
             }
-            with_des_law(*params, data.clone(), &sc.setting, Des(f))
+            with_des_law(*params, data.clone(), &plane.setting, Des(f))
                 .map_err(|e| Error::invalid(&sc.path, 0, "controller", e.to_string()))?
         }
     }
@@ -204,10 +211,89 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
     impl WithLaw for Run<'_> {
         type Output = RunReport;
         fn call<const N: usize, L: FlowLaw<N> + Sync>(self, law: L) -> Result<RunReport, Error> {
-            run_law::<N, _>(self.0, law, self.1)
+            let (sc, plane) = (self.0, self.0.plane());
+            let plane = plane.ok_or_else(|| Error::invalid(&sc.path, 0, "", "not in the plane"))?;
+            let ctrl = HybridController::new(law, plane.setting.clone(), plane.start, plane.q0)
+                .map_err(|e| param_error(sc, e))?;
+            run_simulation::<N, _>(sc, &ctrl, self.1)
         }
     }
-    with_law(sc, Run(sc, opts))
+    match &sc.system {
+        System::Plane(_) => with_law(sc, Run(sc, opts)),
+        System::Space(space) => run_simulation::<6, _>(sc, &space.controller, opts),
+    }
+}
+
+/// A controller the runner can simulate and log at state dimension N: in the plane, a
+/// [`HybridController`]; in space, the [`SpaceController`].
+pub trait Simulation<const N: usize>: Sync {
+    /// What takes its log's snapshots.
+    type Snap<'s>: TakeSnapshot<N>
+    where
+        Self: 's;
+    /// Its snapshotter.
+    fn snapshotter(&self) -> Self::Snap<'_>;
+    /// What /world and /field draw of a run to `t_final`.
+    fn world(&self, t_final: f64) -> (World<'_>, FieldArea);
+    /// Runs it under `sc`'s engine and outcome settings with `obs` watching.
+    fn simulate<O: Observer<N, Logic, JumpKind>>(
+        &self,
+        sc: &Scenario,
+        obs: &mut O,
+    ) -> Result<Outcome, hybrid_core::ParamError>;
+}
+
+impl<const N: usize, L: FlowLaw<N> + Sync> Simulation<N> for HybridController<L> {
+    type Snap<'s>
+        = Snapshotter<'s, L>
+    where
+        L: 's;
+
+    fn snapshotter(&self) -> Snapshotter<'_, L> {
+        Snapshotter::new::<N>(self)
+    }
+
+    fn world(&self, t_final: f64) -> (World<'_>, FieldArea) {
+        let s = &self.setting;
+        let world = World::Plane {
+            obstacles: &s.obstacles,
+            signal: &s.signal,
+        };
+        (world, FieldArea::around(s, self.start, t_final))
+    }
+
+    fn simulate<O: Observer<N, Logic, JumpKind>>(
+        &self,
+        sc: &Scenario,
+        obs: &mut O,
+    ) -> Result<Outcome, hybrid_core::ParamError> {
+        run::<N, _, _>(self, &sc.sim, &sc.outcome, obs).map(|(o, _)| o)
+    }
+}
+
+impl Simulation<6> for SpaceController {
+    type Snap<'s> = SpaceSnapshotter<'s>;
+
+    fn snapshotter(&self) -> SpaceSnapshotter<'_> {
+        SpaceSnapshotter::new(self)
+    }
+
+    fn world(&self, _t_final: f64) -> (World<'_>, FieldArea) {
+        let s = &self.setting;
+        let world = World::Space {
+            spheres: &s.obstacles,
+            signal: &s.signal,
+        };
+        (world, FieldArea::around_space(s, self.start))
+    }
+
+    fn simulate<O: Observer<6, Logic, JumpKind>>(
+        &self,
+        sc: &Scenario,
+        obs: &mut O,
+    ) -> Result<Outcome, hybrid_core::ParamError> {
+        run3(self, &sc.sim, &sc.outcome, obs).map(|(o, _)| o)
+    }
 }
 
 /// How many runs a lockstep batch advances together (docs/performance.md, "Sweeps in
@@ -219,15 +305,22 @@ pub const LANES: usize = 4;
 enum LockstepLaw<'s> {
     PointMass(&'s PointMassEsc),
     Unicycle(&'s UnicycleEsc),
+    Space(&'s SpaceController),
 }
 
 /// The law of `sc` when it can run in a lockstep batch: a point-mass or unicycle law with the
-/// sinusoidal dither, under RK4.
+/// sinusoidal dither, or the point mass in space, under RK4.
 fn lockstep_law(sc: &Scenario) -> Option<LockstepLaw<'_>> {
-    match (&sc.controller, sc.sim.integrator) {
-        (Controller::PointMass(law), Integrator::Rk4 { .. }) => Some(LockstepLaw::PointMass(law)),
-        (Controller::Unicycle(law), Integrator::Rk4 { .. }) => Some(LockstepLaw::Unicycle(law)),
-        _ => None,
+    let Integrator::Rk4 { .. } = sc.sim.integrator else {
+        return None;
+    };
+    match &sc.system {
+        System::Space(s) => Some(LockstepLaw::Space(&s.controller)),
+        System::Plane(p) => match &p.controller {
+            Controller::PointMass(law) => Some(LockstepLaw::PointMass(law)),
+            Controller::Unicycle(law) => Some(LockstepLaw::Unicycle(law)),
+            _ => None,
+        },
     }
 }
 
@@ -271,6 +364,7 @@ impl Ensemble<'_> {
 enum Batch<'s> {
     PointMass(Vec<(usize, &'s PointMassEsc)>),
     Unicycle(Vec<(usize, &'s UnicycleEsc)>),
+    Space(Vec<(usize, &'s SpaceController)>),
 }
 
 /// Which runs of `scs` go through lockstep batches, and in which batches; the others run one
@@ -280,10 +374,12 @@ enum Batch<'s> {
 fn plan<'s>(scs: &[&'s Scenario], opts: &Ensemble<'_>) -> (Vec<Batch<'s>>, Vec<usize>) {
     let may_batch = !opts.scalar && opts.log_dir.is_none();
     let (mut point_mass, mut unicycle, mut single) = (Vec::new(), Vec::new(), Vec::new());
+    let mut space = Vec::new();
     for (i, sc) in scs.iter().enumerate() {
         match lockstep_law(sc).filter(|_| may_batch) {
             Some(LockstepLaw::PointMass(law)) => point_mass.push((i, law)),
             Some(LockstepLaw::Unicycle(law)) => unicycle.push((i, law)),
+            Some(LockstepLaw::Space(ctrl)) => space.push((i, ctrl)),
             None => single.push(i),
         }
     }
@@ -292,6 +388,8 @@ fn plan<'s>(scs: &[&'s Scenario], opts: &Ensemble<'_>) -> (Vec<Batch<'s>>, Vec<u
     batches.extend(point_mass.into_iter().map(Batch::PointMass));
     let unicycle = chunks(&unicycle, &mut single);
     batches.extend(unicycle.into_iter().map(Batch::Unicycle));
+    let space = chunks(&space, &mut single);
+    batches.extend(space.into_iter().map(Batch::Space));
     (batches, single)
 }
 
@@ -363,7 +461,58 @@ fn run_batch(
     match batch {
         Batch::PointMass(b) => run_lanes(scs, b, opts),
         Batch::Unicycle(b) => run_lanes(scs, b, opts),
+        Batch::Space(b) => run_space_lanes(scs, b, opts),
     }
+}
+
+/// Runs `batch` (indices into `scs` with their controllers in space) in lockstep batches of
+/// [`LANES`] on this thread, without logs: the reports with their indices.
+fn run_space_lanes(
+    scs: &[&Scenario],
+    batch: &[(usize, &SpaceController)],
+    opts: &Ensemble<'_>,
+) -> Vec<(usize, Result<RunReport, Error>)> {
+    let started = Instant::now();
+    let runs = batch.iter().map(|&(i, ctrl)| LockstepRun3 {
+        ctrl,
+        sim: &scs[i].sim,
+        params: scs[i].outcome,
+        obs: Progress::new(opts.bars.get(i), [opts.stop, None]),
+    });
+    let mut outcomes = Vec::new();
+    run3_lockstep::<LANES, hybrid_core::F64x4, _, _>(runs, |k, r| {
+        outcomes.push((batch[k].0, r.map(|(o, _, _)| o)))
+    });
+    let share = started.elapsed().as_secs_f64() / batch.len().max(1) as f64;
+    batch_reports(scs, outcomes, share, opts)
+}
+
+/// The reports of a lockstep batch's `outcomes` (by index into `scs`), each with its `share`
+/// of the batch's wall time.
+fn batch_reports(
+    scs: &[&Scenario],
+    outcomes: Vec<(usize, Result<Outcome, hybrid_core::ParamError>)>,
+    share: f64,
+    opts: &Ensemble<'_>,
+) -> Vec<(usize, Result<RunReport, Error>)> {
+    let mut reports = Vec::with_capacity(outcomes.len());
+    for (i, r) in outcomes {
+        let sc = scs[i];
+        if let Some(bar) = opts.bars.get(i) {
+            bar.finish_and_clear();
+        }
+        let report = r
+            .map(|outcome| RunReport {
+                name: sc.name.clone(),
+                outcome,
+                log: None,
+                wall_seconds: share,
+                trajectory: None,
+            })
+            .map_err(|e| param_error(sc, e));
+        reports.push((i, report));
+    }
+    reports
 }
 
 /// Runs `batch` (indices into `scs` with their laws, all of one law type) in lockstep batches
@@ -379,7 +528,9 @@ fn run_lanes<L: FlowLaw<4> + Clone>(
     let mut index = Vec::new();
     for &(i, law) in batch {
         let sc = scs[i];
-        match HybridController::new(law.clone(), sc.setting.clone(), sc.start, sc.q0) {
+        // A law of the plane is the law of a scenario in the plane.
+        let Some(p) = sc.plane() else { continue };
+        match HybridController::new(law.clone(), p.setting.clone(), p.start, p.q0) {
             Ok(c) => {
                 ctrls.push(c);
                 index.push(i);
@@ -395,25 +546,10 @@ fn run_lanes<L: FlowLaw<4> + Clone>(
     });
     let mut outcomes = Vec::new();
     run_lockstep::<4, LANES, hybrid_core::F64x4, _, _, _>(runs, |k, r| {
-        outcomes.push((index[k], r))
+        outcomes.push((index[k], r.map(|(o, _, _)| o)))
     });
     let share = started.elapsed().as_secs_f64() / batch.len().max(1) as f64;
-    for (i, r) in outcomes {
-        let sc = scs[i];
-        if let Some(bar) = opts.bars.get(i) {
-            bar.finish_and_clear();
-        }
-        let report = r
-            .map(|(outcome, _, _)| RunReport {
-                name: sc.name.clone(),
-                outcome,
-                log: None,
-                wall_seconds: share,
-                trajectory: None,
-            })
-            .map_err(|e| param_error(sc, e));
-        reports.push((i, report));
-    }
+    reports.extend(batch_reports(scs, outcomes, share, opts));
     reports
 }
 
@@ -422,30 +558,28 @@ fn param_error(sc: &Scenario, e: hybrid_core::ParamError) -> Error {
     Error::invalid(&sc.path, 0, e.field, e.reason)
 }
 
-fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
+fn run_simulation<const N: usize, S: Simulation<N>>(
     sc: &Scenario,
-    law: L,
+    ctrl: &S,
     opts: RunOptions<'_>,
 ) -> Result<RunReport, Error> {
-    let ctrl = HybridController::new(law, sc.setting.clone(), sc.start, sc.q0)
-        .map_err(|e| param_error(sc, e))?;
     let started = Instant::now();
     let abandon = opts.live.map(|v| v.control().abandoned());
     let mut progress = Progress::new(opts.bar, [opts.stop, abandon]);
     let quiet = opts.live.is_none() && !opts.trajectory;
     let traced = opts
         .trajectory
-        .then(|| Trajectory::new(Snapshotter::new::<N>(&ctrl).extra_names().iter().copied()));
+        .then(|| Trajectory::new(ctrl.snapshotter().extra_names().iter().copied()));
     let (outcome, log, trajectory) = match opts.out_dir {
-        None if quiet => (simulate(sc, &ctrl, &mut progress)?, None, None),
+        None if quiet => (simulate(sc, ctrl, &mut progress)?, None, None),
         None => {
-            let (o, t) = write_log(sc, &ctrl, None, opts.live, traced, &mut progress)?;
+            let (o, t) = write_log(sc, ctrl, None, opts.live, traced, &mut progress)?;
             (o, None, t)
         }
         Some(dir) => {
             let final_path = dir.join(format!("{}.mcap", sc.name));
             let tmp_path = dir.join(format!(".{}.mcap.tmp", sc.name));
-            let result = write_log(sc, &ctrl, Some(&tmp_path), opts.live, traced, &mut progress);
+            let result = write_log(sc, ctrl, Some(&tmp_path), opts.live, traced, &mut progress);
             match result {
                 // A run stopped by a signal is not a result: its log is not kept.
                 Ok((o, t)) if o.status != Status::Cancelled => {
@@ -476,21 +610,19 @@ fn run_law<const N: usize, L: FlowLaw<N> + Sync>(
     })
 }
 
-fn simulate<const N: usize, L: FlowLaw<N>, O: Observer<N, Logic, JumpKind>>(
+fn simulate<const N: usize, S: Simulation<N>, O: Observer<N, Logic, JumpKind>>(
     sc: &Scenario,
-    ctrl: &HybridController<L>,
+    ctrl: &S,
     obs: &mut O,
 ) -> Result<Outcome, Error> {
-    run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, obs)
-        .map(|(o, _)| o)
-        .map_err(|e| param_error(sc, e))
+    ctrl.simulate(sc, obs).map_err(|e| param_error(sc, e))
 }
 
 /// Runs `sc` with its messages written to `tmp_path` (when given), served live (when asked)
 /// and decoded into `trajectory` (when given), all from one encoder on the writer thread.
-fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
+fn write_log<const N: usize, S: Simulation<N>>(
     sc: &Scenario,
-    ctrl: &HybridController<L>,
+    ctrl: &S,
     tmp_path: Option<&Path>,
     live: Option<&LiveView>,
     trajectory: Option<Trajectory>,
@@ -500,13 +632,12 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
         path: tmp_path.unwrap_or(&sc.path).to_path_buf(),
         source,
     };
-    let snap = Snapshotter::new::<N>(ctrl);
+    let snap = ctrl.snapshotter();
+    let (world, field) = ctrl.world(sc.sim.t_final);
     let header = Header {
         extra_names: snap.extra_names().to_vec(),
-        obstacles: &sc.setting.obstacles,
-        target: sc.setting.signal.target_at(0.0),
-        signal: &sc.setting.signal,
-        field: FieldArea::around(&sc.setting, sc.start, sc.sim.t_final),
+        world,
+        field,
         source_file: file_name(&sc.path),
         scenario_text: sc.source.text(),
         metadata: metadata(sc)?,
@@ -522,10 +653,11 @@ fn write_log<const N: usize, L: FlowLaw<N> + Sync>(
     };
     let sink = live
         .map(|v| {
-            v.sink(&header.extra_names).map_err(|source| Error::Live {
-                port: v.port(),
-                source,
-            })
+            v.sink(&header.extra_names, header.in_space())
+                .map_err(|source| Error::Live {
+                    port: v.port(),
+                    source,
+                })
         })
         .transpose()?;
     std::thread::scope(|s| {

@@ -2,8 +2,20 @@
 //! derived from the very types the loader deserialises, so that an editor's completion and
 //! checks (Taplo, through a `#:schema` directive) follow the loader.
 
-use crate::scenario::ScenarioFile;
-use schemars::Schema;
+use crate::scenario::{ScenarioFile, SpaceFile};
+use schemars::{JsonSchema, Schema};
+
+/// A scenario file: in the plane, or in space where its points have three coordinates
+/// (docs/scenario-format.md, "Scenarios in space").
+#[derive(JsonSchema)]
+#[schemars(untagged)]
+#[allow(dead_code, clippy::large_enum_variant)] // only its schema is used: the loader reads each kind by its own type
+enum AnyScenario {
+    /// A scenario in the plane.
+    Plane(ScenarioFile),
+    /// A scenario in space.
+    Space(SpaceFile),
+}
 
 /// Which format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -27,7 +39,7 @@ impl Format {
 /// The schema of `format`.
 pub fn schema(format: Format) -> Schema {
     let mut s = match format {
-        Format::Scenario => schemars::schema_for!(ScenarioFile),
+        Format::Scenario => schemars::schema_for!(AnyScenario),
         Format::Sweep => crate::sweep::file_schema(),
     };
     let (title, doc) = match format {
@@ -87,9 +99,31 @@ mod tests {
                 "[controller] schema lacks {key}: {controller}"
             );
         }
-        for table in ["VehicleTable", "IntegratorTable", "LogSpec", "Perturbation"] {
+        for table in [
+            "VehicleTable",
+            "IntegratorTable",
+            "LogSpec",
+            "Perturbation",
+            "Vehicle3Table",
+            "Signal3Table",
+            "SphereTable",
+            "TubeTable",
+        ] {
             assert_eq!(defs[table]["additionalProperties"], false, "{table}");
         }
-        assert_eq!(s["required"], serde_json::json!(["t_final"]));
+        let kinds = s["anyOf"].as_array().unwrap();
+        assert_eq!(kinds.len(), 2, "the plane's and space's scenarios");
+        let required = |i: usize| {
+            let r = &defs[kinds[i]["$ref"]
+                .as_str()
+                .unwrap()
+                .trim_start_matches("#/$defs/")];
+            r["required"].clone()
+        };
+        assert_eq!(required(0), serde_json::json!(["t_final"]));
+        assert_eq!(
+            required(1),
+            serde_json::json!(["t_final", "vehicle", "signal"])
+        );
     }
 }

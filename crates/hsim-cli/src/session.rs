@@ -109,9 +109,9 @@ impl Tuner {
 
     /// The parameters' names and values, in the order of the resolved scenario.
     pub fn values(&self) -> Vec<(String, toml::Value)> {
-        let resolved = toml::Value::try_from(&self.lock().resolved);
+        let resolved = self.lock().resolved_table();
         let mut out = Vec::new();
-        if let Ok(toml::Value::Table(t)) = resolved {
+        if let Ok(t) = resolved {
             for (k, v) in t.iter().filter(|(k, _)| TUNABLE.contains(&k.as_str())) {
                 leaves(k, v, &mut out);
             }
@@ -235,17 +235,41 @@ mod tests {
         let t = tuner();
         t.set("perturbation.epsilon", &ParameterValue::Float64(0.25))
             .unwrap();
-        assert_eq!(t.next_scenario().resolved.perturbation.epsilon, 0.25);
+        assert_eq!(
+            t.next_scenario()
+                .plane()
+                .unwrap()
+                .resolved
+                .perturbation
+                .epsilon,
+            0.25
+        );
         // Foxglove sends a whole float as an integer.
         t.set("perturbation.epsilon", &ParameterValue::Integer(1))
             .unwrap();
-        assert_eq!(t.next_scenario().resolved.perturbation.epsilon, 1.0);
+        assert_eq!(
+            t.next_scenario()
+                .plane()
+                .unwrap()
+                .resolved
+                .perturbation
+                .epsilon,
+            1.0
+        );
         let e = t
             .set("sensor.eta", &ParameterValue::Float64(1.5))
             .unwrap_err();
         assert!(e.contains("sensor.eta"), "{e}");
-        assert_eq!(t.next_scenario().resolved.sensor.eta, 0.9);
-        assert_eq!(t.next_scenario().resolved.perturbation.epsilon, 1.0);
+        assert_eq!(t.next_scenario().plane().unwrap().resolved.sensor.eta, 0.9);
+        assert_eq!(
+            t.next_scenario()
+                .plane()
+                .unwrap()
+                .resolved
+                .perturbation
+                .epsilon,
+            1.0
+        );
         let e = t
             .set("log.rate", &ParameterValue::Float64(5.0))
             .unwrap_err();
@@ -258,6 +282,9 @@ mod tests {
             ]),
         )
         .unwrap();
-        assert_eq!(t.next_scenario().start, controllers::Vec2::new(-1.0, 1.0));
+        assert_eq!(
+            t.next_scenario().plane().unwrap().start,
+            controllers::Vec2::new(-1.0, 1.0)
+        );
     }
 }

@@ -149,7 +149,11 @@ fn the_log_holds_the_field_on_a_grid_of_j_at_t_0() {
         let (ns, schema, data) = &field[0];
         assert_eq!((*ns, schema.as_str()), (0, "foxglove.Grid"));
         let g = foxglove::messages::Grid::decode(&data[..]).unwrap();
-        let area = hsim::log::FieldArea::around(&sc.setting, sc.start, sc.sim.t_final);
+        let area = hsim::log::FieldArea::around(
+            &sc.plane().unwrap().setting,
+            sc.plane().unwrap().start,
+            sc.sim.t_final,
+        );
         assert_eq!(g.frame_id, "map");
         assert_eq!(g.column_count, area.columns);
         assert_eq!((g.cell_stride, g.row_stride), (4, 4 * area.columns));
@@ -162,7 +166,10 @@ fn the_log_holds_the_field_on_a_grid_of_j_at_t_0() {
         let corner = g.pose.unwrap().position.unwrap();
         assert_eq!((corner.x, corner.y), (area.origin[0], area.origin[1]));
         // The grid covers the start and the source.
-        for p in [sc.start, sc.setting.signal.target_at(0.0)] {
+        for p in [
+            sc.plane().unwrap().start,
+            sc.plane().unwrap().setting.signal.target_at(0.0),
+        ] {
             let ik = (p - area.origin) / area.cell;
             let (i, k) = (ik[0], ik[1]);
             assert!(i > 0.0 && k > 0.0 && i < area.columns as f64 && k < area.rows as f64);
@@ -180,7 +187,7 @@ fn the_log_holds_the_field_on_a_grid_of_j_at_t_0() {
         ] {
             let x =
                 area.origin + controllers::Vec2::new(i as f64 + 0.5, k as f64 + 0.5) * area.cell;
-            let want = sc.setting.signal.value(0.0, &x) as f32;
+            let want = sc.plane().unwrap().setting.signal.value(0.0, &x) as f32;
             assert_eq!(at(i, k), want, "{name}: cell ({i}, {k})");
             seen.insert(at(i, k).to_bits());
         }
@@ -207,7 +214,12 @@ fn a_moving_source_moves_on_world() {
         controllers::Vec2::new(p.x, p.y)
     };
     for (ns, _, data) in &worlds {
-        let want = sc.setting.signal.target_at(*ns as f64 * 1e-9);
+        let want = sc
+            .plane()
+            .unwrap()
+            .setting
+            .signal
+            .target_at(*ns as f64 * 1e-9);
         assert!((source(data) - want).norm() < 1e-12, "at {ns} ns");
     }
     assert_eq!(source(&worlds[0].2), controllers::Vec2::new(3.0, 0.0));

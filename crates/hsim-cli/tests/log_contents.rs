@@ -25,7 +25,10 @@ fn a_log_reads_back_what_the_run_did() {
     assert!(o.jumps.d1a >= 1, "{o:?}");
     assert_eq!(log.outcome["status"], o.status.as_str());
     assert_eq!(log.outcome["steps"], o.steps.to_string());
-    assert_eq!(log.parameters.obstacles, sc.setting.obstacles);
+    assert_eq!(
+        log.parameters.plane().unwrap().obstacles,
+        sc.plane().unwrap().setting.obstacles
+    );
     assert_eq!(log.name(), "short");
     let topics: Vec<&str> = log.topics.keys().map(String::as_str).collect();
     assert_eq!(
@@ -84,8 +87,14 @@ rate = 10.0
     let rep = run_scenario(&sc, RunOptions::logged(&d)).unwrap();
     let path = rep.log.unwrap();
     let log = runlog::read(&path).unwrap();
-    assert_eq!(log.parameters.obstacles, sc.setting.obstacles);
-    assert!(sc.setting.obstacles[0].moves() && !sc.setting.obstacles[1].moves());
+    assert_eq!(
+        log.parameters.plane().unwrap().obstacles,
+        sc.plane().unwrap().setting.obstacles
+    );
+    assert!(
+        sc.plane().unwrap().setting.obstacles[0].moves()
+            && !sc.plane().unwrap().setting.obstacles[1].moves()
+    );
     let bytes = std::fs::read(&path).unwrap();
     let mut worlds = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
@@ -105,7 +114,7 @@ rate = 10.0
             controllers::Vec2::new(p.x, p.y)
         };
         assert!(
-            (at(0) - sc.setting.obstacles[0].position(t)).norm() < 1e-9,
+            (at(0) - sc.plane().unwrap().setting.obstacles[0].position(t)).norm() < 1e-9,
             "t = {t}"
         );
         assert_eq!(at(1), controllers::Vec2::new(2.0, 1.0));

@@ -351,7 +351,10 @@ fn logs_of_earlier_versions_in_json_still_read_back() {
     json_log(&old_path, &new);
     let old = runlog::read(&old_path).unwrap();
     assert_eq!(old.name(), "short");
-    assert_eq!(old.parameters.obstacles, sc.setting.obstacles);
+    assert_eq!(
+        old.parameters.plane().unwrap().obstacles,
+        sc.plane().unwrap().setting.obstacles
+    );
     let got: Vec<(f64, u64, f64)> = old.states.iter().map(|s| (s.t, s.j, s.x)).collect();
     assert_eq!(got, [(0.0, 0, 0.0), (0.5, 1, 0.5), (1.0, 2, 1.0)]);
     assert_eq!(old.events.len(), 1);

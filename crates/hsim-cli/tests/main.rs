@@ -22,6 +22,7 @@ mod run_pictures;
 mod scenario_files;
 mod scenario_values;
 mod signal_fields;
+mod space;
 mod sweep_ensemble;
 mod sweep_errors;
 mod sweep_pictures;

@@ -107,6 +107,8 @@ fn perturbation_expressions_are_parsed_and_checked_at_load_time() {
     )
     .unwrap();
     let e = ok
+        .plane()
+        .unwrap()
         .setting
         .perturbation
         .e(0.0, &controllers::Vec2::new(0.3, 0.04));

@@ -26,11 +26,11 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             let stem = f.file_stem().unwrap().to_string_lossy();
             assert_eq!(sc.name, stem, "{}", f.display());
             // The resolved parameters round-trip through the log's JSON record.
-            let json = serde_json::to_string(&sc.resolved).unwrap();
+            let json = serde_json::to_string(&sc.plane().unwrap().resolved).unwrap();
             let back: scenario::ScenarioFile = serde_json::from_str(&json).unwrap();
-            assert_eq!(back.obstacles, sc.setting.obstacles);
-            assert_eq!(back.signal, sc.setting.signal);
-            assert_eq!(back.perturbation, sc.setting.perturbation);
+            assert_eq!(back.obstacles, sc.plane().unwrap().setting.obstacles);
+            assert_eq!(back.signal, sc.plane().unwrap().setting.signal);
+            assert_eq!(back.perturbation, sc.plane().unwrap().setting.perturbation);
         }
     }
 }

@@ -150,18 +150,18 @@ fn every_invalid_value_names_its_line_and_key() {
 fn arrays_must_have_their_length() {
     let des = "[controller]\nkind = \"des\"\n";
     for (table, key, value, full) in [
-        ("[vehicle]\n", "start", "[1.0, 0.0, 5.0]", "vehicle.start"),
-        ("[signal]\n", "target", "[3.0]", "signal.target"),
         (
-            "[[obstacles]]\n",
-            "center",
-            "[1.0, 0.0, 0.0]",
-            "obstacles[0].center",
+            "[vehicle]\n",
+            "start",
+            "[1.0, 0.0, 5.0, 1.0]",
+            "vehicle.start",
         ),
+        ("[signal]\n", "target", "[3.0]", "signal.target"),
+        ("[[obstacles]]\n", "center", "[1.0]", "obstacles[0].center"),
         (
             "[perturbation]\n",
             "center",
-            "[0.6, 0.0, 1.0]",
+            "[0.6, 0.0, 1.0, 2.0]",
             "perturbation.center",
         ),
         (
@@ -273,7 +273,10 @@ fn names_are_checked_at_load_time() {
 fn the_old_window_key_still_names_the_shape() {
     let old = "t_final = 1.0\n[perturbation]\nwindow = \"box\"\n";
     let sc = scenario::parse(Path::new("old.toml"), old).unwrap();
-    assert_eq!(sc.setting.perturbation.shape, controllers::Shape::Box);
+    assert_eq!(
+        sc.plane().unwrap().setting.perturbation.shape,
+        controllers::Shape::Box
+    );
     // Both names at once is one key given twice.
     let both = "t_final = 1.0\n[perturbation]\nwindow = \"box\"\nshape = \"line\"\n";
     expect(both, 2, "perturbation", "duplicate field `shape`");

@@ -73,7 +73,10 @@ fn same(a: &Trajectory, b: &Trajectory) {
 fn a_key_set_by_its_dotted_path_is_validated_as_a_file_is() {
     let sc = short(10.0);
     let eps = sc.with_key("perturbation.epsilon", toml::Value::Float(0.1));
-    assert_eq!(eps.unwrap().resolved.perturbation.epsilon, 0.1);
+    assert_eq!(
+        eps.unwrap().plane().unwrap().resolved.perturbation.epsilon,
+        0.1
+    );
     let e = sc
         .with_key("sensor.eta", toml::Value::Float(1.5))
         .unwrap_err();

@@ -175,7 +175,8 @@ impl Scenario {
 
     /// Every parameter with its default filled in, as JSON text (what the log records).
     fn resolved_json(&self) -> PyResult<String> {
-        serde_json::to_string(&self.inner.resolved)
+        self.inner
+            .resolved_json()
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))
     }
 

@@ -108,10 +108,16 @@ mod tests {
         let Reference { x, steps: n, .. } = reference_point_mass(t_final, 32);
         let sc = super::super::scenario("pm", super::super::PM_NO_OBSTACLE, t_final / 1500.0, &[])
             .unwrap();
-        let Controller::PointMass(law) = &sc.controller else {
+        let Controller::PointMass(law) = &sc.plane().unwrap().controller else {
             panic!("not a point mass")
         };
-        let ctrl = HybridController::new(law.clone(), sc.setting.clone(), sc.start, sc.q0).unwrap();
+        let ctrl = HybridController::new(
+            law.clone(),
+            sc.plane().unwrap().setting.clone(),
+            sc.plane().unwrap().start,
+            sc.plane().unwrap().q0,
+        )
+        .unwrap();
         let (_, sol) = controllers::run::<4, _, _>(&ctrl, &sc.sim, &sc.outcome, &mut ()).unwrap();
         assert_eq!(sol.steps, n);
         for (i, (e, r)) in sol.x.iter().zip(&x).enumerate() {

@@ -88,7 +88,7 @@ pub struct RunArgs {
     /// Foxglove, until Ctrl-C.
     #[arg(long, requires = "live")]
     pub stay: bool,
-    /// With --no-log, run every point-mass or unicycle scenario on its own rather than in
+    /// With --no-log, run every point-mass, unicycle or space scenario on its own rather than in
     /// lockstep batches (the results are the same either way).
     #[arg(long)]
     pub scalar: bool,

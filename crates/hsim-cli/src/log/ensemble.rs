@@ -59,7 +59,7 @@ impl<W: Write + Seek> EnsembleSink<W> {
     /// Opens the file on `w` and writes /world, the metadata record `sweep` and the attachment.
     pub fn new(w: W, header: &EnsembleHeader<'_>) -> Result<Self, McapError> {
         let mut writer = write_options(header.compression).create(w)?;
-        let (name, data) = Topic::World.schema(&[]);
+        let (name, data) = Topic::World.schema(&[], false);
         let schema = writer.add_schema(&name, ENCODING, &data)?;
         let world = writer.add_channel(schema, Topic::World.name(), ENCODING, &BTreeMap::new())?;
         writer.write_metadata(&Metadata {

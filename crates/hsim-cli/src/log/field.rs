@@ -4,6 +4,7 @@
 //! `J` that the 3D panel colours (docs/log-format.md).
 
 use super::foxglove::timestamp;
+use controllers::space::{Setting3, Signal3, Vec3};
 use controllers::{Setting, Signal, Vec2};
 use foxglove::messages::packed_element_field::NumericType;
 use foxglove::messages::{Grid, PackedElementField, Pose, Quaternion, Vector2, Vector3};
@@ -45,6 +46,23 @@ impl FieldArea {
                 b.grow(o.position(t), o.radius + c0);
             }
         }
+        Self::with_margin(b)
+    }
+
+    /// The area of a run in space (docs/model.md §10), seen from above: the horizontal
+    /// positions of the start, the source and the spheres with their sensor range.
+    pub fn around_space(setting: &Setting3, start: Vec3) -> Self {
+        let xy = |p: &Vec3| Vec2::new(p[0], p[1]);
+        let mut b = Bounds::at(xy(&start));
+        b.grow(xy(&setting.signal.target), 0.0);
+        for o in &setting.obstacles {
+            b.grow(xy(&o.center), o.radius + setting.sensor.c0);
+        }
+        Self::with_margin(b)
+    }
+
+    /// The square cells over `b` with a margin of 15 % of its larger side (at least 1 m).
+    fn with_margin(b: Bounds) -> Self {
         let side = (b.hi - b.lo).max().max(1.0);
         let margin = 0.15 * side;
         let (lo, hi) = (b.lo.add_scalar(-margin), b.hi.add_scalar(margin));
@@ -86,10 +104,22 @@ impl Bounds {
 /// /field at t = 0: J at each cell's centre as float32 (little-endian, row by row from the
 /// least y), in frame `map`, just under the plane.
 pub fn grid(area: &FieldArea, signal: &Signal) -> Grid {
+    grid_of(area, 0.0, |p| signal.value(0.0, p))
+}
+
+/// /field in space: J on the horizontal plane through the source, at the source's height
+/// (just under it).
+pub fn grid3(area: &FieldArea, signal: &Signal3) -> Grid {
+    let z = signal.target[2];
+    grid_of(area, z, |p| signal.value(&Vec3::new(p[0], p[1], z)))
+}
+
+/// The grid of `value` over `area`, drawn just under height `z`.
+fn grid_of(area: &FieldArea, z: f64, value: impl Fn(&Vec2) -> f64) -> Grid {
     let mut data = Vec::with_capacity(4 * (area.columns * area.rows) as usize);
     for k in 0..area.rows {
         for i in 0..area.columns {
-            let j = signal.value(0.0, &area.centre(i, k)) as f32;
+            let j = value(&area.centre(i, k)) as f32;
             data.extend_from_slice(&j.to_le_bytes());
         }
     }
@@ -100,7 +130,7 @@ pub fn grid(area: &FieldArea, signal: &Signal) -> Grid {
             position: Some(Vector3 {
                 x: area.origin[0],
                 y: area.origin[1],
-                z: BELOW,
+                z: z + BELOW,
             }),
             orientation: Some(Quaternion {
                 x: 0.0,

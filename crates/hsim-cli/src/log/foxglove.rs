@@ -2,6 +2,7 @@
 //! (`foxglove::messages`) and sent in their protobuf encoding (docs/log-format.md). The SDK
 //! supplies each type's schema, a protobuf file descriptor set.
 
+use controllers::space::{Sphere, Vec3};
 use controllers::{Obstacle, Vec2};
 use foxglove::messages::{
     line_primitive, ArrowPrimitive, Color, CylinderPrimitive, Duration, FrameTransform,
@@ -31,8 +32,12 @@ pub fn yaw(heading: f64) -> Quaternion {
 }
 
 fn pose(x: f64, y: f64, heading: f64) -> Pose {
+    pose3(x, y, 0.0, heading)
+}
+
+fn pose3(x: f64, y: f64, z: f64, heading: f64) -> Pose {
     Pose {
-        position: Some(planar(x, y)),
+        position: Some(Vector3 { x, y, z }),
         orientation: Some(yaw(heading)),
     }
 }
@@ -66,19 +71,28 @@ fn disc(x: f64, y: f64, diameter: f64, height: f64, color: Color) -> CylinderPri
     }
 }
 
+fn ball(centre: Vec3, diameter: f64, color: Color) -> SpherePrimitive {
+    SpherePrimitive {
+        pose: Some(pose3(centre[0], centre[1], centre[2], 0.0)),
+        size: Some(Vector3 {
+            x: diameter,
+            y: diameter,
+            z: diameter,
+        }),
+        color: Some(color),
+    }
+}
+
+/// The source's marker on /world.
+fn source(target: Vec3) -> SpherePrimitive {
+    ball(target, 0.08, color(0.1, 0.7, 0.2, 1.0))
+}
+
 /// /world at `ns`: the source and the obstacles where they are then, in frame `map`.
 pub fn world(ns: u64, obstacles: &[Obstacle], target: Vec2) -> SceneUpdate {
     let t = ns as f64 * 1e-9;
     let mut e = entity(ns, "map", "world", false);
-    e.spheres.push(SpherePrimitive {
-        pose: Some(pose(target[0], target[1], 0.0)),
-        size: Some(Vector3 {
-            x: 0.08,
-            y: 0.08,
-            z: 0.08,
-        }),
-        color: Some(color(0.1, 0.7, 0.2, 1.0)),
-    });
+    e.spheres.push(source(Vec3::new(target[0], target[1], 0.0)));
     e.cylinders = obstacles
         .iter()
         .map(|o| {
@@ -87,6 +101,38 @@ pub fn world(ns: u64, obstacles: &[Obstacle], target: Vec2) -> SceneUpdate {
             disc(c[0], c[1], 2.0 * o.radius, 0.02, red)
         })
         .collect();
+    SceneUpdate {
+        deletions: vec![],
+        entities: vec![e],
+    }
+}
+
+/// /world in space (docs/model.md §10): the source and the spheres, in frame `map`, after the
+/// source's marker in the order of the scenario's `[[obstacles]]`.
+pub fn world3(ns: u64, spheres: &[Sphere], target: Vec3) -> SceneUpdate {
+    let mut e = entity(ns, "map", "world", false);
+    e.spheres.push(source(target));
+    let red = color(0.8, 0.2, 0.2, 0.9);
+    let balls = spheres.iter().map(|o| ball(o.center, 2.0 * o.radius, red));
+    e.spheres.extend(balls);
+    SceneUpdate {
+        deletions: vec![],
+        entities: vec![e],
+    }
+}
+
+/// /vehicle in space, in the frame "vehicle" (frame-locked): the vehicle's marker and the
+/// sensor ball of radius c.
+pub fn vehicle3(ns: u64, c: f64) -> SceneUpdate {
+    let mut e = entity(ns, "vehicle", "vehicle", true);
+    e.metadata.push(KeyValuePair {
+        key: "sensor_radius".into(),
+        value: format!("{c}"),
+    });
+    e.spheres
+        .push(ball(Vec3::zeros(), 0.03, color(1.0, 0.8, 0.1, 1.0)));
+    e.spheres
+        .push(ball(Vec3::zeros(), 2.0 * c, color(0.2, 0.5, 1.0, 0.25)));
     SceneUpdate {
         deletions: vec![],
         entities: vec![e],
@@ -129,20 +175,23 @@ pub fn frame_transform() -> FrameTransform {
     }
 }
 
-/// Sets `tf` to the vehicle at (x, y) with `heading` at `ns`.
+/// Sets `tf` to the vehicle at (x, y, z) with `heading` at `ns` (z = 0 in the plane).
 #[inline]
-pub fn set_frame_transform(tf: &mut FrameTransform, ns: u64, x: f64, y: f64, heading: f64) {
+pub fn set_frame_transform(tf: &mut FrameTransform, ns: u64, [x, y, z]: [f64; 3], heading: f64) {
     tf.timestamp = Some(timestamp(ns));
-    tf.translation = Some(planar(x, y));
+    tf.translation = Some(Vector3 { x, y, z });
     tf.rotation = Some(yaw(heading));
 }
 
-/// /trajectory: the decimated path in frame `map`.
-pub fn trajectory(ns: u64, path: &[(Vec2, f64)]) -> PosesInFrame {
+/// /trajectory: the decimated path of (x, y, z) and heading in frame `map`.
+pub fn trajectory(ns: u64, path: &[([f64; 3], f64)]) -> PosesInFrame {
     PosesInFrame {
         timestamp: Some(timestamp(ns)),
         frame_id: "map".into(),
-        poses: path.iter().map(|(p, h)| pose(p[0], p[1], *h)).collect(),
+        poses: path
+            .iter()
+            .map(|([x, y, z], h)| pose3(*x, *y, *z, *h))
+            .collect(),
     }
 }
 

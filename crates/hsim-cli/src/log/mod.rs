@@ -14,9 +14,9 @@ mod writer;
 
 pub use field::FieldArea;
 pub use trajectory::Trajectory;
-pub use writer::{Encoder, Header, McapSink, MessageSink, Topic, ENCODING};
+pub use writer::{Encoder, Header, McapSink, MessageSink, Topic, World, ENCODING};
 
-use controllers::{FlowLaw, JumpKind, Logic, Outcome, Snapshot, Snapshotter};
+use controllers::{JumpKind, Logic, Outcome, Snapshot, TakeSnapshot};
 use hybrid_core::{Observer, Sample, Termination};
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -90,8 +90,8 @@ const BATCH: usize = 1024;
 /// step at or after each sample time), every jump, and the first and last points, and hands
 /// them in batches to the writer thread. Batches are recycled: no allocation per sample once
 /// the first few exist.
-pub struct LogFront<'a, L> {
-    snap: Snapshotter<'a, L>,
+pub struct LogFront<S> {
+    snap: S,
     period: f64,
     /// Index of the next sample time and the time itself, (index) * period.
     next_sample: u64,
@@ -101,7 +101,7 @@ pub struct LogFront<'a, L> {
     recycled: Receiver<Vec<Record>>,
 }
 
-impl<L> LogFront<'_, L> {
+impl<S> LogFront<S> {
     fn push(&mut self, r: Record) {
         self.batch.push(r);
         if self.batch.len() >= BATCH {
@@ -131,7 +131,7 @@ impl<L> LogFront<'_, L> {
     }
 }
 
-impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for LogFront<'_, L> {
+impl<const N: usize, S: TakeSnapshot<N>> Observer<N, Logic, JumpKind> for LogFront<S> {
     fn on_start(&mut self, s: Sample<'_, N, Logic>) {
         self.push(Record::Sample(self.snap.take(s.time, s.x, s.d)));
         self.next_sample = 1;
@@ -177,11 +177,11 @@ pub type Finished<S> = Result<(S, Option<Outcome>), mcap::McapError>;
 
 /// Runs `simulate` with a [`LogFront`] (logging at `rate` samples per simulated second) while
 /// `log` encodes on a scoped thread; returns what `simulate` returned and the finished sink.
-pub fn with_background_log<'a, S, L, R>(
+pub fn with_background_log<S, T, R>(
     log: Encoder<S>,
-    snap: Snapshotter<'a, L>,
+    snap: T,
     rate: f64,
-    simulate: impl FnOnce(LogFront<'a, L>) -> R,
+    simulate: impl FnOnce(LogFront<T>) -> R,
 ) -> (R, Finished<S>)
 where
     S: MessageSink + Send,

@@ -60,6 +60,13 @@ const FIELDS: [(&str, i32, Type, &str); 13] = [
 /// The field number of the first extra state.
 pub const FIRST_EXTRA: u32 = 14;
 
+/// The field number of the height z, beyond every extra state's (14 to 14 + 47): in the
+/// schema of a run in space only, and on the wire only where z is not zero.
+pub const Z_FIELD: u32 = 64;
+
+/// The description of z.
+const Z_TEXT: &str = "Vehicle position z (m), in space";
+
 /// The fixed part of hsim.State on the wire (field numbers as in [`FIELDS`]); proto3, so zero
 /// values are not written and read back as zero.
 #[derive(Clone, PartialEq, Message)]
@@ -103,6 +110,9 @@ pub struct StateWire {
     /// Field 13.
     #[prost(double, tag = "13")]
     pub distance: f64,
+    /// Field 64 ([`Z_FIELD`]): z in space.
+    #[prost(double, tag = "64")]
+    pub z: f64,
 }
 
 fn field(name: &str, number: i32, ty: Type) -> FieldDescriptorProto {
@@ -130,10 +140,10 @@ fn comment(i: usize, text: &str) -> Location {
     }
 }
 
-/// The schema of hsim.State for a controller whose extra states are `names`: a serialised
-/// FileDescriptorSet holding hsim/State.proto and the google/protobuf/timestamp.proto it
-/// imports (taken from the SDK's own descriptors).
-pub fn schema(names: &[&str]) -> Vec<u8> {
+/// The schema of hsim.State for a controller whose extra states are `names`, with the field z
+/// for a run in `space`: a serialised FileDescriptorSet holding hsim/State.proto and the
+/// google/protobuf/timestamp.proto it imports (taken from the SDK's own descriptors).
+pub fn schema(names: &[&str], space: bool) -> Vec<u8> {
     let mut fields: Vec<FieldDescriptorProto> = FIELDS
         .iter()
         .map(|&(n, k, ty, _)| field(n, k, ty))
@@ -143,9 +153,14 @@ pub fn schema(names: &[&str]) -> Vec<u8> {
         .enumerate()
         .map(|(i, f)| comment(i, f.3))
         .collect();
+    if space {
+        fields.push(field("z", Z_FIELD as i32, Type::Double));
+        comments.push(comment(FIELDS.len(), Z_TEXT));
+    }
+    let first = fields.len();
     for (i, n) in names.iter().enumerate() {
         fields.push(field(n, FIRST_EXTRA as i32 + i as i32, Type::Double));
-        comments.push(comment(FIELDS.len() + i, "Controller state"));
+        comments.push(comment(first + i, "Controller state"));
     }
     let state = FileDescriptorProto {
         name: Some("hsim/State.proto".into()),
@@ -211,6 +226,7 @@ pub fn encode(ns: u64, s: &Snapshot, buf: &mut Vec<u8>) {
         signal: s.signal,
         localization: s.localization,
         distance: s.distance,
+        z: s.z,
     };
     // A Vec grows as needed: encoding into it cannot fail.
     let _ = wire.encode(buf);
@@ -233,6 +249,9 @@ pub struct StateSample {
     pub x: f64,
     /// Position.
     pub y: f64,
+    /// Height (0 in the plane).
+    #[serde(default)]
+    pub z: f64,
     /// Mode.
     pub q: u8,
     /// Obstacles handled.
@@ -252,6 +271,7 @@ impl StateSample {
             j: w.j,
             x: w.x,
             y: w.y,
+            z: w.z,
             q: w.q.min(255) as u8,
             p: w.p.min(255) as u8,
             c: w.c,
@@ -266,7 +286,7 @@ mod tests {
 
     /// (name, number, type) of every field of hsim.State in `schema(extra)`.
     fn fields(extra: &[&str]) -> Vec<(String, i32, i32)> {
-        let set = FileDescriptorSet::decode(&schema(extra)[..]).unwrap();
+        let set = FileDescriptorSet::decode(&schema(extra, false)[..]).unwrap();
         let file = set.file.iter().find(|f| f.package() == "hsim").unwrap();
         assert_eq!(file.dependency, ["google/protobuf/timestamp.proto"]);
         assert!(set
@@ -302,6 +322,7 @@ mod tests {
             signal: 2.0,
             localization: 3.0,
             distance: 4.0,
+            z: 0.0,
         };
         let bytes = wire.encode_to_vec();
         let mut buf = &bytes[..];

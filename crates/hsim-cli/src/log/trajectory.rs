@@ -3,7 +3,7 @@
 //! its encoder ([`crate::runner::RunOptions::trajectory`]); a log read back collects it from
 //! the file ([`crate::runlog::read_trajectory`]): both ways give the same numbers, to the bit.
 
-use super::state::{StateWire, FIRST_EXTRA};
+use super::state::{StateWire, FIRST_EXTRA, Z_FIELD};
 use super::{MessageSink, Topic};
 use mcap::McapError;
 use prost::encoding::{decode_key, skip_field, DecodeContext, WireType};
@@ -32,6 +32,8 @@ pub struct Trajectory {
     pub x: Vec<f64>,
     /// Position y (m).
     pub y: Vec<f64>,
+    /// Height z (m; 0 in the plane).
+    pub z: Vec<f64>,
     /// Heading (rad).
     pub heading: Vec<f64>,
     /// Mode q (1 below, 2 above).
@@ -71,6 +73,7 @@ impl Trajectory {
         self.j.push(w.j);
         self.x.push(w.x);
         self.y.push(w.y);
+        self.z.push(w.z);
         self.heading.push(w.heading);
         self.q.push(w.q);
         self.p.push(w.p);
@@ -102,7 +105,8 @@ fn extra_values(mut data: &[u8], n: usize) -> Result<Vec<f64>, prost::DecodeErro
     while !data.is_empty() {
         let (tag, wire) = decode_key(&mut data)?;
         let k = tag.wrapping_sub(FIRST_EXTRA) as usize;
-        if tag >= FIRST_EXTRA && wire == WireType::SixtyFourBit && data.len() >= 8 {
+        let extra = tag >= FIRST_EXTRA && tag != Z_FIELD;
+        if extra && wire == WireType::SixtyFourBit && data.len() >= 8 {
             let (v, rest) = data.split_at(8);
             if let Some(slot) = out.get_mut(k) {
                 *slot = f64::from_le_bytes(v.try_into().unwrap_or_default());
@@ -124,7 +128,7 @@ pub fn extra_names(schema: &[u8]) -> Result<Vec<String>, prost::DecodeError> {
         .filter(|f| f.package() == "hsim")
         .flat_map(|f| &f.message_type)
         .flat_map(|m| &m.field)
-        .filter(|f| f.number() >= FIRST_EXTRA as i32)
+        .filter(|f| f.number() >= FIRST_EXTRA as i32 && f.number() != Z_FIELD as i32)
         .map(|f| (f.number(), f.name().to_string()))
         .collect();
     fields.sort();
@@ -149,7 +153,7 @@ mod tests {
 
     #[test]
     fn extra_states_are_read_by_the_names_of_the_schema() {
-        let names = extra_names(&schema(&["xi_x", "xi_y"])).unwrap();
+        let names = extra_names(&schema(&["xi_x", "xi_y"], true)).unwrap();
         assert_eq!(names, ["xi_x", "xi_y"]);
         let mut traj = Trajectory::new(names);
         let wire = StateWire {

@@ -9,7 +9,8 @@ use super::foxglove::{self as fg, timestamp};
 use super::state;
 use super::{nanos, outcome_metadata, JumpSide, Record, HSIM_VERSION};
 use crate::scenario::LogCompression;
-use controllers::{JumpKind, Obstacle, Outcome, Signal, Snapshot, Vec2};
+use controllers::space::{Signal3, Sphere};
+use controllers::{JumpKind, Obstacle, Outcome, Signal, Snapshot};
 use foxglove::messages::{log::Level, FrameTransform, Grid, Log, PosesInFrame, SceneUpdate};
 use foxglove::Encode;
 use mcap::records::{MessageHeader, Metadata};
@@ -67,10 +68,13 @@ impl Topic {
     }
 
     /// The schema's name and data (a protobuf FileDescriptorSet); `extra` names the extra
-    /// fields of /state.
-    pub fn schema(self, extra: &[&str]) -> (String, Cow<'static, [u8]>) {
+    /// fields of /state, which has the field z for a run in `space`.
+    pub fn schema(self, extra: &[&str], space: bool) -> (String, Cow<'static, [u8]>) {
         let sdk = match self {
-            Topic::State => return (state::SCHEMA_NAME.into(), Cow::Owned(state::schema(extra))),
+            Topic::State => {
+                let schema = state::schema(extra, space);
+                return (state::SCHEMA_NAME.into(), Cow::Owned(schema));
+            }
             Topic::Tf => FrameTransform::get_schema(),
             Topic::World | Topic::Vehicle => SceneUpdate::get_schema(),
             Topic::Events => Log::get_schema(),
@@ -116,12 +120,8 @@ impl<A: MessageSink, B: MessageSink> MessageSink for (A, B) {
 pub struct Header<'a> {
     /// Names of the controller's extra states (the extra fields of /state).
     pub extra_names: Vec<&'static str>,
-    /// The obstacles and the source, drawn on /world.
-    pub obstacles: &'a [Obstacle],
-    /// The source at t = 0.
-    pub target: Vec2,
-    /// The signal: its field on /field, its moving source on /world.
-    pub signal: &'a Signal,
+    /// The obstacles and the signal, drawn on /world and /field.
+    pub world: World<'a>,
     /// Where /field samples the signal.
     pub field: FieldArea,
     /// The scenario file's name, for /events.
@@ -134,6 +134,62 @@ pub struct Header<'a> {
     pub compression: LogCompression,
 }
 
+impl Header<'_> {
+    /// The run is in space.
+    pub fn in_space(&self) -> bool {
+        matches!(self.world, World::Space { .. })
+    }
+}
+
+/// What /world and /field draw: a run's obstacles and signal.
+#[derive(Debug, Clone, Copy)]
+pub enum World<'a> {
+    /// In the plane: discs and the plane's signal (its source may move).
+    Plane {
+        /// The obstacles.
+        obstacles: &'a [Obstacle],
+        /// The signal.
+        signal: &'a Signal,
+    },
+    /// In space (docs/model.md §10): spheres and the signal in three variables.
+    Space {
+        /// The spheres.
+        spheres: &'a [Sphere],
+        /// The signal.
+        signal: &'a Signal3,
+    },
+}
+
+impl World<'_> {
+    /// /world at t = 0.
+    fn scene(&self) -> SceneUpdate {
+        match self {
+            World::Plane { obstacles, signal } => fg::world(0, obstacles, signal.target_at(0.0)),
+            World::Space { spheres, signal } => fg::world3(0, spheres, signal.target),
+        }
+    }
+
+    /// /field.
+    fn grid(&self, area: &FieldArea) -> Grid {
+        match self {
+            World::Plane { signal, .. } => field::grid(area, signal),
+            World::Space { signal, .. } => field::grid3(area, signal),
+        }
+    }
+
+    /// The obstacles and the signal when either moves (in the plane only).
+    fn moving(&self) -> Option<(Vec<Obstacle>, Signal)> {
+        match self {
+            World::Plane { obstacles, signal }
+                if obstacles.iter().any(Obstacle::moves) || signal.moves() =>
+            {
+                Some((obstacles.to_vec(), (*signal).clone()))
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Turns records into messages for a sink.
 pub struct Encoder<S> {
     sink: S,
@@ -144,13 +200,15 @@ pub struct Encoder<S> {
     /// Sensor radius last drawn on /vehicle.
     drawn_c: Option<f64>,
     /// The decimated path: (position, heading), every `path_stride`-th sample.
-    path: Vec<(Vec2, f64)>,
+    path: Vec<([f64; 3], f64)>,
     path_stride: u64,
     samples: u64,
     outcome: Option<Outcome>,
     /// With moving obstacles or a moving source: the obstacles and the signal, for /world at
     /// every sample, and the time /world was last sent.
     moving: Option<(Vec<Obstacle>, Signal, u64)>,
+    /// A run in space: /vehicle draws the sensor as a ball.
+    space: bool,
 }
 
 impl<S: MessageSink> Encoder<S> {
@@ -167,15 +225,11 @@ impl<S: MessageSink> Encoder<S> {
             path_stride: 1,
             samples: 0,
             outcome: None,
-            moving: (header.obstacles.iter().any(Obstacle::moves) || header.signal.moves())
-                .then(|| (header.obstacles.to_vec(), header.signal.clone(), 0)),
+            moving: header.world.moving().map(|(o, s)| (o, s, 0)),
+            space: header.in_space(),
         };
-        e.send(
-            Topic::World,
-            0,
-            &fg::world(0, header.obstacles, header.target),
-        )?;
-        e.send(Topic::Field, 0, &field::grid(&header.field, header.signal))?;
+        e.send(Topic::World, 0, &header.world.scene())?;
+        e.send(Topic::Field, 0, &header.world.grid(&header.field))?;
         Ok(e)
     }
 
@@ -214,16 +268,21 @@ impl<S: MessageSink> Encoder<S> {
         self.sink.message(Topic::State, ns, &self.buf)?;
         // Taken out and put back, so that its frame names are not allocated again.
         let mut tf = std::mem::take(&mut self.tf);
-        fg::set_frame_transform(&mut tf, ns, s.position[0], s.position[1], s.heading);
+        let at = [s.position[0], s.position[1], s.z];
+        fg::set_frame_transform(&mut tf, ns, at, s.heading);
         let sent = self.send(Topic::Tf, ns, &tf);
         self.tf = tf;
         sent?;
         self.move_world(ns)?;
         if self.drawn_c != Some(s.c) {
-            self.send(Topic::Vehicle, ns, &fg::vehicle(ns, s.c))?;
+            let scene = match self.space {
+                true => fg::vehicle3(ns, s.c),
+                false => fg::vehicle(ns, s.c),
+            };
+            self.send(Topic::Vehicle, ns, &scene)?;
             self.drawn_c = Some(s.c);
         }
-        self.keep_pose(s.position, s.heading);
+        self.keep_pose(at, s.heading);
         self.last_logged = Some((ns, s.time.j));
         Ok(())
     }
@@ -245,7 +304,7 @@ impl<S: MessageSink> Encoder<S> {
 
     /// Every `path_stride`-th sample goes into the path; when it is full, every other pose is
     /// dropped and the stride doubles.
-    fn keep_pose(&mut self, pos: Vec2, heading: f64) {
+    fn keep_pose(&mut self, pos: [f64; 3], heading: f64) {
         if self.samples.is_multiple_of(self.path_stride) {
             if self.path.len() == TRAJECTORY_POSES {
                 let mut k = 0;
@@ -336,7 +395,7 @@ impl<W: Write + Seek> McapSink<W> {
         let mut channels = [0u16; Topic::ALL.len()];
         let mut schema_ids: BTreeMap<String, u16> = BTreeMap::new();
         for topic in Topic::ALL {
-            let (name, data) = topic.schema(&header.extra_names);
+            let (name, data) = topic.schema(&header.extra_names, header.in_space());
             let id = match schema_ids.get(&name) {
                 Some(id) => *id,
                 None => {

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 mod ensemble;
 mod field;
 mod panels;
+mod space;
 mod sweep;
 pub use panels::{window as time_window, TimeRange};
 pub use sweep::plot_sweep;
@@ -49,11 +50,11 @@ struct Track {
     points: Vec<(f64, f64)>,
 }
 
-fn geometry(log: &RunLog) -> Geometry {
-    let p = &log.parameters;
+fn geometry(log: &RunLog) -> Option<Geometry> {
+    let p = log.parameters.plane()?;
     let t_end = log.states.last().map_or(0.0, |s| s.t);
     let xy = |v: &controllers::Vec2| [v[0], v[1]];
-    Geometry {
+    Some(Geometry {
         obstacles: p
             .obstacles
             .iter()
@@ -77,7 +78,7 @@ fn geometry(log: &RunLog) -> Geometry {
         c0: p.sensor.c0,
         release: p.sensor.release,
         delta: p.barrier.delta,
-    }
+    })
 }
 
 /// The time of the sample nearest to obstacle `o` where it was then (0 for an obstacle that
@@ -247,7 +248,7 @@ pub const MAX_PLOTTED: f64 = 1e6;
 fn drawable(states: &mut Vec<StateSample>) -> usize {
     let before = states.len();
     states.retain(|s| {
-        [s.t, s.x, s.y, s.c, s.distance]
+        [s.t, s.x, s.y, s.z, s.c, s.distance]
             .iter()
             .all(|v| v.is_finite() && v.abs() <= MAX_PLOTTED)
     });
@@ -275,8 +276,13 @@ fn draw(
         .unwrap_or_else(|| logs.iter().map(RunLog::name).collect::<Vec<_>>().join(", "));
     let root = root.titled(&title, ("sans-serif", 22)).map_err(draw_err)?;
     let (left, right) = root.split_horizontally(700);
-    let geos: Vec<Geometry> = logs.iter().map(geometry).collect();
-    draw_plane(&left, logs, &geos, opts)?;
+    match logs.iter().any(|l| l.parameters.plane().is_none()) {
+        true => space::draw_space(&left, logs)?,
+        false => {
+            let geos: Vec<Geometry> = logs.iter().filter_map(geometry).collect();
+            draw_plane(&left, logs, &geos, opts)?;
+        }
+    }
     panels::draw_panels(&right, logs, states, win)?;
     root.present().map_err(draw_err)
 }
@@ -364,7 +370,10 @@ fn draw_plane(
         .build_cartesian_2d(xr.clone(), yr.clone())
         .map_err(draw_err)?;
     if !opts.no_field {
-        let signal = &logs[0].parameters.signal;
+        let Some(p) = logs[0].parameters.plane() else {
+            return Err("the field is drawn for runs in the plane".into());
+        };
+        let signal = &p.signal;
         field::draw_field(&mut plane, signal, geos[0].t_end, &xr, &yr)?;
     }
     draw_mesh(&mut plane)?;

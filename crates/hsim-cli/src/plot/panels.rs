@@ -71,7 +71,7 @@ pub fn window(range: TimeRange, logs: &[RunLog]) -> (f64, f64) {
 /// When a run has settled: after its last jump and the last sample farther from the source
 /// than the outcome's tolerance; None if it ends far from the source.
 fn settling_time(log: &RunLog) -> Option<f64> {
-    let tol = log.parameters.outcome.tolerance;
+    let tol = log.parameters.outcome().tolerance;
     let last = log.states.last()?;
     if last.distance > tol {
         return None;

@@ -128,6 +128,10 @@ fn check_keys(
     let Some(k) = gains.keys().find(|k| !allowed.contains(k)) else {
         return Ok(());
     };
+    if k == "a_z" {
+        let m = "applies to a scenario in space, whose points have three coordinates";
+        return Err(ParamError::new("controller.a_z", m));
+    }
     let of_some_law = [
         fields_of(&PointMassParams::default()),
         fields_of(&UnicycleParams::default()),
@@ -259,6 +263,14 @@ impl Gains {
         })
     }
 
+    /// The point-mass law's gains (None for another law).
+    pub fn point_mass(&self) -> Option<&PointMassParams> {
+        match &self.params {
+            Params::PointMass(p) => Some(p),
+            _ => None,
+        }
+    }
+
     /// The dither frequency of a dithered law (None for DES).
     pub fn omega(&self) -> Option<f64> {
         match &self.params {
@@ -341,6 +353,11 @@ impl schemars::JsonSchema for ControllerTable {
             "enum": [1, 2]
         });
         props.insert("q0".into(), q0);
+        let a_z = serde_json::json!({
+            "description": "In space: amplitude of the vertical dither (m, default a; docs/model.md (10.4))",
+            "type": "number"
+        });
+        props.insert("a_z".into(), a_z);
         let laws = [
             properties_of::<PointMassParams>(g),
             properties_of::<UnicycleParams>(g),

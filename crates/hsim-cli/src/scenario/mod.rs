@@ -6,6 +6,7 @@ mod controller;
 mod file;
 mod integrator;
 mod locate;
+pub mod space;
 
 pub use controller::Controller;
 pub use file::{
@@ -13,9 +14,10 @@ pub use file::{
     PriorityRule, ScenarioFile, VehicleKind, VehicleTable,
 };
 pub use locate::{toml_error, Locator};
+pub use space::{Dimension, Space, SpaceFile};
 
 use crate::Error;
-use controllers::{Mode, OutcomeParams, ParamError, PhaseNoise, Setting, Vec2, Work};
+use controllers::{Mode, OutcomeParams, ParamError, PhaseNoise, Sampling, Setting, Vec2, Work};
 use hybrid_core::SimConfig;
 use std::path::{Path, PathBuf};
 
@@ -28,6 +30,28 @@ pub struct Scenario {
     pub path: PathBuf,
     /// The scenario as given, attached to the log.
     pub source: Source,
+    /// What runs: a vehicle in the plane or in space, with its setting.
+    pub system: System,
+    /// Engine settings.
+    pub sim: SimConfig,
+    /// Outcome settings.
+    pub outcome: OutcomeParams,
+    /// Log settings.
+    pub log: LogSpec,
+}
+
+/// What a scenario runs: in the plane (docs/model.md §1-§9) or in space (§10).
+#[derive(Debug, Clone)]
+pub enum System {
+    /// Points [x, y].
+    Plane(Box<Plane>),
+    /// Points [x, y, z].
+    Space(Box<Space>),
+}
+
+/// A scenario in the plane, validated.
+#[derive(Debug, Clone)]
+pub struct Plane {
     /// The controller and its gains.
     pub controller: Controller,
     /// Environment, sensing, barrier, hysteresis and perturbation.
@@ -36,14 +60,42 @@ pub struct Scenario {
     pub start: Vec2,
     /// Initial mode.
     pub q0: Mode,
-    /// Engine settings.
-    pub sim: SimConfig,
-    /// Outcome settings.
-    pub outcome: OutcomeParams,
-    /// Log settings.
-    pub log: LogSpec,
     /// Every parameter with its default filled in: recorded in the log's metadata.
     pub resolved: ScenarioFile,
+}
+
+impl Scenario {
+    /// The scenario in the plane (None in space).
+    pub fn plane(&self) -> Option<&Plane> {
+        match &self.system {
+            System::Plane(p) => Some(p),
+            System::Space(_) => None,
+        }
+    }
+
+    /// The scenario in space (None in the plane).
+    pub fn space(&self) -> Option<&Space> {
+        match &self.system {
+            System::Space(s) => Some(s),
+            System::Plane(_) => None,
+        }
+    }
+
+    /// Every parameter with its default filled in, as JSON (the log's metadata `parameters`).
+    pub fn resolved_json(&self) -> serde_json::Result<String> {
+        match &self.system {
+            System::Plane(p) => serde_json::to_string(&p.resolved),
+            System::Space(s) => serde_json::to_string(&s.resolved),
+        }
+    }
+
+    /// Every parameter with its default filled in, as a TOML table.
+    pub fn resolved_table(&self) -> Result<toml::Table, toml::ser::Error> {
+        match &self.system {
+            System::Plane(p) => toml::Table::try_from(&p.resolved),
+            System::Space(s) => toml::Table::try_from(&s.resolved),
+        }
+    }
 }
 
 /// The text of a scenario as it was given.
@@ -119,18 +171,36 @@ pub fn load(path: &Path) -> Result<Scenario, Error> {
 
 /// Parses and validates scenario text; `path` names it in errors and gives the default name.
 pub fn parse(path: &Path, text: &str) -> Result<Scenario, Error> {
-    let file: ScenarioFile = reading_files_beside(path, || toml::from_str(text))
-        .map_err(|e| toml_error(path, text, &e))?;
     let loc = Locator::new(path, text);
-    build(file, path, Source::Text(text.to_string())).map_err(|e| loc.error(&e.field, e.reason))
+    let table: toml::Table = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    let located = |e: ParamError| loc.error(&e.field, e.reason);
+    let source = Source::Text(text.to_string());
+    match space::dimension(&table).map_err(located)? {
+        Dimension::Plane => {
+            let file: ScenarioFile = reading_files_beside(path, || toml::from_str(text))
+                .map_err(|e| toml_error(path, text, &e))?;
+            build(file, path, source).map_err(located)
+        }
+        Dimension::Space => {
+            let file: SpaceFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+            build_space(file, path, source).map_err(located)
+        }
+    }
 }
 
 /// Validates a scenario given as a TOML table (a sweep's run): errors name the key only.
 pub fn from_table(table: toml::Table, origin: &Path) -> Result<Scenario, ParamError> {
+    if space::dimension(&table)? == Dimension::Space {
+        let file: SpaceFile = match toml::Value::Table(table.clone()).try_into() {
+            Ok(f) => f,
+            Err(e) => return Err(type_error::<SpaceFile>(&table, &e)),
+        };
+        return build_space(file, origin, Source::Table(table));
+    }
     let read = || toml::Value::Table(table.clone()).try_into();
     let file: ScenarioFile = match reading_files_beside(origin, read) {
         Ok(f) => f,
-        Err(e) => return Err(type_error(&table, &e)),
+        Err(e) => return Err(type_error::<ScenarioFile>(&table, &e)),
     };
     build(file, origin, Source::Table(table))
 }
@@ -143,12 +213,15 @@ fn reading_files_beside<T>(path: &Path, read: impl FnOnce() -> T) -> T {
 
 /// The type error `e` of `table`, with the key it is at: a table's own errors carry no place,
 /// so the table is read again as text, whose errors do.
-fn type_error(table: &toml::Table, e: &toml::de::Error) -> ParamError {
+fn type_error<F: serde::de::DeserializeOwned>(
+    table: &toml::Table,
+    e: &toml::de::Error,
+) -> ParamError {
     let message = e.message().trim().to_string();
     let Ok(text) = toml::to_string(table) else {
         return ParamError::new("", message);
     };
-    match toml::from_str::<ScenarioFile>(&text) {
+    match toml::from_str::<F>(&text) {
         Err(e) => match toml_error(Path::new(""), &text, &e) {
             Error::Invalid { at, message } => ParamError::new(at.key, message),
             other => ParamError::new("", other.to_string()),
@@ -158,8 +231,8 @@ fn type_error(table: &toml::Table, e: &toml::de::Error) -> ParamError {
 }
 
 /// The run name: given, or the file's stem; a plain file name.
-fn run_name(file: &ScenarioFile, path: &Path) -> Result<String, ParamError> {
-    let name = match &file.name {
+fn run_name(given: Option<&String>, path: &Path) -> Result<String, ParamError> {
+    let name = match given {
         Some(n) => n.clone(),
         None => path
             .file_stem()
@@ -186,14 +259,15 @@ fn run_name(file: &ScenarioFile, path: &Path) -> Result<String, ParamError> {
 
 /// The run's steps and samples within `integrator.max_steps` ([`Work`]); the error gives the
 /// log's size too.
-fn check_work(file: &ScenarioFile, sim: &SimConfig) -> Result<(), ParamError> {
-    let work = Work::plan(sim, file.sampling.as_ref());
+fn check_work(
+    sampling: Option<&Sampling>,
+    log: &LogSpec,
+    sim: &SimConfig,
+) -> Result<(), ParamError> {
+    let work = Work::plan(sim, sampling);
     work.check(sim).map_err(|e| {
-        let log_mb = log_samples(&file.log, sim) * LOG_SAMPLE_BYTES * 1e-6;
-        let log = format!(
-            "a log of about {log_mb:.3e} MB at log.rate = {}",
-            file.log.rate
-        );
+        let log_mb = log_samples(log, sim) * LOG_SAMPLE_BYTES * 1e-6;
+        let log = format!("a log of about {log_mb:.3e} MB at log.rate = {}", log.rate);
         ParamError::new(e.field, format!("{} ({log})", e.reason))
     })
 }
@@ -227,7 +301,7 @@ fn check_log(log: &LogSpec, sim: &SimConfig) -> Result<(), ParamError> {
 
 /// Checks every table of `file` and builds the scenario.
 fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario, ParamError> {
-    let name = run_name(&file, path)?;
+    let name = run_name(file.name.as_ref(), path)?;
     hybrid_core::param::positive("t_final", file.t_final)?;
     let v = &file.vehicle;
     hybrid_core::param::finite("vehicle.start", v.start.as_slice())?;
@@ -248,7 +322,7 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
             sim.j_max = sim.j_max.saturating_add(samples as u64 + 1);
         }
     }
-    check_work(&file, &sim)?;
+    check_work(file.sampling.as_ref(), &file.log, &sim)?;
     let controller = gains.law(&sim.integrator, v.heading)?;
     let controller = match &file.dither {
         None => controller,
@@ -296,18 +370,49 @@ fn build(mut file: ScenarioFile, path: &Path, source: Source) -> Result<Scenario
     let (start, q0) = (v.start, gains.q0);
     file.name = Some(name.clone());
     file.controller = gains.resolved;
-    Ok(Scenario {
-        name,
-        path: path.to_path_buf(),
-        source,
+    let (outcome, log) = (file.outcome, file.log);
+    let plane = Plane {
         controller,
         setting,
         start,
         q0,
-        sim,
-        outcome: file.outcome,
-        log: file.log,
         resolved: file,
+    };
+    Ok(Scenario {
+        name,
+        path: path.to_path_buf(),
+        source,
+        system: System::Plane(Box::new(plane)),
+        sim,
+        outcome,
+        log,
+    })
+}
+
+/// Checks a scenario file in space and builds the scenario (docs/model.md §10).
+fn build_space(mut file: SpaceFile, path: &Path, source: Source) -> Result<Scenario, ParamError> {
+    let name = run_name(file.name.as_ref(), path)?;
+    hybrid_core::param::positive("t_final", file.t_final)?;
+    if file.obstacles.len() > MAX_OBSTACLES {
+        let m = format!(
+            "{} obstacles; at most {MAX_OBSTACLES}",
+            file.obstacles.len()
+        );
+        return Err(ParamError::new("obstacles", m));
+    }
+    file.name = Some(name.clone());
+    let (outcome, log) = (file.outcome, file.log);
+    let (space, sim) = space::build(file, integrator::build)?;
+    check_work(None, &log, &sim)?;
+    check_log(&log, &sim)?;
+    Ok(Scenario {
+        name,
+        path: path.to_path_buf(),
+        source,
+        system: System::Space(Box::new(space)),
+        sim,
+        outcome,
+        log,
     })
 }
 

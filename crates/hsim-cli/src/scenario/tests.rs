@@ -15,8 +15,8 @@ const BASE: &str = "t_final = 10.0\n\n[controller]\nomega = 1000.0\n\n[[obstacle
 fn defaults_fill_a_minimal_file() {
     let s = parse(Path::new("dir/min.toml"), "t_final = 5.0\n").unwrap();
     assert_eq!(s.name, "min");
-    assert_eq!(s.start, Vec2::new(-0.5, 0.5));
-    assert_eq!(s.setting.obstacles.len(), 0);
+    assert_eq!(s.plane().unwrap().start, Vec2::new(-0.5, 0.5));
+    assert_eq!(s.plane().unwrap().setting.obstacles.len(), 0);
     match s.sim.integrator {
         Integrator::Rk4 { h } => {
             assert!((h - std::f64::consts::TAU / 1000.0 / 32.0).abs() < 1e-18)
@@ -24,8 +24,11 @@ fn defaults_fill_a_minimal_file() {
         other => panic!("{other:?}"),
     }
     assert_eq!(s.log.rate, 100.0);
-    assert_eq!(s.resolved.hysteresis.mu, 1.1);
-    assert_eq!(s.resolved.controller.gains["k"].as_float(), Some(0.002));
+    assert_eq!(s.plane().unwrap().resolved.hysteresis.mu, 1.1);
+    assert_eq!(
+        s.plane().unwrap().resolved.controller.gains["k"].as_float(),
+        Some(0.002)
+    );
 }
 
 #[test]
@@ -111,7 +114,7 @@ fn des_defaults_and_poor_data() {
     )
     .unwrap();
     assert!(matches!(s.sim.integrator, Integrator::Dopri5(_)));
-    match &s.controller {
+    match &s.plane().unwrap().controller {
         Controller::Des(p, data) => {
             assert_eq!((p.order, data.len()), (4, 25));
             assert!((p.scale() - 5.0 / 2f64.sqrt()).abs() < 1e-12);

@@ -15,6 +15,7 @@ use crate::runner::{with_law, WithLaw};
 use crate::scenario::Scenario;
 use crate::{progress, Error};
 use controllers::{run, FlowLaw, HybridController, JumpKind, Logic, Outcome, Vec2};
+use hybrid_core::ParamError;
 use hybrid_core::{Observer, Quiet, Sample, Termination};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -127,9 +128,13 @@ impl Target {
             None => sweep.run(&sweep.point(0), sweep.limit.as_ref().map(|(_, l)| l.low))?,
         };
         let sc = &first.scenario;
+        let Some(plane) = sc.plane() else {
+            let m = "an ensemble view draws runs in the plane; this sweep's are in space";
+            return Err(Error::invalid(&sc.path, 0, "mcap_ensemble", m));
+        };
         let header = EnsembleHeader {
-            obstacles: &sc.setting.obstacles,
-            target: sc.setting.signal.target_at(0.0),
+            obstacles: &plane.setting.obstacles,
+            target: plane.setting.signal.target_at(0.0),
             metadata: sweep_metadata(sweep, rows.len(), shard),
             sweep_text: sweep.text(),
             compression: sc.log.compression,
@@ -353,8 +358,10 @@ fn trace_law<const N: usize, L: FlowLaw<N>>(
     stop: &AtomicBool,
 ) -> Result<Traced, Error> {
     let param_error = |e: hybrid_core::ParamError| Error::invalid(&sc.path, 0, e.field, e.reason);
-    let ctrl =
-        HybridController::new(law, sc.setting.clone(), sc.start, sc.q0).map_err(param_error)?;
+    let p = sc
+        .plane()
+        .ok_or_else(|| param_error(ParamError::new("", "not in the plane")))?;
+    let ctrl = HybridController::new(law, p.setting.clone(), p.start, p.q0).map_err(param_error)?;
     let mut rec = PathRecorder::new(&ctrl, sc.log.rate, stop);
     let (outcome, _) =
         run::<N, _, _>(&ctrl, &sc.sim, &sc.outcome, &mut rec).map_err(param_error)?;

@@ -104,6 +104,8 @@ impl Default for LiveOptions {
 /// The log's channels as served, with the extra /state fields their schemas were made for.
 struct Channels {
     extra: Vec<&'static str>,
+    /// /state has the field z (a run in space).
+    space: bool,
     list: Vec<Arc<RawChannel>>,
 }
 
@@ -231,14 +233,22 @@ impl LiveView {
     /// The sink of a run whose /state has the extra fields `extra`, into the channels of the
     /// run before if their schemas fit, else new ones (the first time, once a client
     /// subscribes); [`LiveView::play`] sends what it takes.
-    pub fn sink(&self, extra: &[&'static str]) -> Result<LiveSink<'_>, foxglove::FoxgloveError> {
+    pub fn sink(
+        &self,
+        extra: &[&'static str],
+        space: bool,
+    ) -> Result<LiveSink<'_>, foxglove::FoxgloveError> {
         let mut slot = self.channels.lock().unwrap_or_else(|e| e.into_inner());
         let first = slot.is_none();
-        if slot.as_ref().is_none_or(|c| c.extra != extra) {
+        if slot
+            .as_ref()
+            .is_none_or(|c| c.extra != extra || c.space != space)
+        {
             *slot = None; // the old channels close before the new ones open
             *slot = Some(Channels {
                 extra: extra.to_vec(),
-                list: self.open_channels(extra)?,
+                space,
+                list: self.open_channels(extra, space)?,
             });
         }
         drop(slot);
@@ -274,10 +284,11 @@ impl LiveView {
     fn open_channels(
         &self,
         extra: &[&str],
+        space: bool,
     ) -> Result<Vec<Arc<RawChannel>>, foxglove::FoxgloveError> {
         let mut channels = Vec::with_capacity(Topic::ALL.len());
         for topic in Topic::ALL {
-            let (name, data) = topic.schema(extra);
+            let (name, data) = topic.schema(extra, space);
             let ch = ChannelBuilder::new(topic.name())
                 .context(&self.context)
                 .message_encoding(ENCODING)

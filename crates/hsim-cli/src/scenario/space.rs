@@ -1,0 +1,315 @@
+//! Scenarios in space (docs/scenario-format.md, "Scenarios in space"; docs/model.md §10): a
+//! file whose points have three coordinates. The tables are the plane's where the plane's
+//! types apply (sensor, hysteresis, barrier, integrator, outcome, log); the signal, the
+//! spheres and the tube perturbation have their own, built into the library's types, which
+//! check them.
+
+use super::controller::Gains;
+use super::file::{ControllerKind, ControllerTable, IntegratorTable, LogSpec, VehicleKind};
+use controllers::space::{
+    Field3, PointMass3Esc, PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Tube, Vec3,
+};
+use controllers::{Barrier, Hysteresis, OutcomeParams, ParamError, Sensor};
+use hybrid_core::SimConfig;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Whether a scenario is in the plane or in space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dimension {
+    /// Points [x, y].
+    Plane,
+    /// Points [x, y, z].
+    Space,
+}
+
+/// The keys whose values are points, as (table, key): `obstacles` is a list of tables.
+const POINT_KEYS: [(&str, &str); 4] = [
+    ("vehicle", "start"),
+    ("signal", "target"),
+    ("perturbation", "center"),
+    ("obstacles", "center"),
+];
+
+/// Every point of `table` with its dotted key and its number of coordinates (arrays only; a
+/// value of another type is the loader's error).
+fn points(table: &toml::Table) -> Vec<(String, usize)> {
+    let mut out = Vec::new();
+    for (t, k) in POINT_KEYS {
+        match table.get(t) {
+            Some(toml::Value::Table(sub)) => {
+                if let Some(toml::Value::Array(a)) = sub.get(k) {
+                    out.push((format!("{t}.{k}"), a.len()));
+                }
+            }
+            Some(toml::Value::Array(list)) => {
+                for (i, o) in list.iter().enumerate() {
+                    if let Some(toml::Value::Array(a)) = o.get(k) {
+                        out.push((format!("{t}[{i}].{k}"), a.len()));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The dimension of the scenario `table`: space when its points have three coordinates, the
+/// plane otherwise (no points: the plane's defaults). Points of two coordinates beside points of
+/// three are an error naming the first point of the fewer kind (of the later kind on a tie),
+/// and a point of the other.
+pub fn dimension(table: &toml::Table) -> Result<Dimension, ParamError> {
+    let pts: Vec<(String, usize)> = points(table)
+        .into_iter()
+        .filter(|(_, n)| matches!(n, 2 | 3))
+        .collect();
+    let count = |n: usize| pts.iter().filter(|(_, m)| *m == n).count();
+    let Some((_, first)) = pts.first() else {
+        return Ok(Dimension::Plane);
+    };
+    let most = match count(3).cmp(&count(2)) {
+        std::cmp::Ordering::Greater => 3,
+        std::cmp::Ordering::Less => 2,
+        std::cmp::Ordering::Equal => *first,
+    };
+    if let Some((at, m)) = pts.iter().find(|(_, m)| *m != most) {
+        let (other, _) = pts.iter().find(|(_, m)| *m == most).unwrap_or(&pts[0]);
+        let msg = format!(
+            "has {m} coordinates but {other} has {most}: every point of a scenario is in the \
+             plane ([x, y]) or every one in space ([x, y, z])"
+        );
+        return Err(ParamError::new(at.clone(), msg));
+    }
+    Ok(match most {
+        3 => Dimension::Space,
+        _ => Dimension::Plane,
+    })
+}
+
+/// A scenario file in space: the plane's tables where they apply.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpaceFile {
+    /// Run name (default: the file's stem).
+    pub name: Option<String>,
+    /// Horizon (s).
+    pub t_final: f64,
+    /// `[vehicle]`.
+    pub vehicle: Vehicle3Table,
+    /// `[controller]`: the plane's point-mass gains and `a_z`.
+    #[serde(default)]
+    pub controller: ControllerTable,
+    /// `[signal]`.
+    pub signal: Signal3Table,
+    /// `[[obstacles]]`: spheres.
+    #[serde(default)]
+    pub obstacles: Vec<SphereTable>,
+    /// `[sensor]`.
+    #[serde(default)]
+    pub sensor: Sensor,
+    /// `[hysteresis]`.
+    #[serde(default)]
+    pub hysteresis: Hysteresis,
+    /// `[barrier]`.
+    #[serde(default)]
+    pub barrier: Barrier,
+    /// `[perturbation]`: the tube signal (10.7).
+    #[serde(default)]
+    pub perturbation: TubeTable,
+    /// `[integrator]`.
+    #[serde(default)]
+    pub integrator: IntegratorTable,
+    /// `[outcome]`.
+    #[serde(default)]
+    pub outcome: OutcomeParams,
+    /// `[log]`.
+    #[serde(default)]
+    pub log: LogSpec,
+}
+
+/// `[vehicle]` in space.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle3Table {
+    /// The vehicle: in space, the point mass of docs/model.md §10.3.
+    #[serde(default)]
+    pub kind: VehicleKind,
+    /// Start x0 (m).
+    pub start: [f64; 3],
+}
+
+/// The fields of J in space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Field3Kind {
+    /// J(x) = |x - x*|^2.
+    #[default]
+    Quadratic,
+    /// J(x) = A (1 - exp(-|x - x*|^2 / (2 s^2))).
+    Gaussian,
+}
+
+/// `[signal]` in space (docs/model.md (10.1)).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Signal3Table {
+    /// The field.
+    #[serde(default)]
+    pub kind: Field3Kind,
+    /// The source x* (m).
+    pub target: [f64; 3],
+    /// A of the Gaussian (default 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<f64>,
+    /// s of the Gaussian (m, default 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+}
+
+impl Signal3Table {
+    /// The library's signal; a Gaussian's key on a quadratic is an error.
+    fn signal(&self) -> Result<Signal3, ParamError> {
+        let field = match self.kind {
+            Field3Kind::Quadratic => {
+                let key = [("amplitude", self.amplitude), ("width", self.width)]
+                    .into_iter()
+                    .find(|(_, v)| v.is_some());
+                if let Some((k, _)) = key {
+                    let m = "applies to kind = \"gaussian\"";
+                    return Err(ParamError::new(format!("signal.{k}"), m));
+                }
+                Field3::Quadratic
+            }
+            Field3Kind::Gaussian => Field3::Gaussian {
+                amplitude: self.amplitude.unwrap_or(1.0),
+                width: self.width.unwrap_or(1.0),
+            },
+        };
+        Ok(Signal3 {
+            field,
+            target: Vec3::from(self.target),
+        })
+    }
+}
+
+/// `[[obstacles]]` in space: a sphere standing still.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SphereTable {
+    /// Centre (m).
+    pub center: [f64; 3],
+    /// Radius b > 0 (m).
+    pub radius: f64,
+}
+
+/// The reading of the adversarial signal in space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TubeShape {
+    /// The line-holding signal of docs/model.md (10.7).
+    #[default]
+    Tube,
+}
+
+/// `[perturbation]` in space: the tube signal (10.7), subtracted from the velocity.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct TubeTable {
+    /// epsilon >= 0 (0: none).
+    pub epsilon: f64,
+    /// A point of the tube's axis, which runs along x1 (m).
+    pub center: [f64; 3],
+    /// The tube's radius h > 0 (m).
+    pub half_width: f64,
+    /// The reading: `tube`.
+    pub shape: TubeShape,
+}
+
+impl Default for TubeTable {
+    fn default() -> Self {
+        let t = Tube::default();
+        Self {
+            epsilon: t.epsilon,
+            center: t.center.into(),
+            half_width: t.half_width,
+            shape: TubeShape::Tube,
+        }
+    }
+}
+
+/// A scenario in space, validated: the controller and what the run needs.
+#[derive(Debug, Clone)]
+pub struct Space {
+    /// The law joined to its setting, start and initial mode.
+    pub controller: SpaceController,
+    /// Every parameter with its default filled in: recorded in the log's metadata.
+    pub resolved: SpaceFile,
+}
+
+/// The law's gains: the plane's point-mass keys, and `a_z` (default a).
+fn law(table: &ControllerTable) -> Result<(Gains, f64), ParamError> {
+    if table.kind == Some(ControllerKind::Des) {
+        let m = "in space the laws are hybrid_esc and smooth_esc (docs/model.md §10.3)";
+        return Err(ParamError::new("controller.kind", m));
+    }
+    let mut plane = table.clone();
+    let a_z = plane.gains.remove("a_z");
+    let gains = Gains::parse(VehicleKind::PointMass, &plane)?;
+    let a_z = match a_z {
+        None => gains.point_mass().map_or(0.0, |p| p.a),
+        Some(v) => v
+            .as_float()
+            .or(v.as_integer().map(|i| i as f64))
+            .ok_or_else(|| ParamError::new("controller.a_z", "must be a number"))?,
+    };
+    Ok((gains, a_z))
+}
+
+/// Checks `file` and builds the scenario in space with engine settings `sim` (built by the
+/// caller from `[integrator]` and the gains' dither).
+pub(super) fn build(
+    mut file: SpaceFile,
+    sim_of: impl FnOnce(&IntegratorTable, f64, Option<f64>) -> Result<SimConfig, ParamError>,
+) -> Result<(Space, SimConfig), ParamError> {
+    if file.vehicle.kind != VehicleKind::PointMass {
+        let m = "in space the vehicle is the point mass (docs/model.md §10.3)";
+        return Err(ParamError::new("vehicle.kind", m));
+    }
+    let (gains, a_z) = law(&file.controller)?;
+    let plane = *gains
+        .point_mass()
+        .ok_or_else(|| ParamError::new("controller.kind", "a point-mass law"))?;
+    let sim = sim_of(&file.integrator, file.t_final, gains.omega())?;
+    let params = PointMass3Params { plane, a_z };
+    let law = PointMass3Esc::new(params, &sim.integrator).map_err(|e| e.within("controller"))?;
+    let p = &file.perturbation;
+    let setting = Setting3 {
+        signal: file.signal.signal()?,
+        obstacles: (file.obstacles.iter())
+            .map(|o| Sphere::new(Vec3::from(o.center), o.radius))
+            .collect(),
+        sensor: file.sensor,
+        hysteresis: file.hysteresis,
+        barrier: file.barrier,
+        localization: gains.localization,
+        perturbation: Tube {
+            epsilon: p.epsilon,
+            center: Vec3::from(p.center),
+            half_width: p.half_width,
+        },
+    };
+    let start = Vec3::from(file.vehicle.start);
+    let controller = SpaceController::new(law, setting, start, gains.q0)?;
+    file.outcome.validate().map_err(|e| e.within("outcome"))?;
+    let mut resolved = gains.resolved.clone();
+    resolved.gains.insert("a_z".into(), toml::Value::Float(a_z));
+    file.controller = resolved;
+    Ok((
+        Space {
+            controller,
+            resolved: file,
+        },
+        sim,
+    ))
+}
