@@ -20,6 +20,10 @@ foxglove-schemas-protobuf, generated from the same .proto files as the npm @foxg
   timestamp field equals its message's log time, and /state and /tf agree on the position at
   each time;
 - the field: /field, when present, is a grid of whole rows of one float32 field J;
+- space: in a log of a run in space (hsim.State has z, number 64), /state and /tf agree on z
+  too, /world draws the source and every sphere of the parameters (centre and diameter) as
+  spheres and no discs, /vehicle draws the sensor as a ball of diameter 2c, and /trajectory's
+  poses leave the plane when the start is off it;
 - the jumps: /events has exactly one message per jump of the run's outcome, and j on /state
   advances once per jump and once per sample of a sampled controller (docs/model.md §6.5).
 Exits 1 if any file fails, after printing every failure (at most 20 per file).
@@ -40,6 +44,7 @@ STATE_FIELDS = {
     "timestamp": 1, "t": 2, "j": 3, "x": 4, "y": 5, "heading": 6, "q": 7, "p": 8, "r": 9,
     "c": 10, "J": 11, "J_q": 12, "distance": 13,
 }
+Z_FIELD = ("z", 64)
 MAX_ERRORS = 20
 
 
@@ -139,7 +144,9 @@ def check_schemas(path, summary):
             for name, number in STATE_FIELDS.items():
                 if fields.get(name, (None,))[0] != number:
                     errors.append(f"{path}: hsim.State: field {name} is not number {number}")
-            extra = [f for f in fields if f not in STATE_FIELDS]
+            if "z" in fields and fields["z"][0] != Z_FIELD[1]:
+                errors.append(f"{path}: hsim.State: field z is not number {Z_FIELD[1]}")
+            extra = [f for f in fields if f not in STATE_FIELDS and f != "z"]
             if any(fields[f][1] != descriptor_pb2.FieldDescriptorProto.TYPE_DOUBLE for f in extra):
                 errors.append(f"{path}: hsim.State: an extra state is not a double")
         else:
@@ -157,6 +164,8 @@ class Messages:
         self.events, self.state_jumps = 0, 0
         self.last_state = None
         self.positions = {}
+        self.scenes = {}
+        self.space = False
 
     def add(self, channel, message, decoded):
         cid = channel.id
@@ -182,7 +191,9 @@ class Messages:
             self.add_state(at, message, decoded)
         elif channel.topic == "/tf":
             tr = decoded.translation
-            self.positions.setdefault(message.log_time, {})["tf"] = (tr.x, tr.y)
+            self.positions.setdefault(message.log_time, {})["tf"] = (tr.x, tr.y, tr.z)
+        elif channel.topic in ("/world", "/vehicle", "/trajectory"):
+            self.scenes.setdefault(channel.topic, []).append(decoded)
         elif channel.topic == "/events":
             self.events += 1
         elif channel.topic == "/field":
@@ -206,7 +217,9 @@ class Messages:
                 self.errors.append(f"{at}: j decreased")
             self.state_jumps += max(decoded.j - j_prev, 0)
         self.last_state = (message.log_time, decoded.j)
-        self.positions.setdefault(message.log_time, {})["state"] = (decoded.x, decoded.y)
+        z = getattr(decoded, "z", 0.0)
+        self.space = self.space or "z" in [f.name for f in decoded.DESCRIPTOR.fields]
+        self.positions.setdefault(message.log_time, {})["state"] = (decoded.x, decoded.y, z)
 
 
 def check_totals(path, reader, summary, seen):
@@ -239,9 +252,39 @@ def check_totals(path, reader, summary, seen):
     if seen.events + samples != seen.state_jumps:
         errors.append(f"{path}: {seen.events} /events messages and {samples} samples but j advanced "
                       f"{seen.state_jumps} times on /state")
+    if seen.space:
+        errors += check_space(path, json.loads(meta.get("scenario", {}).get("parameters", "{}")), seen)
     attachments = [a.name for a in reader.iter_attachments()]
     if "scenario.toml" not in attachments:
         errors.append(f"{path}: no 'scenario.toml' attachment (have {attachments})")
+    return errors
+
+
+def check_space(path, params, seen):
+    """A run in space: its spheres on /world, its sensor ball on /vehicle, its path in 3-D."""
+    errors = []
+    close = lambda a, b: abs(a - b) <= 1e-12 * max(1.0, abs(a), abs(b))
+    spheres = [(o["center"], o["radius"]) for o in params.get("obstacles", [])]
+    for world in seen.scenes.get("/world", []):
+        e = world.entities[0]
+        if e.cylinders or len(e.spheres) != 1 + len(spheres):
+            errors.append(f"{path}: /world: {len(e.cylinders)} discs and {len(e.spheres)} spheres "
+                          f"for a source and {len(spheres)} spheres")
+            break
+        for s, (c, r) in zip(e.spheres[1:], spheres):
+            at = s.pose.position
+            if not all(close(a, b) for a, b in zip((at.x, at.y, at.z), c)) or not close(s.size.x, 2 * r):
+                errors.append(f"{path}: /world: a sphere at {(at.x, at.y, at.z)}, size {s.size.x}: "
+                              f"not the parameters' {c}, radius {r}")
+    for v in seen.scenes.get("/vehicle", []):
+        e = v.entities[0]
+        c = float(next(kv.value for kv in e.metadata if kv.key == "sensor_radius"))
+        if e.cylinders or not any(close(s.size.x, 2 * c) for s in e.spheres):
+            errors.append(f"{path}: /vehicle: no sensor ball of diameter {2 * c}")
+    start_z = params.get("vehicle", {}).get("start", [0, 0, 0])[2]
+    poses = [p for t in seen.scenes.get("/trajectory", []) for p in t.poses]
+    if start_z != 0 and not any(p.position.z != 0 for p in poses):
+        errors.append(f"{path}: /trajectory stays in the plane z = 0 from a start at z = {start_z}")
     return errors
 
 

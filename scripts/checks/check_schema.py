@@ -44,6 +44,21 @@ center = [1.0, 0.0]
 radius = 0.1
 """
 
+SPACE_SCENARIO = """name = "schema_case_space"
+t_final = 1.0
+
+[vehicle]
+start = [-0.5, 0.5, 0.5]
+
+[signal]
+kind = "quadratic"
+target = [3.0, 0.0, 0.0]
+
+[[obstacles]]
+center = [1.0, 0.0, 0.0]
+radius = 0.1
+"""
+
 # (what is wrong, text appended to or replacing part of the base scenario)
 BAD_SCENARIOS = [
     ("unknown top-level key", BASE_SCENARIO + "\ncolour = 1\n"),
@@ -84,6 +99,10 @@ BAD_SCENARIOS = [
     ("unknown barrier distance", BASE_SCENARIO + '\n[barrier]\ndistance = "manhattan"\n'),
     ("unknown hysteresis key", BASE_SCENARIO + "\n[hysteresis]\nnu = 1.0\n"),
     ("unknown outcome key", BASE_SCENARIO + "\n[outcome]\nradius = 1.0\n"),
+    ("in space, a sphere without a radius", SPACE_SCENARIO.replace("radius = 0.1\n", "")),
+    ("in space, a key of the plane's perturbation", SPACE_SCENARIO + '\n[perturbation]\nenters = "output"\n'),
+    ("in space, a moving sphere", SPACE_SCENARIO + 'motion = { kind = "orbit", radius = 0.5, rate = 0.1 }\n'),
+    ("in space, a start without a source", SPACE_SCENARIO.replace("[signal]\nkind = \"quadratic\"\ntarget = [3.0, 0.0, 0.0]\n", "")),
 ]
 
 BAD_SWEEPS = [
@@ -135,8 +154,9 @@ def check_agreement(hsim, errors):
     base = os.path.join(tmp, "base.toml")
     with open(base, "w") as f:
         f.write(BASE_SCENARIO)
-    if list(validators["scenario"].iter_errors(tomllib.loads(BASE_SCENARIO))):
-        errors.append("the base scenario of the cases does not validate")
+    for which, text in (("base", BASE_SCENARIO), ("space", SPACE_SCENARIO)):
+        if list(validators["scenario"].iter_errors(tomllib.loads(text))):
+            errors.append(f"the {which} scenario of the cases does not validate")
     cases = [(w, "scenario", t) for w, t in BAD_SCENARIOS]
     cases += [(w, "sweep", t.format(base=base)) for w, t in BAD_SWEEPS]
     for i, (what, name, text) in enumerate(cases):

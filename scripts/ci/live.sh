@@ -2,7 +2,7 @@
 # CI: `hsim run --live` against a real Foxglove WebSocket client (scripts/checks/live_client.py, the
 # Python `websockets` package): at least 100 messages of /state and /tf decoded; Ctrl-C ends
 # the run cleanly (exit 130, no file left); a live run that ends by itself writes the same log,
-# byte for byte, as a run without --live.
+# byte for byte, as a run without --live, in the plane and in space.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 hsim=./target/release/hsim
@@ -53,6 +53,17 @@ wait "$pid"
 "$hsim" run --out "$out/plain" "$scenario" > /dev/null
 cmp "$out/live/pm_two_obstacles.mcap" "$out/plain/pm_two_obstacles.mcap"
 echo "the live run's log is byte-identical to the plain run's"
+
+echo "-- a run in space, live to the end, and the same run without --live"
+space=scenarios/pm3_two_spheres.toml
+"$hsim" run --live --port "$port" --speed 100000 --out "$out/space" "$space" &
+pid=$!
+wait_for_port
+python3 scripts/checks/live_client.py "ws://127.0.0.1:$port" --count 100 --timeout 60
+wait "$pid"
+"$hsim" run --out "$out/space-plain" "$space" > /dev/null
+cmp "$out/space/pm3_two_spheres.mcap" "$out/space-plain/pm3_two_spheres.mcap"
+echo "in space too, the live run's log is byte-identical to the plain run's"
 
 echo "-- playback controls and parameters, then Ctrl-C"
 "$hsim" run --live --port "$port" --speed 2 --out "$out/controls" "$scenario" &
