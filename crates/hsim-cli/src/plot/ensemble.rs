@@ -215,13 +215,7 @@ fn draw(e: &Ensemble, paths: &[Vec<(f64, f64)>], title: &str) -> Result<String, 
                     Rectangle::new([(x + 4, y - 5), (x + 16, y + 5)], color.filled())
                 });
         }
-        plane
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(draw_err)?;
+        super::draw_legend(&mut plane)?;
         root.present().map_err(draw_err)?;
     }
     Ok(svg)

@@ -502,21 +502,34 @@ fn draw_paths(plane: &mut Plane<'_>, logs: &[RunLog], geos: &[Geometry]) -> Resu
     draw_source(plane, [target[0], target[1]])?;
     for (i, (log, g)) in logs.iter().zip(geos).enumerate() {
         let color = PALETTE[i % PALETTE.len()];
-        plane
-            .draw_series(LineSeries::new(
-                log.states.iter().map(|s| (s.x, s.y)),
-                color.stroke_width(1),
-            ))
-            .map_err(draw_err)?
-            .label(log.name())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        let start = Circle::new((g.start[0], g.start[1]), 4, color.filled());
-        plane
-            .draw_series(std::iter::once(start))
-            .map_err(draw_err)?;
+        let path = log.states.iter().map(|s| (s.x, s.y));
+        draw_run_path(plane, path, color, log.name(), (g.start[0], g.start[1]))?;
     }
+    draw_legend(plane)
+}
+
+/// One run's path in `color` with its legend entry `name`, and its start as a dot.
+fn draw_run_path(
+    plane: &mut Plane<'_>,
+    path: impl IntoIterator<Item = (f64, f64)>,
+    color: RGBColor,
+    name: &str,
+    start: (f64, f64),
+) -> Result<(), String> {
+    plane
+        .draw_series(LineSeries::new(path, color.stroke_width(1)))
+        .map_err(draw_err)?
+        .label(name)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    let start = Circle::new(start, 4, color.filled());
+    plane
+        .draw_series(std::iter::once(start))
+        .map_err(draw_err)?;
+    Ok(())
+}
+
+/// The legend of a chart, in its upper right corner.
+fn draw_legend<'a, 'b: 'a>(plane: &mut XyChart<'a, 'b>) -> Result<(), String> {
     plane
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))

@@ -2,7 +2,7 @@
 //! from above (x-y) and from the side (x-z), with each sphere's outline and the outline of its
 //! sensing range, the source and every run's path and start.
 
-use super::{circle, draw_err, square_bounds, Area, Plane, PALETTE};
+use super::{circle, draw_err, draw_legend, draw_run_path, square_bounds, Area, Plane, PALETTE};
 use crate::runlog::{Parameters, RunLog};
 use plotters::prelude::*;
 
@@ -150,23 +150,7 @@ fn draw_paths(
     for (i, (log, s)) in logs.iter().zip(scenes).enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         let path = log.states.iter().map(|p| v.of([p.x, p.y, p.z]));
-        plane
-            .draw_series(LineSeries::new(path, color.stroke_width(1)))
-            .map_err(draw_err)?
-            .label(log.name())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        let start = Circle::new(v.of(s.start), 4, color.filled());
-        plane
-            .draw_series(std::iter::once(start))
-            .map_err(draw_err)?;
+        draw_run_path(plane, path, color, log.name(), v.of(s.start))?;
     }
-    plane
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_err)
+    draw_legend(plane)
 }
