@@ -202,7 +202,7 @@ fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<Scenario> {
 }
 
 /// The columns of a trajectory as NumPy arrays that own the library's buffers (no copy):
-/// `states` (t, j, x, y, heading, q, p, r, c, J, J_q, distance), `law` (the law's own states
+/// `states` (t, j, x, y, z, heading, q, p, r, c, J, J_q, distance), `law` (the law's own states
 /// by name) and `jumps` (t, kind, message).
 fn trajectory_dict(py: Python<'_>, t: Trajectory) -> PyResult<Bound<'_, PyDict>> {
     let states = PyDict::new(py);
@@ -210,6 +210,7 @@ fn trajectory_dict(py: Python<'_>, t: Trajectory) -> PyResult<Bound<'_, PyDict>>
     states.set_item("j", t.j.into_pyarray(py))?;
     states.set_item("x", t.x.into_pyarray(py))?;
     states.set_item("y", t.y.into_pyarray(py))?;
+    states.set_item("z", t.z.into_pyarray(py))?;
     states.set_item("heading", t.heading.into_pyarray(py))?;
     states.set_item("q", t.q.into_pyarray(py))?;
     states.set_item("p", t.p.into_pyarray(py))?;

@@ -114,6 +114,16 @@ def test_the_arrays_are_the_log_as_the_official_reader_reads_it(short: Path, tmp
         assert len(jumps) > 0
 
 
+def test_a_run_in_space_gives_its_height_as_the_official_reader_reads_it(tmp_path: Path):
+    s = hsim.load_scenario(str(SCENARIOS / "pm3_two_spheres.toml")).set("t_final", 20.0)
+    r = hsim.run(s, log=tmp_path, trajectory=True)
+    states, _ = official_states(tmp_path / "pm3_two_spheres.mcap")
+    t = r.trajectory
+    assert len(t.t) == len(states) > 100
+    assert t.z[0] == 0.5 and np.array_equal(t.z, np.array([s.z for s in states]))
+    assert sorted(t.law) == ["xi_x", "xi_y", "xi_z"]
+
+
 def test_errors_keep_the_file_line_and_key(tmp_path: Path):
     bad = tmp_path / "bad.toml"
     bad.write_text('name = "bad"\nt_final = 10.0\n\n[sensor]\neta = 1.5\n')

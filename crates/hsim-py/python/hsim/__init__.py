@@ -41,7 +41,8 @@ PathLike = Union[str, "os.PathLike[str]"]
 class Trajectory:
     """A run's /state samples and jumps as NumPy arrays, as its log holds them.
 
-    ``states``: t, j, x, y, heading, q, p, r, c, J, J_q, distance (docs/log-format.md);
+    ``states``: t, j, x, y, z (0 in the plane), heading, q, p, r, c, J, J_q, distance
+    (docs/log-format.md);
     ``law``: the law's own states by name; ``jumps``: t, kind, message.
     """
 
