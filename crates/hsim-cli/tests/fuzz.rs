@@ -700,7 +700,12 @@ fn surfaces(table: &toml::Table) -> Vec<&'static [Mutation]> {
 fn every_surface_refuses_what_is_invalid_naming_its_key_and_accepts_the_rest() {
     let mut rng = SplitMix64::new(2026);
     let mut seen = std::collections::BTreeSet::new();
-    let files = shipped();
+    // The surfaces are the plane's: expressions, motions and sampling do not apply in space.
+    let in_plane = |f: &PathBuf| {
+        let t: toml::Table = toml::from_str(&std::fs::read_to_string(f).unwrap()).unwrap();
+        scenario::space::dimension(&t).unwrap() == scenario::Dimension::Plane
+    };
+    let files: Vec<PathBuf> = shipped().into_iter().filter(in_plane).collect();
     for case in 0..600 {
         let file = &files[case % files.len()];
         let table: toml::Table = toml::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();

@@ -19,18 +19,25 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             .filter(|f| f.ends_with(".toml"))
             .map(|f| folder.join(f))
             .collect();
-        let want = if folder.ends_with("thesis") { 50 } else { 22 };
+        let want = if folder.ends_with("thesis") { 50 } else { 25 };
         assert_eq!(files.len(), want, "{}", folder.display());
         for f in files {
             let sc = scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
             let stem = f.file_stem().unwrap().to_string_lossy();
             assert_eq!(sc.name, stem, "{}", f.display());
             // The resolved parameters round-trip through the log's JSON record.
-            let json = serde_json::to_string(&sc.plane().unwrap().resolved).unwrap();
+            let json = sc.resolved_json().unwrap();
+            let Some(plane) = sc.plane() else {
+                let back: scenario::SpaceFile = serde_json::from_str(&json).unwrap();
+                let space = &sc.space().unwrap().controller;
+                assert_eq!(back.vehicle.start, <[f64; 3]>::from(space.start));
+                assert_eq!(back.obstacles.len(), space.setting.obstacles.len());
+                continue;
+            };
             let back: scenario::ScenarioFile = serde_json::from_str(&json).unwrap();
-            assert_eq!(back.obstacles, sc.plane().unwrap().setting.obstacles);
-            assert_eq!(back.signal, sc.plane().unwrap().setting.signal);
-            assert_eq!(back.perturbation, sc.plane().unwrap().setting.perturbation);
+            assert_eq!(back.obstacles, plane.setting.obstacles);
+            assert_eq!(back.signal, plane.setting.signal);
+            assert_eq!(back.perturbation, plane.setting.perturbation);
         }
     }
 }

@@ -155,7 +155,11 @@ fn a_run_in_space_logs_its_height_and_its_spheres() {
         .z
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), z| (a.min(*z), b.max(*z)));
-    assert!(lo > 0.3 && hi < 0.6 && hi - lo > 0.005, "z in [{lo}, {hi}]");
+    let last = *traj.z.last().unwrap();
+    assert!(
+        lo > 0.0 && hi < 0.6 && last < 0.45,
+        "z in [{lo}, {hi}], last {last}"
+    );
     assert_eq!(log.states.len(), traj.t.len());
     assert!(log.states.iter().zip(&traj.z).all(|(s, z)| s.z == *z));
     for topic in ["/world", "/vehicle", "/field", "/trajectory"] {

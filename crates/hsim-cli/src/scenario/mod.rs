@@ -172,10 +172,15 @@ pub fn load(path: &Path) -> Result<Scenario, Error> {
 /// Parses and validates scenario text; `path` names it in errors and gives the default name.
 pub fn parse(path: &Path, text: &str) -> Result<Scenario, Error> {
     let loc = Locator::new(path, text);
-    let table: toml::Table = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
     let located = |e: ParamError| loc.error(&e.field, e.reason);
     let source = Source::Text(text.to_string());
-    match space::dimension(&table).map_err(located)? {
+    // A text that is no TOML table (a syntax error, an integer beyond i64 that a u64 key
+    // takes) is read as in the plane, whose reader reports it as before.
+    let dimension = match toml::from_str::<toml::Table>(text) {
+        Ok(table) => space::dimension(&table).map_err(located)?,
+        Err(_) => Dimension::Plane,
+    };
+    match dimension {
         Dimension::Plane => {
             let file: ScenarioFile = reading_files_beside(path, || toml::from_str(text))
                 .map_err(|e| toml_error(path, text, &e))?;
