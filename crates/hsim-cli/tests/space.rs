@@ -160,14 +160,16 @@ fn a_run_in_space_logs_its_height_and_its_spheres() {
         lo > 0.0 && hi < 0.6 && last < 0.45,
         "z in [{lo}, {hi}], last {last}"
     );
-    assert_eq!(log.states.len(), traj.t.len());
-    assert!(log.states.iter().zip(&traj.z).all(|(s, z)| s.z == *z));
+    // Every /state sample read back has the height the trajectory has.
+    let full = runlog::read(r.log.as_ref().unwrap()).unwrap();
+    assert_eq!(full.states.len(), traj.t.len());
+    assert!(full.states.iter().zip(&traj.z).all(|(s, z)| s.z == *z));
     for topic in ["/world", "/vehicle", "/field", "/trajectory"] {
-        assert_eq!(log.topics.get(topic).copied(), Some(1), "{topic}");
+        assert_eq!(full.topics.get(topic).copied(), Some(1), "{topic}");
     }
     // The figure draws both projections.
     let svg = dir.join("space.svg");
-    hsim::plot::draw_logs(&[log], &svg, &common::plot_options()).unwrap();
+    hsim::plot::draw_logs(&[full], &svg, &common::plot_options()).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("path from above (x-y)") && text.contains("path from the side (x-z)"));
 }
