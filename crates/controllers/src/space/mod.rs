@@ -1,21 +1,24 @@
 //! Source seeking in space (docs/model.md §10): spherical obstacles, the signal in three
-//! variables, the setting that decides the jumps, and the point mass with the hybrid ESC law.
+//! variables, the setting that decides the jumps, and the point mass with the hybrid ESC law,
+//! joined to the setting by [`SpaceController`], written for any law in space ([`SpaceLaw`]).
 //!
 //! The logic state and its sensing are the plane's ([`crate::Logic`], written once over
 //! [`crate::environment::Body`]); each wedge of the plane becomes a prism, the wedge times a
 //! slab around the sphere's height, whose distance is the plane's wedge distance where the
 //! slab's heights are (§10.2); the law's rates in x1 and x2 are the planar law's own
-//! ([`crate::point_mass`]). A run in space restricted to a plane is the run in the plane, to the
-//! bit (§10.4).
+//! ([`crate::point_mass`]). A point-mass run in space restricted to a plane is the run in the
+//! plane, to the bit (§10.4).
 
+mod controller;
 mod kernel;
 mod outcome;
 mod point_mass;
 mod setting;
 
+pub use controller::{SpaceController, SpaceLaw};
 pub use kernel::Flow3;
 pub use outcome::{run3, SpaceOutcomeObserver};
-pub use point_mass::{PointMass3Esc, PointMass3Params, SpaceController};
+pub use point_mass::{PointMass3Esc, PointMass3Params};
 pub use setting::Setting3;
 
 /// The line-holding adversarial signal in space (docs/model.md (10.7)): e = epsilon s(x) with

@@ -1,24 +1,30 @@
 //! A run in space and its outcome (docs/model.md §7, §10.5): the plane's rule of judgement on
 //! the distance and clearances in three coordinates.
 
-use super::{SpaceController, Vec3};
+use super::controller::position;
+use super::{Setting3, SpaceController, SpaceLaw, Vec3};
 use crate::environment::distance_to_segment;
 use crate::geometry::State;
 use crate::{JumpCounts, JumpKind, Logic, Outcome, OutcomeParams, Work};
 use hybrid_core::param::ParamError;
-use hybrid_core::{simulate_fused, Ball, Observer, Quiet, Sample, SimConfig, Solution};
+use hybrid_core::{
+    simulate_fused, Ball, HybridSystem, LaneFlow, Observer, Quiet, Sample, SimConfig, Solution,
+};
 use std::ops::ControlFlow;
 
 /// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
 /// docs/model.md §7 with the solution's end. Fails before anything runs if `sim` or `params`
-/// is invalid, or the run's planned work is more than `sim.max_steps`.
-pub fn run3<O>(
-    ctrl: &SpaceController,
+/// is invalid, or the run's planned work is more than `sim.max_steps`. Any law in space: the
+/// point mass or the unicycle.
+pub fn run3<L, O>(
+    ctrl: &SpaceController<L>,
     sim: &SimConfig,
     params: &OutcomeParams,
     obs: &mut O,
 ) -> Result<(Outcome, Solution<6, Logic>), ParamError>
 where
+    L: SpaceLaw,
+    SpaceController<L>: LaneFlow<6> + HybridSystem<6, Discrete = Logic, Event = JumpKind>,
     O: Observer<6, Logic, JumpKind>,
 {
     params.validate().map_err(|e| e.within("outcome"))?;
@@ -31,9 +37,10 @@ where
 
 /// Computes the [`Outcome`] of a run in space while it streams past; O(1) memory. The least
 /// clearance is that of the segments between the steps' positions, which the spheres, standing
-/// still, cannot cross unseen.
+/// still, cannot cross unseen. It reads the setting and the first three states alone, so it serves
+/// every law in space.
 pub struct SpaceOutcomeObserver<'a> {
-    ctrl: &'a SpaceController,
+    setting: &'a Setting3,
     params: OutcomeParams,
     window_start: f64,
     min_clearance: f64,
@@ -46,9 +53,9 @@ pub struct SpaceOutcomeObserver<'a> {
 
 impl<'a> SpaceOutcomeObserver<'a> {
     /// An observer for a run of `ctrl` that should end at `t_final`.
-    pub fn new(ctrl: &'a SpaceController, t_final: f64, params: OutcomeParams) -> Self {
+    pub fn new<L>(ctrl: &'a SpaceController<L>, t_final: f64, params: OutcomeParams) -> Self {
         Self {
-            ctrl,
+            setting: &ctrl.setting,
             params,
             window_start: t_final - params.window,
             min_clearance: f64::INFINITY,
@@ -67,11 +74,11 @@ impl<'a> SpaceOutcomeObserver<'a> {
     fn keep_within(&self) -> Option<Ball<6>> {
         let (_, pos) = self.last?;
         let mut gap = f64::INFINITY;
-        for o in &self.ctrl.setting.obstacles {
+        for o in &self.setting.obstacles {
             gap = gap.min(o.clearance(&pos) - self.min_clearance);
         }
         if self.first_arrival.is_none() {
-            let target = self.ctrl.setting.signal.target;
+            let target = self.setting.signal.target;
             gap = gap.min((pos - target).norm() - self.params.tolerance);
         }
         let r = 0.999 * gap - 1e-9;
@@ -86,7 +93,7 @@ impl<'a> SpaceOutcomeObserver<'a> {
     fn visit(&mut self, t: f64, pos: Vec3) {
         let from = self.last.map_or(pos, |(_, p)| p);
         let reach = (pos - from).norm();
-        for o in &self.ctrl.setting.obstacles {
+        for o in &self.setting.obstacles {
             // Only a sphere the step's segment can bring nearer than the least clearance.
             let bound = self.min_clearance + o.radius + reach;
             if bound > 0.0 && (pos - o.center).norm_squared() >= bound * bound {
@@ -95,7 +102,7 @@ impl<'a> SpaceOutcomeObserver<'a> {
             let cl = distance_to_segment(&(from - o.center), &(pos - o.center)) - o.radius;
             self.min_clearance = self.min_clearance.min(cl);
         }
-        let target = self.ctrl.setting.signal.target;
+        let target = self.setting.signal.target;
         let tolerance_sq = self.params.tolerance * self.params.tolerance;
         if self.first_arrival.is_none() && (pos - target).norm_squared() <= tolerance_sq {
             self.first_arrival = Some(t);
@@ -113,13 +120,13 @@ impl<'a> SpaceOutcomeObserver<'a> {
     /// The outcome, given how the solution ended: the final distance is that of the mean
     /// position over the window (of the last position if the run ended early).
     pub fn finish(&self, sol: &Solution<6, Logic>) -> Outcome {
-        let last = SpaceController::position(&sol.x);
+        let last = position(&sol.x);
         let complete = sol.termination == hybrid_core::Termination::TFinal;
         let mean = match self.weight > 0.0 && complete {
             true => self.weighted_sum / self.weight,
             false => last,
         };
-        let distance = (mean - self.ctrl.setting.signal.target).norm();
+        let distance = (mean - self.setting.signal.target).norm();
         let jumps = self.jumps;
         let tolerance = self.params.tolerance;
         Outcome::judge(
@@ -135,11 +142,11 @@ impl<'a> SpaceOutcomeObserver<'a> {
 
 impl Observer<6, Logic, JumpKind> for SpaceOutcomeObserver<'_> {
     fn on_start(&mut self, s: Sample<'_, 6, Logic>) {
-        self.visit(s.time.t, SpaceController::position(s.x));
+        self.visit(s.time.t, position(s.x));
     }
     #[inline]
     fn on_step(&mut self, s: Sample<'_, 6, Logic>) -> ControlFlow<()> {
-        self.visit(s.time.t, SpaceController::position(s.x));
+        self.visit(s.time.t, position(s.x));
         ControlFlow::Continue(())
     }
     fn on_jump(&mut self, _b: Sample<'_, 6, Logic>, _a: Sample<'_, 6, Logic>, e: &JumpKind) {
@@ -161,6 +168,6 @@ impl Observer<6, Logic, JumpKind> for SpaceOutcomeObserver<'_> {
     }
     /// The last unseen step: the one `SpaceOutcomeObserver::visit` of each would have kept.
     fn on_quiet(&mut self, s: Sample<'_, 6, Logic>, _steps: u64) {
-        self.visit(s.time.t, SpaceController::position(s.x));
+        self.visit(s.time.t, position(s.x));
     }
 }

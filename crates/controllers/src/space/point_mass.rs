@@ -1,14 +1,14 @@
-//! The point mass in space with the hybrid ESC law (docs/model.md §10.3, (10.4)-(10.6)), and the
-//! controller that joins it to [`Setting3`] into a hybrid system.
+//! The point mass in space with the hybrid ESC law (docs/model.md §10.3, (10.4)-(10.6)), and its
+//! controller's flow kernel.
 
 use super::kernel::Flow3;
-use super::{Setting3, Vec3};
+use super::{Setting3, SpaceController, SpaceLaw, Vec3};
 use crate::columns::{Columns, LawKernel};
 use crate::geometry::State;
 use crate::point_mass::Gains;
-use crate::{Dither, JumpKind, Logic, Mode, PointMassParams};
+use crate::{Dither, Logic, PointMassParams};
 use hybrid_core::param::{non_negative, ParamError};
-use hybrid_core::{HybridSystem, Integrator, LaneFlow, QuietRegion, Real, Sets};
+use hybrid_core::{Integrator, LaneFlow, Real};
 
 /// Gains of the point-mass law in space: the plane's (Table A.1 by default) and the vertical
 /// dither's amplitude.
@@ -115,10 +115,24 @@ impl PointMass3Esc {
     pub fn params(&self) -> &PointMass3Params {
         &self.params
     }
+}
 
-    /// The flow map (10.4)-(10.5) with J_q = `jq` and the perturbation's velocity `e`.
+impl SpaceLaw for PointMass3Esc {
+    /// x(0) = x0 + (0, a, 0) (the dithers' values at t = 0), xi(0) = 0.
+    fn initial_state(&self, start: &Vec3, _setting: &Setting3) -> State<6> {
+        State::<6>::from([
+            start[0],
+            start[1] + self.params.plane.a,
+            start[2],
+            0.0,
+            0.0,
+            0.0,
+        ])
+    }
+
+    /// The flow map (10.4)-(10.5).
     #[inline]
-    fn rates(&self, t: f64, x: &State<6>, jq: f64, e: &Vec3) -> State<6> {
+    fn flow_rates(&self, t: f64, x: &State<6>, jq: f64, e: &Vec3) -> State<6> {
         let (sc, g) = (self.dither.sin_cos(t), &self.gains);
         let xi = [x[3], x[4]];
         let [d1, d2, f1, f2] = g.rates(sc, xi, g.velocity(sc, xi), jq, [e[0], e[1]]);
@@ -129,107 +143,8 @@ impl PointMass3Esc {
         State::<6>::from([d1, d2, d3 - e[2], f1, f2, f3])
     }
 
-    /// x(0) = x0 + (0, a, 0) (the dithers' values at t = 0), xi(0) = 0.
-    fn initial_state(&self, start: &Vec3) -> State<6> {
-        State::<6>::from([
-            start[0],
-            start[1] + self.params.plane.a,
-            start[2],
-            0.0,
-            0.0,
-            0.0,
-        ])
-    }
-}
-
-/// The point mass in space joined to the shared hybrid logic (§10.3): a [`HybridSystem`] over
-/// (x1, x2, x3, xi1, xi2, xi3) whose discrete state is the plane's [`Logic`].
-#[derive(Debug, Clone)]
-pub struct SpaceController {
-    /// The flow law.
-    pub law: PointMass3Esc,
-    /// The shared setting.
-    pub setting: Setting3,
-    /// Start position x0.
-    pub start: Vec3,
-    /// Initial mode q(0).
-    pub q0: Mode,
-}
-
-impl SpaceController {
-    /// The controller of `law` in `setting` from `start`, checked: the setting's parameters
-    /// and the start and source against the spheres.
-    pub fn new(
-        law: PointMass3Esc,
-        setting: Setting3,
-        start: Vec3,
-        q0: Mode,
-    ) -> Result<Self, ParamError> {
-        setting.validate()?;
-        setting.validate_start(&start)?;
-        Ok(Self {
-            law,
-            setting,
-            start,
-            q0,
-        })
-    }
-
-    /// The initial state (x(0), logic(0)).
-    pub fn initial(&self) -> (State<6>, Logic) {
-        let s = &self.setting;
-        let x0 = self.law.initial_state(&self.start);
-        let logic = Logic::initial_at(0.0, self.q0, &s.sensor, &self.start, &s.obstacles);
-        (x0, logic)
-    }
-
-    /// The vehicle's position: the state's first three components.
-    #[inline]
-    pub fn position(x: &State<6>) -> Vec3 {
-        Vec3::new(x[0], x[1], x[2])
-    }
-}
-
-impl HybridSystem<6> for SpaceController {
-    type Discrete = Logic;
-    type Event = JumpKind;
-
-    #[inline]
-    fn flow_map(&self, t: f64, x: &State<6>, d: &Logic) -> State<6> {
-        let pos = Self::position(x);
-        let jq = self.setting.localization(&pos, d.q, d);
-        self.law
-            .rates(t, x, jq, &self.setting.perturbation.velocity(&pos))
-    }
-
-    #[inline]
-    fn sets(&self, t: f64, x: &State<6>, d: &Logic) -> Sets {
-        self.setting.sets(t, &Self::position(x), d)
-    }
-
-    /// The sets and, while nothing is stored and no sphere is in range, the ball of positions
-    /// in which that stays so ([`Setting3::quiet_radius`]).
-    #[inline(always)]
-    fn sets_with_region(&self, t: f64, x: &State<6>, d: &Logic) -> (Sets, Option<QuietRegion<6>>) {
-        let sets = self.sets(t, x, d);
-        if sets != Sets::FLOW {
-            return (sets, None);
-        }
-        let region = self.setting.quiet_radius(&Self::position(x), d);
-        let region = region.map(|r| QuietRegion {
-            center: *x,
-            weights: State::<6>::from_fn(|i, _| if i < 3 { 1.0 } else { 0.0 }),
-            radius_sq: r * r,
-            sets,
-        });
-        (sets, region)
-    }
-
-    fn jump_map(&self, t: f64, x: &State<6>, d: &Logic) -> (State<6>, Logic, JumpKind) {
-        let pos = Self::position(x);
-        // Called only on D, so a kind exists; D2 is the last resort of the priority order.
-        let kind = self.setting.jump_kind(t, &pos, d).unwrap_or(JumpKind::D2);
-        (*x, self.setting.jump(t, kind, &pos, d), kind)
+    fn state_names(&self) -> [&'static str; 6] {
+        ["x", "y", "z", "xi_x", "xi_y", "xi_z"]
     }
 }
 
