@@ -12,5 +12,6 @@ mod quiet;
 mod sampling;
 mod smooth_vs_hybrid;
 mod space;
+mod space_unicycle;
 mod stochastic;
 mod unicycle;

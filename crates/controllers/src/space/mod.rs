@@ -1,6 +1,7 @@
 //! Source seeking in space (docs/model.md §10): spherical obstacles, the signal in three
-//! variables, the setting that decides the jumps, and the point mass with the hybrid ESC law,
-//! joined to the setting by [`SpaceController`], written for any law in space ([`SpaceLaw`]).
+//! variables, the setting that decides the jumps, and two vehicles with the hybrid ESC law: the
+//! point mass (§10.3) and the unicycle in space, at constant speed with steered yaw and pitch
+//! (§10.7), joined to the setting by one [`SpaceController`].
 //!
 //! The logic state and its sensing are the plane's ([`crate::Logic`], written once over
 //! [`crate::environment::Body`]); each wedge of the plane becomes a prism, the wedge times a
@@ -14,12 +15,14 @@ mod kernel;
 mod outcome;
 mod point_mass;
 mod setting;
+mod unicycle;
 
 pub use controller::{SpaceController, SpaceLaw};
 pub use kernel::Flow3;
 pub use outcome::{run3, SpaceOutcomeObserver};
 pub use point_mass::{PointMass3Esc, PointMass3Params};
 pub use setting::Setting3;
+pub use unicycle::{Unicycle3Esc, Unicycle3Params};
 
 /// The line-holding adversarial signal in space (docs/model.md (10.7)): e = epsilon s(x) with
 /// s(x) = (0, x2 - c2, x3 - c3) inside the round tube (x2 - c2)^2 + (x3 - c3)^2 <= h^2 around
