@@ -171,7 +171,8 @@ fn passes_two_spheres_off_the_plane() {
     assert_eq!(o.status, Status::Converged, "{o:?}");
     assert!(o.min_clearance.unwrap() > 0.0, "{o:?}");
     assert!(o.final_distance < 0.05, "{o:?}");
-    assert!(o.jumps.d1a >= 1, "a sphere detected: {:?}", o.jumps);
+    assert!(o.jumps.d1a >= 2, "both spheres detected: {:?}", o.jumps);
+    assert!(o.jumps.d2 >= 1, "no mode switch: {:?}", o.jumps);
 }
 
 #[test]
