@@ -20,6 +20,8 @@ pub struct Snapshot {
     pub z: f64,
     /// Vehicle heading (rad; 0 without one).
     pub heading: f64,
+    /// Vehicle pitch (rad): the unicycle's in space, 0 otherwise.
+    pub pitch: f64,
     /// Mode q.
     pub q: Mode,
     /// Stored obstacle r (p = 1 when there is one).
@@ -119,6 +121,7 @@ impl<'a, L> Snapshotter<'a, L> {
             position: pos,
             z: 0.0,
             heading: self.ctrl.law.heading(time.t, x),
+            pitch: 0.0,
             q: d.q,
             stored: d.stored,
             c: d.c,
@@ -143,34 +146,54 @@ impl<const N: usize, L: FlowLaw<N>> TakeSnapshot<N> for Snapshotter<'_, L> {
 }
 
 /// Takes snapshots of a run in space (docs/model.md §10): the height in [`Snapshot::z`], the
-/// gradient filter (xi_x, xi_y, xi_z) as the extra states.
-#[derive(Debug, Clone, Copy)]
-pub struct SpaceSnapshotter<'a> {
-    ctrl: &'a crate::space::SpaceController,
+/// attitude in [`Snapshot::heading`] and [`Snapshot::pitch`], and as the extra states every
+/// state after the position but the heading (the point mass's gradient filter (xi_x, xi_y,
+/// xi_z); the unicycle's pitch and washout filter).
+#[derive(Debug, Clone)]
+pub struct SpaceSnapshotter<'a, L = crate::space::PointMass3Esc> {
+    ctrl: &'a crate::space::SpaceController<L>,
+    extra_idx: Vec<usize>,
+    extra_names: Vec<&'static str>,
 }
 
-impl<'a> SpaceSnapshotter<'a> {
-    /// The snapshotter of `ctrl`.
-    pub fn new(ctrl: &'a crate::space::SpaceController) -> Self {
-        Self { ctrl }
+impl<'a, L> SpaceSnapshotter<'a, L> {
+    /// The snapshotter of `ctrl`, whose law has state dimension N.
+    pub fn new<const N: usize>(ctrl: &'a crate::space::SpaceController<L>) -> Self
+    where
+        L: crate::space::SpaceLaw<N>,
+    {
+        let (extra_idx, extra_names) = (ctrl.law.state_names().into_iter().enumerate())
+            .skip(3)
+            .filter(|(_, n)| *n != "heading")
+            .take(MAX_EXTRA)
+            .unzip();
+        Self {
+            ctrl,
+            extra_idx,
+            extra_names,
+        }
     }
 }
 
-impl TakeSnapshot<6> for SpaceSnapshotter<'_> {
+impl<const N: usize, L: crate::space::SpaceLaw<N>> TakeSnapshot<N> for SpaceSnapshotter<'_, L> {
     fn extra_names(&self) -> &[&'static str] {
-        &["xi_x", "xi_y", "xi_z"]
+        &self.extra_names
     }
 
-    fn take(&self, time: HybridTime, x: &State<6>, d: &Logic) -> Snapshot {
+    fn take(&self, time: HybridTime, x: &State<N>, d: &Logic) -> Snapshot {
         let setting = &self.ctrl.setting;
-        let pos = crate::space::SpaceController::position(x);
+        let pos = crate::space::position(x);
         let mut extra = [0.0; MAX_EXTRA];
-        extra[..3].copy_from_slice(&[x[3], x[4], x[5]]);
+        for (slot, &i) in extra.iter_mut().zip(&self.extra_idx) {
+            *slot = x[i];
+        }
+        let (heading, pitch) = self.ctrl.law.attitude(x);
         Snapshot {
             time,
             position: Vec2::new(pos[0], pos[1]),
             z: pos[2],
-            heading: 0.0,
+            heading,
+            pitch,
             q: d.q,
             stored: d.stored,
             c: d.c,
@@ -178,7 +201,7 @@ impl TakeSnapshot<6> for SpaceSnapshotter<'_> {
             localization: setting.localization(&pos, d.q, d),
             distance: (pos - setting.signal.target).norm(),
             extra,
-            n_extra: 3,
+            n_extra: self.extra_idx.len(),
         }
     }
 }

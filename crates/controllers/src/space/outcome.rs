@@ -1,25 +1,32 @@
 //! A run in space and its outcome (docs/model.md §7, §10.5): the plane's rule of judgement on
 //! the distance and clearances in three coordinates.
 
-use super::{SpaceController, Vec3};
+use super::controller::{position, position_weights};
+use super::{Setting3, SpaceController, SpaceLaw, Vec3};
 use crate::environment::distance_to_segment;
 use crate::geometry::State;
 use crate::{JumpCounts, JumpKind, Logic, Outcome, OutcomeParams, Work};
 use hybrid_core::param::ParamError;
-use hybrid_core::{simulate_fused, Ball, Observer, Quiet, Real, Sample, SimConfig, Solution};
+use hybrid_core::{
+    simulate_fused, Ball, HybridSystem, LaneFlow, Observer, Quiet, Real, Sample, SimConfig,
+    Solution,
+};
 use std::ops::ControlFlow;
 
 /// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
 /// docs/model.md §7 with the solution's end. Fails before anything runs if `sim` or `params`
-/// is invalid, or the run's planned work is more than `sim.max_steps`.
-pub fn run3<O>(
-    ctrl: &SpaceController,
+/// is invalid, or the run's planned work is more than `sim.max_steps`. Any law in space: the
+/// point mass or the unicycle.
+pub fn run3<const N: usize, L, O>(
+    ctrl: &SpaceController<L>,
     sim: &SimConfig,
     params: &OutcomeParams,
     obs: &mut O,
-) -> Result<(Outcome, Solution<6, Logic>), ParamError>
+) -> Result<(Outcome, Solution<N, Logic>), ParamError>
 where
-    O: Observer<6, Logic, JumpKind>,
+    L: SpaceLaw<N>,
+    SpaceController<L>: LaneFlow<N> + HybridSystem<N, Discrete = Logic, Event = JumpKind>,
+    O: Observer<N, Logic, JumpKind>,
 {
     params.validate().map_err(|e| e.within("outcome"))?;
     Work::plan(sim, None).check(sim)?;
@@ -31,9 +38,9 @@ where
 
 /// One run of a lockstep batch in space: the controller, its engine settings (RK4), how its
 /// outcome is judged, and its own observer.
-pub struct LockstepRun3<'a, O> {
+pub struct LockstepRun3<'a, L, O> {
     /// The controller.
-    pub ctrl: &'a SpaceController,
+    pub ctrl: &'a SpaceController<L>,
     /// The simulation configuration (RK4).
     pub sim: &'a SimConfig,
     /// How the outcome is judged.
@@ -45,13 +52,15 @@ pub struct LockstepRun3<'a, O> {
 /// Simulates `runs` in lockstep, K lanes at a time (the lanes of `R`; docs/model.md §1.4), and
 /// hands each run's result to `done` with its index as it ends: what [`run3`] gives for that
 /// run, to the last bit, and the run's observer.
-pub fn run3_lockstep<'a, const K: usize, R, O, F>(
-    runs: impl IntoIterator<Item = LockstepRun3<'a, O>>,
+pub fn run3_lockstep<'a, const N: usize, const K: usize, R, L, O, F>(
+    runs: impl IntoIterator<Item = LockstepRun3<'a, L, O>>,
     mut done: F,
 ) where
     R: Real,
-    O: Observer<6, Logic, JumpKind>,
-    F: FnMut(usize, Result<(Outcome, Solution<6, Logic>, O), ParamError>),
+    L: SpaceLaw<N> + 'a,
+    SpaceController<L>: LaneFlow<N> + HybridSystem<N, Discrete = Logic, Event = JumpKind>,
+    O: Observer<N, Logic, JumpKind>,
+    F: FnMut(usize, Result<(Outcome, Solution<N, Logic>, O), ParamError>),
 {
     let (mut jobs, mut ids) = (Vec::new(), Vec::new());
     for (id, r) in runs.into_iter().enumerate() {
@@ -71,7 +80,7 @@ pub fn run3_lockstep<'a, const K: usize, R, O, F>(
             obs: (outcome, r.obs),
         });
     }
-    hybrid_core::simulate_lockstep::<6, K, R, _, _, _>(jobs, |i, r| {
+    hybrid_core::simulate_lockstep::<N, K, R, _, _, _>(jobs, |i, r| {
         done(
             ids[i],
             r.map(|(sol, (outcome, obs))| (outcome.finish(&sol), sol, obs)),
@@ -81,9 +90,10 @@ pub fn run3_lockstep<'a, const K: usize, R, O, F>(
 
 /// Computes the [`Outcome`] of a run in space while it streams past; O(1) memory. The least
 /// clearance is that of the segments between the steps' positions, which the spheres, standing
-/// still, cannot cross unseen.
+/// still, cannot cross unseen. It reads the setting and the first three states alone, so it serves
+/// every law in space.
 pub struct SpaceOutcomeObserver<'a> {
-    ctrl: &'a SpaceController,
+    setting: &'a Setting3,
     params: OutcomeParams,
     window_start: f64,
     min_clearance: f64,
@@ -96,9 +106,9 @@ pub struct SpaceOutcomeObserver<'a> {
 
 impl<'a> SpaceOutcomeObserver<'a> {
     /// An observer for a run of `ctrl` that should end at `t_final`.
-    pub fn new(ctrl: &'a SpaceController, t_final: f64, params: OutcomeParams) -> Self {
+    pub fn new<L>(ctrl: &'a SpaceController<L>, t_final: f64, params: OutcomeParams) -> Self {
         Self {
-            ctrl,
+            setting: &ctrl.setting,
             params,
             window_start: t_final - params.window,
             min_clearance: f64::INFINITY,
@@ -114,20 +124,20 @@ impl<'a> SpaceOutcomeObserver<'a> {
     /// clearance or arrive: 0.999 of the least margin, less 1e-9 m (far more than the rounding
     /// of either test), as a ball of the states whose first three components are the position.
     /// None where no margin is left.
-    fn keep_within(&self) -> Option<Ball<6>> {
+    fn keep_within<const N: usize>(&self) -> Option<Ball<N>> {
         let (_, pos) = self.last?;
         let mut gap = f64::INFINITY;
-        for o in &self.ctrl.setting.obstacles {
+        for o in &self.setting.obstacles {
             gap = gap.min(o.clearance(&pos) - self.min_clearance);
         }
         if self.first_arrival.is_none() {
-            let target = self.ctrl.setting.signal.target;
+            let target = self.setting.signal.target;
             gap = gap.min((pos - target).norm() - self.params.tolerance);
         }
         let r = 0.999 * gap - 1e-9;
         let ball = Ball {
-            center: State::<6>::from_fn(|i, _| if i < 3 { pos[i] } else { 0.0 }),
-            weights: State::<6>::from_fn(|i, _| if i < 3 { 1.0 } else { 0.0 }),
+            center: State::<N>::from_fn(|i, _| if i < 3 { pos[i] } else { 0.0 }),
+            weights: position_weights(),
             radius_sq: r * r,
         };
         (r > 0.0).then_some(ball)
@@ -136,7 +146,7 @@ impl<'a> SpaceOutcomeObserver<'a> {
     fn visit(&mut self, t: f64, pos: Vec3) {
         let from = self.last.map_or(pos, |(_, p)| p);
         let reach = (pos - from).norm();
-        for o in &self.ctrl.setting.obstacles {
+        for o in &self.setting.obstacles {
             // Only a sphere the step's segment can bring nearer than the least clearance.
             let bound = self.min_clearance + o.radius + reach;
             if bound > 0.0 && (pos - o.center).norm_squared() >= bound * bound {
@@ -145,7 +155,7 @@ impl<'a> SpaceOutcomeObserver<'a> {
             let cl = distance_to_segment(&(from - o.center), &(pos - o.center)) - o.radius;
             self.min_clearance = self.min_clearance.min(cl);
         }
-        let target = self.ctrl.setting.signal.target;
+        let target = self.setting.signal.target;
         let tolerance_sq = self.params.tolerance * self.params.tolerance;
         if self.first_arrival.is_none() && (pos - target).norm_squared() <= tolerance_sq {
             self.first_arrival = Some(t);
@@ -162,14 +172,14 @@ impl<'a> SpaceOutcomeObserver<'a> {
 
     /// The outcome, given how the solution ended: the final distance is that of the mean
     /// position over the window (of the last position if the run ended early).
-    pub fn finish(&self, sol: &Solution<6, Logic>) -> Outcome {
-        let last = SpaceController::position(&sol.x);
+    pub fn finish<const N: usize>(&self, sol: &Solution<N, Logic>) -> Outcome {
+        let last = position(&sol.x);
         let complete = sol.termination == hybrid_core::Termination::TFinal;
         let mean = match self.weight > 0.0 && complete {
             true => self.weighted_sum / self.weight,
             false => last,
         };
-        let distance = (mean - self.ctrl.setting.signal.target).norm();
+        let distance = (mean - self.setting.signal.target).norm();
         let jumps = self.jumps;
         let tolerance = self.params.tolerance;
         Outcome::judge(
@@ -183,16 +193,16 @@ impl<'a> SpaceOutcomeObserver<'a> {
     }
 }
 
-impl Observer<6, Logic, JumpKind> for SpaceOutcomeObserver<'_> {
-    fn on_start(&mut self, s: Sample<'_, 6, Logic>) {
-        self.visit(s.time.t, SpaceController::position(s.x));
+impl<const N: usize> Observer<N, Logic, JumpKind> for SpaceOutcomeObserver<'_> {
+    fn on_start(&mut self, s: Sample<'_, N, Logic>) {
+        self.visit(s.time.t, position(s.x));
     }
     #[inline]
-    fn on_step(&mut self, s: Sample<'_, 6, Logic>) -> ControlFlow<()> {
-        self.visit(s.time.t, SpaceController::position(s.x));
+    fn on_step(&mut self, s: Sample<'_, N, Logic>) -> ControlFlow<()> {
+        self.visit(s.time.t, position(s.x));
         ControlFlow::Continue(())
     }
-    fn on_jump(&mut self, _b: Sample<'_, 6, Logic>, _a: Sample<'_, 6, Logic>, e: &JumpKind) {
+    fn on_jump(&mut self, _b: Sample<'_, N, Logic>, _a: Sample<'_, N, Logic>, e: &JumpKind) {
         self.jumps.add(*e);
     }
     /// Before the final window, a step changes the outcome only where it lowers the least
@@ -200,7 +210,7 @@ impl Observer<6, Logic, JumpKind> for SpaceOutcomeObserver<'_> {
     /// until the window starts, inside the ball around the last point seen where neither can
     /// happen (`SpaceOutcomeObserver::keep_within`): the segments between them lie in it.
     #[inline]
-    fn quiet(&self) -> Quiet<6> {
+    fn quiet(&self) -> Quiet<N> {
         match self.keep_within() {
             Some(ball) => Quiet {
                 until: self.window_start,
@@ -210,7 +220,7 @@ impl Observer<6, Logic, JumpKind> for SpaceOutcomeObserver<'_> {
         }
     }
     /// The last unseen step: the one `SpaceOutcomeObserver::visit` of each would have kept.
-    fn on_quiet(&mut self, s: Sample<'_, 6, Logic>, _steps: u64) {
-        self.visit(s.time.t, SpaceController::position(s.x));
+    fn on_quiet(&mut self, s: Sample<'_, N, Logic>, _steps: u64) {
+        self.visit(s.time.t, position(s.x));
     }
 }
