@@ -4,7 +4,7 @@
 //! still converges bracketed by bisection, and the outcome at a few sizes:
 //! `cargo run --release -p controllers --example space_limits`.
 
-use controllers::space::{run3, PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Vec3};
+use controllers::space::{PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Vec3};
 use controllers::{Localization, Mode, Outcome, OutcomeParams, ParamError, SensorMode};
 use hybrid_core::{Integrator, SimConfig};
 
@@ -32,7 +32,7 @@ fn outcome(
     sim: &SimConfig,
 ) -> Result<Outcome, ParamError> {
     let ctrl = controller(localization, epsilon, sim)?;
-    Ok(run3(&ctrl, sim, &OutcomeParams::default(), &mut ())?.0)
+    Ok(controllers::run(&ctrl, sim, &OutcomeParams::default(), &mut ())?.0)
 }
 
 /// The largest epsilon in [lo, hi] at which the run converges, bracketed to `tol` (lo must

@@ -83,7 +83,7 @@ pub use motion::{Motion, Polyline};
 pub use outcome::{JumpCounts, Outcome, OutcomeObserver, OutcomeParams, Status};
 pub use perturbation::{Entry, Perturbation, Shape};
 pub use point_mass::{PointMassEsc, PointMassParams, StochasticPointMassEsc};
-pub use run::{run, run_lockstep, LockstepResult, LockstepRun};
+pub use run::{run, run_lockstep, Judged, LockstepResult, LockstepRun};
 pub use sampling::{gaussian, Held, Limits, Sampling};
 pub use setting::{Localization, Setting};
 pub use signal::{Field, Signal, DEFAULT_TARGET};

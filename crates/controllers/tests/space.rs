@@ -4,7 +4,7 @@
 
 use controllers::space::Field3;
 use controllers::space::{
-    run3, PointMass3Esc, PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Vec3,
+    PointMass3Esc, PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Vec3,
 };
 use controllers::{
     run, HybridController, JumpKind, Localization, Logic, Mode, OutcomeParams, PointMassEsc,
@@ -49,7 +49,7 @@ fn passes_two_spheres_off_the_plane() {
     let start = Vec3::new(-0.5, 0.5, 0.5);
     let ctrl = controller(two_spheres(), start, Vec3::new(3.0, 0.0, 0.0), 0.01);
     let sim = common::rk4(2500.0);
-    let (o, _) = run3(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
+    let (o, _) = controllers::run(&ctrl, &sim, &OutcomeParams::default(), &mut ()).unwrap();
     eprintln!("{o:?}");
     assert_eq!(o.status, Status::Converged, "{o:?}");
     assert!(o.min_clearance.unwrap() > 0.0, "{o:?}");
@@ -129,7 +129,7 @@ fn restricted_to_a_plane_it_is_the_plane_run() {
     let mut p = Plane(Fingerprint::default());
     let (o2, _) = run::<4, _, _>(&ctrl2, &sim, &params, &mut p).unwrap();
     let mut s = Space(Fingerprint::default(), z0);
-    let (o3, _) = run3(&ctrl3, &sim, &params, &mut s).unwrap();
+    let (o3, _) = controllers::run(&ctrl3, &sim, &params, &mut s).unwrap();
 
     assert_eq!(o2.status, Status::Converged, "{o2:?}");
     assert!(
@@ -211,7 +211,7 @@ fn pair(localization: Localization, epsilon: f64) -> SpaceController {
 fn the_smooth_law_is_held_in_front_of_a_sphere_and_the_hybrid_law_passes() {
     let sim = common::rk4(2500.0);
     let params = OutcomeParams::default();
-    let run = |ctrl: &SpaceController| run3(ctrl, &sim, &params, &mut ()).unwrap().0;
+    let run = |ctrl: &SpaceController| controllers::run(ctrl, &sim, &params, &mut ()).unwrap().0;
     let smooth = run(&pair(Localization::Smooth, 0.1));
     eprintln!("smooth {smooth:?}");
     assert_eq!(smooth.status, Status::NotConverged, "{smooth:?}");

@@ -3,7 +3,7 @@
 //! with `cargo test --release`.
 
 use controllers::space::{
-    run3, Setting3, Signal3, SpaceController, SpaceLaw, Sphere, Unicycle3Esc, Unicycle3Params, Vec3,
+    Setting3, Signal3, SpaceController, SpaceLaw, Sphere, Unicycle3Esc, Unicycle3Params, Vec3,
 };
 use controllers::{
     run, HybridController, JumpKind, Logic, Mode, Outcome, OutcomeParams, Status, UnicycleEsc,
@@ -120,7 +120,8 @@ fn planar(z0: f64, t_final: f64) -> (Outcome, Trace) {
     let start = lift(Vec2::new(-0.5, 0.5));
     let ctrl = controller(params, spheres, start, Vec3::new(3.0, 0.0, z0));
     let mut trace = Trace::new(z0);
-    let (o, _) = run3(&ctrl, &rk4(t_final), &OutcomeParams::default(), &mut trace).unwrap();
+    let (o, _) =
+        controllers::run(&ctrl, &rk4(t_final), &OutcomeParams::default(), &mut trace).unwrap();
     (o, trace)
 }
 
@@ -166,7 +167,8 @@ fn passes_two_spheres_off_the_plane() {
         start,
         Vec3::new(3.0, 0.0, 0.0),
     );
-    let (o, sol) = run3(&ctrl, &rk4(600.0), &OutcomeParams::default(), &mut ()).unwrap();
+    let (o, sol) =
+        controllers::run(&ctrl, &rk4(600.0), &OutcomeParams::default(), &mut ()).unwrap();
     eprintln!("{o:?}, final state {:?}", sol.x.as_slice());
     assert_eq!(o.status, Status::Converged, "{o:?}");
     assert!(o.min_clearance.unwrap() > 0.0, "{o:?}");

@@ -19,7 +19,7 @@ mod unicycle;
 
 pub use controller::{measured, position, SpaceController, SpaceLaw};
 pub use kernel::Flow3;
-pub use outcome::{run3, run3_lockstep, LockstepRun3, SpaceOutcomeObserver};
+pub use outcome::SpaceOutcomeObserver;
 pub use point_mass::{PointMass3Esc, PointMass3Params};
 pub use setting::Setting3;
 pub use unicycle::{Unicycle3Esc, Unicycle3Params};

@@ -5,87 +5,39 @@ use super::controller::{position, position_weights};
 use super::{Setting3, SpaceController, SpaceLaw, Vec3};
 use crate::environment::distance_to_segment;
 use crate::geometry::State;
+use crate::run::Judged;
 use crate::{JumpCounts, JumpKind, Logic, Outcome, OutcomeParams, Work};
 use hybrid_core::param::ParamError;
-use hybrid_core::{
-    simulate_fused, Ball, HybridSystem, LaneFlow, Observer, Quiet, Real, Sample, SimConfig,
-    Solution,
-};
+use hybrid_core::{Ball, HybridSystem, LaneFlow, Observer, Quiet, Sample, SimConfig, Solution};
 use std::ops::ControlFlow;
 
-/// Simulates `ctrl` under `sim`, streams the solution to `obs`, and returns the outcome of
-/// docs/model.md §7 with the solution's end. Fails before anything runs if `sim` or `params`
-/// is invalid, or the run's planned work is more than `sim.max_steps`. Any law in space: the
-/// point mass or the unicycle.
-pub fn run3<const N: usize, L, O>(
-    ctrl: &SpaceController<L>,
-    sim: &SimConfig,
-    params: &OutcomeParams,
-    obs: &mut O,
-) -> Result<(Outcome, Solution<N, Logic>), ParamError>
+/// Runs in space are judged as in the plane (docs/model.md §7, §10.5), on the distance and
+/// clearances in three coordinates; their work is planned without sampled data.
+impl<const N: usize, L> Judged<N> for SpaceController<L>
 where
     L: SpaceLaw<N>,
     SpaceController<L>: LaneFlow<N> + HybridSystem<N, Discrete = Logic, Event = JumpKind>,
-    O: Observer<N, Logic, JumpKind>,
 {
-    params.validate().map_err(|e| e.within("outcome"))?;
-    Work::plan(sim, None).check(sim)?;
-    let (x0, d0) = ctrl.initial();
-    let mut outcome = SpaceOutcomeObserver::new(ctrl, sim.t_final, *params);
-    let sol = simulate_fused(ctrl, x0, d0, sim, &mut (&mut outcome, obs))?;
-    Ok((outcome.finish(&sol), sol))
-}
+    type Judge<'a>
+        = SpaceOutcomeObserver<'a>
+    where
+        L: 'a;
 
-/// One run of a lockstep batch in space: the controller, its engine settings (RK4), how its
-/// outcome is judged, and its own observer.
-pub struct LockstepRun3<'a, L, O> {
-    /// The controller.
-    pub ctrl: &'a SpaceController<L>,
-    /// The simulation configuration (RK4).
-    pub sim: &'a SimConfig,
-    /// How the outcome is judged.
-    pub params: OutcomeParams,
-    /// The run's own observer.
-    pub obs: O,
-}
-
-/// Simulates `runs` in lockstep, K lanes at a time (the lanes of `R`; docs/model.md §1.4), and
-/// hands each run's result to `done` with its index as it ends: what [`run3`] gives for that
-/// run, to the last bit, and the run's observer.
-pub fn run3_lockstep<'a, const N: usize, const K: usize, R, L, O, F>(
-    runs: impl IntoIterator<Item = LockstepRun3<'a, L, O>>,
-    mut done: F,
-) where
-    R: Real,
-    L: SpaceLaw<N> + 'a,
-    SpaceController<L>: LaneFlow<N> + HybridSystem<N, Discrete = Logic, Event = JumpKind>,
-    O: Observer<N, Logic, JumpKind>,
-    F: FnMut(usize, Result<(Outcome, Solution<N, Logic>, O), ParamError>),
-{
-    let (mut jobs, mut ids) = (Vec::new(), Vec::new());
-    for (id, r) in runs.into_iter().enumerate() {
-        let valid = r.params.validate().map_err(|e| e.within("outcome"));
-        if let Err(e) = valid.and_then(|()| Work::plan(r.sim, None).check(r.sim)) {
-            done(id, Err(e));
-            continue;
-        }
-        let (x0, d0) = r.ctrl.initial();
-        let outcome = SpaceOutcomeObserver::new(r.ctrl, r.sim.t_final, r.params);
-        ids.push(id);
-        jobs.push(hybrid_core::Job {
-            sys: r.ctrl,
-            x0,
-            d0,
-            cfg: r.sim,
-            obs: (outcome, r.obs),
-        });
+    fn check_run(&self, sim: &SimConfig) -> Result<(), ParamError> {
+        Work::plan(sim, None).check(sim)
     }
-    hybrid_core::simulate_lockstep::<N, K, R, _, _, _>(jobs, |i, r| {
-        done(
-            ids[i],
-            r.map(|(sol, (outcome, obs))| (outcome.finish(&sol), sol, obs)),
-        )
-    });
+
+    fn start_state(&self) -> (State<N>, Logic) {
+        self.initial::<N>()
+    }
+
+    fn judge(&self, t_final: f64, params: OutcomeParams) -> SpaceOutcomeObserver<'_> {
+        SpaceOutcomeObserver::new(self, t_final, params)
+    }
+
+    fn verdict(judge: &SpaceOutcomeObserver<'_>, sol: &Solution<N, Logic>) -> Outcome {
+        judge.finish(sol)
+    }
 }
 
 /// Computes the [`Outcome`] of a run in space while it streams past; O(1) memory. The least

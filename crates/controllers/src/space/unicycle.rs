@@ -12,6 +12,12 @@ use hybrid_core::{ByLane, Integrator, LaneFlow, Real};
 /// Gains of the unicycle in space (docs/model.md §10.7). The defaults make the vehicle reach the
 /// two spheres' source of §10.6 within about 100 s and stay within 0.05 m of it.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Unicycle3Params {
     /// Forward speed v > 0 (m/s), constant. Default 0.05.
     pub speed: f64,
