@@ -18,7 +18,8 @@ foxglove-schemas-protobuf, generated from the same .proto files as the npm @foxg
   file's own schema; every hsim.State message decodes with the file's schema;
 - the times: log times never decrease within a channel, publish time equals log time, every
   timestamp field equals its message's log time, and /state and /tf agree on the position at
-  each time;
+  each time, and on the attitude: /tf's rotation takes the body's x axis to the direction of
+  the heading and the pitch on /state (0 where there is none);
 - the field: /field, when present, is a grid of whole rows of one float32 field J;
 - space: in a log of a run in space (hsim.State has z, number 64), /state and /tf agree on z
   too, /world draws the source and every sphere of the parameters (centre and diameter) as
@@ -164,6 +165,7 @@ class Messages:
         self.events, self.state_jumps = 0, 0
         self.last_state = None
         self.positions = {}
+        self.noses = {}
         self.scenes = {}
         self.space = False
 
@@ -190,8 +192,11 @@ class Messages:
         if channel.topic == "/state":
             self.add_state(at, message, decoded)
         elif channel.topic == "/tf":
-            tr = decoded.translation
+            tr, q = decoded.translation, decoded.rotation
             self.positions.setdefault(message.log_time, {})["tf"] = (tr.x, tr.y, tr.z)
+            # The body's x axis under the rotation: the first column of its matrix.
+            nose = (1 - 2 * (q.y * q.y + q.z * q.z), 2 * (q.x * q.y + q.w * q.z), 2 * (q.x * q.z - q.w * q.y))
+            self.noses.setdefault(message.log_time, {})["tf"] = nose
         elif channel.topic in ("/world", "/vehicle", "/trajectory"):
             self.scenes.setdefault(channel.topic, []).append(decoded)
         elif channel.topic == "/events":
@@ -220,6 +225,9 @@ class Messages:
         z = getattr(decoded, "z", 0.0)
         self.space = self.space or "z" in [f.name for f in decoded.DESCRIPTOR.fields]
         self.positions.setdefault(message.log_time, {})["state"] = (decoded.x, decoded.y, z)
+        psi, theta = decoded.heading, getattr(decoded, "pitch", 0.0)
+        nose = (math.cos(theta) * math.cos(psi), math.cos(theta) * math.sin(psi), math.sin(theta))
+        self.noses.setdefault(message.log_time, {})["state"] = nose
 
 
 def check_totals(path, reader, summary, seen):
@@ -228,6 +236,10 @@ def check_totals(path, reader, summary, seen):
     mismatched = [t for t, p in seen.positions.items() if p.get("state") is None or p.get("state") != p.get("tf")]
     if mismatched:
         errors.append(f"{path}: /state and /tf disagree on the position, first at {min(mismatched)}")
+    far = lambda a, b: any(abs(u - v) > 1e-9 for u, v in zip(a, b))
+    turned = [t for t, n in seen.noses.items() if "state" not in n or far(n["state"], n.get("tf", ()))]
+    if turned:
+        errors.append(f"{path}: /tf's rotation is not the heading and pitch on /state, first at {min(turned)}")
     stats = summary.statistics
     if sum(seen.counts.values()) != stats.message_count:
         errors.append(f"{path}: statistics count {stats.message_count}, read {sum(seen.counts.values())}")

@@ -5,13 +5,13 @@ use crate::log::live::LiveView;
 use crate::log::{
     with_background_log, Encoder, FieldArea, Header, McapSink, Trajectory, World, HSIM_VERSION,
 };
-use crate::scenario::{Controller, Scenario, System};
+use crate::scenario::{Controller, Controller3, Scenario, System};
 use crate::Error;
-use controllers::space::{run3, run3_lockstep, LockstepRun3, SpaceController};
+use controllers::space::{SpaceController, SpaceLaw, Unicycle3Esc};
 use controllers::{
-    run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, JumpKind, LockstepRun,
-    Logic, Outcome, PointMassEsc, Snapshotter, SpaceSnapshotter, Status, TakeSnapshot, UnicycleEsc,
-    WithDesLaw,
+    run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, Judged, JumpKind,
+    LockstepRun, Logic, Outcome, PointMassEsc, Snapshotter, SpaceSnapshotter, Status, TakeSnapshot,
+    UnicycleEsc, WithDesLaw,
 };
 use hybrid_core::{Integrator, Observer, Quiet, Sample};
 use indicatif::ProgressBar;
@@ -220,13 +220,16 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
     }
     match &sc.system {
         System::Plane(_) => with_law(sc, Run(sc, opts)),
-        System::Space(space) => run_simulation::<6, _>(sc, &space.controller, opts),
+        System::Space(space) => match &space.controller {
+            Controller3::PointMass(c) => run_simulation::<6, _>(sc, c, opts),
+            Controller3::Unicycle(c) => run_simulation::<6, _>(sc, c, opts),
+        },
     }
 }
 
 /// A controller the runner can simulate and log at state dimension N: in the plane, a
-/// [`HybridController`]; in space, the [`SpaceController`].
-pub trait Simulation<const N: usize>: Sync {
+/// [`HybridController`]; in space, a [`SpaceController`]. Its runs are [`Judged`].
+pub trait Simulation<const N: usize>: Judged<N> + Sync {
     /// What takes its log's snapshots.
     type Snap<'s>: TakeSnapshot<N>
     where
@@ -235,12 +238,6 @@ pub trait Simulation<const N: usize>: Sync {
     fn snapshotter(&self) -> Self::Snap<'_>;
     /// What /world and /field draw of a run to `t_final`.
     fn world(&self, t_final: f64) -> (World<'_>, FieldArea);
-    /// Runs it under `sc`'s engine and outcome settings with `obs` watching.
-    fn simulate<O: Observer<N, Logic, JumpKind>>(
-        &self,
-        sc: &Scenario,
-        obs: &mut O,
-    ) -> Result<Outcome, hybrid_core::ParamError>;
 }
 
 impl<const N: usize, L: FlowLaw<N> + Sync> Simulation<N> for HybridController<L> {
@@ -261,21 +258,20 @@ impl<const N: usize, L: FlowLaw<N> + Sync> Simulation<N> for HybridController<L>
         };
         (world, FieldArea::around(s, self.start, t_final))
     }
-
-    fn simulate<O: Observer<N, Logic, JumpKind>>(
-        &self,
-        sc: &Scenario,
-        obs: &mut O,
-    ) -> Result<Outcome, hybrid_core::ParamError> {
-        run::<N, _, _>(self, &sc.sim, &sc.outcome, obs).map(|(o, _)| o)
-    }
 }
 
-impl Simulation<6> for SpaceController {
-    type Snap<'s> = SpaceSnapshotter<'s>;
+impl<const N: usize, L> Simulation<N> for SpaceController<L>
+where
+    L: SpaceLaw<N> + Sync,
+    SpaceController<L>: Judged<N>,
+{
+    type Snap<'s>
+        = SpaceSnapshotter<'s, L>
+    where
+        L: 's;
 
-    fn snapshotter(&self) -> SpaceSnapshotter<'_> {
-        SpaceSnapshotter::new(self)
+    fn snapshotter(&self) -> SpaceSnapshotter<'_, L> {
+        SpaceSnapshotter::new::<N>(self)
     }
 
     fn world(&self, _t_final: f64) -> (World<'_>, FieldArea) {
@@ -285,14 +281,6 @@ impl Simulation<6> for SpaceController {
             signal: &s.signal,
         };
         (world, FieldArea::around_space(s, self.start))
-    }
-
-    fn simulate<O: Observer<6, Logic, JumpKind>>(
-        &self,
-        sc: &Scenario,
-        obs: &mut O,
-    ) -> Result<Outcome, hybrid_core::ParamError> {
-        run3(self, &sc.sim, &sc.outcome, obs).map(|(o, _)| o)
     }
 }
 
@@ -306,6 +294,7 @@ enum LockstepLaw<'s> {
     PointMass(&'s PointMassEsc),
     Unicycle(&'s UnicycleEsc),
     Space(&'s SpaceController),
+    Unicycle3(&'s SpaceController<Unicycle3Esc>),
 }
 
 /// The law of `sc` when it can run in a lockstep batch: a point-mass or unicycle law with the
@@ -315,7 +304,10 @@ fn lockstep_law(sc: &Scenario) -> Option<LockstepLaw<'_>> {
         return None;
     };
     match &sc.system {
-        System::Space(s) => Some(LockstepLaw::Space(&s.controller)),
+        System::Space(s) => Some(match &s.controller {
+            Controller3::PointMass(c) => LockstepLaw::Space(c),
+            Controller3::Unicycle(c) => LockstepLaw::Unicycle3(c),
+        }),
         System::Plane(p) => match &p.controller {
             Controller::PointMass(law) => Some(LockstepLaw::PointMass(law)),
             Controller::Unicycle(law) => Some(LockstepLaw::Unicycle(law)),
@@ -365,6 +357,7 @@ enum Batch<'s> {
     PointMass(Vec<(usize, &'s PointMassEsc)>),
     Unicycle(Vec<(usize, &'s UnicycleEsc)>),
     Space(Vec<(usize, &'s SpaceController)>),
+    Unicycle3(Vec<(usize, &'s SpaceController<Unicycle3Esc>)>),
 }
 
 /// Which runs of `scs` go through lockstep batches, and in which batches; the others run one
@@ -374,12 +367,13 @@ enum Batch<'s> {
 fn plan<'s>(scs: &[&'s Scenario], opts: &Ensemble<'_>) -> (Vec<Batch<'s>>, Vec<usize>) {
     let may_batch = !opts.scalar && opts.log_dir.is_none();
     let (mut point_mass, mut unicycle, mut single) = (Vec::new(), Vec::new(), Vec::new());
-    let mut space = Vec::new();
+    let (mut space, mut unicycle3) = (Vec::new(), Vec::new());
     for (i, sc) in scs.iter().enumerate() {
         match lockstep_law(sc).filter(|_| may_batch) {
             Some(LockstepLaw::PointMass(law)) => point_mass.push((i, law)),
             Some(LockstepLaw::Unicycle(law)) => unicycle.push((i, law)),
             Some(LockstepLaw::Space(ctrl)) => space.push((i, ctrl)),
+            Some(LockstepLaw::Unicycle3(ctrl)) => unicycle3.push((i, ctrl)),
             None => single.push(i),
         }
     }
@@ -390,6 +384,8 @@ fn plan<'s>(scs: &[&'s Scenario], opts: &Ensemble<'_>) -> (Vec<Batch<'s>>, Vec<u
     batches.extend(unicycle.into_iter().map(Batch::Unicycle));
     let space = chunks(&space, &mut single);
     batches.extend(space.into_iter().map(Batch::Space));
+    let unicycle3 = chunks(&unicycle3, &mut single);
+    batches.extend(unicycle3.into_iter().map(Batch::Unicycle3));
     (batches, single)
 }
 
@@ -461,26 +457,28 @@ fn run_batch(
     match batch {
         Batch::PointMass(b) => run_lanes(scs, b, opts),
         Batch::Unicycle(b) => run_lanes(scs, b, opts),
-        Batch::Space(b) => run_space_lanes(scs, b, opts),
+        Batch::Space(b) => run_controllers(scs, b, Instant::now(), opts),
+        Batch::Unicycle3(b) => run_controllers(scs, b, Instant::now(), opts),
     }
 }
 
-/// Runs `batch` (indices into `scs` with their controllers in space) in lockstep batches of
-/// [`LANES`] on this thread, without logs: the reports with their indices.
-fn run_space_lanes(
+/// Runs `batch` (indices into `scs` with their controllers, all of one type) in lockstep
+/// batches of [`LANES`] on this thread, without logs: the reports with their indices, each
+/// with its share of the wall time since `started`.
+fn run_controllers<const N: usize, S: Judged<N>>(
     scs: &[&Scenario],
-    batch: &[(usize, &SpaceController)],
+    batch: &[(usize, &S)],
+    started: Instant,
     opts: &Ensemble<'_>,
 ) -> Vec<(usize, Result<RunReport, Error>)> {
-    let started = Instant::now();
-    let runs = batch.iter().map(|&(i, ctrl)| LockstepRun3 {
+    let runs = batch.iter().map(|&(i, ctrl)| LockstepRun {
         ctrl,
         sim: &scs[i].sim,
         params: scs[i].outcome,
         obs: Progress::new(opts.bars.get(i), [opts.stop, None]),
     });
     let mut outcomes = Vec::new();
-    run3_lockstep::<LANES, hybrid_core::F64x4, _, _>(runs, |k, r| {
+    run_lockstep::<N, LANES, hybrid_core::F64x4, _, _, _>(runs, |k, r| {
         outcomes.push((batch[k].0, r.map(|(o, _, _)| o)))
     });
     let share = started.elapsed().as_secs_f64() / batch.len().max(1) as f64;
@@ -538,18 +536,8 @@ fn run_lanes<L: FlowLaw<4> + Clone>(
             Err(e) => reports.push((i, Err(param_error(sc, e)))),
         }
     }
-    let runs = ctrls.iter().zip(&index).map(|(ctrl, &i)| LockstepRun {
-        ctrl,
-        sim: &scs[i].sim,
-        params: scs[i].outcome,
-        obs: Progress::new(opts.bars.get(i), [opts.stop, None]),
-    });
-    let mut outcomes = Vec::new();
-    run_lockstep::<4, LANES, hybrid_core::F64x4, _, _, _>(runs, |k, r| {
-        outcomes.push((index[k], r.map(|(o, _, _)| o)))
-    });
-    let share = started.elapsed().as_secs_f64() / batch.len().max(1) as f64;
-    reports.extend(batch_reports(scs, outcomes, share, opts));
+    let ctrls: Vec<(usize, &HybridController<L>)> = index.into_iter().zip(&ctrls).collect();
+    reports.extend(run_controllers(scs, &ctrls, started, opts));
     reports
 }
 
@@ -615,7 +603,9 @@ fn simulate<const N: usize, S: Simulation<N>, O: Observer<N, Logic, JumpKind>>(
     ctrl: &S,
     obs: &mut O,
 ) -> Result<Outcome, Error> {
-    ctrl.simulate(sc, obs).map_err(|e| param_error(sc, e))
+    run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, obs)
+        .map(|(o, _)| o)
+        .map_err(|e| param_error(sc, e))
 }
 
 /// Runs `sc` with its messages written to `tmp_path` (when given), served live (when asked)

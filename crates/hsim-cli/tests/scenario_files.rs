@@ -19,7 +19,7 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             .filter(|f| f.ends_with(".toml"))
             .map(|f| folder.join(f))
             .collect();
-        let want = if folder.ends_with("thesis") { 50 } else { 25 };
+        let want = if folder.ends_with("thesis") { 50 } else { 26 };
         assert_eq!(files.len(), want, "{}", folder.display());
         for f in files {
             let sc = scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
@@ -30,8 +30,8 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             let Some(plane) = sc.plane() else {
                 let back: scenario::SpaceFile = serde_json::from_str(&json).unwrap();
                 let space = &sc.space().unwrap().controller;
-                assert_eq!(back.vehicle.start, <[f64; 3]>::from(space.start));
-                assert_eq!(back.obstacles.len(), space.setting.obstacles.len());
+                assert_eq!(back.vehicle.start, <[f64; 3]>::from(space.start()));
+                assert_eq!(back.obstacles.len(), space.setting().obstacles.len());
                 continue;
             };
             let back: scenario::ScenarioFile = serde_json::from_str(&json).unwrap();

@@ -26,6 +26,25 @@ center = [0.0, 0.428571428571, 0.428571428571]
 radius = 0.1
 ";
 
+/// The unicycle in space (docs/model.md §10.7) on the course of [`BASE`], its gains and
+/// attitude written out.
+const UNICYCLE: &str = "\
+name = \"unicycle3\"
+t_final = 20.0
+[vehicle]
+kind = \"unicycle\"
+heading = 0.1
+pitch = 0.05
+start = [-0.5, 0.5, 0.5]
+[controller]
+speed = 0.05
+[signal]
+target = [3.0, 0.0, 0.0]
+[[obstacles]]
+center = [0.0, 0.428571428571, 0.428571428571]
+radius = 0.1
+";
+
 fn expect(text: &str, line: usize, key: &str, needle: &str) {
     common::expect_refused("space.toml", text, line, key, needle);
 }
@@ -35,9 +54,13 @@ fn three_coordinates_make_a_scenario_in_space() {
     let sc = scenario::parse(Path::new("space.toml"), BASE).unwrap();
     let space = sc.space().expect("a scenario in space");
     assert!(sc.plane().is_none());
-    assert_eq!(space.controller.start[2], 0.5);
-    assert_eq!(space.controller.law.params().a_z, 0.01, "a_z defaults to a");
-    assert_eq!(space.controller.setting.obstacles.len(), 1);
+    assert_eq!(space.controller.start()[2], 0.5);
+    assert_eq!(
+        space.controller.point_mass().unwrap().law.params().a_z,
+        0.01,
+        "a_z defaults to a"
+    );
+    assert_eq!(space.controller.setting().obstacles.len(), 1);
     let table: toml::Table = toml::from_str(BASE).unwrap();
     assert_eq!(
         scenario::space::dimension(&table).unwrap(),
@@ -105,8 +128,25 @@ fn bad_input_in_space_names_its_file_line_and_key() {
     expect(&a_z, 7, "controller.a_z", ">= 0");
     let des = BASE.replace("k = 0.02", "kind = \"des\"");
     expect(&des, 6, "controller.kind", "hybrid_esc and smooth_esc");
+    // The unicycle's gains are its own; the point mass has no attitude.
     let unicycle = BASE.replace("start = [", "kind = \"unicycle\"\nstart = [");
-    expect(&unicycle, 4, "vehicle.kind", "point mass");
+    expect(
+        &unicycle,
+        7,
+        "controller.k",
+        "does not apply to vehicle kind = \"unicycle\"",
+    );
+    let slow = UNICYCLE.replace("speed = 0.05", "speed = 0.0");
+    expect(&slow, 9, "controller.speed", "> 0");
+    let pitch = UNICYCLE.replace("pitch = 0.05", "pitch = nan");
+    expect(&pitch, 6, "vehicle.pitch", "finite");
+    let heading = BASE.replace("start = [", "heading = 0.3\nstart = [");
+    expect(
+        &heading,
+        4,
+        "vehicle.heading",
+        "applies to vehicle kind = \"unicycle\"",
+    );
     let width = BASE.replace(
         "target = [3.0, 0.0, 0.0]",
         "target = [3.0, 0.0, 0.0]\nwidth = 2.0",
@@ -121,6 +161,8 @@ fn bad_input_in_space_names_its_file_line_and_key() {
     // In the plane, a_z belongs to space.
     let plane = "t_final = 1.0\n[controller]\na_z = 0.01\n";
     common::expect_refused("plane.toml", plane, 3, "controller.a_z", "in space");
+    let plane = "t_final = 1.0\n[vehicle]\nkind = \"unicycle\"\n[controller]\na_pitch = 0.5\n";
+    common::expect_refused("plane.toml", plane, 6, "controller.a_pitch", "in space");
 }
 
 #[test]
@@ -133,8 +175,8 @@ fn a_run_in_space_logs_its_height_and_its_spheres() {
     };
     let r = run_scenario(&sc, opts).unwrap();
     // The library's own run, without a log: the same outcome to the bit.
-    let ctrl = &sc.space().unwrap().controller;
-    let (want, _) = controllers::space::run3(ctrl, &sc.sim, &sc.outcome, &mut ()).unwrap();
+    let ctrl = sc.space().unwrap().controller.point_mass().unwrap();
+    let (want, _) = controllers::run(ctrl, &sc.sim, &sc.outcome, &mut ()).unwrap();
     assert_eq!(r.outcome, want);
     let log = runlog::read_trajectory(r.log.as_ref().unwrap()).unwrap();
     let Parameters::Space(p) = &log.parameters else {
@@ -283,4 +325,80 @@ fn lockstep_batches_in_space_give_each_run_on_its_own() {
     let (batched, single) = (outcomes(false), outcomes(true));
     assert_eq!(batched, single);
     assert!(batched.iter().all(|o| o.steps > 0));
+}
+
+/// The spread of `v`: its largest value less its least.
+fn spread(v: &[f64]) -> f64 {
+    let (lo, hi) = (v.iter()).fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+    hi - lo
+}
+
+#[test]
+fn the_unicycle_in_space_logs_its_attitude() {
+    let dir = common::tmpdir("space", "unicycle");
+    let sc = scenario::parse(&dir.join("unicycle3.toml"), UNICYCLE).unwrap();
+    let ctrl = sc
+        .space()
+        .unwrap()
+        .controller
+        .unicycle()
+        .expect("the unicycle");
+    assert_eq!(ctrl.law.params().speed, 0.05);
+    // The resolved scenario records the attitude and every gain.
+    let json: serde_json::Value = serde_json::from_str(&sc.resolved_json().unwrap()).unwrap();
+    assert_eq!(json["vehicle"]["heading"], 0.1);
+    assert_eq!(json["vehicle"]["pitch"], 0.05);
+    assert_eq!(json["controller"]["a_pitch"], 1.0);
+    assert_eq!(json["controller"]["omega"], 2000.0);
+    let opts = RunOptions {
+        trajectory: true,
+        ..RunOptions::logged(&dir)
+    };
+    let r = run_scenario(&sc, opts).unwrap();
+    let (want, _) = controllers::run(ctrl, &sc.sim, &sc.outcome, &mut ()).unwrap();
+    assert_eq!(r.outcome, want, "the logged run is the library's");
+    let traj = r.trajectory.as_ref().unwrap();
+    let names: Vec<&str> = traj.extra.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["pitch", "nu"]);
+    let pitch = &traj.extra[0].1;
+    assert_eq!((traj.heading[0], pitch[0], traj.z[0]), (0.1, 0.05, 0.5));
+    // The dithers swing both angles by about a radian; the vehicle leaves its start's height.
+    assert!(spread(&traj.heading) > 1.0 && spread(pitch) > 1.0);
+    assert!(spread(&traj.z) > 0.05, "z spread {}", spread(&traj.z));
+    // The speed is constant: the path is 0.05 m/s times the time, at most.
+    let n = traj.t.len() - 1;
+    let moved = ((traj.x[n] - traj.x[0]).powi(2) + (traj.y[n] - traj.y[0]).powi(2)).sqrt();
+    assert!(moved <= 0.05 * traj.t[n] + 1e-9, "moved {moved}");
+    let log = runlog::read(r.log.as_ref().unwrap()).unwrap();
+    let Parameters::Space(p) = &log.parameters else {
+        panic!("the log's parameters are not in space");
+    };
+    assert_eq!(p.vehicle.pitch, Some(0.05));
+    assert!(log.states.iter().zip(&traj.z).all(|(s, z)| s.z == *z));
+}
+
+#[test]
+fn lockstep_batches_of_the_unicycle_in_space_give_each_run_on_its_own() {
+    let sc = scenario::parse(Path::new("unicycle3.toml"), UNICYCLE).unwrap();
+    let short = sc.with_key("t_final", toml::Value::Float(5.0)).unwrap();
+    let runs: Vec<_> = [0.0, 0.1, 0.2, 0.3, 0.4]
+        .iter()
+        .map(|p| {
+            short
+                .with_key("vehicle.pitch", toml::Value::Float(*p))
+                .unwrap()
+        })
+        .collect();
+    let refs: Vec<&scenario::Scenario> = runs.iter().collect();
+    let outcomes = |scalar: bool| {
+        let opts = Ensemble {
+            scalar,
+            ..Ensemble::QUIET
+        };
+        run_ensemble(&refs, opts, |_, r| r.unwrap().outcome)
+    };
+    let (batched, single) = (outcomes(false), outcomes(true));
+    assert_eq!(batched, single);
+    let distances: Vec<f64> = batched.iter().map(|o| o.final_distance).collect();
+    assert!(distances.windows(2).all(|w| w[0] != w[1]), "{distances:?}");
 }

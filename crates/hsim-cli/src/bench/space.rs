@@ -4,7 +4,7 @@
 
 use super::{median, BenchOptions};
 use crate::{outln, Error};
-use controllers::space::{run3, PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Vec3};
+use controllers::space::{PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Vec3};
 use controllers::{run, HybridController, Mode, Obstacle, OutcomeParams, PointMassEsc};
 use controllers::{Setting, Signal, Vec2};
 use hybrid_core::{Integrator, SimConfig};
@@ -46,7 +46,7 @@ pub(super) fn figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) ->
         let (o, _) = run::<4, _, _>(&c2, &sim, &params, &mut ()).map_err(invalid)?;
         plane.push(t0.elapsed().as_secs_f64() / o.steps as f64 * 1e9);
         let t0 = Instant::now();
-        let (o, _) = run3(&c3, &sim, &params, &mut ()).map_err(invalid)?;
+        let (o, _) = controllers::run(&c3, &sim, &params, &mut ()).map_err(invalid)?;
         space.push(t0.elapsed().as_secs_f64() / o.steps as f64 * 1e9);
     }
     let (plane, space) = (median(&mut plane), median(&mut space));

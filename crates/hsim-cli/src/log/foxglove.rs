@@ -31,14 +31,30 @@ pub fn yaw(heading: f64) -> Quaternion {
     }
 }
 
-fn pose(x: f64, y: f64, heading: f64) -> Pose {
-    pose3(x, y, 0.0, heading)
+/// The rotation of a vehicle with `heading` (yaw about z) and `pitch` (nose up, about the
+/// rotated y axis, negative): R = Rz(psi) Ry(-theta), which takes the body's x axis to
+/// (cos theta cos psi, cos theta sin psi, sin theta), the direction of docs/model.md (10.8).
+/// At pitch 0 it is [`yaw`], to the bit.
+pub fn attitude(heading: f64, pitch: f64) -> Quaternion {
+    let (sz, cz) = (0.5 * heading).sin_cos();
+    let (sp, cp) = (0.5 * pitch).sin_cos();
+    // qz(psi) qy(-theta); `+ 0.0` makes a -0 product +0, as `yaw` writes it.
+    Quaternion {
+        x: sz * sp + 0.0,
+        y: -cz * sp + 0.0,
+        z: sz * cp,
+        w: cz * cp,
+    }
 }
 
-fn pose3(x: f64, y: f64, z: f64, heading: f64) -> Pose {
+fn pose(x: f64, y: f64, heading: f64) -> Pose {
+    pose3(x, y, 0.0, (heading, 0.0))
+}
+
+fn pose3(x: f64, y: f64, z: f64, (heading, pitch): (f64, f64)) -> Pose {
     Pose {
         position: Some(Vector3 { x, y, z }),
-        orientation: Some(yaw(heading)),
+        orientation: Some(attitude(heading, pitch)),
     }
 }
 
@@ -73,7 +89,7 @@ fn disc(x: f64, y: f64, diameter: f64, height: f64, color: Color) -> CylinderPri
 
 fn ball(centre: Vec3, diameter: f64, color: Color) -> SpherePrimitive {
     SpherePrimitive {
-        pose: Some(pose3(centre[0], centre[1], centre[2], 0.0)),
+        pose: Some(pose3(centre[0], centre[1], centre[2], (0.0, 0.0))),
         size: Some(Vector3 {
             x: diameter,
             y: diameter,
@@ -175,16 +191,22 @@ pub fn frame_transform() -> FrameTransform {
     }
 }
 
-/// Sets `tf` to the vehicle at (x, y, z) with `heading` at `ns` (z = 0 in the plane).
+/// Sets `tf` to the vehicle at (x, y, z) with (heading, pitch) at `ns` (z = 0 and pitch 0 in
+/// the plane).
 #[inline]
-pub fn set_frame_transform(tf: &mut FrameTransform, ns: u64, [x, y, z]: [f64; 3], heading: f64) {
+pub fn set_frame_transform(
+    tf: &mut FrameTransform,
+    ns: u64,
+    [x, y, z]: [f64; 3],
+    (heading, pitch): (f64, f64),
+) {
     tf.timestamp = Some(timestamp(ns));
     tf.translation = Some(Vector3 { x, y, z });
-    tf.rotation = Some(yaw(heading));
+    tf.rotation = Some(attitude(heading, pitch));
 }
 
-/// /trajectory: the decimated path of (x, y, z) and heading in frame `map`.
-pub fn trajectory(ns: u64, path: &[([f64; 3], f64)]) -> PosesInFrame {
+/// /trajectory: the decimated path of (x, y, z) and (heading, pitch) in frame `map`.
+pub fn trajectory(ns: u64, path: &[([f64; 3], (f64, f64))]) -> PosesInFrame {
     PosesInFrame {
         timestamp: Some(timestamp(ns)),
         frame_id: "map".into(),

@@ -199,8 +199,8 @@ pub struct Encoder<S> {
     last_logged: Option<(u64, u64)>,
     /// Sensor radius last drawn on /vehicle.
     drawn_c: Option<f64>,
-    /// The decimated path: (position, heading), every `path_stride`-th sample.
-    path: Vec<([f64; 3], f64)>,
+    /// The decimated path: (position, (heading, pitch)), every `path_stride`-th sample.
+    path: Vec<([f64; 3], (f64, f64))>,
     path_stride: u64,
     samples: u64,
     outcome: Option<Outcome>,
@@ -269,7 +269,7 @@ impl<S: MessageSink> Encoder<S> {
         // Taken out and put back, so that its frame names are not allocated again.
         let mut tf = std::mem::take(&mut self.tf);
         let at = [s.position[0], s.position[1], s.z];
-        fg::set_frame_transform(&mut tf, ns, at, s.heading);
+        fg::set_frame_transform(&mut tf, ns, at, (s.heading, s.pitch));
         let sent = self.send(Topic::Tf, ns, &tf);
         self.tf = tf;
         sent?;
@@ -282,7 +282,7 @@ impl<S: MessageSink> Encoder<S> {
             self.send(Topic::Vehicle, ns, &scene)?;
             self.drawn_c = Some(s.c);
         }
-        self.keep_pose(at, s.heading);
+        self.keep_pose(at, (s.heading, s.pitch));
         self.last_logged = Some((ns, s.time.j));
         Ok(())
     }
@@ -304,7 +304,7 @@ impl<S: MessageSink> Encoder<S> {
 
     /// Every `path_stride`-th sample goes into the path; when it is full, every other pose is
     /// dropped and the stride doubles.
-    fn keep_pose(&mut self, pos: [f64; 3], heading: f64) {
+    fn keep_pose(&mut self, pos: [f64; 3], attitude: (f64, f64)) {
         if self.samples.is_multiple_of(self.path_stride) {
             if self.path.len() == TRAJECTORY_POSES {
                 let mut k = 0;
@@ -315,7 +315,7 @@ impl<S: MessageSink> Encoder<S> {
                 self.path_stride *= 2;
             }
             if self.samples.is_multiple_of(self.path_stride) {
-                self.path.push((pos, heading));
+                self.path.push((pos, attitude));
             }
         }
         self.samples += 1;

@@ -2,6 +2,7 @@
 //! law's own parameter type, so that the keys a law accepts are exactly its parameters' fields.
 
 use super::file::{ControllerKind, ControllerTable, VehicleKind};
+use controllers::space::Unicycle3Params;
 use controllers::{
     check_richness, grid, Acceleration, DesParams, Localization, Mode, ParamError, PointMassEsc,
     PointMassParams, UnicycleEsc, UnicycleParams, Vec2,
@@ -128,9 +129,11 @@ fn check_keys(
     let Some(k) = gains.keys().find(|k| !allowed.contains(k)) else {
         return Ok(());
     };
-    if k == "a_z" {
+    let space_only = fields_of(&Unicycle3Params::default());
+    if k == "a_z" || (space_only.contains(k) && !fields_of(&UnicycleParams::default()).contains(k))
+    {
         let m = "applies to a scenario in space, whose points have three coordinates";
-        return Err(ParamError::new("controller.a_z", m));
+        return Err(ParamError::new(format!("controller.{k}"), m));
     }
     let of_some_law = [
         fields_of(&PointMassParams::default()),
@@ -204,7 +207,7 @@ fn within(e: ParamError) -> ParamError {
 
 /// The field names of a parameter type, from its serialised defaults (optional fields
 /// included).
-fn fields_of<P: Serialize>(defaults: &P) -> Vec<String> {
+pub(super) fn fields_of<P: Serialize>(defaults: &P) -> Vec<String> {
     match serde_json::to_value(defaults) {
         Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
         _ => Vec::new(),
@@ -213,7 +216,7 @@ fn fields_of<P: Serialize>(defaults: &P) -> Vec<String> {
 
 /// `defaults` with every key of `given` replaced; a key whose value has the wrong type is
 /// named.
-fn overlay<P: Serialize + DeserializeOwned>(
+pub(super) fn overlay<P: Serialize + DeserializeOwned>(
     defaults: &P,
     given: &toml::Table,
 ) -> Result<P, ParamError> {
@@ -361,6 +364,7 @@ impl schemars::JsonSchema for ControllerTable {
         let laws = [
             properties_of::<PointMassParams>(g),
             properties_of::<UnicycleParams>(g),
+            properties_of::<Unicycle3Params>(g),
             properties_of::<DesParams>(g),
             properties_of::<DesData>(g),
         ];

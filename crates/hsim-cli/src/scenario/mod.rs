@@ -14,7 +14,7 @@ pub use file::{
     PriorityRule, ScenarioFile, VehicleKind, VehicleTable,
 };
 pub use locate::{toml_error, Locator};
-pub use space::{Dimension, Space, SpaceFile};
+pub use space::{Controller3, Dimension, Space, SpaceFile};
 
 use crate::Error;
 use controllers::{Mode, OutcomeParams, ParamError, PhaseNoise, Sampling, Setting, Vec2, Work};

@@ -4,12 +4,15 @@
 //! spheres and the tube perturbation have their own, built into the library's types, which
 //! check them.
 
-use super::controller::Gains;
+use super::controller::{fields_of, overlay, Gains};
 use super::file::{ControllerKind, ControllerTable, IntegratorTable, LogSpec, VehicleKind};
 use controllers::space::{
-    Field3, PointMass3Esc, PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Tube, Vec3,
+    Field3, PointMass3Esc, PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Tube,
+    Unicycle3Esc, Unicycle3Params, Vec3,
 };
-use controllers::{Barrier, Hysteresis, OutcomeParams, ParamError, Sensor};
+use controllers::{
+    Barrier, Hysteresis, Localization, Mode, OutcomeParams, ParamError, Sensor, DEFAULT_HEADING,
+};
 use hybrid_core::SimConfig;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -132,11 +135,17 @@ pub struct SpaceFile {
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Vehicle3Table {
-    /// The vehicle: in space, the point mass of docs/model.md §10.3.
+    /// The vehicle: the point mass of docs/model.md §10.3 or the unicycle of §10.7.
     #[serde(default)]
     pub kind: VehicleKind,
     /// Start x0 (m).
     pub start: [f64; 3],
+    /// The unicycle's initial heading (yaw) psi(0) (rad, default 0.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heading: Option<f64>,
+    /// The unicycle's initial pitch theta(0) (rad, default 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pitch: Option<f64>,
 }
 
 /// The fields of J in space.
@@ -238,21 +247,70 @@ impl Default for TubeTable {
     }
 }
 
+/// The controller of a scenario in space: its law joined to the setting.
+#[derive(Debug, Clone)]
+pub enum Controller3 {
+    /// The point mass (docs/model.md §10.3).
+    PointMass(SpaceController),
+    /// The unicycle at constant speed (docs/model.md §10.7).
+    Unicycle(SpaceController<Unicycle3Esc>),
+}
+
+impl Controller3 {
+    /// The setting.
+    pub fn setting(&self) -> &Setting3 {
+        match self {
+            Controller3::PointMass(c) => &c.setting,
+            Controller3::Unicycle(c) => &c.setting,
+        }
+    }
+
+    /// The point mass's controller (None for another vehicle).
+    pub fn point_mass(&self) -> Option<&SpaceController> {
+        match self {
+            Controller3::PointMass(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// The unicycle's controller (None for another vehicle).
+    pub fn unicycle(&self) -> Option<&SpaceController<Unicycle3Esc>> {
+        match self {
+            Controller3::Unicycle(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// The start position.
+    pub fn start(&self) -> Vec3 {
+        match self {
+            Controller3::PointMass(c) => c.start,
+            Controller3::Unicycle(c) => c.start,
+        }
+    }
+}
+
 /// A scenario in space, validated: the controller and what the run needs.
 #[derive(Debug, Clone)]
 pub struct Space {
     /// The law joined to its setting, start and initial mode.
-    pub controller: SpaceController,
+    pub controller: Controller3,
     /// Every parameter with its default filled in: recorded in the log's metadata.
     pub resolved: SpaceFile,
 }
 
-/// The law's gains: the plane's point-mass keys, and `a_z` (default a).
-fn law(table: &ControllerTable) -> Result<(Gains, f64), ParamError> {
+/// The refusal of DES in space.
+fn no_des(table: &ControllerTable) -> Result<(), ParamError> {
     if table.kind == Some(ControllerKind::Des) {
         let m = "in space the laws are hybrid_esc and smooth_esc (docs/model.md §10.3)";
         return Err(ParamError::new("controller.kind", m));
     }
+    Ok(())
+}
+
+/// The point mass's gains: the plane's point-mass keys, and `a_z` (default a).
+fn point_mass_gains(table: &ControllerTable) -> Result<(Gains, f64), ParamError> {
+    no_des(table)?;
     let mut plane = table.clone();
     let a_z = plane.gains.remove("a_z");
     let gains = Gains::parse(VehicleKind::PointMass, &plane)?;
@@ -266,25 +324,52 @@ fn law(table: &ControllerTable) -> Result<(Gains, f64), ParamError> {
     Ok((gains, a_z))
 }
 
-/// Checks `file` and builds the scenario in space with engine settings `sim` (built by the
-/// caller from `[integrator]` and the gains' dither).
-pub(super) fn build(
-    mut file: SpaceFile,
-    sim_of: impl FnOnce(&IntegratorTable, f64, Option<f64>) -> Result<SimConfig, ParamError>,
-) -> Result<(Space, SimConfig), ParamError> {
-    if file.vehicle.kind != VehicleKind::PointMass {
-        let m = "in space the vehicle is the point mass (docs/model.md §10.3)";
-        return Err(ParamError::new("vehicle.kind", m));
+/// What `[controller]` gives beside the gains: the initial mode, the localization of its
+/// kind, and the table resolved.
+struct Common {
+    q0: Mode,
+    localization: Localization,
+    resolved: ControllerTable,
+}
+
+/// The unicycle's gains (docs/model.md §10.7): the keys of [`Unicycle3Params`].
+fn unicycle_gains(table: &ControllerTable) -> Result<(Unicycle3Params, Common), ParamError> {
+    no_des(table)?;
+    let within = |e: ParamError| e.within("controller");
+    let defaults = Unicycle3Params::default();
+    let allowed = fields_of(&defaults);
+    if let Some(k) = table.gains.keys().find(|k| !allowed.contains(k)) {
+        let m = format!(
+            "does not apply to vehicle kind = \"unicycle\" in space, whose gains are `{}`",
+            allowed.join("`, `")
+        );
+        return Err(ParamError::new(format!("controller.{k}"), m));
     }
-    let (gains, a_z) = law(&file.controller)?;
-    let plane = *gains
-        .point_mass()
-        .ok_or_else(|| ParamError::new("controller.kind", "a point-mass law"))?;
-    let sim = sim_of(&file.integrator, file.t_final, gains.omega())?;
-    let params = PointMass3Params { plane, a_z };
-    let law = PointMass3Esc::new(params, &sim.integrator).map_err(|e| e.within("controller"))?;
+    let params: Unicycle3Params = overlay(&defaults, &table.gains).map_err(within)?;
+    params.validate().map_err(within)?;
+    let kind = table.kind.unwrap_or_default();
+    let q0 = Mode::from_number(table.q0.unwrap_or(1)).map_err(within)?;
+    let localization = match kind {
+        ControllerKind::SmoothEsc => Localization::Smooth,
+        _ => Localization::Hybrid,
+    };
+    let resolved = ControllerTable {
+        kind: Some(kind),
+        q0: Some(q0.number()),
+        gains: toml::Table::try_from(params).unwrap_or_default(),
+    };
+    let common = Common {
+        q0,
+        localization,
+        resolved,
+    };
+    Ok((params, common))
+}
+
+/// The setting of `file` with the law's `localization`.
+fn setting(file: &SpaceFile, localization: Localization) -> Result<Setting3, ParamError> {
     let p = &file.perturbation;
-    let setting = Setting3 {
+    Ok(Setting3 {
         signal: file.signal.signal()?,
         obstacles: (file.obstacles.iter())
             .map(|o| Sphere::new(Vec3::from(o.center), o.radius))
@@ -292,18 +377,79 @@ pub(super) fn build(
         sensor: file.sensor,
         hysteresis: file.hysteresis,
         barrier: file.barrier,
-        localization: gains.localization,
+        localization,
         perturbation: Tube {
             epsilon: p.epsilon,
             center: Vec3::from(p.center),
             half_width: p.half_width,
         },
-    };
+    })
+}
+
+/// The point mass's controller, the resolved `[controller]` and the engine settings.
+fn point_mass(
+    file: &SpaceFile,
+    sim_of: impl FnOnce(&IntegratorTable, f64, Option<f64>) -> Result<SimConfig, ParamError>,
+) -> Result<(Controller3, ControllerTable, SimConfig), ParamError> {
+    if let Some(k) = [
+        ("heading", file.vehicle.heading),
+        ("pitch", file.vehicle.pitch),
+    ]
+    .into_iter()
+    .find_map(|(k, v)| v.map(|_| k))
+    {
+        let m = "applies to vehicle kind = \"unicycle\"";
+        return Err(ParamError::new(format!("vehicle.{k}"), m));
+    }
+    let (gains, a_z) = point_mass_gains(&file.controller)?;
+    let plane = *gains
+        .point_mass()
+        .ok_or_else(|| ParamError::new("controller.kind", "a point-mass law"))?;
+    let sim = sim_of(&file.integrator, file.t_final, gains.omega())?;
+    let params = PointMass3Params { plane, a_z };
+    let law = PointMass3Esc::new(params, &sim.integrator).map_err(|e| e.within("controller"))?;
+    let setting = setting(file, gains.localization)?;
     let start = Vec3::from(file.vehicle.start);
     let controller = SpaceController::new(law, setting, start, gains.q0)?;
-    file.outcome.validate().map_err(|e| e.within("outcome"))?;
     let mut resolved = gains.resolved.clone();
     resolved.gains.insert("a_z".into(), toml::Value::Float(a_z));
+    Ok((Controller3::PointMass(controller), resolved, sim))
+}
+
+/// The unicycle's controller, the resolved `[controller]` and the engine settings; the file's
+/// heading and pitch filled in.
+fn unicycle(
+    file: &mut SpaceFile,
+    sim_of: impl FnOnce(&IntegratorTable, f64, Option<f64>) -> Result<SimConfig, ParamError>,
+) -> Result<(Controller3, ControllerTable, SimConfig), ParamError> {
+    let (params, common) = unicycle_gains(&file.controller)?;
+    let sim = sim_of(&file.integrator, file.t_final, Some(params.omega))?;
+    let v = &mut file.vehicle;
+    let (heading, pitch) = (v.heading.unwrap_or(DEFAULT_HEADING), v.pitch.unwrap_or(0.0));
+    (v.heading, v.pitch) = (Some(heading), Some(pitch));
+    let law = Unicycle3Esc::new(params, heading, pitch, &sim.integrator).map_err(|e| {
+        match e.field.as_str() {
+            "heading" | "pitch" => e.within("vehicle"),
+            _ => e.within("controller"),
+        }
+    })?;
+    let setting = setting(file, common.localization)?;
+    let start = Vec3::from(file.vehicle.start);
+    let controller = SpaceController::new(law, setting, start, common.q0)?;
+    Ok((Controller3::Unicycle(controller), common.resolved, sim))
+}
+
+/// Checks `file` and builds the scenario in space with engine settings `sim` (built by the
+/// caller from `[integrator]` and the gains' dither).
+pub(super) fn build(
+    mut file: SpaceFile,
+    sim_of: impl FnOnce(&IntegratorTable, f64, Option<f64>) -> Result<SimConfig, ParamError>,
+) -> Result<(Space, SimConfig), ParamError> {
+    let (controller, resolved, sim) = match file.vehicle.kind {
+        VehicleKind::PointMass => point_mass(&file, sim_of)?,
+        VehicleKind::Unicycle => unicycle(&mut file, sim_of)?,
+    };
+    file.outcome.validate().map_err(|e| e.within("outcome"))?;
     file.controller = resolved;
     Ok((
         Space {
