@@ -165,20 +165,19 @@ fn a_sweeps_runs_in_one_file_are_one_picture() {
 fn handmade(d: &Path, name: &str, runs: &[(&str, Status)], records: bool) -> PathBuf {
     let path = d.join(name);
     let obstacles = [Obstacle::fixed(Vec2::new(1.0, 0.0), 0.2)];
+    let signal = controllers::Signal::quadratic(Vec2::new(3.0, 0.0));
     let header = EnsembleHeader {
-        obstacles: &obstacles,
-        target: Vec2::new(3.0, 0.0),
+        world: hsim::log::World::Plane {
+            obstacles: &obstacles,
+            signal: &signal,
+        },
         metadata: BTreeMap::from([("name".to_string(), "handmade".to_string())]),
         sweep_text: "",
         compression: hsim::scenario::LogCompression::Zstd,
     };
     let file = std::fs::File::create(&path).unwrap();
     let mut sink = EnsembleSink::new(std::io::BufWriter::new(file), &header).unwrap();
-    let line = [
-        Vec2::new(0.0, 0.0),
-        Vec2::new(1.0, 0.5),
-        Vec2::new(3.0, 0.0),
-    ];
+    let line = [[0.0, 0.0, 0.0], [1.0, 0.5, 0.0], [3.0, 0.0, 0.0]];
     for (id, status) in runs {
         sink.path(id, &line, *status).unwrap();
     }

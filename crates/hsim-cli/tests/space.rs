@@ -402,3 +402,49 @@ fn lockstep_batches_of_the_unicycle_in_space_give_each_run_on_its_own() {
     let distances: Vec<f64> = batched.iter().map(|o| o.final_distance).collect();
     assert!(distances.windows(2).all(|w| w[0] != w[1]), "{distances:?}");
 }
+
+#[test]
+fn a_sweep_in_space_draws_its_runs_in_one_view() {
+    let dir = common::tmpdir("space", "ensemble");
+    let base = common::write(&dir, "space.toml", BASE);
+    let sweep = format!(
+        "base = \"{}\"\n[set]\nt_final = 8.0\n[[axis]]\nkey = \"vehicle.start\"\n\
+         values = [[-0.5, 0.5, 0.5], [-0.5, 0.5, 0.3], [-0.5, 0.5, 0.7]]\n",
+        base.display()
+    );
+    let path = common::write(&dir, "sweep.toml", &sweep);
+    let out = dir.join("out");
+    let view = dir.join("all.mcap");
+    let opts = hsim::sweep::SweepOptions {
+        mcap_ensemble: Some(view.clone()),
+        ..common::sweep_options(&out, 2)
+    };
+    common::run_sweep(&path, &opts).unwrap();
+    let bytes = std::fs::read(&view).unwrap();
+    let mut paths = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let u = <foxglove::messages::SceneUpdate as prost::Message>::decode(&m.data[..]).unwrap();
+        let e = &u.entities[0];
+        if m.channel.topic == "/world" {
+            // The source and the sphere, as spheres; no discs.
+            assert_eq!((e.spheres.len(), e.cylinders.len()), (2, 0));
+            let s = e.spheres[1].pose.as_ref().unwrap().position.as_ref().unwrap();
+            assert_eq!([s.x, s.y, s.z], [0.0, 0.428571428571, 0.428571428571]);
+        } else {
+            let line = &e.lines[0];
+            paths.push(line.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>());
+        }
+    }
+    // Each path starts where its run does (the dither adds a to y at t = 0), at its height.
+    let starts: Vec<[f64; 3]> = paths.iter().map(|p| p[0]).collect();
+    assert_eq!(
+        starts,
+        [[-0.5, 0.51, 0.5], [-0.5, 0.51, 0.3], [-0.5, 0.51, 0.7]]
+    );
+    assert!(paths.iter().all(|p| p.len() > 100 && p.iter().any(|q| q[2] != p[0][2])));
+    let layout = std::fs::read_to_string(dir.join("all.layout.json")).unwrap();
+    let layout: serde_json::Value = serde_json::from_str(&layout).unwrap();
+    let camera = &layout["configById"]["3D!hsimensemble"]["cameraState"];
+    assert_eq!(camera["perspective"], true);
+}

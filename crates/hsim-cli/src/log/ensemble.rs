@@ -1,13 +1,14 @@
 //! The MCAP file of a sweep's runs in one view (docs/foxglove.md, "A sweep's runs in one
-//! view"): the source and the obstacles on /world, each run's path as a line strip on its own
+//! view"): the source and the obstacles (discs, or spheres in space) on /world, each run's path
+//! (in three coordinates, z = 0 in the plane) as a line strip on its own
 //! topic `/runs/<run id>/trajectory`, a metadata record per run and one for the sweep, and the
 //! sweep file attached. Every message is at log time 0, so that one instant shows every run.
 //! It knows the runs only by what it is handed, and writes them in that order.
 
 use super::foxglove as fg;
-use super::writer::{write_options, Topic, ENCODING};
+use super::writer::{write_options, Topic, World, ENCODING};
 use crate::scenario::LogCompression;
-use controllers::{Obstacle, Status, Vec2};
+use controllers::Status;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, McapError, Writer};
 use prost::Message;
@@ -33,10 +34,8 @@ pub fn path_color(status: Status) -> [f64; 4] {
 
 /// What the file needs before its first run.
 pub struct EnsembleHeader<'a> {
-    /// The obstacles drawn on /world (where they are at t = 0).
-    pub obstacles: &'a [Obstacle],
-    /// The source at t = 0.
-    pub target: Vec2,
+    /// What /world draws: the obstacles and the source at t = 0.
+    pub world: World<'a>,
     /// The metadata record `sweep`.
     pub metadata: BTreeMap<String, String>,
     /// The sweep file's text, attached as `sweep.toml`.
@@ -79,7 +78,7 @@ impl<W: Write + Seek> EnsembleSink<W> {
             seq: 0,
             buf: Vec::with_capacity(1 << 16),
         };
-        sink.send(world, &fg::world(0, header.obstacles, header.target))?;
+        sink.send(world, &header.world.scene())?;
         Ok(sink)
     }
 
@@ -99,7 +98,7 @@ impl<W: Write + Seek> EnsembleSink<W> {
 
     /// The topic `/runs/<id>/trajectory` with its one message: `path` as a line strip in the
     /// colour of `status` ([`path_color`]).
-    pub fn path(&mut self, id: &str, path: &[Vec2], status: Status) -> Result<(), McapError> {
+    pub fn path(&mut self, id: &str, path: &[[f64; 3]], status: Status) -> Result<(), McapError> {
         let topic = format!("/runs/{id}/trajectory");
         let channel = self
             .writer

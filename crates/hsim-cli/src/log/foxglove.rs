@@ -219,7 +219,13 @@ pub fn trajectory(ns: u64, path: &[([f64; 3], (f64, f64))]) -> PosesInFrame {
 
 /// A path drawn as one line strip in frame `map`, `px` screen pixels wide, in `rgba`: the one
 /// entity `id` of a sweep's `/runs/<run id>/trajectory` at `ns` (docs/foxglove.md).
-pub fn path_line(ns: u64, id: &str, path: &[Vec2], px: f64, [r, g, b, a]: [f64; 4]) -> SceneUpdate {
+pub fn path_line(
+    ns: u64,
+    id: &str,
+    path: &[[f64; 3]],
+    px: f64,
+    [r, g, b, a]: [f64; 4],
+) -> SceneUpdate {
     let mut e = entity(ns, "map", id, false);
     e.lines.push(LinePrimitive {
         r#type: line_primitive::Type::LineStrip as i32,
@@ -228,11 +234,7 @@ pub fn path_line(ns: u64, id: &str, path: &[Vec2], px: f64, [r, g, b, a]: [f64; 
         scale_invariant: true,
         points: path
             .iter()
-            .map(|p| Point3 {
-                x: p[0],
-                y: p[1],
-                z: 0.0,
-            })
+            .map(|&[x, y, z]| Point3 { x, y, z })
             .collect(),
         color: Some(color(r, g, b, a)),
         colors: vec![],

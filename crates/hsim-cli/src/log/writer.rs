@@ -162,7 +162,7 @@ pub enum World<'a> {
 
 impl World<'_> {
     /// /world at t = 0.
-    fn scene(&self) -> SceneUpdate {
+    pub(crate) fn scene(&self) -> SceneUpdate {
         match self {
             World::Plane { obstacles, signal } => fg::world(0, obstacles, signal.target_at(0.0)),
             World::Space { spheres, signal } => fg::world3(0, spheres, signal.target),

@@ -10,11 +10,12 @@ use super::plan::{Run, Sweep};
 use super::summary::{self, Row};
 use super::SweepOptions;
 use crate::log::ensemble::{EnsembleHeader, EnsembleSink};
-use crate::log::HSIM_VERSION;
+use crate::log::{World, HSIM_VERSION};
 use crate::runner::{with_law, WithLaw};
-use crate::scenario::Scenario;
+use crate::scenario::{Controller3, Scenario, System};
 use crate::{progress, Error};
-use controllers::{run, FlowLaw, HybridController, JumpKind, Logic, Outcome, Vec2};
+use controllers::{run, FlowLaw, HybridController, Judged, JumpKind, Logic, Outcome};
+use hybrid_core::State;
 use hybrid_core::ParamError;
 use hybrid_core::{Observer, Quiet, Sample, Termination};
 use rayon::prelude::*;
@@ -127,17 +128,11 @@ impl Target {
             Some(r) => run_of(sweep, r, summary)?,
             None => sweep.run(&sweep.point(0), sweep.limit.as_ref().map(|(_, l)| l.low))?,
         };
-        let sc = &first.scenario;
-        let Some(plane) = sc.plane() else {
-            let m = "an ensemble view draws runs in the plane; this sweep's are in space";
-            return Err(Error::invalid(&sc.path, 0, "mcap_ensemble", m));
-        };
         let header = EnsembleHeader {
-            obstacles: &plane.setting.obstacles,
-            target: plane.setting.signal.target_at(0.0),
+            world: world_of(&first.scenario),
             metadata: sweep_metadata(sweep, rows.len(), shard),
             sweep_text: sweep.text(),
-            compression: sc.log.compression,
+            compression: first.scenario.log.compression,
         };
         let w = BufWriter::with_capacity(1 << 20, file);
         let mut sink = EnsembleSink::new(w, &header).map_err(mcap_err)?;
@@ -184,7 +179,8 @@ impl Target {
                 .into_inner()
                 .map_err(|e| Error::write(&self.path, e.into_error()))?,
         );
-        write_layout(&self.path, &sweep.name, rows)?;
+        let space = matches!(first.scenario.system, System::Space(_));
+        write_layout(&self.path, &sweep.name, rows, space)?;
         std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::write(&self.path, e))?;
         self.kept = true;
         Ok(Some(path))
@@ -192,13 +188,14 @@ impl Target {
 }
 
 /// The Foxglove layout of an ensemble file `path`: `<stem>.layout.json` beside it, one 3D
-/// panel, top-down on `map`, that shows /world and every run's topic by name (a layout names
-/// topics one by one). Written under a temporary name and renamed.
-fn write_layout(path: &Path, name: &str, rows: &[Row]) -> Result<(), Error> {
+/// panel on `map`, top-down in the plane and in perspective in space, that shows /world and
+/// every run's topic by name (a layout names topics one by one). Written under a temporary name
+/// and renamed.
+fn write_layout(path: &Path, name: &str, rows: &[Row], space: bool) -> Result<(), Error> {
     let stem = path.file_stem().unwrap_or_default().to_string_lossy();
     let target = path.with_file_name(format!("{stem}.layout.json"));
     let tmp = path.with_file_name(format!(".{stem}.layout.json.tmp"));
-    let text = serde_json::to_string_pretty(&layout(name, rows)).unwrap_or_default() + "\n";
+    let text = serde_json::to_string_pretty(&layout(name, rows, space)).unwrap_or_default() + "\n";
     std::fs::write(&tmp, text)
         .and_then(|()| std::fs::rename(&tmp, &target))
         .map_err(|e| {
@@ -207,22 +204,37 @@ fn write_layout(path: &Path, name: &str, rows: &[Row]) -> Result<(), Error> {
         })
 }
 
-/// The layout's JSON: the 3D panel of docs/foxglove-layout.json with the run topics.
-fn layout(name: &str, rows: &[Row]) -> serde_json::Value {
+/// The layout's JSON: the 3D panel of docs/foxglove-layout.json (of docs/foxglove-layout-3d.json
+/// in space) with the run topics.
+fn layout(name: &str, rows: &[Row], space: bool) -> serde_json::Value {
     let mut topics = serde_json::Map::new();
     topics.insert("/world".into(), serde_json::json!({ "visible": true }));
     for r in rows {
         let topic = format!("/runs/{}/trajectory", r.run_id);
         topics.insert(topic, serde_json::json!({ "visible": true }));
     }
+    let (camera, view) = match space {
+        false => (
+            serde_json::json!({
+                "perspective": false, "distance": 6, "phi": 0, "thetaOffset": 0,
+                "target": [0, 0, 0], "targetOffset": [1.25, 0.2, 0],
+                "targetOrientation": [0, 0, 0, 1], "fovy": 45, "near": 0.01, "far": 5000
+            }),
+            "top-down",
+        ),
+        true => (
+            serde_json::json!({
+                "perspective": true, "distance": 5.5, "phi": 60, "thetaOffset": 35,
+                "target": [0, 0, 0], "targetOffset": [1.25, 0.2, 0.1],
+                "targetOrientation": [0, 0, 0, 1], "fovy": 45, "near": 0.01, "far": 5000
+            }),
+            "in perspective",
+        ),
+    };
     let panel = serde_json::json!({
         "followTf": "map",
         "followMode": "follow-none",
-        "cameraState": {
-            "perspective": false, "distance": 6, "phi": 0, "thetaOffset": 0,
-            "target": [0, 0, 0], "targetOffset": [1.25, 0.2, 0],
-            "targetOrientation": [0, 0, 0, 1], "fovy": 45, "near": 0.01, "far": 5000
-        },
+        "cameraState": camera,
         "scene": { "enableStats": false },
         "transforms": {},
         "topics": topics,
@@ -233,7 +245,7 @@ fn layout(name: &str, rows: &[Row]) -> serde_json::Value {
             }
         },
         "publish": { "type": "point" },
-        "foxglovePanelTitle": format!("{name}: {} runs (top-down, frame map)", rows.len()),
+        "foxglovePanelTitle": format!("{name}: {} runs ({view}, frame map)", rows.len()),
     });
     serde_json::json!({
         "configById": { "3D!hsimensemble": panel },
@@ -334,10 +346,24 @@ fn run_metadata(
     m
 }
 
-/// A rerun: its outcome and its decimated path.
+/// What /world of the ensemble draws: the obstacles and the source of `sc`.
+fn world_of(sc: &Scenario) -> World<'_> {
+    match &sc.system {
+        System::Plane(p) => World::Plane {
+            obstacles: &p.setting.obstacles,
+            signal: &p.setting.signal,
+        },
+        System::Space(s) => World::Space {
+            spheres: &s.controller.setting().obstacles,
+            signal: &s.controller.setting().signal,
+        },
+    }
+}
+
+/// A rerun: its outcome and its decimated path (z = 0 in the plane).
 struct Traced {
     outcome: Outcome,
-    path: Vec<Vec2>,
+    path: Vec<[f64; 3]>,
 }
 
 /// Runs `sc` again with a [`PathRecorder`], at the state dimension its controller takes.
@@ -346,25 +372,46 @@ fn trace(sc: &Scenario, stop: &AtomicBool) -> Result<Traced, Error> {
     impl WithLaw for Trace<'_> {
         type Output = Traced;
         fn call<const N: usize, L: FlowLaw<N> + Sync>(self, law: L) -> Result<Traced, Error> {
-            trace_law::<N, _>(self.0, law, self.1)
+            let (sc, param_error) = (self.0, |e: ParamError| param_error(self.0, e));
+            let p = (sc.plane()).ok_or_else(|| param_error(ParamError::new("", "not in the plane")))?;
+            let ctrl = HybridController::new(law, p.setting.clone(), p.start, p.q0);
+            let ctrl = ctrl.map_err(param_error)?;
+            let at = |t: f64, x: &State<N>| {
+                let p = ctrl.law.position(t, x);
+                [p[0], p[1], 0.0]
+            };
+            trace_run::<N, _, _>(sc, &ctrl, at, self.1)
         }
     }
-    with_law(sc, Trace(sc, stop))
+    let at = |_: f64, x: &State<6>| controllers::space::position(x).into();
+    match &sc.system {
+        System::Plane(_) => with_law(sc, Trace(sc, stop)),
+        System::Space(s) => match &s.controller {
+            Controller3::PointMass(c) => trace_run::<6, _, _>(sc, c, at, stop),
+            Controller3::Unicycle(c) => trace_run::<6, _, _>(sc, c, at, stop),
+        },
+    }
 }
 
-fn trace_law<const N: usize, L: FlowLaw<N>>(
+/// A parameter `sc`'s controller or outcome refused, as the user's error in its file.
+fn param_error(sc: &Scenario, e: ParamError) -> Error {
+    Error::invalid(&sc.path, 0, e.field, e.reason)
+}
+
+/// Runs `ctrl` under `sc`'s settings with a [`PathRecorder`] of the positions `at` gives.
+fn trace_run<const N: usize, S, F>(
     sc: &Scenario,
-    law: L,
+    ctrl: &S,
+    at: F,
     stop: &AtomicBool,
-) -> Result<Traced, Error> {
-    let param_error = |e: hybrid_core::ParamError| Error::invalid(&sc.path, 0, e.field, e.reason);
-    let p = sc
-        .plane()
-        .ok_or_else(|| param_error(ParamError::new("", "not in the plane")))?;
-    let ctrl = HybridController::new(law, p.setting.clone(), p.start, p.q0).map_err(param_error)?;
-    let mut rec = PathRecorder::new(&ctrl, sc.log.rate, stop);
+) -> Result<Traced, Error>
+where
+    S: Judged<N>,
+    F: Fn(f64, &State<N>) -> [f64; 3],
+{
+    let mut rec = PathRecorder::new(at, sc.log.rate, stop);
     let (outcome, _) =
-        run::<N, _, _>(&ctrl, &sc.sim, &sc.outcome, &mut rec).map_err(param_error)?;
+        run::<N, _, _>(ctrl, &sc.sim, &sc.outcome, &mut rec).map_err(|e| param_error(sc, e))?;
     Ok(Traced {
         outcome,
         path: rec.path,
@@ -376,21 +423,22 @@ fn trace_law<const N: usize, L: FlowLaw<N>>(
 /// [`PATH_POINTS`] of them (every other one is dropped and the stride doubles when the path is
 /// full); the stop flag at each sample time and every 4096 steps. It allocates nothing once
 /// started: the path has its full capacity from the start.
-struct PathRecorder<'a, L> {
-    ctrl: &'a HybridController<L>,
+struct PathRecorder<'a, F> {
+    /// The position at (t, x).
+    at: F,
     stop: &'a AtomicBool,
     period: f64,
     next_t: f64,
-    path: Vec<Vec2>,
+    path: Vec<[f64; 3]>,
     stride: u64,
     samples: u64,
     steps: u32,
 }
 
-impl<'a, L> PathRecorder<'a, L> {
-    fn new(ctrl: &'a HybridController<L>, rate: f64, stop: &'a AtomicBool) -> Self {
+impl<'a, F> PathRecorder<'a, F> {
+    fn new(at: F, rate: f64, stop: &'a AtomicBool) -> Self {
         Self {
-            ctrl,
+            at,
             stop,
             period: 1.0 / rate,
             next_t: 0.0,
@@ -410,8 +458,8 @@ impl<'a, L> PathRecorder<'a, L> {
 
     /// Every `stride`-th sample goes into the path; a point that is not finite (a diverging
     /// run's) is not drawn.
-    fn keep(&mut self, p: Vec2) {
-        if !(p[0].is_finite() && p[1].is_finite()) {
+    fn keep(&mut self, p: [f64; 3]) {
+        if !p.iter().all(|c| c.is_finite()) {
             return;
         }
         if self.samples.is_multiple_of(self.stride) {
@@ -431,9 +479,12 @@ impl<'a, L> PathRecorder<'a, L> {
     }
 }
 
-impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for PathRecorder<'_, L> {
+impl<const N: usize, F> Observer<N, Logic, JumpKind> for PathRecorder<'_, F>
+where
+    F: Fn(f64, &State<N>) -> [f64; 3],
+{
     fn on_start(&mut self, s: Sample<'_, N, Logic>) {
-        self.keep(self.ctrl.law.position(s.time.t, s.x));
+        self.keep((self.at)(s.time.t, s.x));
         self.next_t = self.period;
     }
 
@@ -446,7 +497,7 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for PathRecorde
                 _ => ControlFlow::Continue(()),
             };
         }
-        self.keep(self.ctrl.law.position(s.time.t, s.x));
+        self.keep((self.at)(s.time.t, s.x));
         self.next_t = ((s.time.t / self.period).floor() + 1.0) * self.period;
         self.stopped()
     }
@@ -456,8 +507,8 @@ impl<const N: usize, L: FlowLaw<N>> Observer<N, Logic, JumpKind> for PathRecorde
     /// The end, the last of the path even where it falls between sample times (in place of
     /// the last sample when the path is full).
     fn on_end(&mut self, s: Sample<'_, N, Logic>, _t: Termination) {
-        let p = self.ctrl.law.position(s.time.t, s.x);
-        if !(p[0].is_finite() && p[1].is_finite()) || self.path.last() == Some(&p) {
+        let p = (self.at)(s.time.t, s.x);
+        if !p.iter().all(|c| c.is_finite()) || self.path.last() == Some(&p) {
             return;
         }
         if self.path.len() == PATH_POINTS {
