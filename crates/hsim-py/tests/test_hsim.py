@@ -124,6 +124,18 @@ def test_a_run_in_space_gives_its_height_as_the_official_reader_reads_it(tmp_pat
     assert sorted(t.law) == ["xi_x", "xi_y", "xi_z"]
 
 
+def test_the_unicycle_in_space_gives_its_pitch_as_the_official_reader_reads_it(tmp_path: Path):
+    s = hsim.load_scenario(str(SCENARIOS / "nh3_two_spheres.toml")).set("t_final", 5.0)
+    r = hsim.run(s, log=tmp_path, trajectory=True)
+    states, _ = official_states(tmp_path / "nh3_two_spheres.mcap")
+    t = r.trajectory
+    assert len(t.t) == len(states) > 100
+    assert sorted(t.law) == ["nu", "pitch"]
+    assert np.array_equal(t.law["pitch"], np.array([s.pitch for s in states]))
+    assert np.array_equal(t.heading, np.array([s.heading for s in states]))
+    assert t.law["pitch"][0] == 0.0 and np.ptp(t.law["pitch"]) > 1.0
+
+
 def test_errors_keep_the_file_line_and_key(tmp_path: Path):
     bad = tmp_path / "bad.toml"
     bad.write_text('name = "bad"\nt_final = 10.0\n\n[sensor]\neta = 1.5\n')
