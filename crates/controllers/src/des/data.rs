@@ -77,8 +77,9 @@ pub fn check_richness(params: &DesParams, data: &[Vec2]) -> Result<(), PoorData>
     }
 }
 
-/// Rank by Gaussian elimination with partial pivoting, relative tolerance 1e-10.
-fn rank(rows: &mut [Vec<f64>], n: usize) -> usize {
+/// Rank by Gaussian elimination with partial pivoting, relative tolerance 1e-10, of the first
+/// `n` columns of `rows` (which it overwrites).
+pub(crate) fn rank(rows: &mut [Vec<f64>], n: usize) -> usize {
     let max = rows
         .iter()
         .flat_map(|r| r.iter())

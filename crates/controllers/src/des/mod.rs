@@ -7,6 +7,7 @@ mod params;
 
 use crate::controller::by_lane_kernel;
 use data::exponents;
+pub(crate) use data::rank;
 pub use data::{check_richness, grid, DesError, PoorData};
 use params::MAX_WEIGHTS;
 pub use params::{weights_for_order, Acceleration, BarrierModel, DesParams, MAX_ORDER};
@@ -241,7 +242,8 @@ fn psi_factor(b: &[f64]) -> f64 {
     1.0 / ((1.0 + bb) * (1.0 + bb))
 }
 
-const WEIGHT_NAMES: [&str; MAX_WEIGHTS] = [
+/// The weights' names in logs, w0 .. w44 (also the space law's, §10.8).
+pub(crate) const WEIGHT_NAMES: [&str; MAX_WEIGHTS] = [
     "w0", "w1", "w2", "w3", "w4", "w5", "w6", "w7", "w8", "w9", "w10", "w11", "w12", "w13", "w14",
     "w15", "w16", "w17", "w18", "w19", "w20", "w21", "w22", "w23", "w24", "w25", "w26", "w27",
     "w28", "w29", "w30", "w31", "w32", "w33", "w34", "w35", "w36", "w37", "w38", "w39", "w40",

@@ -1,7 +1,8 @@
 //! Source seeking in space (docs/model.md §10): spherical obstacles, the signal in three
 //! variables, the setting that decides the jumps, and two vehicles with the hybrid ESC law: the
 //! point mass (§10.3) and the unicycle in space, at constant speed with steered yaw and pitch
-//! (§10.7), joined to the setting by one [`SpaceController`].
+//! (§10.7), joined to the setting by one [`SpaceController`]; and data-enabled extremum seeking
+//! ([`des`], §10.8).
 //!
 //! The logic state and its sensing are the plane's ([`crate::Logic`], written once over
 //! [`crate::environment::Body`]); each wedge of the plane becomes a prism, the wedge times a
@@ -11,6 +12,8 @@
 //! plane, to the bit (§10.4).
 
 mod controller;
+pub mod des;
+mod gradient;
 mod kernel;
 mod outcome;
 mod point_mass;
@@ -18,6 +21,7 @@ mod setting;
 mod unicycle;
 
 pub use controller::{measured, position, SpaceController, SpaceLaw};
+pub use des::{with_des3_law, Des3Law, Des3Params, WithDes3Law};
 pub use kernel::Flow3;
 pub use outcome::{run3, run3_lockstep, LockstepRun3, SpaceOutcomeObserver};
 pub use point_mass::{PointMass3Esc, PointMass3Params};
