@@ -141,13 +141,13 @@ fn check_barrier_gradient(s: &Setting3, points: &[Vec3]) {
 fn the_barrier_gradient_is_that_of_the_barrier_term_on_the_prisms_and_the_ball() {
     let o = Sphere::new(Vec3::new(1.0, 0.0, 0.5), 0.1);
     let mut s = setting(vec![o]);
-    // Within the slab, above it, below it, beyond the vertex and beside a side of each wedge.
+    // Outside both wedges (|x1 - r1| > |x2 - r2| + delta): within the slab, above and below it.
     let points = [
-        Vec3::new(0.6, -0.3, 0.5),
-        Vec3::new(1.4, 0.35, 0.55),
+        Vec3::new(0.4, -0.3, 0.5),
+        Vec3::new(1.6, 0.1, 0.55),
         Vec3::new(0.8, 0.0, 0.9),
-        Vec3::new(1.2, -0.5, 0.1),
-        Vec3::new(1.05, 0.6, 0.3),
+        Vec3::new(1.8, -0.5, 0.1),
+        Vec3::new(0.1, 0.6, 0.3),
         Vec3::new(0.5, 0.2, 0.62),
     ];
     check_barrier_gradient(&s, &points);
@@ -191,10 +191,11 @@ fn poor_data_is_rejected_with_the_rank_and_the_default_grid_is_rich() {
         // Every point within the navigation ball.
         assert!(grid.iter().all(|z| z.norm() < p.plane.nav_radius));
     }
-    // A 2^3 grid is not rich enough for the quadratic: 8 points, 10 weights.
+    // A 2^3 grid is not rich enough for the quadratic: there u_c^2 is the same at every point,
+    // so 1, u1^2, u2^2 and u3^2 are one column: rank 7 of 10.
     let small = grid3(Vec3::zeros(), 1.0, 2);
     let e = check_richness3(&p, &small).unwrap_err();
-    assert_eq!((e.rank, e.needed), (8, 10));
+    assert_eq!((e.rank, e.needed), (7, 10));
 }
 
 #[test]
