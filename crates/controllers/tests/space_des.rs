@@ -295,7 +295,8 @@ fn planar<const N: usize>(m: usize) -> (Outcome, u64, u64) {
         steps: 0,
         off: 0,
     };
-    let (o, _) = controllers::run(&ctrl, &dopri5(60.0), &OutcomeParams::default(), &mut obs).unwrap();
+    let (o, _) =
+        controllers::run(&ctrl, &dopri5(60.0), &OutcomeParams::default(), &mut obs).unwrap();
     eprintln!("order {m} in the plane z3 = 0: {o:?}, {} steps", obs.steps);
     (o, obs.steps, obs.off)
 }
@@ -321,7 +322,8 @@ fn quadratic_weights_converge_to_the_signal() {
     let s = setting(vec![]);
     let law = law::<13>(params(2), &s);
     let ctrl = SpaceController::new(law, s, Vec3::new(-0.5, 0.5, 0.5), Mode::Below).unwrap();
-    let (o, sol) = controllers::run(&ctrl, &dopri5(60.0), &OutcomeParams::default(), &mut ()).unwrap();
+    let (o, sol) =
+        controllers::run(&ctrl, &dopri5(60.0), &OutcomeParams::default(), &mut ()).unwrap();
     eprintln!("{o:?}");
     assert_eq!(o.status, Status::Converged, "{o:?}");
     assert!(o.final_distance < 1e-6, "{o:?}");
@@ -341,7 +343,8 @@ fn passes_two_spheres_off_the_plane() {
     let law = law::<13>(params(2), &s);
     let start = Vec3::new(-0.5, 0.5, 0.5);
     let ctrl = SpaceController::new(law, s, start, Mode::Below).unwrap();
-    let (o, sol) = controllers::run(&ctrl, &dopri5(120.0), &OutcomeParams::default(), &mut ()).unwrap();
+    let (o, sol) =
+        controllers::run(&ctrl, &dopri5(120.0), &OutcomeParams::default(), &mut ()).unwrap();
     eprintln!("{o:?}, final position {:?}", &sol.x.as_slice()[..3]);
     assert_eq!(o.status, Status::Converged, "{o:?}");
     assert!(o.min_clearance.unwrap() > 0.0, "{o:?}");

@@ -5,9 +5,10 @@ use crate::log::live::LiveView;
 use crate::log::{
     with_background_log, Encoder, FieldArea, Header, McapSink, Trajectory, World, HSIM_VERSION,
 };
+use crate::scenario::space::WithDes3Controller;
 use crate::scenario::{Controller, Controller3, Scenario, System};
 use crate::Error;
-use controllers::space::{SpaceController, SpaceLaw, Unicycle3Esc};
+use controllers::space::{Des3Law, SpaceController, SpaceLaw, Unicycle3Esc};
 use controllers::{
     run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, Judged, JumpKind,
     LockstepRun, Logic, Outcome, PointMassEsc, Snapshotter, SpaceSnapshotter, Status, TakeSnapshot,
@@ -223,6 +224,17 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
         System::Space(space) => match &space.controller {
             Controller3::PointMass(c) => run_simulation::<6, _>(sc, c, opts),
             Controller3::Unicycle(c) => run_simulation::<6, _>(sc, c, opts),
+            Controller3::Des(d) => {
+                struct Des<'a>(&'a Scenario, RunOptions<'a>);
+                impl WithDes3Controller for Des<'_> {
+                    type Output = Result<RunReport, Error>;
+                    fn call<const N: usize>(self, c: SpaceController<Des3Law<N>>) -> Self::Output {
+                        run_simulation::<N, _>(self.0, &c, self.1)
+                    }
+                }
+                d.with_controller(Des(sc, opts))
+                    .map_err(|e| param_error(sc, e))?
+            }
         },
     }
 }
@@ -304,10 +316,11 @@ fn lockstep_law(sc: &Scenario) -> Option<LockstepLaw<'_>> {
         return None;
     };
     match &sc.system {
-        System::Space(s) => Some(match &s.controller {
-            Controller3::PointMass(c) => LockstepLaw::Space(c),
-            Controller3::Unicycle(c) => LockstepLaw::Unicycle3(c),
-        }),
+        System::Space(s) => match &s.controller {
+            Controller3::PointMass(c) => Some(LockstepLaw::Space(c)),
+            Controller3::Unicycle(c) => Some(LockstepLaw::Unicycle3(c)),
+            Controller3::Des(_) => None,
+        },
         System::Plane(p) => match &p.controller {
             Controller::PointMass(law) => Some(LockstepLaw::PointMass(law)),
             Controller::Unicycle(law) => Some(LockstepLaw::Unicycle(law)),

@@ -126,8 +126,28 @@ fn bad_input_in_space_names_its_file_line_and_key() {
     );
     let a_z = BASE.replace("k = 0.02", "k = 0.02\na_z = -0.01");
     expect(&a_z, 7, "controller.a_z", ">= 0");
+    let des = UNICYCLE.replace("speed = 0.05", "kind = \"des\"");
+    expect(&des, 9, "controller.kind", "steers a point mass");
+    // DES in space: first-order, its centre in space, its data rich enough.
     let des = BASE.replace("k = 0.02", "kind = \"des\"");
-    expect(&des, 6, "controller.kind", "hybrid_esc and smooth_esc");
+    let stiff = des.replace("kind = \"des\"", "kind = \"des\"\nstiffness = 5.0");
+    expect(
+        &stiff,
+        7,
+        "controller.stiffness",
+        "does not apply to DES in space",
+    );
+    let flat = des.replace("kind = \"des\"", "kind = \"des\"\nnav_center = [0.0, 0.0]");
+    expect(&flat, 7, "controller.nav_center", "[x, y, z]");
+    let order = des.replace("kind = \"des\"", "kind = \"des\"\norder = 4");
+    expect(&order, 7, "controller.order", "1, 2 or 3 in space");
+    let poor = des.replace("kind = \"des\"", "kind = \"des\"\ngrid_size = 2");
+    expect(&poor, 7, "controller.grid_size", "rank");
+    let learned = des.replace(
+        "kind = \"des\"",
+        "kind = \"des\"\nbarrier_model = \"learned\"",
+    );
+    expect(&learned, 7, "controller.barrier_model", "only \"known\"");
     // The unicycle's gains are its own; the point mass has no attitude.
     let unicycle = BASE.replace("start = [", "kind = \"unicycle\"\nstart = [");
     expect(
@@ -460,4 +480,49 @@ fn a_sweep_in_space_draws_its_runs_in_one_view() {
     let layout: serde_json::Value = serde_json::from_str(&layout).unwrap();
     let camera = &layout["configById"]["3D!hsimensemble"]["cameraState"];
     assert_eq!(camera["perspective"], true);
+}
+
+#[test]
+fn des_in_space_runs_logs_its_weights_and_passes_the_first_sphere() {
+    let dir = common::tmpdir("space", "des");
+    let text = BASE
+        .replace("k = 0.02", "kind = \"des\"")
+        .replace("t_final = 30.0", "t_final = 10.0");
+    let sc = scenario::parse(&dir.join("des3.toml"), &text).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&sc.resolved_json().unwrap()).unwrap();
+    assert_eq!(
+        json["controller"]["nav_center"],
+        serde_json::json!([0.0, 0.0, 0.0])
+    );
+    assert_eq!(json["controller"]["grid_size"], 3);
+    assert!(json["controller"].get("stiffness").is_none());
+    // The resolved scenario reads back as the same scenario.
+    let back = toml::to_string(&sc.resolved_table().unwrap()).unwrap();
+    let again = scenario::parse(&dir.join("des3.toml"), &back).unwrap();
+    assert_eq!(again.resolved_json().unwrap(), sc.resolved_json().unwrap());
+    let opts = RunOptions {
+        trajectory: true,
+        ..RunOptions::logged(&dir)
+    };
+    let r = run_scenario(&sc, opts).unwrap();
+    assert_eq!(
+        r.outcome.status,
+        controllers::Status::Converged,
+        "{:?}",
+        r.outcome
+    );
+    assert!(r.outcome.min_clearance.unwrap() > 0.0 && r.outcome.jumps.d1a >= 1);
+    let traj = r.trajectory.as_ref().unwrap();
+    let names: Vec<&str> = traj.extra.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names.len(), 10, "{names:?}");
+    assert_eq!(names[0], "w0");
+    // The weight of the constant term learns J's mean; the height leaves 0.5 for the source.
+    assert!(traj.extra[0].1.last().unwrap().abs() > 0.1);
+    assert!(
+        traj.z.last().unwrap().abs() < 0.05,
+        "z ends at {}",
+        traj.z.last().unwrap()
+    );
+    let log = runlog::read(r.log.as_ref().unwrap()).unwrap();
+    assert_eq!(log.states.len(), traj.t.len());
 }

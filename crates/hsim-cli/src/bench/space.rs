@@ -8,8 +8,8 @@ use controllers::space::{
     PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Unicycle3Esc, Vec3,
 };
 use controllers::{run, HybridController, Judged, Mode, Obstacle, OutcomeParams, PointMassEsc};
-use controllers::{UnicycleEsc, DEFAULT_HEADING};
 use controllers::{Setting, Signal, Vec2};
+use controllers::{UnicycleEsc, DEFAULT_HEADING};
 use hybrid_core::{Integrator, SimConfig};
 use std::io::Write;
 use std::time::Instant;

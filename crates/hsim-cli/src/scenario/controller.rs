@@ -371,6 +371,19 @@ impl schemars::JsonSchema for ControllerTable {
         for (k, v) in laws.into_iter().flatten() {
             props.entry(k).or_insert(v);
         }
+        // DES's points have two coordinates in the plane and three in space.
+        let point = serde_json::json!({
+            "type": "array", "items": { "type": "number" }, "minItems": 2, "maxItems": 3
+        });
+        let nav = "Centre z_c of the navigation disc, or in space ball (m, default the origin)";
+        let mut nav_center = point.clone();
+        nav_center["description"] = nav.into();
+        props.insert("nav_center".into(), nav_center);
+        let data_points = serde_json::json!({
+            "description": "DES's recorded points z_k (default: the grid of grid_size)",
+            "type": "array", "items": point
+        });
+        props.insert("data_points".into(), data_points);
         schemars::json_schema!({
             "description": "The law, its initial mode and its gains (docs/scenario-format.md)",
             "type": "object",

@@ -7,6 +7,7 @@ mod file;
 mod integrator;
 mod locate;
 pub mod space;
+mod space_des;
 
 pub use controller::Controller;
 pub use file::{

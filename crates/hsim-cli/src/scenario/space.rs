@@ -7,8 +7,8 @@
 use super::controller::{fields_of, overlay, Gains};
 use super::file::{ControllerKind, ControllerTable, IntegratorTable, LogSpec, VehicleKind};
 use controllers::space::{
-    Field3, PointMass3Esc, PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Tube,
-    Unicycle3Esc, Unicycle3Params, Vec3,
+    with_des3_law, Des3Law, Des3Params, Field3, PointMass3Esc, PointMass3Params, Setting3, Signal3,
+    SpaceController, Sphere, Tube, Unicycle3Esc, Unicycle3Params, Vec3, WithDes3Law,
 };
 use controllers::{
     Barrier, Hysteresis, Localization, Mode, OutcomeParams, ParamError, Sensor, DEFAULT_HEADING,
@@ -254,6 +254,56 @@ pub enum Controller3 {
     PointMass(SpaceController),
     /// The unicycle at constant speed (docs/model.md §10.7).
     Unicycle(SpaceController<Unicycle3Esc>),
+    /// DES in space (docs/model.md §10.8), checked; its law, whose state dimension depends on
+    /// its order, is built when it runs ([`with_des3_law`]).
+    Des(Box<Des3>),
+}
+
+/// DES in space as a scenario gives it: the gains, the recorded points, the setting, the start
+/// and the initial mode, every one checked by building the law and its controller once.
+#[derive(Debug, Clone)]
+pub struct Des3 {
+    /// The gains.
+    pub params: Des3Params,
+    /// The recorded points z_k.
+    pub data: Vec<Vec3>,
+    /// The setting.
+    pub setting: Setting3,
+    /// The start.
+    pub start: Vec3,
+    /// The initial mode.
+    pub q0: Mode,
+}
+
+impl Des3 {
+    /// Calls `f` with the controller of this law, at the state dimension of its order.
+    pub fn with_controller<F: WithDes3Controller>(&self, f: F) -> Result<F::Output, ParamError> {
+        struct Build<'a, F>(&'a Des3, F);
+        impl<F: WithDes3Controller> WithDes3Law for Build<'_, F> {
+            type Output = Result<F::Output, ParamError>;
+            fn call<const N: usize>(self, law: Des3Law<N>) -> Self::Output {
+                let d = self.0;
+                let ctrl = SpaceController::new(law, d.setting.clone(), d.start, d.q0)?;
+                Ok(self.1.call(ctrl))
+            }
+        }
+        let des = |e: controllers::DesError| ParamError::new("controller", e.to_string());
+        with_des3_law(
+            self.params,
+            self.data.clone(),
+            &self.setting,
+            Build(self, f),
+        )
+        .map_err(des)?
+    }
+}
+
+/// Something to do with the controller of DES in space, whatever its state dimension.
+pub trait WithDes3Controller {
+    /// What it gives.
+    type Output;
+    /// Does it with `ctrl`.
+    fn call<const N: usize>(self, ctrl: SpaceController<Des3Law<N>>) -> Self::Output;
 }
 
 impl Controller3 {
@@ -262,6 +312,7 @@ impl Controller3 {
         match self {
             Controller3::PointMass(c) => &c.setting,
             Controller3::Unicycle(c) => &c.setting,
+            Controller3::Des(d) => &d.setting,
         }
     }
 
@@ -286,6 +337,7 @@ impl Controller3 {
         match self {
             Controller3::PointMass(c) => c.start,
             Controller3::Unicycle(c) => c.start,
+            Controller3::Des(d) => d.start,
         }
     }
 }
@@ -299,10 +351,10 @@ pub struct Space {
     pub resolved: SpaceFile,
 }
 
-/// The refusal of DES in space.
+/// The refusal of DES on the unicycle.
 fn no_des(table: &ControllerTable) -> Result<(), ParamError> {
     if table.kind == Some(ControllerKind::Des) {
-        let m = "in space the laws are hybrid_esc and smooth_esc (docs/model.md §10.3)";
+        let m = "the DES law steers a point mass; use vehicle.kind = \"point_mass\"";
         return Err(ParamError::new("controller.kind", m));
     }
     Ok(())
@@ -326,10 +378,30 @@ fn point_mass_gains(table: &ControllerTable) -> Result<(Gains, f64), ParamError>
 
 /// What `[controller]` gives beside the gains: the initial mode, the localization of its
 /// kind, and the table resolved.
-struct Common {
-    q0: Mode,
-    localization: Localization,
-    resolved: ControllerTable,
+pub(super) struct Common {
+    pub q0: Mode,
+    pub localization: Localization,
+    pub resolved: ControllerTable,
+}
+
+/// The initial mode and the localization of `[controller]`'s kind, and the table with `gains`.
+pub(super) fn common(table: &ControllerTable, gains: toml::Table) -> Result<Common, ParamError> {
+    let kind = table.kind.unwrap_or_default();
+    let q0 = Mode::from_number(table.q0.unwrap_or(1)).map_err(|e| e.within("controller"))?;
+    let localization = match kind {
+        ControllerKind::SmoothEsc => Localization::Smooth,
+        _ => Localization::Hybrid,
+    };
+    let resolved = ControllerTable {
+        kind: Some(kind),
+        q0: Some(q0.number()),
+        gains,
+    };
+    Ok(Common {
+        q0,
+        localization,
+        resolved,
+    })
 }
 
 /// The unicycle's gains (docs/model.md §10.7): the keys of [`Unicycle3Params`].
@@ -347,27 +419,15 @@ fn unicycle_gains(table: &ControllerTable) -> Result<(Unicycle3Params, Common), 
     }
     let params: Unicycle3Params = overlay(&defaults, &table.gains).map_err(within)?;
     params.validate().map_err(within)?;
-    let kind = table.kind.unwrap_or_default();
-    let q0 = Mode::from_number(table.q0.unwrap_or(1)).map_err(within)?;
-    let localization = match kind {
-        ControllerKind::SmoothEsc => Localization::Smooth,
-        _ => Localization::Hybrid,
-    };
-    let resolved = ControllerTable {
-        kind: Some(kind),
-        q0: Some(q0.number()),
-        gains: toml::Table::try_from(params).unwrap_or_default(),
-    };
-    let common = Common {
-        q0,
-        localization,
-        resolved,
-    };
-    Ok((params, common))
+    let gains = toml::Table::try_from(params).unwrap_or_default();
+    Ok((params, common(table, gains)?))
 }
 
 /// The setting of `file` with the law's `localization`.
-fn setting(file: &SpaceFile, localization: Localization) -> Result<Setting3, ParamError> {
+pub(super) fn setting(
+    file: &SpaceFile,
+    localization: Localization,
+) -> Result<Setting3, ParamError> {
     let p = &file.perturbation;
     Ok(Setting3 {
         signal: file.signal.signal()?,
@@ -387,20 +447,26 @@ fn setting(file: &SpaceFile, localization: Localization) -> Result<Setting3, Par
 }
 
 /// The point mass's controller, the resolved `[controller]` and the engine settings.
+/// A point mass has no attitude: `vehicle.heading` and `vehicle.pitch` are the unicycle's.
+pub(super) fn no_attitude(file: &SpaceFile) -> Result<(), ParamError> {
+    let given = [
+        ("heading", file.vehicle.heading),
+        ("pitch", file.vehicle.pitch),
+    ];
+    match given.into_iter().find_map(|(k, v)| v.map(|_| k)) {
+        Some(k) => {
+            let m = "applies to vehicle kind = \"unicycle\"";
+            Err(ParamError::new(format!("vehicle.{k}"), m))
+        }
+        None => Ok(()),
+    }
+}
+
 fn point_mass(
     file: &SpaceFile,
     sim_of: impl FnOnce(&IntegratorTable, f64, Option<f64>) -> Result<SimConfig, ParamError>,
 ) -> Result<(Controller3, ControllerTable, SimConfig), ParamError> {
-    if let Some(k) = [
-        ("heading", file.vehicle.heading),
-        ("pitch", file.vehicle.pitch),
-    ]
-    .into_iter()
-    .find_map(|(k, v)| v.map(|_| k))
-    {
-        let m = "applies to vehicle kind = \"unicycle\"";
-        return Err(ParamError::new(format!("vehicle.{k}"), m));
-    }
+    no_attitude(file)?;
     let (gains, a_z) = point_mass_gains(&file.controller)?;
     let plane = *gains
         .point_mass()
@@ -445,7 +511,9 @@ pub(super) fn build(
     mut file: SpaceFile,
     sim_of: impl FnOnce(&IntegratorTable, f64, Option<f64>) -> Result<SimConfig, ParamError>,
 ) -> Result<(Space, SimConfig), ParamError> {
+    let des = file.controller.kind == Some(ControllerKind::Des);
     let (controller, resolved, sim) = match file.vehicle.kind {
+        VehicleKind::PointMass if des => super::space_des::build(&file, sim_of)?,
         VehicleKind::PointMass => point_mass(&file, sim_of)?,
         VehicleKind::Unicycle => unicycle(&mut file, sim_of)?,
     };

@@ -12,8 +12,10 @@ use super::SweepOptions;
 use crate::log::ensemble::{EnsembleHeader, EnsembleSink};
 use crate::log::{World, HSIM_VERSION};
 use crate::runner::{with_law, WithLaw};
+use crate::scenario::space::WithDes3Controller;
 use crate::scenario::{Controller3, Scenario, System};
 use crate::{progress, Error};
+use controllers::space::{Des3Law, SpaceController};
 use controllers::{run, FlowLaw, HybridController, Judged, JumpKind, Logic, Outcome};
 use hybrid_core::ParamError;
 use hybrid_core::State;
@@ -390,6 +392,18 @@ fn trace(sc: &Scenario, stop: &AtomicBool) -> Result<Traced, Error> {
         System::Space(s) => match &s.controller {
             Controller3::PointMass(c) => trace_run::<6, _, _>(sc, c, at, stop),
             Controller3::Unicycle(c) => trace_run::<6, _, _>(sc, c, at, stop),
+            Controller3::Des(d) => {
+                struct Des<'a>(&'a Scenario, &'a AtomicBool);
+                impl WithDes3Controller for Des<'_> {
+                    type Output = Result<Traced, Error>;
+                    fn call<const N: usize>(self, c: SpaceController<Des3Law<N>>) -> Self::Output {
+                        let at = |_: f64, x: &State<N>| controllers::space::position(x).into();
+                        trace_run::<N, _, _>(self.0, &c, at, self.1)
+                    }
+                }
+                d.with_controller(Des(sc, stop))
+                    .map_err(|e| param_error(sc, e))?
+            }
         },
     }
 }
