@@ -198,7 +198,7 @@ impl<const N: usize, L: crate::space::SpaceLaw<N>> TakeSnapshot<N> for SpaceSnap
             stored: d.stored,
             c: d.c,
             signal: setting.signal.value(&pos),
-            localization: setting.localization(&pos, d.q, d),
+            localization: setting.localization(time.t, &pos, d.q, d),
             distance: (pos - setting.signal.target).norm(),
             extra,
             n_extra: self.extra_idx.len(),

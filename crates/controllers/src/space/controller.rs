@@ -14,8 +14,8 @@ pub trait SpaceLaw<const N: usize> {
     /// The state at t = 0 of a run from `start` in `setting`.
     fn initial_state(&self, start: &Vec3, setting: &Setting3) -> State<N>;
 
-    /// The flow map at (t, x, d) in `setting`. A dithered law reads J_q at the position (10.2)
-    /// and the perturbation's velocity e (10.7) through [`measured`].
+    /// The flow map at (t, x, d) in `setting`. A dithered law reads J_q at the position and t
+    /// (10.2) and the perturbation's velocity e (10.7) through [`measured`].
     fn flow_map(&self, t: f64, x: &State<N>, d: &Logic, setting: &Setting3) -> State<N>;
 
     /// The states' names for logs: "x", "y", "z", then the law's own ("heading" and "pitch"
@@ -29,13 +29,18 @@ pub trait SpaceLaw<const N: usize> {
     }
 }
 
-/// What a dithered law measures at (x, d): J_q at the position (10.2) and the perturbation's
-/// velocity e there (10.7).
+/// What a dithered law measures at (t, x, d): J_q at the position (10.2), with the stored
+/// sphere where it is at t (§10.9), and the perturbation's velocity e there (10.7).
 #[inline(always)]
-pub fn measured<const N: usize>(setting: &Setting3, x: &State<N>, d: &Logic) -> (f64, Vec3) {
+pub fn measured<const N: usize>(
+    setting: &Setting3,
+    t: f64,
+    x: &State<N>,
+    d: &Logic,
+) -> (f64, Vec3) {
     let pos = position(x);
     (
-        setting.localization(&pos, d.q, d),
+        setting.localization(t, &pos, d.q, d),
         setting.perturbation.velocity(&pos),
     )
 }

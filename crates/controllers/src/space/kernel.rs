@@ -57,13 +57,14 @@ impl<'a, R: Real> Flow3<'a, R> {
         })
     }
 
-    /// J_q of every lane at the position `p` (10.2): the quadratic as lanes, plus each lane's
-    /// stored sphere's barrier where `V::STORED` (J + 0 is J on the others: J is never -0);
-    /// each lane's own field where `V::FIELD`.
+    /// J_q of every lane at its time `t` and position `p` (10.2): the quadratic as lanes, plus
+    /// each lane's stored sphere's barrier, the sphere where it is at the lane's t (§10.9), where
+    /// `V::STORED` (J + 0 is J on the others: J is never -0); each lane's own field where
+    /// `V::FIELD`.
     #[inline(always)]
-    fn localization<V: Variant>(&self, p: [R; 3]) -> R {
+    fn localization<V: Variant>(&self, t: R, p: [R; 3]) -> R {
         if V::FIELD {
-            return self.by_lane(p, |c, d, x| c.setting.localization(x, d.q, d));
+            return self.by_lane(t, p, |c, d, t, x| c.setting.localization(t, x, d.q, d));
         }
         let (u, v, w) = (
             p[0] - self.target[0],
@@ -72,18 +73,25 @@ impl<'a, R: Real> Flow3<'a, R> {
         );
         let j = u * u + v * v + w * w;
         match V::STORED {
-            true => j + self.by_lane(p, |c, d, x| c.setting.barrier_term(x, d)),
+            true => j + self.by_lane(t, p, |c, d, t, x| c.setting.barrier_term(t, x, d)),
             false => j,
         }
     }
 
-    /// `f` of each lane's controller, logic state and position in `p`, in scalar code.
+    /// `f` of each lane's controller, logic state, time in `t` and position in `p`, in scalar
+    /// code.
     #[inline(always)]
-    fn by_lane(&self, p: [R; 3], f: impl Fn(&SpaceController, &Logic, &Vec3) -> f64) -> R {
+    fn by_lane(
+        &self,
+        t: R,
+        p: [R; 3],
+        f: impl Fn(&SpaceController, &Logic, f64, &Vec3) -> f64,
+    ) -> R {
         let mut v = [0.0; MAX_LANES];
         for (i, v) in v.iter_mut().enumerate().take(R::LANES) {
             let (c, d) = self.lanes[i];
-            *v = f(c, d, &Vec3::new(p[0].lane(i), p[1].lane(i), p[2].lane(i)));
+            let x = Vec3::new(p[0].lane(i), p[1].lane(i), p[2].lane(i));
+            *v = f(c, d, t.lane(i), &x);
         }
         R::from_fn(|i| v[i])
     }
@@ -133,9 +141,9 @@ impl<'a, R: Real> ColumnFlow<R, 6, 4> for Flow3<'a, R> {
 
     /// The flow map (10.4)-(10.5) of every lane with the dithers `[s, c, sz, cz]`.
     #[inline(always)]
-    fn rates<V: Variant>(&self, _t: R, x: &[R; 6], v: [R; 4], _memos: &mut Memos) -> [R; 6] {
+    fn rates<V: Variant>(&self, t: R, x: &[R; 6], v: [R; 4], _memos: &mut Memos) -> [R; 6] {
         let p = [x[0], x[1], x[2]];
-        let (jq, e) = (self.localization::<V>(p), self.perturbation::<V>(p));
+        let (jq, e) = (self.localization::<V>(t, p), self.perturbation::<V>(p));
         let (sc, g, xi) = ((v[0], v[1]), &self.gains, [x[3], x[4]]);
         let [d1, d2, f1, f2] = g.rates(sc, xi, g.velocity(sc, xi), jq, [e[0], e[1]]);
         let [d3, f3] = self.vertical.rates((v[2], v[3]), x[5], jq);

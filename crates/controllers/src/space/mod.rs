@@ -12,6 +12,7 @@
 
 mod controller;
 mod kernel;
+mod motion;
 mod outcome;
 mod point_mass;
 mod setting;
@@ -19,6 +20,7 @@ mod unicycle;
 
 pub use controller::{measured, position, SpaceController, SpaceLaw};
 pub use kernel::Flow3;
+pub use motion::Motion3;
 pub use outcome::SpaceOutcomeObserver;
 pub use point_mass::{PointMass3Esc, PointMass3Params};
 pub use setting::Setting3;
@@ -68,38 +70,120 @@ impl Tube {
     }
 }
 
-use crate::environment::{in_plane, Body};
+use crate::environment::{distance_to_segment, in_plane, Body};
 use hybrid_core::param::{non_negative, positive, ParamError};
 
 /// A point or vector of space.
 pub type Vec3 = nalgebra::Vector3<f64>;
 
-/// A ball the vehicle must not enter: centre r_i and radius b_i, standing still (docs/model.md
-/// §10.1).
+/// A ball the vehicle must not enter: centre r_i(t) and radius b_i (docs/model.md §10.1). The
+/// centre moves by `motion` ([`Motion3::Static`] by default, §10.1) from `center` (§10.9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sphere {
-    /// Centre r_i.
+    /// Centre: r_i(0), except for a linear motion, which passes it at its time `at`; an orbit
+    /// sets it to where it puts the sphere at t = 0.
     pub center: Vec3,
     /// Radius b_i > 0.
     pub radius: f64,
+    /// How the centre moves (docs/model.md §10.9).
+    pub motion: Motion3,
 }
 
 impl Sphere {
-    /// The sphere of `center` and `radius`.
+    /// The sphere of `center` and `radius`, standing still.
     pub fn new(center: Vec3, radius: f64) -> Self {
-        Self { center, radius }
+        Self {
+            center,
+            radius,
+            motion: Motion3::Static,
+        }
     }
 
-    /// A centre within [`crate::MAX_POSITION`] of the origin along each axis and a radius > 0.
+    /// The sphere of `radius` moving by `motion` from `center` (10.20); an orbit places the
+    /// sphere itself (10.21), and its `center` is where the orbit is at t = 0.
+    pub fn moving(center: Vec3, radius: f64, motion: Motion3) -> Self {
+        Self {
+            center: motion.start().unwrap_or(center),
+            radius,
+            motion,
+        }
+    }
+
+    /// A centre within [`crate::MAX_POSITION`] of the origin along each axis, a radius > 0 and
+    /// a valid motion ([`Motion3::validate`], its errors under `motion`). An orbit places the
+    /// centre itself: its `center` is not the user's, and a bad value is the motion's error.
     pub fn validate(&self) -> Result<(), ParamError> {
-        in_plane("center", &self.center)?;
-        positive("radius", self.radius)
+        if self.motion.start().is_none() {
+            in_plane("center", &self.center)?;
+        }
+        positive("radius", self.radius)?;
+        self.motion.validate().map_err(|e| e.within("motion"))
     }
 
-    /// |x - r_i| - b_i (negative inside).
+    /// The centre within [`crate::MAX_POSITION`] of the origin along each axis at every time of
+    /// a run from 0 to `t_final`, for a valid sphere ([`Motion3::validate_until`]).
+    pub fn validate_until(&self, t_final: f64) -> Result<(), ParamError> {
+        self.motion
+            .validate_until(self.center, t_final)
+            .map_err(|e| e.within("motion"))
+    }
+
+    /// Whether the sphere moves.
+    pub fn moves(&self) -> bool {
+        self.motion.moves()
+    }
+
+    /// The centre r_i(t) ((10.20), (10.21)); a static sphere's `center` itself.
+    #[inline(always)]
+    pub fn center_at(&self, t: f64) -> Vec3 {
+        match self.motion {
+            Motion3::Static => self.center,
+            _ => self.moving_center(t),
+        }
+    }
+
+    /// r_i(t) of a moving sphere, out of line, so that the static path keeps its code.
+    #[cold]
+    #[inline(never)]
+    fn moving_center(&self, t: f64) -> Vec3 {
+        self.motion.position(self.center, t)
+    }
+
+    /// |x - r_i(t)| - b_i (negative inside).
     #[inline]
-    pub fn clearance(&self, x: &Vec3) -> f64 {
-        (x - self.center).norm() - self.radius
+    pub fn clearance(&self, t: f64, x: &Vec3) -> f64 {
+        (x - self.center_at(t)).norm() - self.radius
+    }
+
+    /// The smallest clearance between two steps (docs/model.md §10.9): the vehicle moving
+    /// straight from `p0` at `t0` to `p1` at `t1` and the centre along its motion, as the closest
+    /// approach of their relative path to the centre. A linear motion makes that path a segment;
+    /// an orbit's is taken as chords, each at most a quarter of the radius long (at most
+    /// [`crate::MAX_CHORDS`] a step), as in the plane.
+    pub fn swept_clearance(&self, t0: f64, p0: &Vec3, t1: f64, p1: &Vec3) -> f64 {
+        let dt = t1 - t0;
+        let chords = match self.motion {
+            Motion3::Static | Motion3::Linear { .. } => 1,
+            // as usize saturates, and takes NaN to 0.
+            Motion3::Orbit { .. } => ((4.0 * self.motion.speed() * dt / self.radius).ceil()
+                as usize)
+                .clamp(1, crate::MAX_CHORDS),
+        };
+        let relative = |k: usize| {
+            if k == chords {
+                return p1 - self.center_at(t1);
+            }
+            let f = k as f64 / chords as f64;
+            p0 + (p1 - p0) * f - self.center_at(t0 + dt * f)
+        };
+        let mut a = p0 - self.center_at(t0);
+        let mut nearest = f64::INFINITY;
+        for k in 1..=chords {
+            let b = relative(k);
+            nearest = nearest.min(distance_to_segment(&a, &b));
+            a = b;
+        }
+        nearest - self.radius
     }
 }
 
@@ -112,13 +196,13 @@ impl Body for Sphere {
     }
 
     #[inline(always)]
-    fn distance_sq(&self, _t: f64, x: &Vec3) -> f64 {
-        (x - self.center).norm_squared()
+    fn distance_sq(&self, t: f64, x: &Vec3) -> f64 {
+        (x - self.center_at(t)).norm_squared()
     }
 
     #[inline(always)]
-    fn clearance(&self, _t: f64, x: &Vec3) -> f64 {
-        Sphere::clearance(self, x)
+    fn clearance(&self, t: f64, x: &Vec3) -> f64 {
+        Sphere::clearance(self, t, x)
     }
 }
 

@@ -23,7 +23,10 @@ where
     where
         L: 'a;
 
+    /// The spheres within [`crate::MAX_POSITION`] over the horizon (§10.9), and the planned
+    /// work.
     fn check_run(&self, sim: &SimConfig) -> Result<(), ParamError> {
+        self.setting.validate_until(sim.t_final)?;
         Work::plan(sim, None).check(sim)
     }
 
@@ -42,8 +45,10 @@ where
 
 /// Computes the [`Outcome`] of a run in space while it streams past; O(1) memory. The least
 /// clearance is that of the segments between the steps' positions, which the spheres, standing
-/// still, cannot cross unseen. It reads the setting and the first three states alone, so it serves
-/// every law in space.
+/// still, cannot cross unseen; for a moving sphere, that of the relative path between two steps
+/// ([`crate::space::Sphere::swept_clearance`], docs/model.md §10.9), so that a sphere passing
+/// over the vehicle between two steps is a collision. It reads the setting and the first three
+/// states alone, so it serves every law in space.
 pub struct SpaceOutcomeObserver<'a> {
     setting: &'a Setting3,
     params: OutcomeParams,
@@ -54,6 +59,8 @@ pub struct SpaceOutcomeObserver<'a> {
     last: Option<(f64, Vec3)>,
     weighted_sum: Vec3,
     weight: f64,
+    /// Some sphere moves: its clearance is checked along each step, every step seen (§10.9).
+    moving: bool,
 }
 
 impl<'a> SpaceOutcomeObserver<'a> {
@@ -69,6 +76,7 @@ impl<'a> SpaceOutcomeObserver<'a> {
             last: None,
             weighted_sum: Vec3::zeros(),
             weight: 0.0,
+            moving: ctrl.setting.spheres_move(),
         }
     }
 
@@ -77,10 +85,10 @@ impl<'a> SpaceOutcomeObserver<'a> {
     /// of either test), as a ball of the states whose first three components are the position.
     /// None where no margin is left.
     fn keep_within<const N: usize>(&self) -> Option<Ball<N>> {
-        let (_, pos) = self.last?;
+        let (t, pos) = self.last?;
         let mut gap = f64::INFINITY;
         for o in &self.setting.obstacles {
-            gap = gap.min(o.clearance(&pos) - self.min_clearance);
+            gap = gap.min(o.clearance(t, &pos) - self.min_clearance);
         }
         if self.first_arrival.is_none() {
             let target = self.setting.signal.target;
@@ -98,7 +106,12 @@ impl<'a> SpaceOutcomeObserver<'a> {
     fn visit(&mut self, t: f64, pos: Vec3) {
         let from = self.last.map_or(pos, |(_, p)| p);
         let reach = (pos - from).norm();
-        for o in &self.setting.obstacles {
+        if self.moving {
+            self.between_steps(t, pos, reach);
+        }
+        // A sphere with a motion that does not move (zero velocity or rate) is where its
+        // `center` says at every t: checked here, as a static one.
+        for o in self.setting.obstacles.iter().filter(|o| !o.moves()) {
             // Only a sphere the step's segment can bring nearer than the least clearance.
             let bound = self.min_clearance + o.radius + reach;
             if bound > 0.0 && (pos - o.center).norm_squared() >= bound * bound {
@@ -120,6 +133,25 @@ impl<'a> SpaceOutcomeObserver<'a> {
             }
         }
         self.last = Some((t, pos));
+    }
+
+    /// The least clearance to each moving sphere over the step from the last point seen to
+    /// `pos` at t, `reach` long (docs/model.md §10.9): where the clearance at the step's end, less
+    /// how far the vehicle and the sphere moved, could fall below the minimum, the closest
+    /// approach of their relative path ([`crate::space::Sphere::swept_clearance`]); at the first
+    /// point, the clearance there.
+    #[inline(never)]
+    fn between_steps(&mut self, t: f64, pos: Vec3, reach: f64) {
+        let (t0, p0) = self.last.unwrap_or((t, pos));
+        for o in self.setting.obstacles.iter().filter(|o| o.moves()) {
+            let dt = (t - t0).max(0.0);
+            let near = o.radius + reach + o.motion.speed() * dt + self.min_clearance;
+            if near > 0.0 && (pos - o.center_at(t)).norm_squared() >= near * near {
+                continue;
+            }
+            let cl = o.swept_clearance(t0, &p0, t, &pos);
+            self.min_clearance = self.min_clearance.min(cl);
+        }
     }
 
     /// The outcome, given how the solution ended: the final distance is that of the mean
@@ -161,8 +193,12 @@ impl<const N: usize> Observer<N, Logic, JumpKind> for SpaceOutcomeObserver<'_> {
     /// clearance or arrives; otherwise only the last of them counts. So steps may go unseen
     /// until the window starts, inside the ball around the last point seen where neither can
     /// happen (`SpaceOutcomeObserver::keep_within`): the segments between them lie in it.
+    /// Moving spheres are checked between every two steps: every step is seen (§10.9).
     #[inline]
     fn quiet(&self) -> Quiet<N> {
+        if self.moving {
+            return Quiet::NONE;
+        }
         match self.keep_within() {
             Some(ball) => Quiet {
                 until: self.window_start,

@@ -134,7 +134,7 @@ impl SpaceLaw<6> for PointMass3Esc {
     /// The flow map (10.4)-(10.5).
     #[inline]
     fn flow_map(&self, t: f64, x: &State<6>, d: &Logic, setting: &Setting3) -> State<6> {
-        let (jq, e) = measured(setting, x, d);
+        let (jq, e) = measured(setting, t, x, d);
         let (sc, g) = (self.dither.sin_cos(t), &self.gains);
         let xi = [x[3], x[4]];
         let [d1, d2, f1, f2] = g.rates(sc, xi, g.velocity(sc, xi), jq, [e[0], e[1]]);

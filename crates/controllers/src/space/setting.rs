@@ -2,7 +2,7 @@
 //! parameters of sensing, hysteresis and barrier, validated in one place, and what they decide:
 //! the localization functions on the prisms, the flow and jump sets and the jump map.
 
-use super::{Signal3, Sphere, Tube, Vec3};
+use super::{Motion3, Signal3, Sphere, Tube, Vec3};
 use crate::geometry::Vec2;
 use crate::logic::{sensing_jump, sensing_update};
 use crate::setting::{validate_delta, validate_logic, Dimension};
@@ -69,8 +69,24 @@ impl Setting3 {
         validate_delta(&self.barrier, &self.sensor, radii, Dimension::Space)
     }
 
+    /// Every sphere's centre within [`crate::MAX_POSITION`] of the origin along each axis over
+    /// a run from 0 to `t_final` ([`Sphere::validate_until`]), for a valid setting
+    /// (docs/model.md §10.9).
+    pub fn validate_until(&self, t_final: f64) -> Result<(), ParamError> {
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate_until(t_final)
+                .map_err(|e| e.within(&format!("obstacles[{i}]")))?;
+        }
+        Ok(())
+    }
+
+    /// Whether any sphere moves (docs/model.md §10.9).
+    pub fn spheres_move(&self) -> bool {
+        self.obstacles.iter().any(Sphere::moves)
+    }
+
     /// Where a run may start: outside every sphere and farther than c0 from its surface with
-    /// range sensing; a source outside every sphere.
+    /// range sensing; a source outside every sphere; all at t = 0.
     pub fn validate_start(&self, start: &Vec3) -> Result<(), ParamError> {
         finite("vehicle.start", start.as_slice())?;
         let margin = match self.sensor.mode {
@@ -79,22 +95,23 @@ impl Setting3 {
         };
         for (i, o) in self.obstacles.iter().enumerate() {
             let fail = |what: &str, key: &str, cl: f64| {
-                let c = o.center;
+                let c = o.center_at(0.0);
+                let when = if o.moves() { " at t = 0" } else { "" };
                 let m = format!(
-                    "{what} obstacles[{i}] (centre [{}, {}, {}], radius {}): distance to its \
-                     surface {cl:.6}",
+                    "{what} obstacles[{i}] (centre [{}, {}, {}]{when}, radius {}): distance to \
+                     its surface {cl:.6}",
                     c[0], c[1], c[2], o.radius
                 );
                 Err(ParamError::new(key, m))
             };
-            let cl = o.clearance(start);
+            let cl = o.clearance(0.0, start);
             if cl <= 0.0 {
                 return fail("lies inside or on", "vehicle.start", cl);
             }
             if cl <= margin {
                 return fail("is within the sensor radius c0 of", "vehicle.start", cl);
             }
-            let cl = o.clearance(&self.signal.target);
+            let cl = o.clearance(0.0, &self.signal.target);
             if cl <= 0.0 {
                 return fail("lies inside or on", "signal.target", cl);
             }
@@ -108,61 +125,65 @@ impl Setting3 {
         logic.stored.map(|id| &self.obstacles[id.0])
     }
 
-    /// The localization function J_q(x) = J(x) + [p >= 1] B(d_q(x; r)) (10.2): with the
-    /// hybrid localization, d_q is the distance to the prism of mode q around the stored
-    /// sphere; with the smooth one, B of the clearance to the sphere (§6.4 in space).
+    /// The localization function J_q(x) = J(x) + [p >= 1] B(d_q(x; r(t))) (10.2) at time t:
+    /// with the hybrid localization, d_q is the distance to the prism of mode q around the
+    /// stored sphere where it is at t (§10.9); with the smooth one, B of the clearance to the
+    /// sphere (§6.4 in space).
     #[inline]
-    pub fn localization(&self, x: &Vec3, q: Mode, logic: &Logic) -> f64 {
+    pub fn localization(&self, t: f64, x: &Vec3, q: Mode, logic: &Logic) -> f64 {
         let j = self.signal.value(x);
         match self.stored(logic) {
-            Some(o) => j + self.stored_barrier(x, q, o),
+            Some(o) => j + self.stored_barrier(t, x, q, o),
             None => j,
         }
     }
 
-    /// The barrier part [p >= 1] B(d_q(x; r)) of J_q at x (10.2): 0 with nothing stored.
+    /// The barrier part [p >= 1] B(d_q(x; r(t))) of J_q at (t, x) (10.2): 0 with nothing
+    /// stored.
     #[inline]
-    pub fn barrier_term(&self, x: &Vec3, logic: &Logic) -> f64 {
+    pub fn barrier_term(&self, t: f64, x: &Vec3, logic: &Logic) -> f64 {
         match self.stored(logic) {
-            Some(o) => self.stored_barrier(x, logic.q, o),
+            Some(o) => self.stored_barrier(t, x, logic.q, o),
             None => 0.0,
         }
     }
 
-    /// The barrier of the stored sphere `o` at x.
+    /// The barrier of the stored sphere `o` at (t, x).
     #[inline(never)]
-    fn stored_barrier(&self, x: &Vec3, q: Mode, o: &Sphere) -> f64 {
+    fn stored_barrier(&self, t: f64, x: &Vec3, q: Mode, o: &Sphere) -> f64 {
         match self.localization {
-            Localization::Hybrid => barrier(self.prism_distance(x, q, o), self.barrier.rho),
-            Localization::Smooth => barrier(o.clearance(x), self.barrier.rho),
+            Localization::Hybrid => barrier(self.prism_distance(t, x, q, o), self.barrier.rho),
+            Localization::Smooth => barrier(o.clearance(t, x), self.barrier.rho),
         }
     }
 
-    /// d_q(x; r) of (10.2): the distance from x to the prism W_q x [r3 - h, r3 + h] around the
-    /// sphere `o`, h = delta / sqrt(2), from the plane's d_q of (x1, x2) and the height out of
-    /// the slab. Within the slab's heights it is the plane's d_q itself.
+    /// d_q(x; r(t)) of (10.2): the distance from x to the prism W_q x [r3 - h, r3 + h] around
+    /// the sphere `o` where it is at t (§10.9), h = delta / sqrt(2), from the plane's d_q of
+    /// (x1, x2) and the height out of the slab. Within the slab's heights it is the plane's d_q
+    /// itself.
     #[inline]
-    fn prism_distance(&self, x: &Vec3, q: Mode, o: &Sphere) -> f64 {
-        let (p, r) = (Vec2::new(x[0], x[1]), Vec2::new(o.center[0], o.center[1]));
+    fn prism_distance(&self, t: f64, x: &Vec3, q: Mode, o: &Sphere) -> f64 {
+        let c = o.center_at(t);
+        let (p, r) = (Vec2::new(x[0], x[1]), Vec2::new(c[0], c[1]));
         let across = self.barrier.distance(&p, &r, q);
-        let above = (x[2] - o.center[2]).abs() - self.barrier.delta * FRAC_1_SQRT_2;
+        let above = (x[2] - c[2]).abs() - self.barrier.delta * FRAC_1_SQRT_2;
         match above > 0.0 {
             true => (across * across + above * above).sqrt(),
             false => across,
         }
     }
 
-    /// (J_q, J_{3-q}) at x, or None where no switching applies (nothing stored, or the smooth
-    /// law).
+    /// (J_q, J_{3-q}) at (t, x), or None where no switching applies (nothing stored, or the
+    /// smooth law).
     #[inline]
-    fn both_modes(&self, x: &Vec3, logic: &Logic) -> Option<(f64, f64)> {
+    fn both_modes(&self, t: f64, x: &Vec3, logic: &Logic) -> Option<(f64, f64)> {
         if logic.stored.is_none() || self.localization == Localization::Smooth {
             return None;
         }
         let q = logic.q;
         Some((
-            self.localization(x, q, logic),
-            self.localization(x, q.other(), logic),
+            self.localization(t, x, q, logic),
+            self.localization(t, x, q.other(), logic),
         ))
     }
 
@@ -171,7 +192,7 @@ impl Setting3 {
     #[inline]
     pub fn jump_kind(&self, t: f64, x: &Vec3, logic: &Logic) -> Option<JumpKind> {
         sensing_jump(t, x, logic, &self.sensor, &self.obstacles).or_else(|| {
-            self.both_modes(x, logic)
+            self.both_modes(t, x, logic)
                 .filter(|&j| self.hysteresis.switch_due(j))
                 .map(|_| JumpKind::D2)
         })
@@ -186,7 +207,7 @@ impl Setting3 {
                 jump: true,
             };
         }
-        match self.both_modes(x, logic) {
+        match self.both_modes(t, x, logic) {
             None => Sets::FLOW,
             Some(j) => Sets {
                 flow: self.hysteresis.keeps(j),
@@ -203,7 +224,7 @@ impl Setting3 {
     /// The radius of the ball around `pos` in which the sets cannot change while `logic` does
     /// not ((1.2) in space): with range sensing and nothing stored, 0.999 of the way to the
     /// nearest detection sphere |x - r_i| = c + b_i, less 1e-9 m. None where that does not
-    /// apply, or no ball is left.
+    /// apply (a sphere that has a motion, §10.9, as in the plane), or no ball is left.
     #[inline(never)]
     pub fn quiet_radius(&self, pos: &Vec3, logic: &Logic) -> Option<f64> {
         if logic.stored.is_some() || self.sensor.mode != SensorMode::Range {
@@ -211,18 +232,21 @@ impl Setting3 {
         }
         let mut gap = f64::INFINITY;
         for o in &self.obstacles {
+            if o.motion != Motion3::Static {
+                return None;
+            }
             gap = gap.min((pos - o.center).norm() - (logic.c + o.radius));
         }
         let r = 0.999 * gap - 1e-9;
         (r > 0.0).then_some(r)
     }
 
-    /// Smallest clearance from x to any sphere's surface (infinity without spheres).
+    /// Smallest clearance at time t from x to any sphere's surface (infinity without spheres).
     #[inline]
-    pub fn clearance(&self, x: &Vec3) -> f64 {
+    pub fn clearance(&self, t: f64, x: &Vec3) -> f64 {
         self.obstacles
             .iter()
-            .map(|o| o.clearance(x))
+            .map(|o| o.clearance(t, x))
             .fold(f64::INFINITY, f64::min)
     }
 }
@@ -242,16 +266,16 @@ mod tests {
                 .distance(&Vec2::new(x, y), &Vec2::new(1.0, 0.0), Mode::Below)
         };
         for z in [2.0, 2.0 + 0.5 * h, 2.0 - h] {
-            let d = s.prism_distance(&Vec3::new(0.7, -0.2, z), Mode::Below, &o);
+            let d = s.prism_distance(0.0, &Vec3::new(0.7, -0.2, z), Mode::Below, &o);
             assert_eq!(d, planar(0.7, -0.2));
         }
         // Above the wedge's inside (horizontal distance 0), the distance is the height above
         // the slab: finite, so a vehicle may pass over the sphere.
-        let d = s.prism_distance(&Vec3::new(1.0, 0.3, 2.5), Mode::Below, &o);
+        let d = s.prism_distance(0.0, &Vec3::new(1.0, 0.3, 2.5), Mode::Below, &o);
         assert_eq!(planar(1.0, 0.3), 0.0);
         assert!((d - (0.5 - h)).abs() < 1e-15, "{d}");
         // Beyond an edge: both parts.
-        let d = s.prism_distance(&Vec3::new(0.7, -0.2, 2.0 + h + 0.1), Mode::Below, &o);
+        let d = s.prism_distance(0.0, &Vec3::new(0.7, -0.2, 2.0 + h + 0.1), Mode::Below, &o);
         let a = planar(0.7, -0.2);
         assert!((d - (a * a + 0.01).sqrt()).abs() < 1e-15, "{d}");
         // The sphere's own points are inside both prisms: J_q infinite on it.
@@ -267,7 +291,11 @@ mod tests {
             Vec3::new(1.0, 0.1, 2.0),
         ] {
             for q in [Mode::Below, Mode::Above] {
-                assert_eq!(s.localization(&p, q, &logic), f64::INFINITY, "{p:?} {q:?}");
+                assert_eq!(
+                    s.localization(0.0, &p, q, &logic),
+                    f64::INFINITY,
+                    "{p:?} {q:?}"
+                );
             }
         }
     }

@@ -156,7 +156,7 @@ impl SpaceLaw<6> for Unicycle3Esc {
     /// sin theta = 0 exactly: x3 stays where it starts.
     #[inline]
     fn flow_map(&self, t: f64, x: &State<6>, d: &Logic, setting: &Setting3) -> State<6> {
-        let (jq, e) = measured(setting, x, d);
+        let (jq, e) = measured(setting, t, x, d);
         let xi = jq - x[5];
         let (sy, cy) = x[3].sin_cos();
         let (sp, cp) = x[4].sin_cos();
