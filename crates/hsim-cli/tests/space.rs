@@ -429,11 +429,22 @@ fn a_sweep_in_space_draws_its_runs_in_one_view() {
         if m.channel.topic == "/world" {
             // The source and the sphere, as spheres; no discs.
             assert_eq!((e.spheres.len(), e.cylinders.len()), (2, 0));
-            let s = e.spheres[1].pose.as_ref().unwrap().position.as_ref().unwrap();
+            let s = e.spheres[1]
+                .pose
+                .as_ref()
+                .unwrap()
+                .position
+                .as_ref()
+                .unwrap();
             assert_eq!([s.x, s.y, s.z], [0.0, 0.428571428571, 0.428571428571]);
         } else {
             let line = &e.lines[0];
-            paths.push(line.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>());
+            paths.push(
+                line.points
+                    .iter()
+                    .map(|p| [p.x, p.y, p.z])
+                    .collect::<Vec<_>>(),
+            );
         }
     }
     // Each path starts where its run does (the dither adds a to y at t = 0), at its height.
@@ -442,7 +453,9 @@ fn a_sweep_in_space_draws_its_runs_in_one_view() {
         starts,
         [[-0.5, 0.51, 0.5], [-0.5, 0.51, 0.3], [-0.5, 0.51, 0.7]]
     );
-    assert!(paths.iter().all(|p| p.len() > 100 && p.iter().any(|q| q[2] != p[0][2])));
+    assert!(paths
+        .iter()
+        .all(|p| p.len() > 100 && p.iter().any(|q| q[2] != p[0][2])));
     let layout = std::fs::read_to_string(dir.join("all.layout.json")).unwrap();
     let layout: serde_json::Value = serde_json::from_str(&layout).unwrap();
     let camera = &layout["configById"]["3D!hsimensemble"]["cameraState"];

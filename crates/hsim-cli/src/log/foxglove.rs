@@ -232,10 +232,7 @@ pub fn path_line(
         pose: Some(pose(0.0, 0.0, 0.0)),
         thickness: px,
         scale_invariant: true,
-        points: path
-            .iter()
-            .map(|&[x, y, z]| Point3 { x, y, z })
-            .collect(),
+        points: path.iter().map(|&[x, y, z]| Point3 { x, y, z }).collect(),
         color: Some(color(r, g, b, a)),
         colors: vec![],
         indices: vec![],

@@ -15,8 +15,8 @@ use crate::runner::{with_law, WithLaw};
 use crate::scenario::{Controller3, Scenario, System};
 use crate::{progress, Error};
 use controllers::{run, FlowLaw, HybridController, Judged, JumpKind, Logic, Outcome};
-use hybrid_core::State;
 use hybrid_core::ParamError;
+use hybrid_core::State;
 use hybrid_core::{Observer, Quiet, Sample, Termination};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -373,7 +373,8 @@ fn trace(sc: &Scenario, stop: &AtomicBool) -> Result<Traced, Error> {
         type Output = Traced;
         fn call<const N: usize, L: FlowLaw<N> + Sync>(self, law: L) -> Result<Traced, Error> {
             let (sc, param_error) = (self.0, |e: ParamError| param_error(self.0, e));
-            let p = (sc.plane()).ok_or_else(|| param_error(ParamError::new("", "not in the plane")))?;
+            let p =
+                (sc.plane()).ok_or_else(|| param_error(ParamError::new("", "not in the plane")))?;
             let ctrl = HybridController::new(law, p.setting.clone(), p.start, p.q0);
             let ctrl = ctrl.map_err(param_error)?;
             let at = |t: f64, x: &State<N>| {
