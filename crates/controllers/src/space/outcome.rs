@@ -146,7 +146,8 @@ impl<'a> SpaceOutcomeObserver<'a> {
         for o in self.setting.obstacles.iter().filter(|o| o.moves()) {
             let dt = (t - t0).max(0.0);
             let near = o.radius + reach + o.motion.speed() * dt + self.min_clearance;
-            if near > 0.0 && (pos - o.center_at(t)).norm_squared() >= near * near {
+            // near <= 0: no point of the step can come nearer than the minimum.
+            if near <= 0.0 || (pos - o.center_at(t)).norm_squared() >= near * near {
                 continue;
             }
             let cl = o.swept_clearance(t0, &p0, t, &pos);
