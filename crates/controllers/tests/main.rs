@@ -12,6 +12,7 @@ mod quiet;
 mod sampling;
 mod smooth_vs_hybrid;
 mod space;
+mod space_moving;
 mod space_unicycle;
 mod stochastic;
 mod unicycle;
