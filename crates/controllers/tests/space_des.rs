@@ -129,8 +129,8 @@ fn check_barrier_gradient(s: &Setting3, points: &[Vec3]) {
     for q in [Mode::Below, Mode::Above] {
         let logic = stored(q);
         for x in points {
-            let g = s.barrier_gradient(x, &logic);
-            let g_fd = fd(|v| s.barrier_term(v, &logic), x, 1e-7);
+            let g = s.barrier_gradient(0.0, x, &logic);
+            let g_fd = fd(|v| s.barrier_term(0.0, v, &logic), x, 1e-7);
             let tol = 1e-5 * (1.0 + g.norm());
             assert!((g - g_fd).norm() < tol, "{q:?} at {x:?}: {g:?} vs {g_fd:?}");
         }
@@ -158,13 +158,13 @@ fn the_barrier_gradient_is_that_of_the_barrier_term_on_the_prisms_and_the_ball()
     // Nothing stored, or farther than rho: no gradient; somewhere it is not zero.
     let mut free = stored(Mode::Below);
     free.stored = None;
-    assert_eq!(s.barrier_gradient(&points[0], &free), Vec3::zeros());
+    assert_eq!(s.barrier_gradient(0.0, &points[0], &free), Vec3::zeros());
     let far = Vec3::new(4.0, 0.0, 0.5);
     assert_eq!(
-        s.barrier_gradient(&far, &stored(Mode::Below)),
+        s.barrier_gradient(0.0, &far, &stored(Mode::Below)),
         Vec3::zeros()
     );
-    assert!(s.barrier_gradient(&points[0], &stored(Mode::Below)).norm() > 0.1);
+    assert!(s.barrier_gradient(0.0, &points[0], &stored(Mode::Below)).norm() > 0.1);
 }
 
 #[test]
