@@ -13,6 +13,7 @@ mod sampling;
 mod smooth_vs_hybrid;
 mod space;
 mod space_des;
+mod space_moving;
 mod space_unicycle;
 mod stochastic;
 mod unicycle;

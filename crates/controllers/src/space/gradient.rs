@@ -2,23 +2,25 @@
 //! law that adds grad B itself, such as DES (§6.3, item 13 of §8), needs of the prisms of (10.2)
 //! or of the smooth baseline's ball.
 
-use super::{Setting3, Sphere, Vec3};
+use super::{Setting3, Vec3};
 use crate::barrier::wedge_axis;
 use crate::{DistanceKind, Localization, Logic, Mode};
 use std::f64::consts::FRAC_1_SQRT_2;
 
 impl Setting3 {
-    /// grad_x of [`Setting3::barrier_term`] at x (10.15): B'(d) grad d with d the distance of
-    /// (10.2) (or the clearance to the ball with the smooth localization). Zero with nothing
+    /// grad_x of [`Setting3::barrier_term`] at (t, x) (10.15): B'(d) grad d with d the distance
+    /// of (10.2) about the stored sphere's centre at t (§10.9) (or the clearance to the ball with
+    /// the smooth localization). Zero with nothing
     /// stored and where d >= rho; zero also where d <= 0, inside the prism, where B is
     /// infinite and has no gradient (the flow set keeps the vehicle out: J_q is infinite there).
-    pub fn barrier_gradient(&self, x: &Vec3, logic: &Logic) -> Vec3 {
+    pub fn barrier_gradient(&self, t: f64, x: &Vec3, logic: &Logic) -> Vec3 {
         let Some(o) = self.stored(logic) else {
             return Vec3::zeros();
         };
+        let c = o.center_at(t);
         let (d, grad) = match self.localization {
-            Localization::Hybrid => self.prism_distance_gradient(x, logic.q, o),
-            Localization::Smooth => ball_distance_gradient(x, o),
+            Localization::Hybrid => self.prism_distance_gradient(x, logic.q, &c),
+            Localization::Smooth => ball_distance_gradient(x, &c, o.radius),
         };
         let rho = self.barrier.rho;
         if d <= 0.0 || d >= rho {
@@ -29,9 +31,9 @@ impl Setting3 {
 
     /// d_q of (10.2) and its gradient: the planar distance a of (x1, x2) and the height
     /// s = |x3 - r3| - h out of the slab, d = sqrt(a^2 + s^2) where s > 0, d = a within it.
-    fn prism_distance_gradient(&self, x: &Vec3, q: Mode, o: &Sphere) -> (f64, Vec3) {
-        let (a, g) = self.planar_distance_gradient(x, q, o);
-        let dz = x[2] - o.center[2];
+    fn prism_distance_gradient(&self, x: &Vec3, q: Mode, c: &Vec3) -> (f64, Vec3) {
+        let (a, g) = self.planar_distance_gradient(x, q, c);
+        let dz = x[2] - c[2];
         let s = dz.abs() - self.barrier.delta * FRAC_1_SQRT_2;
         if s <= 0.0 {
             return (a, Vec3::new(g[0], g[1], 0.0));
@@ -41,19 +43,19 @@ impl Setting3 {
         (d, g)
     }
 
-    /// The plane's d_q^W of (x1, x2) about (r1, r2), exact (4.2) or the thesis's (4.3), and its
-    /// gradient in (x1, x2).
-    fn planar_distance_gradient(&self, x: &Vec3, q: Mode, o: &Sphere) -> (f64, [f64; 2]) {
+    /// The plane's d_q^W of (x1, x2) about the centre's (c1, c2), exact (4.2) or the thesis's
+    /// (4.3), and its gradient in (x1, x2).
+    fn planar_distance_gradient(&self, x: &Vec3, q: Mode, c: &Vec3) -> (f64, [f64; 2]) {
         let b = &self.barrier;
-        let u = x[0] - o.center[0];
+        let u = x[0] - c[0];
         match b.distance {
             DistanceKind::Wedge => {
-                let (r2, delta) = (o.center[1], b.delta);
+                let (r2, delta) = (c[1], b.delta);
                 let v = wedge_axis(x[1], r2 - delta, r2 + delta, q);
                 wedge_uv_gradient(u, v, axis_sign(q))
             }
             DistanceKind::Thesis => {
-                let dy = x[1] - o.center[1];
+                let dy = x[1] - c[1];
                 thesis_gradient(u, dy, b.ds.unwrap_or(b.delta), q)
             }
         }
@@ -98,13 +100,14 @@ fn thesis_gradient(u: f64, dy: f64, ds: f64, q: Mode) -> (f64, [f64; 2]) {
     }
 }
 
-/// The smooth baseline's distance |x - r| - b to the ball and its gradient.
-fn ball_distance_gradient(x: &Vec3, o: &Sphere) -> (f64, Vec3) {
-    let v = x - o.center;
+/// The smooth baseline's distance |x - c| - b to the ball of centre c and radius b, and its
+/// gradient.
+fn ball_distance_gradient(x: &Vec3, c: &Vec3, b: f64) -> (f64, Vec3) {
+    let v = x - c;
     let r = v.norm();
     match r > 0.0 {
-        true => (r - o.radius, v / r),
-        false => (-o.radius, Vec3::zeros()),
+        true => (r - b, v / r),
+        false => (-b, Vec3::zeros()),
     }
 }
 

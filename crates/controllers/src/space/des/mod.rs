@@ -229,7 +229,7 @@ impl<const N: usize> SpaceLaw<N> for Des3Law<N> {
 
     /// (10.13)-(10.14), with y = J(z) and grad B of the stored sphere.
     #[inline]
-    fn flow_map(&self, _t: f64, x: &State<N>, d: &Logic, setting: &Setting3) -> State<N> {
+    fn flow_map(&self, t: f64, x: &State<N>, d: &Logic, setting: &Setting3) -> State<N> {
         let z = position(x);
         let w = &x.as_slice()[3..];
         let n = w.len();
@@ -237,7 +237,7 @@ impl<const N: usize> SpaceLaw<N> for Des3Law<N> {
         self.basis(&z, &mut b);
         let mut dx = State::<N>::zeros();
         self.weight_rates(&b[..n], w, setting.signal.value(&z), &mut dx);
-        let grad = self.gradient(&z, w) + setting.barrier_gradient(&z, d);
+        let grad = self.gradient(&z, w) + setting.barrier_gradient(t, &z, d);
         let target = self.project(&(z - grad));
         let e = setting.perturbation.velocity(&z);
         let dz = (target - z - e) * self.params.plane.kappa;
