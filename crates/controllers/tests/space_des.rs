@@ -164,7 +164,11 @@ fn the_barrier_gradient_is_that_of_the_barrier_term_on_the_prisms_and_the_ball()
         s.barrier_gradient(0.0, &far, &stored(Mode::Below)),
         Vec3::zeros()
     );
-    assert!(s.barrier_gradient(0.0, &points[0], &stored(Mode::Below)).norm() > 0.1);
+    assert!(
+        s.barrier_gradient(0.0, &points[0], &stored(Mode::Below))
+            .norm()
+            > 0.1
+    );
 }
 
 #[test]
