@@ -310,7 +310,7 @@ enum LockstepLaw<'s> {
 }
 
 /// The law of `sc` when it can run in a lockstep batch: a point-mass or unicycle law with the
-/// sinusoidal dither, or the point mass in space, under RK4.
+/// sinusoidal dither, or the point mass or the unicycle in space, under RK4.
 fn lockstep_law(sc: &Scenario) -> Option<LockstepLaw<'_>> {
     let Integrator::Rk4 { .. } = sc.sim.integrator else {
         return None;
