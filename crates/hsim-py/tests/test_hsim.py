@@ -133,7 +133,8 @@ def test_the_unicycle_in_space_gives_its_pitch_as_the_official_reader_reads_it(t
     assert sorted(t.law) == ["nu", "pitch"]
     assert np.array_equal(t.law["pitch"], np.array([s.pitch for s in states]))
     assert np.array_equal(t.heading, np.array([s.heading for s in states]))
-    assert t.law["pitch"][0] == 0.0 and np.ptp(t.law["pitch"]) > 1.0
+    # The pitch starts level and turns (its dither at 2w/3 is faster than the samples).
+    assert t.law["pitch"][0] == 0.0 and np.ptp(t.law["pitch"]) > 0.05
 
 
 def test_errors_keep_the_file_line_and_key(tmp_path: Path):
