@@ -25,6 +25,8 @@ pub use controller::{measured, position, SpaceController, SpaceLaw};
 pub use des::{with_des3_law, Des3Law, Des3Params, WithDes3Law};
 pub use kernel::Flow3;
 pub use motion::Motion3;
+#[cfg(feature = "serde")]
+pub use motion::Motion3Table;
 pub use outcome::SpaceOutcomeObserver;
 pub use point_mass::{PointMass3Esc, PointMass3Params};
 pub use setting::Setting3;

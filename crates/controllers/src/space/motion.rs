@@ -145,3 +145,62 @@ impl Motion3 {
         }
     }
 }
+
+/// The `motion` table of a sphere in a scenario file in space, as written: the plane's
+/// [`crate::motion::MotionTable`] with points of three coordinates, and no `path` (a polyline
+/// moves an obstacle in the plane only).
+#[cfg(feature = "serde")]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub enum Motion3Table {
+    /// Does not move (the default).
+    // A struct variant: serde checks its keys (it has none) as it does the other kinds'.
+    Static {},
+    /// At a constant velocity, through the sphere's `center` at t = `at` (10.20).
+    Linear {
+        /// Velocity (m/s).
+        velocity: [f64; 3],
+        /// When the sphere is at its `center` (s), default 0.
+        #[serde(default)]
+        at: f64,
+    },
+    /// On a horizontal circle (10.21); the sphere's `center` is not given (it is where the orbit
+    /// puts it at 0).
+    Orbit {
+        /// The orbit's centre.
+        center: [f64; 3],
+        /// The orbit's radius (m).
+        radius: f64,
+        /// Angular rate (rad/s), positive counter-clockwise seen from above.
+        rate: f64,
+        /// Angle at t = 0 (rad), default 0.
+        #[serde(default)]
+        phase: f64,
+    },
+}
+
+/// The motion as written; its ranges are checked by [`Motion3::validate`], with the setting.
+#[cfg(feature = "serde")]
+impl From<&Motion3Table> for Motion3 {
+    fn from(t: &Motion3Table) -> Self {
+        match *t {
+            Motion3Table::Static {} => Motion3::Static,
+            Motion3Table::Linear { velocity, at } => Motion3::Linear {
+                velocity: Vec3::from(velocity),
+                at,
+            },
+            Motion3Table::Orbit {
+                center,
+                radius,
+                rate,
+                phase,
+            } => Motion3::Orbit {
+                center: Vec3::from(center),
+                radius,
+                rate,
+                phase,
+            },
+        }
+    }
+}
