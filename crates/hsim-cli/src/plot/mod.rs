@@ -58,7 +58,11 @@ fn geometry(log: &RunLog) -> Option<Geometry> {
         obstacles: p
             .obstacles
             .iter()
-            .map(|o| (xy(&o.position(closest_approach(o, &log.states))), o.radius))
+            .map(|o| {
+                let at = |s: &StateSample| o.clearance(s.t, &controllers::Vec2::new(s.x, s.y));
+                let t = closest_approach(o.moves(), &log.states, at);
+                (xy(&o.position(t)), o.radius)
+            })
             .collect(),
         tracks: p
             .obstacles
@@ -81,15 +85,19 @@ fn geometry(log: &RunLog) -> Option<Geometry> {
     })
 }
 
-/// The time of the sample nearest to obstacle `o` where it was then (0 for an obstacle that
-/// does not move).
-fn closest_approach(o: &controllers::Obstacle, states: &[StateSample]) -> f64 {
-    if !o.moves() {
+/// The time of the sample nearest to an obstacle where it was then, by its `clearance` at a
+/// sample (0 for an obstacle that does not move, as `moves` says).
+fn closest_approach(
+    moves: bool,
+    states: &[StateSample],
+    clearance: impl Fn(&StateSample) -> f64,
+) -> f64 {
+    if !moves {
         return 0.0;
     }
     let mut best = (f64::INFINITY, 0.0);
     for s in states {
-        let cl = o.clearance(s.t, &controllers::Vec2::new(s.x, s.y));
+        let cl = clearance(s);
         if cl < best.0 {
             best = (cl, s.t);
         }

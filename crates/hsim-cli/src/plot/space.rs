@@ -2,13 +2,19 @@
 //! from above (x-y) and from the side (x-z), with each sphere's outline and the outline of its
 //! sensing range, the source and every run's path and start.
 
-use super::{circle, draw_err, draw_legend, draw_run_path, square_bounds, Area, Plane, PALETTE};
+use super::{
+    circle, closest_approach, draw_err, draw_legend, draw_run_path, square_bounds, Area, Plane,
+    PALETTE,
+};
+use crate::log::state::StateSample;
 use crate::runlog::{Parameters, RunLog};
+use controllers::space::Vec3;
 use plotters::prelude::*;
 
 /// What the projections draw of one run, from its resolved parameters.
 struct Scene {
-    /// Centre and radius of each sphere.
+    /// Centre and radius of each sphere: a moving one where it was when the vehicle came
+    /// closest to it, as in the plane.
     spheres: Vec<([f64; 3], f64)>,
     target: [f64; 3],
     start: [f64; 3],
@@ -20,7 +26,13 @@ fn scene(log: &RunLog) -> Option<Scene> {
         return None;
     };
     Some(Scene {
-        spheres: p.obstacles.iter().map(|o| (o.center, o.radius)).collect(),
+        spheres: (p.obstacles.iter().filter_map(|o| o.sphere().ok()))
+            .map(|o| {
+                let at = |s: &StateSample| o.clearance(s.t, &Vec3::new(s.x, s.y, s.z));
+                let t = closest_approach(o.moves(), &log.states, at);
+                (o.center_at(t).into(), o.radius)
+            })
+            .collect(),
         target: p.signal.target,
         start: p.vehicle.start,
         c0: p.sensor.c0,

@@ -178,7 +178,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, Error> {
     // A text that is no TOML table (a syntax error, an integer beyond i64 that a u64 key
     // takes) is read as in the plane, whose reader reports it as before.
     let dimension = match toml::from_str::<toml::Table>(text) {
-        Ok(table) => space::dimension(&table).map_err(located)?,
+        Ok(table) => space::dimension(&table)
+            .and_then(|d| space_only(&table, d))
+            .map_err(located)?,
         Err(_) => Dimension::Plane,
     };
     match dimension {
@@ -196,7 +198,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scenario, Error> {
 
 /// Validates a scenario given as a TOML table (a sweep's run): errors name the key only.
 pub fn from_table(table: toml::Table, origin: &Path) -> Result<Scenario, ParamError> {
-    if space::dimension(&table)? == Dimension::Space {
+    if space_only(&table, space::dimension(&table)?)? == Dimension::Space {
         let file: SpaceFile = match toml::Value::Table(table.clone()).try_into() {
             Ok(f) => f,
             Err(e) => return Err(type_error::<SpaceFile>(&table, &e)),
@@ -209,6 +211,14 @@ pub fn from_table(table: toml::Table, origin: &Path) -> Result<Scenario, ParamEr
         Err(e) => return Err(type_error::<ScenarioFile>(&table, &e)),
     };
     build(file, origin, Source::Table(table))
+}
+
+/// `dimension` itself, after refusing in space the keys of the plane only.
+fn space_only(table: &toml::Table, dimension: Dimension) -> Result<Dimension, ParamError> {
+    if dimension == Dimension::Space {
+        space::plane_only_motion(table)?;
+    }
+    Ok(dimension)
 }
 
 /// `read` with the files a scenario names (a grid signal's) taken beside the scenario `path`.

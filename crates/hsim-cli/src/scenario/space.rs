@@ -7,8 +7,9 @@
 use super::controller::{fields_of, overlay, Gains};
 use super::file::{ControllerKind, ControllerTable, IntegratorTable, LogSpec, VehicleKind};
 use controllers::space::{
-    with_des3_law, Des3Law, Des3Params, Field3, PointMass3Esc, PointMass3Params, Setting3, Signal3,
-    SpaceController, Sphere, Tube, Unicycle3Esc, Unicycle3Params, Vec3, WithDes3Law,
+    with_des3_law, Des3Law, Des3Params, Field3, Motion3, Motion3Table, PointMass3Esc,
+    PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Tube, Unicycle3Esc,
+    Unicycle3Params, Vec3, WithDes3Law,
 };
 use controllers::{
     Barrier, Hysteresis, Localization, Mode, OutcomeParams, ParamError, Sensor, DEFAULT_HEADING,
@@ -26,13 +27,21 @@ pub enum Dimension {
     Space,
 }
 
-/// The keys whose values are points, as (table, key): `obstacles` is a list of tables.
-const POINT_KEYS: [(&str, &str); 4] = [
+/// The keys whose values are points, as (table, dotted key within it): `obstacles` is a list
+/// of tables.
+const POINT_KEYS: [(&str, &str); 6] = [
     ("vehicle", "start"),
     ("signal", "target"),
     ("perturbation", "center"),
     ("obstacles", "center"),
+    ("obstacles", "motion.center"),
+    ("obstacles", "motion.velocity"),
 ];
+
+/// The array at the dotted `key` within `v`, if there is one.
+fn array_at<'a>(v: &'a toml::Value, key: &str) -> Option<&'a Vec<toml::Value>> {
+    key.split('.').try_fold(v, |v, k| v.get(k))?.as_array()
+}
 
 /// Every point of `table` with its dotted key and its number of coordinates (arrays only; a
 /// value of another type is the loader's error).
@@ -40,14 +49,14 @@ fn points(table: &toml::Table) -> Vec<(String, usize)> {
     let mut out = Vec::new();
     for (t, k) in POINT_KEYS {
         match table.get(t) {
-            Some(toml::Value::Table(sub)) => {
-                if let Some(toml::Value::Array(a)) = sub.get(k) {
+            Some(sub @ toml::Value::Table(_)) => {
+                if let Some(a) = array_at(sub, k) {
                     out.push((format!("{t}.{k}"), a.len()));
                 }
             }
             Some(toml::Value::Array(list)) => {
                 for (i, o) in list.iter().enumerate() {
-                    if let Some(toml::Value::Array(a)) = o.get(k) {
+                    if let Some(a) = array_at(o, k) {
                         out.push((format!("{t}[{i}].{k}"), a.len()));
                     }
                 }
@@ -202,14 +211,70 @@ impl Signal3Table {
     }
 }
 
-/// `[[obstacles]]` in space: a sphere standing still.
+/// `[[obstacles]]` in space: a sphere, standing still or moving (docs/model.md §10.9).
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(transform = sphere_schema)]
 pub struct SphereTable {
-    /// Centre (m).
-    pub center: [f64; 3],
+    /// Centre (m): at t = 0, or at t = `motion.at` of a linear motion; not given with an
+    /// orbit, which places the sphere itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 3]>,
     /// Radius b > 0 (m).
     pub radius: f64,
+    /// How the sphere moves (default: it does not), (10.20)-(10.21).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<Motion3Table>,
+}
+
+impl SphereTable {
+    /// The library's sphere: `center` given unless the motion is an orbit, and refused with
+    /// one (the plane's rule, docs/scenario-format.md, `[[obstacles]]`). Its ranges are the
+    /// setting's to check.
+    pub fn sphere(&self) -> Result<Sphere, ParamError> {
+        let motion = self.motion.as_ref().map_or(Motion3::Static, Motion3::from);
+        let center = match (self.center, motion.start()) {
+            (Some(c), None) => Vec3::from(c),
+            (None, Some(c)) => c,
+            (None, None) => return Err(ParamError::new("center", "is missing")),
+            (Some(_), Some(_)) => {
+                let m = "is not given with an orbit: the orbit places the sphere";
+                return Err(ParamError::new("center", m));
+            }
+        };
+        Ok(Sphere::moving(center, self.radius, motion))
+    }
+}
+
+/// The schema of a sphere: `center` required unless the motion is an orbit, and refused with
+/// one.
+fn sphere_schema(s: &mut schemars::Schema) {
+    let orbit = serde_json::json!({ "required": ["motion"], "properties": { "motion": {
+        "required": ["kind"], "properties": { "kind": { "const": "orbit" } } } } });
+    s.insert(
+        "oneOf".into(),
+        serde_json::json!([
+            { "required": ["center"], "not": orbit },
+            { "not": { "required": ["center"] }, "allOf": [orbit] }
+        ]),
+    );
+}
+
+/// The kinds of motion of the plane only, refused in space with their key: a polyline
+/// (`kind = "path"`) moves an obstacle in the plane.
+pub fn plane_only_motion(table: &toml::Table) -> Result<(), ParamError> {
+    let Some(toml::Value::Array(list)) = table.get("obstacles") else {
+        return Ok(());
+    };
+    for (i, o) in list.iter().enumerate() {
+        let kind = o.get("motion").and_then(|m| m.get("kind"));
+        if kind.and_then(toml::Value::as_str) == Some("path") {
+            let m = "\"path\" moves an obstacle in the plane only: a sphere in space moves by \
+                     kind = \"static\", \"linear\" or \"orbit\"";
+            return Err(ParamError::new(format!("obstacles[{i}].motion.kind"), m));
+        }
+    }
+    Ok(())
 }
 
 /// The reading of the adversarial signal in space.
@@ -423,17 +488,19 @@ fn unicycle_gains(table: &ControllerTable) -> Result<(Unicycle3Params, Common), 
     Ok((params, common(table, gains)?))
 }
 
-/// The setting of `file` with the law's `localization`.
+/// The setting of `file` with the law's `localization`, validated over the run from 0 to
+/// `t_final` (docs/model.md §10.9: a moving sphere stays within the computable cube).
 pub(super) fn setting(
     file: &SpaceFile,
     localization: Localization,
 ) -> Result<Setting3, ParamError> {
     let p = &file.perturbation;
-    Ok(Setting3 {
+    let obstacles = (file.obstacles.iter().enumerate())
+        .map(|(i, o)| o.sphere().map_err(|e| e.within(&format!("obstacles[{i}]"))))
+        .collect::<Result<_, _>>()?;
+    let setting = Setting3 {
         signal: file.signal.signal()?,
-        obstacles: (file.obstacles.iter())
-            .map(|o| Sphere::new(Vec3::from(o.center), o.radius))
-            .collect(),
+        obstacles,
         sensor: file.sensor,
         hysteresis: file.hysteresis,
         barrier: file.barrier,
@@ -443,7 +510,10 @@ pub(super) fn setting(
             center: Vec3::from(p.center),
             half_width: p.half_width,
         },
-    })
+    };
+    setting.validate()?;
+    setting.validate_until(file.t_final)?;
+    Ok(setting)
 }
 
 /// The point mass's controller, the resolved `[controller]` and the engine settings.
