@@ -286,13 +286,13 @@ where
         SpaceSnapshotter::new::<N>(self)
     }
 
-    fn world(&self, _t_final: f64) -> (World<'_>, FieldArea) {
+    fn world(&self, t_final: f64) -> (World<'_>, FieldArea) {
         let s = &self.setting;
         let world = World::Space {
             spheres: &s.obstacles,
             signal: &s.signal,
         };
-        (world, FieldArea::around_space(s, self.start))
+        (world, FieldArea::around_space(s, self.start, t_final))
     }
 }
 

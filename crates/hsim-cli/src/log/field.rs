@@ -50,13 +50,17 @@ impl FieldArea {
     }
 
     /// The area of a run in space (docs/model.md §10), seen from above: the horizontal
-    /// positions of the start, the source and the spheres with their sensor range.
-    pub fn around_space(setting: &Setting3, start: Vec3) -> Self {
+    /// positions of the start, the source and the spheres with their sensor range, a moving
+    /// sphere at the instants of the plane's (§10.9).
+    pub fn around_space(setting: &Setting3, start: Vec3, t_final: f64) -> Self {
         let xy = |p: &Vec3| Vec2::new(p[0], p[1]);
         let mut b = Bounds::at(xy(&start));
         b.grow(xy(&setting.signal.target), 0.0);
-        for o in &setting.obstacles {
-            b.grow(xy(&o.center), o.radius + setting.sensor.c0);
+        for k in 0..=INSTANTS {
+            let t = t_final * k as f64 / INSTANTS as f64;
+            for o in &setting.obstacles {
+                b.grow(xy(&o.center_at(t)), o.radius + setting.sensor.c0);
+            }
         }
         Self::with_margin(b)
     }

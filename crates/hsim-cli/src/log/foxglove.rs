@@ -123,13 +123,15 @@ pub fn world(ns: u64, obstacles: &[Obstacle], target: Vec2) -> SceneUpdate {
     }
 }
 
-/// /world in space (docs/model.md §10): the source and the spheres, in frame `map`, after the
-/// source's marker in the order of the scenario's `[[obstacles]]`.
+/// /world in space at `ns` (docs/model.md §10): the source and the spheres where they are then
+/// (§10.9), in frame `map`, after the source's marker in the order of the scenario's
+/// `[[obstacles]]`.
 pub fn world3(ns: u64, spheres: &[Sphere], target: Vec3) -> SceneUpdate {
+    let t = ns as f64 * 1e-9;
     let mut e = entity(ns, "map", "world", false);
     e.spheres.push(source(target));
     let red = color(0.8, 0.2, 0.2, 0.9);
-    let balls = spheres.iter().map(|o| ball(o.center, 2.0 * o.radius, red));
+    let balls = (spheres.iter()).map(|o| ball(o.center_at(t), 2.0 * o.radius, red));
     e.spheres.extend(balls);
     SceneUpdate {
         deletions: vec![],

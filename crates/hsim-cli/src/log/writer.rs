@@ -30,7 +30,8 @@ pub enum Topic {
     State,
     /// foxglove.FrameTransform map -> vehicle, every sample.
     Tf,
-    /// foxglove.SceneUpdate: the source and the obstacles, at t = 0 and while they move.
+    /// foxglove.SceneUpdate: the source and the obstacles or spheres, at t = 0 and while they
+    /// move.
     World,
     /// foxglove.Log: one per jump.
     Events,
@@ -163,9 +164,17 @@ pub enum World<'a> {
 impl World<'_> {
     /// /world at t = 0.
     pub(crate) fn scene(&self) -> SceneUpdate {
+        self.scene_at(0)
+    }
+
+    /// /world at `ns`: the source and the obstacles where they are then (docs/model.md §2.1,
+    /// §10.9).
+    fn scene_at(&self, ns: u64) -> SceneUpdate {
         match self {
-            World::Plane { obstacles, signal } => fg::world(0, obstacles, signal.target_at(0.0)),
-            World::Space { spheres, signal } => fg::world3(0, spheres, signal.target),
+            World::Plane { obstacles, signal } => {
+                fg::world(ns, obstacles, signal.target_at(ns as f64 * 1e-9))
+            }
+            World::Space { spheres, signal } => fg::world3(ns, spheres, signal.target),
         }
     }
 
@@ -177,15 +186,38 @@ impl World<'_> {
         }
     }
 
-    /// The obstacles and the signal when either moves (in the plane only).
-    fn moving(&self) -> Option<(Vec<Obstacle>, Signal)> {
-        match self {
+    /// A copy of the obstacles and the signal when any of them moves: an obstacle or the source
+    /// in the plane, a sphere in space.
+    fn moving(&self) -> Option<MovingWorld> {
+        match *self {
             World::Plane { obstacles, signal }
                 if obstacles.iter().any(Obstacle::moves) || signal.moves() =>
             {
-                Some((obstacles.to_vec(), (*signal).clone()))
+                Some(MovingWorld::Plane(obstacles.to_vec(), signal.clone()))
+            }
+            World::Space { spheres, signal } if spheres.iter().any(Sphere::moves) => {
+                Some(MovingWorld::Space(spheres.to_vec(), *signal))
             }
             _ => None,
+        }
+    }
+}
+
+/// The obstacles and the signal of a [`World`] that moves, kept by the encoder for /world at
+/// every sample.
+enum MovingWorld {
+    /// In the plane.
+    Plane(Vec<Obstacle>, Signal),
+    /// In space.
+    Space(Vec<Sphere>, Signal3),
+}
+
+impl MovingWorld {
+    /// The world it keeps.
+    fn world(&self) -> World<'_> {
+        match self {
+            MovingWorld::Plane(obstacles, signal) => World::Plane { obstacles, signal },
+            MovingWorld::Space(spheres, signal) => World::Space { spheres, signal },
         }
     }
 }
@@ -204,9 +236,9 @@ pub struct Encoder<S> {
     path_stride: u64,
     samples: u64,
     outcome: Option<Outcome>,
-    /// With moving obstacles or a moving source: the obstacles and the signal, for /world at
-    /// every sample, and the time /world was last sent.
-    moving: Option<(Vec<Obstacle>, Signal, u64)>,
+    /// With moving obstacles, a moving source or moving spheres: the obstacles and the signal,
+    /// for /world at every sample, and the time /world was last sent.
+    moving: Option<(MovingWorld, u64)>,
     /// A run in space: /vehicle draws the sensor as a ball.
     space: bool,
 }
@@ -225,7 +257,7 @@ impl<S: MessageSink> Encoder<S> {
             path_stride: 1,
             samples: 0,
             outcome: None,
-            moving: header.world.moving().map(|(o, s)| (o, s, 0)),
+            moving: header.world.moving().map(|w| (w, 0)),
             space: header.in_space(),
         };
         e.send(Topic::World, 0, &header.world.scene())?;
@@ -287,18 +319,17 @@ impl<S: MessageSink> Encoder<S> {
         Ok(())
     }
 
-    /// /world again at `ns` when obstacles or the source move and it was last sent earlier.
+    /// /world again at `ns` when obstacles, spheres or the source move and it was last sent
+    /// earlier.
     fn move_world(&mut self, ns: u64) -> Result<(), McapError> {
-        let Some((obstacles, signal, sent)) = self.moving.take() else {
+        let Some((world, sent)) = self.moving.take() else {
             return Ok(());
         };
-        let r = if ns > sent {
-            let target = signal.target_at(ns as f64 * 1e-9);
-            self.send(Topic::World, ns, &fg::world(ns, &obstacles, target))
-        } else {
-            Ok(())
+        let r = match ns > sent {
+            true => self.send(Topic::World, ns, &world.world().scene_at(ns)),
+            false => Ok(()),
         };
-        self.moving = Some((obstacles, signal, ns.max(sent)));
+        self.moving = Some((world, ns.max(sent)));
         r
     }
 
