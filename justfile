@@ -34,10 +34,11 @@ open-questions:
     python3 scripts/studies/robot_limits.py
     python3 scripts/studies/stochastic.py
     cargo run --release -p controllers --example space_limits
-    ./target/release/hsim run scenarios/pm3_two_spheres.toml scenarios/nh3_two_spheres.toml scenarios/des3_two_spheres.toml scenarios/smooth_vs_hybrid_3d_smooth.toml scenarios/smooth_vs_hybrid_3d_hybrid.toml --out out/space
+    ./target/release/hsim run scenarios/pm3_two_spheres.toml scenarios/nh3_two_spheres.toml scenarios/des3_two_spheres.toml scenarios/pm3_moving_sphere.toml scenarios/smooth_vs_hybrid_3d_smooth.toml scenarios/smooth_vs_hybrid_3d_hybrid.toml --out out/space
     ./target/release/hsim plot out/space/pm3_two_spheres.mcap -o docs/figures/space_two_spheres.svg
     ./target/release/hsim plot out/space/nh3_two_spheres.mcap -o docs/figures/space_unicycle.svg
     ./target/release/hsim plot out/space/des3_two_spheres.mcap -o docs/figures/space_des.svg
+    ./target/release/hsim plot out/space/pm3_moving_sphere.mcap -o docs/figures/space_moving_sphere.svg
     ./target/release/hsim plot out/space/smooth_vs_hybrid_3d_smooth.mcap out/space/smooth_vs_hybrid_3d_hybrid.mcap -o docs/figures/space_smooth_vs_hybrid.svg --title "smooth and hybrid law in space, tube signal at epsilon = 0.1"
     ./target/release/hsim sweep sweeps/space_limit.toml --out out/space-limit
 
