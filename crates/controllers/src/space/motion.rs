@@ -146,9 +146,9 @@ impl Motion3 {
     }
 }
 
-/// The `motion` table of a sphere in a scenario file in space, as written: the plane's
-/// [`crate::motion::MotionTable`] with points of three coordinates, and no `path` (a polyline
-/// moves an obstacle in the plane only).
+/// The `motion` table of a sphere in a scenario file in space, as written: the plane's table
+/// with points of three coordinates, and no `path` (a polyline moves an obstacle in the plane
+/// only).
 #[cfg(feature = "serde")]
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
