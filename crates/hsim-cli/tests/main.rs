@@ -23,6 +23,7 @@ mod scenario_files;
 mod scenario_values;
 mod signal_fields;
 mod space;
+mod space_moving;
 mod sweep_ensemble;
 mod sweep_errors;
 mod sweep_pictures;
