@@ -23,8 +23,10 @@ foxglove-schemas-protobuf, generated from the same .proto files as the npm @foxg
 - the field: /field, when present, is a grid of whole rows of one float32 field J;
 - space: in a log of a run in space (hsim.State has z, number 64), /state and /tf agree on z
   too, /world draws the source and every sphere of the parameters (centre and diameter) as
-  spheres and no discs, /vehicle draws the sensor as a ball of diameter 2c, and /trajectory's
-  poses leave the plane when the start is off it;
+  spheres and no discs, each sphere where its motion puts it at the message's time
+  (docs/model.md (10.20)-(10.21)), once at t = 0 when no sphere moves and at t = 0 and every
+  /state time when one does, /vehicle draws the sensor as a ball of diameter 2c, and
+  /trajectory's poses leave the plane when the start is off it;
 - the jumps: /events has exactly one message per jump of the run's outcome, and j on /state
   advances once per jump and once per sample of a sampled controller (docs/model.md §6.5).
 Exits 1 if any file fails, after printing every failure (at most 20 per file).
@@ -272,22 +274,55 @@ def check_totals(path, reader, summary, seen):
     return errors
 
 
-def check_space(path, params, seen):
-    """A run in space: its spheres on /world, its sensor ball on /vehicle, its path in 3-D."""
+def sphere_at(o, t):
+    """The centre at t of the parameters' sphere `o` (docs/model.md (10.20)-(10.21)), and whether
+    it moves."""
+    m = o.get("motion") or {"kind": "static"}
+    if m["kind"] == "linear":
+        v, at = m["velocity"], m.get("at", 0.0)
+        return [c + u * (t - at) for c, u in zip(o["center"], v)], any(u != 0 for u in v)
+    if m["kind"] == "orbit":
+        a, (x, y, z), r = m.get("phase", 0.0) + m["rate"] * t, m["center"], m["radius"]
+        return [x + r * math.cos(a), y + r * math.sin(a), z], m["rate"] != 0
+    return o["center"], False
+
+
+def check_world3(path, params, seen):
+    """/world in space: the source and every sphere where it is at the message's time, sent at
+    t = 0 and, while a sphere moves, again at every /state time."""
     errors = []
-    close = lambda a, b: abs(a - b) <= 1e-12 * max(1.0, abs(a), abs(b))
-    spheres = [(o["center"], o["radius"]) for o in params.get("obstacles", [])]
+    obstacles = params.get("obstacles", [])
+    moving = any(sphere_at(o, 0.0)[1] for o in obstacles)
+    # Exact for a sphere standing still; a moving one's centre is computed here with libm.
+    tol = 1e-9 if moving else 1e-12
+    close = lambda a, b: abs(a - b) <= tol * max(1.0, abs(a), abs(b))
+    times = []
     for world in seen.scenes.get("/world", []):
         e = world.entities[0]
-        if e.cylinders or len(e.spheres) != 1 + len(spheres):
+        ns = e.timestamp.seconds * 10**9 + e.timestamp.nanos
+        times.append(ns)
+        if e.cylinders or len(e.spheres) != 1 + len(obstacles):
             errors.append(f"{path}: /world: {len(e.cylinders)} discs and {len(e.spheres)} spheres "
-                          f"for a source and {len(spheres)} spheres")
+                          f"for a source and {len(obstacles)} spheres")
             break
-        for s, (c, r) in zip(e.spheres[1:], spheres):
-            at = s.pose.position
-            if not all(close(a, b) for a, b in zip((at.x, at.y, at.z), c)) or not close(s.size.x, 2 * r):
-                errors.append(f"{path}: /world: a sphere at {(at.x, at.y, at.z)}, size {s.size.x}: "
-                              f"not the parameters' {c}, radius {r}")
+        for s, o in zip(e.spheres[1:], obstacles):
+            at, (c, _) = s.pose.position, sphere_at(o, ns * 1e-9)
+            if not all(close(a, b) for a, b in zip((at.x, at.y, at.z), c)) or not close(s.size.x, 2 * o["radius"]):
+                errors.append(f"{path}: /world at {ns} ns: a sphere at {(at.x, at.y, at.z)}, size {s.size.x}: "
+                              f"not the parameters' {c}, radius {o['radius']}")
+    states = {t for t, p in seen.positions.items() if "state" in p}
+    want = sorted({0} | states) if moving else [0]
+    if times != want:
+        what = "moving spheres" if moving else "spheres standing still"
+        errors.append(f"{path}: /world sent {len(times)} times with {what}, not at t = 0"
+                      f"{' and every /state time' if moving else ' only'} ({len(want)})")
+    return errors
+
+
+def check_space(path, params, seen):
+    """A run in space: its spheres on /world, its sensor ball on /vehicle, its path in 3-D."""
+    errors = check_world3(path, params, seen)
+    close = lambda a, b: abs(a - b) <= 1e-12 * max(1.0, abs(a), abs(b))
     for v in seen.scenes.get("/vehicle", []):
         e = v.entities[0]
         c = float(next(kv.value for kv in e.metadata if kv.key == "sensor_radius"))

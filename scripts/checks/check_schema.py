@@ -59,6 +59,14 @@ center = [1.0, 0.0, 0.0]
 radius = 0.1
 """
 
+# The scenario in space with a sphere that moves and one on an orbit, valid.
+SPACE_MOVING = SPACE_SCENARIO + """motion = { kind = "linear", velocity = [0.0, 0.002, 0.0], at = 0.5 }
+
+[[obstacles]]
+radius = 0.1
+motion = { kind = "orbit", center = [2.0, 0.0, 0.3], radius = 0.4, rate = 0.01 }
+"""
+
 # (what is wrong, text appended to or replacing part of the base scenario)
 BAD_SCENARIOS = [
     ("unknown top-level key", BASE_SCENARIO + "\ncolour = 1\n"),
@@ -101,7 +109,16 @@ BAD_SCENARIOS = [
     ("unknown outcome key", BASE_SCENARIO + "\n[outcome]\nradius = 1.0\n"),
     ("in space, a sphere without a radius", SPACE_SCENARIO.replace("radius = 0.1\n", "")),
     ("in space, a key of the plane's perturbation", SPACE_SCENARIO + '\n[perturbation]\nenters = "output"\n'),
-    ("in space, a moving sphere", SPACE_SCENARIO + 'motion = { kind = "orbit", radius = 0.5, rate = 0.1 }\n'),
+    ("in space, an orbit that is given a centre too", SPACE_SCENARIO
+     + 'motion = { kind = "orbit", center = [1.0, 1.0, 0.0], radius = 0.5, rate = 0.1 }\n'),
+    ("in space, an orbit without its centre", SPACE_SCENARIO.replace("center = [1.0, 0.0, 0.0]\n", "")
+     + 'motion = { kind = "orbit", radius = 0.5, rate = 0.1 }\n'),
+    ("in space, a path", SPACE_SCENARIO.replace("center = [1.0, 0.0, 0.0]\n", "")
+     + 'motion = { kind = "path", waypoints = [[1.0, 1.0, 0.0], [1.0, -1.0, 0.0]], speed = 0.1 }\n'),
+    ("in space, a linear motion with an orbit's key", SPACE_SCENARIO
+     + 'motion = { kind = "linear", velocity = [0.0, 1.0, 0.0], rate = 0.1 }\n'),
+    ("in space, a velocity of two numbers", SPACE_SCENARIO
+     + 'motion = { kind = "linear", velocity = [0.0, 1.0] }\n'),
     ("in space, a start without a source", SPACE_SCENARIO.replace("[signal]\nkind = \"quadratic\"\ntarget = [3.0, 0.0, 0.0]\n", "")),
 ]
 
@@ -154,7 +171,7 @@ def check_agreement(hsim, errors):
     base = os.path.join(tmp, "base.toml")
     with open(base, "w") as f:
         f.write(BASE_SCENARIO)
-    for which, text in (("base", BASE_SCENARIO), ("space", SPACE_SCENARIO)):
+    for which, text in (("base", BASE_SCENARIO), ("space", SPACE_SCENARIO), ("moving space", SPACE_MOVING)):
         if list(validators["scenario"].iter_errors(tomllib.loads(text))):
             errors.append(f"the {which} scenario of the cases does not validate")
     cases = [(w, "scenario", t) for w, t in BAD_SCENARIOS]
