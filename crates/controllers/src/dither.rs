@@ -202,8 +202,11 @@ impl Dither {
         self.table.get(i as usize).copied()
     }
 
-    /// sin and cos of w t computed, the phase first reduced to [0, 2 pi).
-    #[inline]
+    /// sin and cos of w t computed, the phase first reduced to [0, 2 pi). Out of line and cold:
+    /// inlined beside a table lookup, the compiler may evaluate it on every call and then
+    /// choose (the intrinsics have no side effects), which costs what the table saves.
+    #[cold]
+    #[inline(never)]
     pub(crate) fn computed(&self, t: f64) -> (f64, f64) {
         let phase = self.omega * t;
         (phase - TAU * (phase / TAU).floor()).sin_cos()

@@ -115,8 +115,17 @@ pub fn exp(x: f64) -> f64 {
     debug_assert!(x <= 708.0 || x.is_nan(), "exp({x}) beyond its range");
     match x >= -708.0 {
         true => exp_reduced(x),
-        false => x.exp(),
+        false => std_exp(x),
     }
+}
+
+/// std's `exp`, out of line: called where the argument needs it, never beside the reduction.
+/// Inlined, the compiler would evaluate it on every call and then choose (it may, since the
+/// intrinsic has no side effects), which costs more than the reduction saves.
+#[cold]
+#[inline(never)]
+fn std_exp(x: f64) -> f64 {
+    x.exp()
 }
 
 /// [`exp`] for -708 <= x <= 708.
@@ -150,7 +159,7 @@ pub fn sin_cos(a: f64) -> (f64, f64) {
         a.abs().partial_cmp(&LIMIT),
         Some(Ordering::Less | Ordering::Equal)
     ) {
-        return a.sin_cos();
+        return std_sin_cos(a);
     }
     let (k, kf) = nearest(a * std::f64::consts::FRAC_2_PI);
     let r = ((a - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
@@ -161,6 +170,13 @@ pub fn sin_cos(a: f64) -> (f64, f64) {
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// std's `sin_cos`, out of line, for the reason of [`std_exp`].
+#[cold]
+#[inline(never)]
+fn std_sin_cos(a: f64) -> (f64, f64) {
+    a.sin_cos()
 }
 
 /// 1.5 2^52: y + ROUNDER is y rounded to an integer (to even), for |y| < 2^51, in the low bits
