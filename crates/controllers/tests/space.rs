@@ -14,16 +14,10 @@ use hybrid_core::{F64x4, Job, Observer, Sample, State};
 use std::ops::ControlFlow;
 
 use crate::common;
+use crate::common::space::{kernel_and_lockstep_give_the_scalar_run, two_spheres};
 
-/// The two obstacles of docs/model.md §2 lifted off the plane (§10.6): the centres of the plane
-/// at the heights 3/7 and 5/28, on the straight segment from (-0.5, 0.5, 0.5) to (3, 0, 0).
-fn two_spheres() -> Vec<Sphere> {
-    vec![
-        Sphere::new(Vec3::new(0.0, 3.0 / 7.0, 3.0 / 7.0), 0.1),
-        Sphere::new(Vec3::new(1.75, 5.0 / 28.0, 5.0 / 28.0), 0.1),
-    ]
-}
-
+/// The point mass in space from `start` to the source `target` past `obstacles`, with the
+/// vertical amplitude `a_z`.
 fn controller(obstacles: Vec<Sphere>, start: Vec3, target: Vec3, a_z: f64) -> SpaceController {
     let params = PointMass3Params {
         a_z,
@@ -230,21 +224,6 @@ fn the_smooth_law_is_held_in_front_of_a_sphere_and_the_hybrid_law_passes() {
     assert_eq!(free.status, Status::Converged, "{free:?}");
 }
 
-/// Every step of a run in space: all six components.
-#[derive(Default)]
-struct Full(Fingerprint);
-
-impl Observer<6, Logic, JumpKind> for Full {
-    fn on_step(&mut self, s: Sample<'_, 6, Logic>) -> ControlFlow<()> {
-        let x = s.x;
-        self.0.fold(s.time.t, [x[0], x[1], x[2], x[3], x[4], x[5]]);
-        ControlFlow::Continue(())
-    }
-    fn on_jump(&mut self, b: Sample<'_, 6, Logic>, _a: Sample<'_, 6, Logic>, e: &JumpKind) {
-        self.0.jumps.push((b.time.t.to_bits(), *e));
-    }
-}
-
 /// docs/model.md §1.4 in space: each run's flow kernel, alone (`simulate_fused`) and four at a
 /// time in lockstep, gives the run of the scalar flow map (`simulate`), step for step and bit
 /// for bit: four lanes of the quadratic from different starts (the kernel's lanes in vector
@@ -275,33 +254,7 @@ fn the_kernel_and_lockstep_give_the_scalar_run() {
 
     let sim = common::rk4(400.0);
     for batch in [same, mixed] {
-        let mut lanes = Vec::new();
-        hybrid_core::simulate_lockstep::<6, 4, F64x4, _, _, _>(
-            batch.iter().map(|c| {
-                let (x0, d0) = c.initial();
-                Job {
-                    sys: c,
-                    x0,
-                    d0,
-                    cfg: &sim,
-                    obs: Full::default(),
-                }
-            }),
-            |i, r| lanes.push((i, r.unwrap().1 .0)),
-        );
-        lanes.sort_by_key(|l| l.0);
-        let mut jumps = 0;
-        for (c, (_, lane)) in batch.iter().zip(&lanes) {
-            let (x0, d0) = c.initial();
-            let mut scalar = Full::default();
-            hybrid_core::simulate(c, x0, d0, &sim, &mut scalar).unwrap();
-            let mut fused = Full::default();
-            hybrid_core::simulate_fused(c, x0, d0, &sim, &mut fused).unwrap();
-            jumps += scalar.0.jumps.len();
-            let key = |f: &Fingerprint| (f.steps, f.hash, f.jumps.clone());
-            assert_eq!(key(&fused.0), key(&scalar.0));
-            assert_eq!(key(lane), key(&scalar.0));
-        }
+        let jumps = kernel_and_lockstep_give_the_scalar_run(&batch, &sim);
         assert!(jumps >= 4, "the batch meets its spheres: {jumps} jumps");
     }
 }

@@ -14,6 +14,7 @@ use hybrid_core::{Dopri5Options, Integrator, Observer, Sample, SimConfig, State}
 use std::ops::ControlFlow;
 
 use crate::common;
+use crate::common::space::two_spheres;
 
 fn source() -> Vec3 {
     Vec3::new(3.0, 0.0, 0.0)
@@ -36,14 +37,6 @@ fn setting(obstacles: Vec<Sphere>) -> Setting3 {
 /// The law of `p` on its default grid.
 fn law<const N: usize>(p: Des3Params, s: &Setting3) -> Des3Law<N> {
     Des3Law::<N>::new(p, p.default_grid(), s).unwrap()
-}
-
-/// The two spheres of docs/model.md §10.6.
-fn two_spheres() -> Vec<Sphere> {
-    vec![
-        Sphere::new(Vec3::new(0.0, 3.0 / 7.0, 3.0 / 7.0), 0.1),
-        Sphere::new(Vec3::new(1.75, 5.0 / 28.0, 5.0 / 28.0), 0.1),
-    ]
 }
 
 /// Dormand-Prince with steps of at most 0.05 s, as the plane's DES runs (tests/des.rs).

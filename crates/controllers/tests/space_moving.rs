@@ -11,6 +11,7 @@ use hybrid_core::{F64x4, Job, Observer, Sample, SimConfig};
 use std::ops::ControlFlow;
 
 use crate::common;
+use crate::common::space::{kernel_and_lockstep_give_the_scalar_run, Fingerprint};
 
 /// h of `common::rk4`: 32 steps per period of a 1000 rad/s dither.
 const H: f64 = std::f64::consts::TAU / 1000.0 / 32.0;
@@ -200,27 +201,6 @@ fn passes_a_sphere_that_crosses_its_path() {
     assert!(s.jumps.d1a >= 1, "{:?}", s.jumps);
 }
 
-/// Every step's time and state folded into one number, with the steps and the jumps.
-#[derive(Default, Debug, PartialEq)]
-struct Fingerprint {
-    hash: u64,
-    steps: u64,
-    jumps: Vec<(u64, JumpKind)>,
-}
-
-impl Observer<6, Logic, JumpKind> for Fingerprint {
-    fn on_step(&mut self, s: Sample<'_, 6, Logic>) -> ControlFlow<()> {
-        for v in std::iter::once(s.time.t).chain(s.x.iter().copied()) {
-            self.hash = (self.hash ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3);
-        }
-        self.steps += 1;
-        ControlFlow::Continue(())
-    }
-    fn on_jump(&mut self, b: Sample<'_, 6, Logic>, _a: Sample<'_, 6, Logic>, e: &JumpKind) {
-        self.jumps.push((b.time.t.to_bits(), *e));
-    }
-}
-
 /// A linear motion of zero velocity is the static sphere: c + 0 (t - t_c) is c to the bit for
 /// every finite t, so every step, jump and number of the outcome is the static run's, to the
 /// bit. (It is not `moves()`: the outcome checks it as a static sphere; only the sets' quiet
@@ -343,32 +323,7 @@ fn moving_batch() -> Vec<SpaceController> {
 fn the_kernel_and_lockstep_give_the_scalar_run_with_moving_spheres() {
     let batch = moving_batch();
     let sim = common::rk4(200.0);
-    let mut lanes = Vec::new();
-    hybrid_core::simulate_lockstep::<6, 4, F64x4, _, _, _>(
-        batch.iter().map(|c| {
-            let (x0, d0) = c.initial();
-            Job {
-                sys: c,
-                x0,
-                d0,
-                cfg: &sim,
-                obs: Fingerprint::default(),
-            }
-        }),
-        |i, r| lanes.push((i, r.unwrap().1)),
-    );
-    lanes.sort_by_key(|l| l.0);
-    let mut jumps = 0;
-    for (c, (_, lane)) in batch.iter().zip(&lanes) {
-        let (x0, d0) = c.initial();
-        let mut scalar = Fingerprint::default();
-        hybrid_core::simulate(c, x0, d0, &sim, &mut scalar).unwrap();
-        let mut fused = Fingerprint::default();
-        hybrid_core::simulate_fused(c, x0, d0, &sim, &mut fused).unwrap();
-        jumps += scalar.jumps.len();
-        assert_eq!(fused, scalar);
-        assert_eq!(lane, &scalar);
-    }
+    let jumps = kernel_and_lockstep_give_the_scalar_run(&batch, &sim);
     assert!(jumps >= 4, "the batch meets its spheres: {jumps} jumps");
     outcomes_in_lockstep(&batch, &sim);
 }

@@ -3,7 +3,8 @@
 //! with `cargo test --release`.
 
 use controllers::space::{
-    Setting3, Signal3, SpaceController, SpaceLaw, Sphere, Unicycle3Esc, Unicycle3Params, Vec3,
+    Field3, Motion3, Setting3, Signal3, SpaceController, SpaceLaw, Sphere, Tube, Unicycle3Esc,
+    Unicycle3Params, Vec3,
 };
 use controllers::{
     run, HybridController, JumpKind, Logic, Mode, Outcome, OutcomeParams, Status, UnicycleEsc,
@@ -13,6 +14,7 @@ use hybrid_core::{Integrator, Observer, Sample, SimConfig, State};
 use std::ops::ControlFlow;
 
 use crate::common;
+use crate::common::space::{kernel_and_lockstep_give_the_scalar_run, two_spheres};
 
 /// RK4 at 32 steps per period of the default yaw dither (2000 rad/s), to `t_final`: the pitch
 /// dither's period (w_p = 2w/3) is 48 steps, so both are read from tables.
@@ -30,14 +32,6 @@ fn controller(
     let law = Unicycle3Esc::new(params, DEFAULT_HEADING, 0.0, &rk4(1.0).integrator).unwrap();
     let setting = Setting3::new(Signal3::quadratic(target), obstacles);
     SpaceController::new(law, setting, start, Mode::Below).unwrap()
-}
-
-/// The two spheres of docs/model.md §10.6.
-fn two_spheres() -> Vec<Sphere> {
-    vec![
-        Sphere::new(Vec3::new(0.0, 3.0 / 7.0, 3.0 / 7.0), 0.1),
-        Sphere::new(Vec3::new(1.75, 5.0 / 28.0, 5.0 / 28.0), 0.1),
-    ]
 }
 
 #[test]
@@ -175,6 +169,53 @@ fn passes_two_spheres_off_the_plane() {
     assert!(o.final_distance < 0.05, "{o:?}");
     assert!(o.jumps.d1a >= 2, "both spheres detected: {:?}", o.jumps);
     assert!(o.jumps.d2 >= 1, "no mode switch: {:?}", o.jumps);
+}
+
+/// docs/model.md §1.4 for the unicycle in space: its flow kernel, alone and four at a time in
+/// lockstep, gives the scalar flow map's run, step for step and bit for bit, for four lanes
+/// from different starts (the columns), four planar restrictions (pitch channel off, the
+/// columns without it), and four different lanes: a Gaussian field, the tube, a moving sphere
+/// and a planar restriction among lanes with the pitch on (lane by lane inside the kernel).
+#[test]
+fn the_kernel_and_lockstep_give_the_scalar_run() {
+    let target = Vec3::new(3.0, 0.0, 0.0);
+    let starts = [
+        Vec3::new(-0.5, 0.5, 0.5),
+        Vec3::new(-0.5, 0.45, 0.5),
+        Vec3::new(-0.6, 0.5, 0.4),
+        Vec3::new(-0.5, 0.55, 0.55),
+    ];
+    let d = Unicycle3Params::default;
+    let at = |p: Unicycle3Params, s: Vec3| controller(p, two_spheres(), s, target);
+    let same: Vec<_> = starts.iter().map(|&s| at(d(), s)).collect();
+    let flat = Unicycle3Params {
+        a_pitch: 0.0,
+        ..d()
+    };
+    let planar: Vec<_> = starts.iter().map(|&s| at(flat, s)).collect();
+    let mut gaussian = same[1].clone();
+    gaussian.setting.signal.field = Field3::Gaussian {
+        amplitude: 9.0,
+        width: 2.0,
+    };
+    let mut tube = same[2].clone();
+    tube.setting.perturbation = Tube {
+        epsilon: 0.5,
+        center: Vec3::new(0.6, 0.5, 0.5),
+        half_width: 0.1,
+    };
+    let mut moving = same[3].clone();
+    let drift = Motion3::Linear {
+        velocity: Vec3::new(0.0, -0.002, 0.0),
+        at: 0.0,
+    };
+    moving.setting.obstacles[0] = Sphere::moving(Vec3::new(0.0, 3.0 / 7.0, 3.0 / 7.0), 0.1, drift);
+    let mixed = vec![gaussian, tube, moving, planar[0].clone()];
+    let sim = rk4(60.0);
+    for batch in [same, planar, mixed] {
+        let jumps = kernel_and_lockstep_give_the_scalar_run(&batch, &sim);
+        assert!(jumps >= 4, "the batch meets its spheres: {jumps} jumps");
+    }
 }
 
 #[test]

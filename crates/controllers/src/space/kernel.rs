@@ -1,44 +1,34 @@
-//! The point mass's flow kernel in space (docs/model.md §1.4, §10.3): RK4 steps of
-//! [`PointMass3Esc`] on the lanes of a [`Real`], one f64 for a single run or four for runs in
-//! lockstep. The horizontal rates are the plane's [`Gains`]', the stages
+//! The flow kernels in space (docs/model.md §1.4, §10.3, §10.7): RK4 steps of
+//! [`super::PointMass3Esc`] and of [`Unicycle3Esc`] on the lanes of a [`Real`], one f64 for a
+//! single run or four for runs in lockstep. What both measure, J_q and the tube's velocity, is
+//! [`Sensing3`]'s; the point mass's horizontal rates are the plane's [`Gains`]', the stages
 //! [`crate::columns::Columns`]'; each lane computes what `hybrid_core::rk4_step` of its
 //! [`SpaceController`] computes, to the last bit.
 
 use super::point_mass::Vertical;
-use super::{Field3, SpaceController, Vec3};
+use super::unicycle::{SteeringLanes, Unicycle3Esc};
+use super::{Field3, Setting3, SpaceController, Vec3};
 use crate::columns::{ColumnFlow, Flags, Memos, Variant};
 use crate::point_mass::Gains;
 use crate::{Dither, Logic};
 use hybrid_core::{Real, MAX_LANES};
 
-/// What the flow map of every lane reads: the gains and the source as lanes of `R`, and per
-/// lane what stays scalar (the dithers' tables, a stored sphere's barrier, the tube).
-pub struct Flow3<'a, R: Real> {
-    gains: Gains<R>,
-    vertical: Vertical<R>,
+/// What the lanes measure (10.2), (10.7): the source as lanes of `R`, and per lane its setting
+/// and logic state, for a stored sphere's barrier, another field or the tube, in scalar code.
+pub(super) struct Sensing3<'a, R: Real> {
     target: [R; 3],
-    /// Each lane's controller and logic state.
-    lanes: [(&'a SpaceController, &'a Logic); MAX_LANES],
-    /// Each lane's horizontal and vertical dither.
-    dithers: [(&'a Dither, &'a Dither); MAX_LANES],
-    /// Every lane's dithers are lane 0's.
-    shared: bool,
-    flags: Flags,
+    /// Each lane's setting and logic state.
+    lanes: [(&'a Setting3, &'a Logic); MAX_LANES],
+    /// What the lanes have (never `held`: no law in space samples).
+    pub(super) flags: Flags,
 }
 
-impl<'a, R: Real> Flow3<'a, R> {
-    /// The lanes' flow, or None if a lane's vertical channel is off (a planar run, which the
-    /// lanes take one by one).
-    pub(super) fn gather(c: &[&'a SpaceController], d: &[&'a Logic]) -> Option<Self> {
-        let lane = |i: usize| (c[i.min(c.len() - 1)], d[i.min(d.len() - 1)]);
-        let lanes: [(&SpaceController, &Logic); MAX_LANES] = std::array::from_fn(lane);
-        let mut dithers = [(&lanes[0].0.law.dither, &lanes[0].0.law.dither); MAX_LANES];
-        for (i, (c, _)) in lanes.iter().enumerate() {
-            let (z, _) = c.law.vertical.as_ref()?;
-            dithers[i] = (&c.law.dither, z);
-        }
-        let same = |(h, z): (&Dither, &Dither)| h.same_as(dithers[0].0) && z.same_as(dithers[0].1);
-        let setting = |i: usize| &lanes[i].0.setting;
+impl<'a, R: Real> Sensing3<'a, R> {
+    /// The sensing of the controllers `c` with logic states `d`.
+    fn gather<L>(c: &[&'a SpaceController<L>], d: &[&'a Logic]) -> Self {
+        let lanes: [(&Setting3, &Logic); MAX_LANES] =
+            std::array::from_fn(|i| (&lane3(c, i).setting, d[i.min(d.len() - 1)]));
+        let setting = |i: usize| lanes[i].0;
         let flags = Flags {
             held: false,
             stored: (0..R::LANES).any(|i| lanes[i].1.stored.is_some()),
@@ -46,15 +36,11 @@ impl<'a, R: Real> Flow3<'a, R> {
             field: (0..R::LANES).any(|i| setting(i).signal.field != Field3::Quadratic),
         };
         let target = |k: usize| R::from_fn(|i| setting(i).signal.target[k]);
-        Some(Flow3 {
-            gains: Gains::lanes(|i| &lanes[i].0.law.params().plane),
-            vertical: Vertical::lanes(|i| lanes[i].0.law.params()),
+        Self {
             target: [target(0), target(1), target(2)],
-            shared: (1..R::LANES).all(|i| same(dithers[i])),
             lanes,
-            dithers,
             flags,
-        })
+        }
     }
 
     /// J_q of every lane at its time `t` and position `p` (10.2): the quadratic as lanes, plus
@@ -62,9 +48,9 @@ impl<'a, R: Real> Flow3<'a, R> {
     /// `V::STORED` (J + 0 is J on the others: J is never -0); each lane's own field where
     /// `V::FIELD`.
     #[inline(always)]
-    fn localization<V: Variant>(&self, t: R, p: [R; 3]) -> R {
+    pub(super) fn localization<V: Variant>(&self, t: R, p: [R; 3]) -> R {
         if V::FIELD {
-            return self.by_lane(t, p, |c, d, t, x| c.setting.localization(t, x, d.q, d));
+            return self.by_lane(t, p, |s, d, t, x| s.localization(t, x, d.q, d));
         }
         let (u, v, w) = (
             p[0] - self.target[0],
@@ -73,43 +59,96 @@ impl<'a, R: Real> Flow3<'a, R> {
         );
         let j = u * u + v * v + w * w;
         match V::STORED {
-            true => j + self.by_lane(t, p, |c, d, t, x| c.setting.barrier_term(t, x, d)),
+            true => j + self.by_lane(t, p, |s, d, t, x| s.barrier_term(t, x, d)),
             false => j,
         }
     }
 
-    /// `f` of each lane's controller, logic state, time in `t` and position in `p`, in scalar
-    /// code.
+    /// `f` of each lane's setting, logic state, time in `t` and position in `p`, in scalar code.
     #[inline(always)]
-    fn by_lane(
-        &self,
-        t: R,
-        p: [R; 3],
-        f: impl Fn(&SpaceController, &Logic, f64, &Vec3) -> f64,
-    ) -> R {
+    fn by_lane(&self, t: R, p: [R; 3], f: impl Fn(&Setting3, &Logic, f64, &Vec3) -> f64) -> R {
         let mut v = [0.0; MAX_LANES];
         for (i, v) in v.iter_mut().enumerate().take(R::LANES) {
-            let (c, d) = self.lanes[i];
+            let (s, d) = self.lanes[i];
             let x = Vec3::new(p[0].lane(i), p[1].lane(i), p[2].lane(i));
-            *v = f(c, d, t.lane(i), &x);
+            *v = f(s, d, t.lane(i), &x);
         }
         R::from_fn(|i| v[i])
     }
 
     /// The tube's velocity e of every lane (10.7), 0 unless `V::PERTURBED`.
     #[inline(always)]
-    fn perturbation<V: Variant>(&self, p: [R; 3]) -> [R; 3] {
+    pub(super) fn perturbation<V: Variant>(&self, p: [R; 3]) -> [R; 3] {
         if !V::PERTURBED {
             return [R::splat(0.0); 3];
         }
         let mut e = [[0.0; 3]; MAX_LANES];
         for (i, e) in e.iter_mut().enumerate().take(R::LANES) {
             let x = Vec3::new(p[0].lane(i), p[1].lane(i), p[2].lane(i));
-            let v = self.lanes[i].0.setting.perturbation.velocity(&x);
+            let v = self.lanes[i].0.perturbation.velocity(&x);
             *e = [v[0], v[1], v[2]];
         }
         std::array::from_fn(|k| R::from_fn(|i| e[i][k]))
     }
+}
+
+/// Two dithers' (sin, cos) at t, the second looked up at the first's grid index (both tables
+/// have the grid of the RK4 stages), and that index.
+#[inline(always)]
+fn look_two(h: &Dither, z: &Dither, t: f64, guess: Option<i64>) -> ([f64; 4], Option<i64>) {
+    let ((s, c), k) = match guess {
+        Some(g) => h.sin_cos_near(t, g),
+        None => h.sin_cos_indexed(t),
+    };
+    let ((sz, cz), _) = match k {
+        Some(k) => z.sin_cos_near(t, k),
+        None => z.sin_cos_indexed(t),
+    };
+    ([s, c, sz, cz], k)
+}
+
+/// Every lane's pair of dithers is lane 0's.
+fn shared_pairs(dithers: &[(&Dither, &Dither); MAX_LANES], lanes: usize) -> bool {
+    let same = |(h, z): (&Dither, &Dither)| h.same_as(dithers[0].0) && z.same_as(dithers[0].1);
+    (1..lanes).all(|i| same(dithers[i]))
+}
+
+/// What the point mass's flow map on every lane reads: the gains as lanes of `R`, the sensing,
+/// and each lane's horizontal and vertical dither.
+pub struct Flow3<'a, R: Real> {
+    gains: Gains<R>,
+    vertical: Vertical<R>,
+    sensing: Sensing3<'a, R>,
+    dithers: [(&'a Dither, &'a Dither); MAX_LANES],
+    /// Every lane's dithers are lane 0's.
+    shared: bool,
+}
+
+impl<'a, R: Real> Flow3<'a, R> {
+    /// The lanes' flow, or None if a lane's vertical channel is off (a planar run, which the
+    /// lanes take one by one).
+    pub(super) fn gather(c: &[&'a SpaceController], d: &[&'a Logic]) -> Option<Self> {
+        let law = |i: usize| &lane3(c, i).law;
+        let mut dithers = [(&law(0).dither, &law(0).dither); MAX_LANES];
+        for (i, pair) in dithers.iter_mut().enumerate() {
+            let (z, _) = law(i).vertical.as_ref()?;
+            *pair = (&law(i).dither, z);
+        }
+        Some(Flow3 {
+            gains: Gains::lanes(|i| &law(i).params().plane),
+            vertical: Vertical::lanes(|i| law(i).params()),
+            sensing: Sensing3::gather(c, d),
+            shared: shared_pairs(&dithers, R::LANES),
+            dithers,
+        })
+    }
+}
+
+/// Lane i's controller among `c`; a lane past them is the last one (an empty slot of a batch
+/// computes a copy, which is dropped).
+#[inline]
+fn lane3<'a, L>(c: &[&'a SpaceController<L>], i: usize) -> &'a SpaceController<L> {
+    c[i.min(c.len() - 1)]
 }
 
 impl<'a, R: Real> ColumnFlow<R, 6, 4> for Flow3<'a, R> {
@@ -123,30 +162,124 @@ impl<'a, R: Real> ColumnFlow<R, 6, 4> for Flow3<'a, R> {
     #[inline(always)]
     fn look(&self, i: usize, t: f64, guess: Option<i64>) -> ([f64; 4], Option<i64>) {
         let (h, z) = self.dithers[i];
-        let ((s, c), k) = match guess {
-            Some(g) => h.sin_cos_near(t, g),
-            None => h.sin_cos_indexed(t),
-        };
-        let ((sz, cz), _) = match k {
-            Some(k) => z.sin_cos_near(t, k),
-            None => z.sin_cos_indexed(t),
-        };
-        ([s, c, sz, cz], k)
+        look_two(h, z, t, guess)
     }
 
     #[inline(always)]
     fn flags(&self) -> Flags {
-        self.flags
+        self.sensing.flags
     }
 
     /// The flow map (10.4)-(10.5) of every lane with the dithers `[s, c, sz, cz]`.
     #[inline(always)]
     fn rates<V: Variant>(&self, t: R, x: &[R; 6], v: [R; 4], _memos: &mut Memos) -> [R; 6] {
         let p = [x[0], x[1], x[2]];
-        let (jq, e) = (self.localization::<V>(t, p), self.perturbation::<V>(p));
+        let s = &self.sensing;
+        let (jq, e) = (s.localization::<V>(t, p), s.perturbation::<V>(p));
         let (sc, g, xi) = ((v[0], v[1]), &self.gains, [x[3], x[4]]);
         let [d1, d2, f1, f2] = g.rates(sc, xi, g.velocity(sc, xi), jq, [e[0], e[1]]);
         let [d3, f3] = self.vertical.rates((v[2], v[3]), x[5], jq);
         [d1, d2, d3 - e[2], f1, f2, f3]
+    }
+}
+
+/// What the unicycle's flow map on every lane reads: the speed, the washout rate and the two
+/// steering channels' gains as lanes of `R`, the sensing, and each lane's yaw and pitch dither
+/// (the yaw's twice where the pitch channel is off).
+pub struct UnicycleFlow3<'a, R: Real> {
+    speed: R,
+    h: R,
+    yaw: SteeringLanes<R>,
+    /// The pitch channel's gains, or where every lane's pitch channel is off, (sin, cos) of
+    /// each lane's pitch, which then never changes.
+    pitch: Result<SteeringLanes<R>, (R, R)>,
+    sensing: Sensing3<'a, R>,
+    dithers: [(&'a Dither, &'a Dither); MAX_LANES],
+    /// Every lane's dithers are lane 0's.
+    shared: bool,
+}
+
+impl<'a, R: Real> UnicycleFlow3<'a, R> {
+    /// The lanes' flow, or None if some lanes' pitch channel is on and others' off (which the
+    /// lanes take one by one).
+    pub(super) fn gather(c: &[&'a SpaceController<Unicycle3Esc>], d: &[&'a Logic]) -> Option<Self> {
+        let law = |i: usize| &lane3(c, i).law;
+        let pitched = law(0).pitch.is_some();
+        if (1..R::LANES).any(|i| law(i).pitch.is_some() != pitched) {
+            return None;
+        }
+        let dithers: [(&Dither, &Dither); MAX_LANES] = std::array::from_fn(|i| {
+            let yaw = &law(i).yaw.dither;
+            (yaw, law(i).pitch.as_ref().map_or(yaw, |p| &p.dither))
+        });
+        let params = |i: usize| law(i).params();
+        Some(UnicycleFlow3 {
+            speed: R::from_fn(|i| params(i).speed),
+            h: R::from_fn(|i| params(i).h),
+            yaw: SteeringLanes::of(|i| &law(i).yaw),
+            pitch: match pitched {
+                true => Ok(SteeringLanes::of(|i| {
+                    law(i).pitch.as_ref().unwrap_or(&law(i).yaw)
+                })),
+                false => Err(sin_cos_lanes(R::from_fn(|i| law(i).attitude.1))),
+            },
+            sensing: Sensing3::gather(c, d),
+            shared: shared_pairs(&dithers, R::LANES),
+            dithers,
+        })
+    }
+}
+
+/// (sin a, cos a) of every lane by [`crate::elementary::sin_cos`], the scalar law's own.
+#[inline(always)]
+fn sin_cos_lanes<R: Real>(a: R) -> (R, R) {
+    let mut v = [(0.0, 0.0); MAX_LANES];
+    for (i, v) in v.iter_mut().enumerate().take(R::LANES) {
+        *v = crate::elementary::sin_cos(a.lane(i));
+    }
+    (R::from_fn(|i| v[i].0), R::from_fn(|i| v[i].1))
+}
+
+impl<'a, R: Real> ColumnFlow<R, 6, 4> for UnicycleFlow3<'a, R> {
+    #[inline(always)]
+    fn shared(&self) -> bool {
+        self.shared
+    }
+
+    /// (sin wt, cos wt, sin w_p t, cos w_p t) of lane i's dithers at t.
+    #[inline(always)]
+    fn look(&self, i: usize, t: f64, guess: Option<i64>) -> ([f64; 4], Option<i64>) {
+        let (yaw, pitch) = self.dithers[i];
+        look_two(yaw, pitch, t, guess)
+    }
+
+    #[inline(always)]
+    fn flags(&self) -> Flags {
+        self.sensing.flags
+    }
+
+    /// The flow map (10.8)-(10.10) of every lane with the dithers' cosines `v[1]`, `v[3]`, in
+    /// the operations of [`Unicycle3Esc`]'s.
+    #[inline(always)]
+    fn rates<V: Variant>(&self, t: R, x: &[R; 6], v: [R; 4], _memos: &mut Memos) -> [R; 6] {
+        let p = [x[0], x[1], x[2]];
+        let s = &self.sensing;
+        let (jq, e) = (s.localization::<V>(t, p), s.perturbation::<V>(p));
+        let xi = jq - x[5];
+        let (sy, cy) = sin_cos_lanes(x[3]);
+        // With the channel off the pitch stays theta(0), to the bit: its rate is 0.
+        let ((sp, cp), pitch) = match &self.pitch {
+            Ok(pitch) => (sin_cos_lanes(x[4]), pitch.rate(v[3], xi)),
+            Err(fixed) => (*fixed, R::splat(0.0)),
+        };
+        let speed = self.speed;
+        [
+            speed * cp * cy - e[0],
+            speed * cp * sy - e[1],
+            speed * sp - e[2],
+            self.yaw.rate(v[1], xi),
+            pitch,
+            self.h * xi,
+        ]
     }
 }

@@ -23,7 +23,7 @@ mod unicycle;
 
 pub use controller::{measured, position, SpaceController, SpaceLaw};
 pub use des::{with_des3_law, Des3Law, Des3Params, WithDes3Law};
-pub use kernel::Flow3;
+pub use kernel::{Flow3, UnicycleFlow3};
 pub use motion::Motion3;
 pub use outcome::SpaceOutcomeObserver;
 pub use point_mass::{PointMass3Esc, PointMass3Params};

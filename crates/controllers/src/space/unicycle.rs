@@ -3,11 +3,14 @@
 //! scheme of Cochran, Siranosian, Ghods and Krstic (IEEE T-RO 2009).
 
 use super::controller::measured;
+use super::kernel::UnicycleFlow3;
 use super::{Setting3, SpaceController, SpaceLaw, Vec3};
+use crate::columns::{Columns, LawKernel};
+use crate::elementary::sin_cos;
 use crate::geometry::State;
 use crate::{Dither, Logic};
 use hybrid_core::param::{finite, non_negative, positive, ParamError};
-use hybrid_core::{ByLane, Integrator, LaneFlow, Real};
+use hybrid_core::{Integrator, LaneFlow, Real};
 
 /// Gains of the unicycle in space (docs/model.md §10.7). The defaults make the vehicle reach the
 /// two spheres' source of §10.6 within about 100 s and stay within 0.05 m of it.
@@ -70,25 +73,52 @@ fn pitch_omega(omega: f64) -> f64 {
 /// One steering channel of (10.9): the rate (a w + c xi) cos wt of an angle, whose dither is
 /// a sin wt and whose demodulated term c xi cos wt turns the angle down the gradient.
 #[derive(Debug, Clone)]
-struct Steering {
-    dither: Dither,
-    /// a w.
-    aw: f64,
-    /// c.
-    c: f64,
+pub(super) struct Steering {
+    pub(super) dither: Dither,
+    pub(super) gains: SteeringLanes<f64>,
 }
 
 impl Steering {
     /// The channel of amplitude `a` and gain `c` at the frequency of `dither`.
     fn new(dither: Dither, a: f64, c: f64) -> Self {
         let aw = a * dither.omega();
-        Self { dither, aw, c }
+        Self {
+            dither,
+            gains: SteeringLanes { aw, c },
+        }
     }
 
     /// The angle's rate at t with the washed-out measurement xi = J_q - nu.
     #[inline(always)]
     fn rate(&self, t: f64, xi: f64) -> f64 {
         let (_, c) = self.dither.sin_cos(t);
+        self.gains.rate(c, xi)
+    }
+}
+
+/// The gains a w and c of a steering channel (10.9) on the lanes of `R`: one f64 for the scalar
+/// flow map, as many as the kernel's lanes.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SteeringLanes<R> {
+    /// a w.
+    aw: R,
+    /// c.
+    c: R,
+}
+
+impl<R: Real> SteeringLanes<R> {
+    /// Lane i's gains from its channel `s(i)`.
+    #[inline(always)]
+    pub(super) fn of<'s>(s: impl Fn(usize) -> &'s Steering) -> Self {
+        Self {
+            aw: R::from_fn(|i| s(i).gains.aw),
+            c: R::from_fn(|i| s(i).gains.c),
+        }
+    }
+
+    /// The rate (a w + c xi) cos wt with the dither's cosine `c` at t.
+    #[inline(always)]
+    pub(super) fn rate(&self, c: R, xi: R) -> R {
         (self.aw + self.c * xi) * c
     }
 }
@@ -105,10 +135,10 @@ impl Steering {
 pub struct Unicycle3Esc {
     params: Unicycle3Params,
     /// (psi(0), theta(0)).
-    attitude: (f64, f64),
-    yaw: Steering,
+    pub(super) attitude: (f64, f64),
+    pub(super) yaw: Steering,
     /// None where a_p = 0.
-    pitch: Option<Steering>,
+    pub(super) pitch: Option<Steering>,
 }
 
 impl Unicycle3Esc {
@@ -158,8 +188,8 @@ impl SpaceLaw<6> for Unicycle3Esc {
     fn flow_map(&self, t: f64, x: &State<6>, d: &Logic, setting: &Setting3) -> State<6> {
         let (jq, e) = measured(setting, t, x, d);
         let xi = jq - x[5];
-        let (sy, cy) = x[3].sin_cos();
-        let (sp, cp) = x[4].sin_cos();
+        let (sy, cy) = sin_cos(x[3]);
+        let (sp, cp) = sin_cos(x[4]);
         let v = self.params.speed;
         let pitch = match &self.pitch {
             Some(p) => p.rate(t, xi),
@@ -185,13 +215,14 @@ impl SpaceLaw<6> for Unicycle3Esc {
     }
 }
 
-/// The kernel (docs/model.md §1.4): the lanes one by one, each through the scalar flow map (the
-/// unicycle has no columns of its own).
+/// The kernel (docs/model.md §1.4): the columns of [`UnicycleFlow3`] where every lane's pitch
+/// channel is on or every lane's off, the lanes one by one otherwise.
 impl LaneFlow<6> for SpaceController<Unicycle3Esc> {
-    type Kernel<'a, R: Real> = ByLane<'a, 6, Self>;
+    type Kernel<'a, R: Real> =
+        LawKernel<'a, Columns<R, UnicycleFlow3<'a, R>, 6, 4>, 6, SpaceController<Unicycle3Esc>>;
 
     #[inline]
     fn kernel<'a, R: Real>(sys: &[&'a Self], d: &[&'a Logic]) -> Self::Kernel<'a, R> {
-        ByLane::new(sys, d)
+        LawKernel::new(UnicycleFlow3::gather(sys, d).map(Columns::new), sys, d)
     }
 }

@@ -22,3 +22,5 @@ pub fn rk4(t_final: f64) -> SimConfig {
     let h = std::f64::consts::TAU / 1000.0 / 32.0;
     SimConfig::new(t_final, Integrator::Rk4 { h })
 }
+
+pub mod space;

@@ -5,7 +5,7 @@
 use super::{median, BenchOptions};
 use crate::{outln, Error};
 use controllers::space::{
-    PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Unicycle3Esc, Vec3,
+    PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Unicycle3Esc, Unicycle3Params, Vec3,
 };
 use controllers::{run, HybridController, Judged, Mode, Obstacle, OutcomeParams, PointMassEsc};
 use controllers::{Setting, Signal, Vec2};
@@ -50,18 +50,38 @@ fn point_masses(
     Ok((c2, c3))
 }
 
-/// The unicycle in the plane (docs/model.md §6.2) and in space (§10.7), with their defaults.
-#[allow(clippy::type_complexity)]
-fn unicycles(
-    sim: &SimConfig,
-) -> Result<(HybridController<UnicycleEsc>, SpaceController<Unicycle3Esc>), hybrid_core::ParamError>
-{
+/// The unicycle in the plane (docs/model.md §6.2), and the unicycle in space (§10.7) in space
+/// and restricted to the plane x3 = 0 (a_p = 0, the discs as spheres in that plane), with their
+/// defaults.
+struct Unicycles {
+    plane: HybridController<UnicycleEsc>,
+    space: SpaceController<Unicycle3Esc>,
+    restricted: SpaceController<Unicycle3Esc>,
+}
+
+fn unicycles(sim: &SimConfig) -> Result<Unicycles, hybrid_core::ParamError> {
     let (s2, s3) = settings();
     let law = UnicycleEsc::new(Default::default(), DEFAULT_HEADING, &sim.integrator)?;
-    let c2 = HybridController::new(law, s2, START, Mode::Below)?;
+    let lift = |p: Vec2| Vec3::new(p[0], p[1], 0.0);
+    let discs = s2
+        .obstacles
+        .iter()
+        .map(|o| Sphere::new(lift(o.center), o.radius));
+    let flat = Setting3::new(Signal3::quadratic(lift(s2.signal.target)), discs.collect());
+    let plane = HybridController::new(law, s2, START, Mode::Below)?;
     let law = Unicycle3Esc::new(Default::default(), DEFAULT_HEADING, 0.0, &sim.integrator)?;
-    let c3 = SpaceController::new(law, s3, START3, Mode::Below)?;
-    Ok((c2, c3))
+    let space = SpaceController::new(law, s3, START3, Mode::Below)?;
+    let params = Unicycle3Params {
+        a_pitch: 0.0,
+        ..Default::default()
+    };
+    let law = Unicycle3Esc::new(params, DEFAULT_HEADING, 0.0, &sim.integrator)?;
+    let restricted = SpaceController::new(law, flat, lift(START), Mode::Below)?;
+    Ok(Unicycles {
+        plane,
+        space,
+        restricted,
+    })
 }
 
 /// ns per step of one run of `ctrl` under `sim`.
@@ -74,9 +94,10 @@ fn ns_per_step<const N: usize, S: Judged<N>>(
     Ok(t0.elapsed().as_secs_f64() / o.steps as f64 * 1e9)
 }
 
-/// ns per step of each run, in the plane and in space, and their ratio, for the point mass
-/// (600 s runs at its RK4 step) and the unicycle (300 s at the 3-D unicycle's step, the same
-/// for both); a tenth of that with `--quick`.
+/// ns per step of each run, in the plane and in space, and their ratios, for the point mass
+/// (600 s runs at its RK4 step) and the unicycles (300 s at the 3-D unicycle's step, the same
+/// for all three): the unicycle in space against the plane's and against its own restriction
+/// to a plane, the same law in two dimensions; a tenth of that with `--quick`.
 pub(super) fn figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Result<(), Error> {
     let invalid = |e: hybrid_core::ParamError| Error::invalid("bench", 0, &e.field, e.reason);
     let h = std::f64::consts::TAU / 1000.0 / 32.0;
@@ -84,30 +105,52 @@ pub(super) fn figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) ->
     let (p2, p3) = point_masses(&sim).map_err(invalid)?;
     let h = std::f64::consts::TAU / 2000.0 / 32.0;
     let sim_u = SimConfig::new(300.0 * t_scale, Integrator::Rk4 { h });
-    let (u2, u3) = unicycles(&sim_u).map_err(invalid)?;
-    let mut t: [Vec<f64>; 4] = Default::default();
+    let u = unicycles(&sim_u).map_err(invalid)?;
+    let mut t: [Vec<f64>; 5] = Default::default();
     for _ in 0..opts.reps() {
         t[0].push(ns_per_step::<4, _>(&p2, &sim).map_err(invalid)?);
         t[1].push(ns_per_step::<6, _>(&p3, &sim).map_err(invalid)?);
-        t[2].push(ns_per_step::<4, _>(&u2, &sim_u).map_err(invalid)?);
-        t[3].push(ns_per_step::<6, _>(&u3, &sim_u).map_err(invalid)?);
+        t[2].push(ns_per_step::<4, _>(&u.plane, &sim_u).map_err(invalid)?);
+        t[3].push(ns_per_step::<6, _>(&u.restricted, &sim_u).map_err(invalid)?);
+        t[4].push(ns_per_step::<6, _>(&u.space, &sim_u).map_err(invalid)?);
     }
-    let [a, b, c, d] = t.map(|mut v| median(&mut v));
+    let [a, b, c, r, d] = t.map(|mut v| median(&mut v));
     outln!(
         out,
         "space, past two obstacles, one run at a time (point mass {} s, unicycle {} s):",
         sim.t_final,
         sim_u.t_final
     )?;
-    outln!(out, "{:<36} {:>10} {:>14}", "run", "ns/step", "x plane")?;
+    let head = ("run", "ns/step", "x plane", "x restricted");
+    outln!(
+        out,
+        "{:<40} {:>9} {:>9} {:>13}",
+        head.0,
+        head.1,
+        head.2,
+        head.3
+    )?;
     let rows = [
-        ("point mass, plane (discs)", a, 1.0),
-        ("point mass, space (spheres)", b, b / a),
-        ("unicycle, plane (6.2)", c, 1.0),
-        ("unicycle, space (10.8)", d, d / c),
+        ("point mass, plane (discs)", a, Some(1.0), None),
+        ("point mass, space (spheres)", b, Some(b / a), None),
+        ("unicycle, plane (6.3)", c, Some(1.0), None),
+        (
+            "unicycle (10.8), restricted to a plane",
+            r,
+            Some(r / c),
+            Some(1.0),
+        ),
+        (
+            "unicycle (10.8), space (spheres)",
+            d,
+            Some(d / c),
+            Some(d / r),
+        ),
     ];
-    for (name, ns, x) in rows {
-        outln!(out, "{name:<36} {ns:>10.1} {x:>14.3}")?;
+    let ratio = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.3}"));
+    for (name, ns, x, y) in rows {
+        let (x, y) = (ratio(x), ratio(y));
+        outln!(out, "{name:<40} {ns:>9.1} {x:>9} {y:>13}")?;
     }
     Ok(())
 }
