@@ -10,7 +10,7 @@ use controllers::{
     run, HybridController, JumpKind, Localization, Logic, Mode, OutcomeParams, PointMassEsc,
     SensorMode, Status, Vec2,
 };
-use hybrid_core::{F64x4, Job, Observer, Sample, State};
+use hybrid_core::{Observer, Sample, State};
 use std::ops::ControlFlow;
 
 use crate::common;

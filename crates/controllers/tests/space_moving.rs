@@ -7,7 +7,7 @@ use controllers::space::{
     Motion3, PointMass3Esc, PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Vec3,
 };
 use controllers::{run, run_lockstep, JumpKind, LockstepRun, Logic, Mode, OutcomeParams, Status};
-use hybrid_core::{F64x4, Job, Observer, Sample, SimConfig};
+use hybrid_core::{F64x4, Observer, Sample, SimConfig};
 use std::ops::ControlFlow;
 
 use crate::common;
