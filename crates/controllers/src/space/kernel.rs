@@ -15,7 +15,7 @@ use hybrid_core::{Real, MAX_LANES};
 
 /// What the lanes measure (10.2), (10.7): the source as lanes of `R`, and per lane its setting
 /// and logic state, for a stored sphere's barrier, another field or the tube, in scalar code.
-pub(super) struct Sensing3<'a, R: Real> {
+pub(crate) struct Sensing3<'a, R: Real> {
     target: [R; 3],
     /// Each lane's setting and logic state.
     lanes: [(&'a Setting3, &'a Logic); MAX_LANES],
@@ -113,15 +113,73 @@ fn shared_pairs(dithers: &[(&Dither, &Dither); MAX_LANES], lanes: usize) -> bool
     (1..lanes).all(|i| same(dithers[i]))
 }
 
-/// What the point mass's flow map on every lane reads: the gains as lanes of `R`, the sensing,
-/// and each lane's horizontal and vertical dither.
-pub struct Flow3<'a, R: Real> {
-    gains: Gains<R>,
-    vertical: Vertical<R>,
+/// A law's rates in space on the lanes of `R` (docs/model.md §1.4): its gains as lanes, and its
+/// flow map given what the lanes measure and their two dithers' (sin, cos) at the stage's time.
+pub(crate) trait Rates3<R: Real> {
+    /// The flow map of every lane at its time `t` and state `x`, compiled for the variant `V`.
+    fn rates<V: Variant>(&self, sensing: &Sensing3<'_, R>, t: R, x: &[R; 6], v: [R; 4]) -> [R; 6];
+}
+
+/// A law's columns in space: its gains `G` ([`Rates3`]), what the lanes measure, and each lane's
+/// two dithers, the second looked up at the first's grid index.
+pub struct SpaceFlow<'a, R: Real, G> {
+    gains: G,
     sensing: Sensing3<'a, R>,
     dithers: [(&'a Dither, &'a Dither); MAX_LANES],
     /// Every lane's dithers are lane 0's.
     shared: bool,
+}
+
+impl<'a, R: Real, G> SpaceFlow<'a, R, G> {
+    /// The columns of the controllers `c` with logic states `d`, the gains `gains` and each
+    /// lane's two dithers `dithers`.
+    fn new<L>(
+        gains: G,
+        c: &[&'a SpaceController<L>],
+        d: &[&'a Logic],
+        dithers: [(&'a Dither, &'a Dither); MAX_LANES],
+    ) -> Self {
+        Self {
+            gains,
+            sensing: Sensing3::gather(c, d),
+            shared: shared_pairs(&dithers, R::LANES),
+            dithers,
+        }
+    }
+}
+
+impl<'a, R: Real, G: Rates3<R>> ColumnFlow<R, 6, 4> for SpaceFlow<'a, R, G> {
+    #[inline(always)]
+    fn shared(&self) -> bool {
+        self.shared
+    }
+
+    /// The (sin, cos) of lane i's two dithers at t.
+    #[inline(always)]
+    fn look(&self, i: usize, t: f64, guess: Option<i64>) -> ([f64; 4], Option<i64>) {
+        let (first, second) = self.dithers[i];
+        look_two(first, second, t, guess)
+    }
+
+    #[inline(always)]
+    fn flags(&self) -> Flags {
+        self.sensing.flags
+    }
+
+    #[inline(always)]
+    fn rates<V: Variant>(&self, t: R, x: &[R; 6], v: [R; 4], _memos: &mut Memos) -> [R; 6] {
+        self.gains.rates::<V>(&self.sensing, t, x, v)
+    }
+}
+
+/// The point mass's columns: its horizontal gains (the plane's) and its vertical channel's, its
+/// dithers the horizontal and the vertical one.
+pub type Flow3<'a, R> = SpaceFlow<'a, R, PointMassLanes<R>>;
+
+/// The point mass's gains as lanes of `R`.
+pub struct PointMassLanes<R> {
+    plane: Gains<R>,
+    vertical: Vertical<R>,
 }
 
 impl<'a, R: Real> Flow3<'a, R> {
@@ -134,13 +192,24 @@ impl<'a, R: Real> Flow3<'a, R> {
             let (z, _) = law(i).vertical.as_ref()?;
             *pair = (&law(i).dither, z);
         }
-        Some(Flow3 {
-            gains: Gains::lanes(|i| &law(i).params().plane),
+        let gains = PointMassLanes {
+            plane: Gains::lanes(|i| &law(i).params().plane),
             vertical: Vertical::lanes(|i| law(i).params()),
-            sensing: Sensing3::gather(c, d),
-            shared: shared_pairs(&dithers, R::LANES),
-            dithers,
-        })
+        };
+        Some(SpaceFlow::new(gains, c, d, dithers))
+    }
+}
+
+impl<R: Real> Rates3<R> for PointMassLanes<R> {
+    /// The flow map (10.4)-(10.5) of every lane with the dithers `[s, c, sz, cz]`.
+    #[inline(always)]
+    fn rates<V: Variant>(&self, s: &Sensing3<'_, R>, t: R, x: &[R; 6], v: [R; 4]) -> [R; 6] {
+        let p = [x[0], x[1], x[2]];
+        let (jq, e) = (s.localization::<V>(t, p), s.perturbation::<V>(p));
+        let (sc, g, xi) = ((v[0], v[1]), &self.plane, [x[3], x[4]]);
+        let [d1, d2, f1, f2] = g.rates(sc, xi, g.velocity(sc, xi), jq, [e[0], e[1]]);
+        let [d3, f3] = self.vertical.rates((v[2], v[3]), x[5], jq);
+        [d1, d2, d3 - e[2], f1, f2, f3]
     }
 }
 
@@ -151,52 +220,18 @@ fn lane3<'a, L>(c: &[&'a SpaceController<L>], i: usize) -> &'a SpaceController<L
     c[i.min(c.len() - 1)]
 }
 
-impl<'a, R: Real> ColumnFlow<R, 6, 4> for Flow3<'a, R> {
-    #[inline(always)]
-    fn shared(&self) -> bool {
-        self.shared
-    }
+/// The unicycle's columns: its speed, washout rate and steering gains, its dithers the yaw's
+/// and the pitch's (the yaw's twice where the pitch channel is off).
+pub type UnicycleFlow3<'a, R> = SpaceFlow<'a, R, UnicycleLanes<R>>;
 
-    /// (sin wt, cos wt, sin w_z t, cos w_z t) of lane i's dithers at t, the vertical one looked
-    /// up at the horizontal one's grid index (both tables have the grid of the RK4 stages).
-    #[inline(always)]
-    fn look(&self, i: usize, t: f64, guess: Option<i64>) -> ([f64; 4], Option<i64>) {
-        let (h, z) = self.dithers[i];
-        look_two(h, z, t, guess)
-    }
-
-    #[inline(always)]
-    fn flags(&self) -> Flags {
-        self.sensing.flags
-    }
-
-    /// The flow map (10.4)-(10.5) of every lane with the dithers `[s, c, sz, cz]`.
-    #[inline(always)]
-    fn rates<V: Variant>(&self, t: R, x: &[R; 6], v: [R; 4], _memos: &mut Memos) -> [R; 6] {
-        let p = [x[0], x[1], x[2]];
-        let s = &self.sensing;
-        let (jq, e) = (s.localization::<V>(t, p), s.perturbation::<V>(p));
-        let (sc, g, xi) = ((v[0], v[1]), &self.gains, [x[3], x[4]]);
-        let [d1, d2, f1, f2] = g.rates(sc, xi, g.velocity(sc, xi), jq, [e[0], e[1]]);
-        let [d3, f3] = self.vertical.rates((v[2], v[3]), x[5], jq);
-        [d1, d2, d3 - e[2], f1, f2, f3]
-    }
-}
-
-/// What the unicycle's flow map on every lane reads: the speed, the washout rate and the two
-/// steering channels' gains as lanes of `R`, the sensing, and each lane's yaw and pitch dither
-/// (the yaw's twice where the pitch channel is off).
-pub struct UnicycleFlow3<'a, R: Real> {
+/// The unicycle's gains as lanes of `R`.
+pub struct UnicycleLanes<R> {
     speed: R,
     h: R,
     yaw: SteeringLanes<R>,
     /// The pitch channel's gains, or where every lane's pitch channel is off, (sin, cos) of
     /// each lane's pitch, which then never changes.
     pitch: Result<SteeringLanes<R>, (R, R)>,
-    sensing: Sensing3<'a, R>,
-    dithers: [(&'a Dither, &'a Dither); MAX_LANES],
-    /// Every lane's dithers are lane 0's.
-    shared: bool,
 }
 
 impl<'a, R: Real> UnicycleFlow3<'a, R> {
@@ -213,7 +248,7 @@ impl<'a, R: Real> UnicycleFlow3<'a, R> {
             (yaw, law(i).pitch.as_ref().map_or(yaw, |p| &p.dither))
         });
         let params = |i: usize| law(i).params();
-        Some(UnicycleFlow3 {
+        let gains = UnicycleLanes {
             speed: R::from_fn(|i| params(i).speed),
             h: R::from_fn(|i| params(i).h),
             yaw: SteeringLanes::of(|i| &law(i).yaw),
@@ -223,10 +258,8 @@ impl<'a, R: Real> UnicycleFlow3<'a, R> {
                 })),
                 false => Err(sin_cos_lanes(R::from_fn(|i| law(i).attitude.1))),
             },
-            sensing: Sensing3::gather(c, d),
-            shared: shared_pairs(&dithers, R::LANES),
-            dithers,
-        })
+        };
+        Some(SpaceFlow::new(gains, c, d, dithers))
     }
 }
 
@@ -240,30 +273,12 @@ fn sin_cos_lanes<R: Real>(a: R) -> (R, R) {
     (R::from_fn(|i| v[i].0), R::from_fn(|i| v[i].1))
 }
 
-impl<'a, R: Real> ColumnFlow<R, 6, 4> for UnicycleFlow3<'a, R> {
-    #[inline(always)]
-    fn shared(&self) -> bool {
-        self.shared
-    }
-
-    /// (sin wt, cos wt, sin w_p t, cos w_p t) of lane i's dithers at t.
-    #[inline(always)]
-    fn look(&self, i: usize, t: f64, guess: Option<i64>) -> ([f64; 4], Option<i64>) {
-        let (yaw, pitch) = self.dithers[i];
-        look_two(yaw, pitch, t, guess)
-    }
-
-    #[inline(always)]
-    fn flags(&self) -> Flags {
-        self.sensing.flags
-    }
-
+impl<R: Real> Rates3<R> for UnicycleLanes<R> {
     /// The flow map (10.8)-(10.10) of every lane with the dithers' cosines `v[1]`, `v[3]`, in
     /// the operations of [`Unicycle3Esc`]'s.
     #[inline(always)]
-    fn rates<V: Variant>(&self, t: R, x: &[R; 6], v: [R; 4], _memos: &mut Memos) -> [R; 6] {
+    fn rates<V: Variant>(&self, s: &Sensing3<'_, R>, t: R, x: &[R; 6], v: [R; 4]) -> [R; 6] {
         let p = [x[0], x[1], x[2]];
-        let s = &self.sensing;
         let (jq, e) = (s.localization::<V>(t, p), s.perturbation::<V>(p));
         let xi = jq - x[5];
         let (sy, cy) = sin_cos_lanes(x[3]);
