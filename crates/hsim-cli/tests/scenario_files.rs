@@ -19,7 +19,7 @@ fn every_shipped_scenario_is_valid_and_named_after_its_file() {
             .filter(|f| f.ends_with(".toml"))
             .map(|f| folder.join(f))
             .collect();
-        let want = if folder.ends_with("thesis") { 50 } else { 27 };
+        let want = if folder.ends_with("thesis") { 50 } else { 28 };
         assert_eq!(files.len(), want, "{}", folder.display());
         for f in files {
             let sc = scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
