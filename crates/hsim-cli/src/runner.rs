@@ -5,10 +5,10 @@ use crate::log::live::LiveView;
 use crate::log::{
     with_background_log, Encoder, FieldArea, Header, McapSink, Trajectory, World, HSIM_VERSION,
 };
-use crate::scenario::space::WithDes3Controller;
+use crate::scenario::space::WithSpaceController;
 use crate::scenario::{Controller, Controller3, Scenario, System};
 use crate::Error;
-use controllers::space::{Des3Law, SpaceController, SpaceLaw, Unicycle3Esc};
+use controllers::space::{SpaceController, SpaceLaw, Unicycle3Esc};
 use controllers::{
     run, run_lockstep, with_des_law, DesLaw, FlowLaw, HybridController, Judged, JumpKind,
     LockstepRun, Logic, Outcome, PointMassEsc, Snapshotter, SpaceSnapshotter, Status, TakeSnapshot,
@@ -221,21 +221,20 @@ pub fn run_scenario(sc: &Scenario, opts: RunOptions<'_>) -> Result<RunReport, Er
     }
     match &sc.system {
         System::Plane(_) => with_law(sc, Run(sc, opts)),
-        System::Space(space) => match &space.controller {
-            Controller3::PointMass(c) => run_simulation::<6, _>(sc, c, opts),
-            Controller3::Unicycle(c) => run_simulation::<6, _>(sc, c, opts),
-            Controller3::Des(d) => {
-                struct Des<'a>(&'a Scenario, RunOptions<'a>);
-                impl WithDes3Controller for Des<'_> {
-                    type Output = Result<RunReport, Error>;
-                    fn call<const N: usize>(self, c: SpaceController<Des3Law<N>>) -> Self::Output {
-                        run_simulation::<N, _>(self.0, &c, self.1)
-                    }
+        System::Space(space) => {
+            struct Sim<'a>(&'a Scenario, RunOptions<'a>);
+            impl WithSpaceController for Sim<'_> {
+                type Output = Result<RunReport, Error>;
+                fn call<const N: usize, L>(self, c: &SpaceController<L>) -> Self::Output
+                where
+                    L: SpaceLaw<N> + Sync,
+                    SpaceController<L>: Judged<N>,
+                {
+                    run_simulation::<N, _>(self.0, c, self.1)
                 }
-                d.with_controller(Des(sc, opts))
-                    .map_err(|e| param_error(sc, e))?
             }
-        },
+            (space.controller.with_controller(Sim(sc, opts))).map_err(|e| param_error(sc, e))?
+        }
     }
 }
 

@@ -8,11 +8,12 @@ use super::controller::{fields_of, overlay, Gains};
 use super::file::{ControllerKind, ControllerTable, IntegratorTable, LogSpec, VehicleKind};
 use controllers::space::{
     with_des3_law, Des3Law, Des3Params, Field3, Motion3, Motion3Table, PointMass3Esc,
-    PointMass3Params, Setting3, Signal3, SpaceController, Sphere, Tube, Unicycle3Esc,
+    PointMass3Params, Setting3, Signal3, SpaceController, SpaceLaw, Sphere, Tube, Unicycle3Esc,
     Unicycle3Params, Vec3, WithDes3Law,
 };
 use controllers::{
-    Barrier, Hysteresis, Localization, Mode, OutcomeParams, ParamError, Sensor, DEFAULT_HEADING,
+    Barrier, Hysteresis, Judged, Localization, Mode, OutcomeParams, ParamError, Sensor,
+    DEFAULT_HEADING,
 };
 use hybrid_core::SimConfig;
 use schemars::JsonSchema;
@@ -342,14 +343,14 @@ pub struct Des3 {
 
 impl Des3 {
     /// Calls `f` with the controller of this law, at the state dimension of its order.
-    pub fn with_controller<F: WithDes3Controller>(&self, f: F) -> Result<F::Output, ParamError> {
+    pub fn with_controller<F: WithSpaceController>(&self, f: F) -> Result<F::Output, ParamError> {
         struct Build<'a, F>(&'a Des3, F);
-        impl<F: WithDes3Controller> WithDes3Law for Build<'_, F> {
+        impl<F: WithSpaceController> WithDes3Law for Build<'_, F> {
             type Output = Result<F::Output, ParamError>;
             fn call<const N: usize>(self, law: Des3Law<N>) -> Self::Output {
                 let d = self.0;
                 let ctrl = SpaceController::new(law, d.setting.clone(), d.start, d.q0)?;
-                Ok(self.1.call(ctrl))
+                Ok(self.1.call(&ctrl))
             }
         }
         let des = |e: controllers::DesError| ParamError::new("controller", e.to_string());
@@ -363,15 +364,29 @@ impl Des3 {
     }
 }
 
-/// Something to do with the controller of DES in space, whatever its state dimension.
-pub trait WithDes3Controller {
+/// Something to do with a controller in space, whatever its law and its state dimension: the
+/// runner's run, the sweep's rerun, the check that DES's controller builds.
+pub trait WithSpaceController {
     /// What it gives.
     type Output;
     /// Does it with `ctrl`.
-    fn call<const N: usize>(self, ctrl: SpaceController<Des3Law<N>>) -> Self::Output;
+    fn call<const N: usize, L>(self, ctrl: &SpaceController<L>) -> Self::Output
+    where
+        L: SpaceLaw<N> + Sync,
+        SpaceController<L>: Judged<N>;
 }
 
 impl Controller3 {
+    /// Calls `f` with the controller: the point mass's and the unicycle's as they are built,
+    /// DES's built at the state dimension of its order (an error if it cannot be).
+    pub fn with_controller<F: WithSpaceController>(&self, f: F) -> Result<F::Output, ParamError> {
+        match self {
+            Controller3::PointMass(c) => Ok(f.call(c)),
+            Controller3::Unicycle(c) => Ok(f.call(c)),
+            Controller3::Des(d) => d.with_controller(f),
+        }
+    }
+
     /// The setting.
     pub fn setting(&self) -> &Setting3 {
         match self {

@@ -5,11 +5,11 @@
 use super::controller::{fields_of, overlay, MAX_DATA_POINTS};
 use super::file::{ControllerTable, IntegratorTable};
 use super::space::{
-    common, no_attitude, setting, Controller3, Des3, SpaceFile, WithDes3Controller,
+    common, no_attitude, setting, Controller3, Des3, SpaceFile, WithSpaceController,
 };
 use controllers::space::des::{check_richness3, grid3};
-use controllers::space::{Des3Law, Des3Params, SpaceController, Vec3};
-use controllers::{DesParams, ParamError};
+use controllers::space::{Des3Params, SpaceController, SpaceLaw, Vec3};
+use controllers::{DesParams, Judged, ParamError};
 use hybrid_core::param::{finite, positive};
 use hybrid_core::SimConfig;
 
@@ -137,9 +137,14 @@ fn resolved(p: &Des3Params, table: &toml::Table, data: &[Vec3]) -> toml::Table {
 /// Builds nothing: building the controller is the check.
 struct Check;
 
-impl WithDes3Controller for Check {
+impl WithSpaceController for Check {
     type Output = ();
-    fn call<const N: usize>(self, _ctrl: SpaceController<Des3Law<N>>) {}
+    fn call<const N: usize, L>(self, _ctrl: &SpaceController<L>)
+    where
+        L: SpaceLaw<N> + Sync,
+        SpaceController<L>: Judged<N>,
+    {
+    }
 }
 
 /// DES in space's controller, the resolved `[controller]` and the engine settings (dopri5 by

@@ -12,10 +12,10 @@ use super::SweepOptions;
 use crate::log::ensemble::{EnsembleHeader, EnsembleSink};
 use crate::log::{World, HSIM_VERSION};
 use crate::runner::{with_law, WithLaw};
-use crate::scenario::space::WithDes3Controller;
-use crate::scenario::{Controller3, Scenario, System};
+use crate::scenario::space::WithSpaceController;
+use crate::scenario::{Scenario, System};
 use crate::{progress, Error};
-use controllers::space::{Des3Law, SpaceController};
+use controllers::space::{SpaceController, SpaceLaw};
 use controllers::{run, FlowLaw, HybridController, Judged, JumpKind, Logic, Outcome};
 use hybrid_core::ParamError;
 use hybrid_core::State;
@@ -386,25 +386,23 @@ fn trace(sc: &Scenario, stop: &AtomicBool) -> Result<Traced, Error> {
             trace_run::<N, _, _>(sc, &ctrl, at, self.1)
         }
     }
-    let at = |_: f64, x: &State<6>| controllers::space::position(x).into();
     match &sc.system {
         System::Plane(_) => with_law(sc, Trace(sc, stop)),
-        System::Space(s) => match &s.controller {
-            Controller3::PointMass(c) => trace_run::<6, _, _>(sc, c, at, stop),
-            Controller3::Unicycle(c) => trace_run::<6, _, _>(sc, c, at, stop),
-            Controller3::Des(d) => {
-                struct Des<'a>(&'a Scenario, &'a AtomicBool);
-                impl WithDes3Controller for Des<'_> {
-                    type Output = Result<Traced, Error>;
-                    fn call<const N: usize>(self, c: SpaceController<Des3Law<N>>) -> Self::Output {
-                        let at = |_: f64, x: &State<N>| controllers::space::position(x).into();
-                        trace_run::<N, _, _>(self.0, &c, at, self.1)
-                    }
+        System::Space(s) => {
+            struct Rerun<'a>(&'a Scenario, &'a AtomicBool);
+            impl WithSpaceController for Rerun<'_> {
+                type Output = Result<Traced, Error>;
+                fn call<const N: usize, L>(self, c: &SpaceController<L>) -> Self::Output
+                where
+                    L: SpaceLaw<N> + Sync,
+                    SpaceController<L>: Judged<N>,
+                {
+                    let at = |_: f64, x: &State<N>| controllers::space::position(x).into();
+                    trace_run::<N, _, _>(self.0, c, at, self.1)
                 }
-                d.with_controller(Des(sc, stop))
-                    .map_err(|e| param_error(sc, e))?
             }
-        },
+            (s.controller.with_controller(Rerun(sc, stop))).map_err(|e| param_error(sc, e))?
+        }
     }
 }
 
