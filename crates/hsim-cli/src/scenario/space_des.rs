@@ -73,10 +73,29 @@ fn size(v: &toml::Value, key: &str) -> Result<usize, ParamError> {
         .ok_or_else(|| ParamError::new(key, "must be a whole number >= 2"))
 }
 
-/// The recorded points and the key they came from: `data_points`, or else the grid of
+/// Where the recorded points came from.
+#[derive(Debug, Clone, Copy)]
+enum Source {
+    /// The list `data_points`.
+    Points,
+    /// The grid of this many points a side.
+    Grid(usize),
+}
+
+impl Source {
+    /// The key of `[controller]` that gave the points.
+    fn key(self) -> &'static str {
+        match self {
+            Source::Points => "data_points",
+            Source::Grid(_) => "grid_size",
+        }
+    }
+}
+
+/// The recorded points and where they came from: `data_points`, or else the grid of
 /// `grid_size` (default m + 1) points a side over the cube of half-width `grid_half_width`
 /// (default that of the cube inscribed in the ball) around its centre (10.17).
-fn data(p: &Des3Params, table: &toml::Table) -> Result<(Vec<Vec3>, &'static str), ParamError> {
+fn data(p: &Des3Params, table: &toml::Table) -> Result<(Vec<Vec3>, Source), ParamError> {
     let too_many = |key: &str, n: f64| {
         let m = format!("gives {n} recorded points; at most {MAX_DATA_POINTS}");
         ParamError::new(format!("controller.{key}"), m)
@@ -93,7 +112,7 @@ fn data(p: &Des3Params, table: &toml::Table) -> Result<(Vec<Vec3>, &'static str)
             .iter()
             .map(|z| point3(z, key).map(Vec3::from))
             .collect();
-        return Ok((points?, "data_points"));
+        return Ok((points?, Source::Points));
     }
     let n = match table.get("grid_size") {
         Some(v) => size(v, "controller.grid_size")?,
@@ -108,26 +127,25 @@ fn data(p: &Des3Params, table: &toml::Table) -> Result<(Vec<Vec3>, &'static str)
         None => p.default_grid_half_width(),
     };
     positive("controller.grid_half_width", half)?;
-    Ok((grid3(p.nav_center, half, n), "grid_size"))
+    Ok((grid3(p.nav_center, half, n), Source::Grid(n)))
 }
 
 /// The resolved gains: every key of the law with its value, the centre in space, and the data
 /// as given (the points) or as resolved (the grid's size and half-width).
-fn resolved(p: &Des3Params, table: &toml::Table, data: &[Vec3]) -> toml::Table {
+fn resolved(p: &Des3Params, table: &toml::Table, data: &[Vec3], source: Source) -> toml::Table {
     let mut t = toml::Table::try_from(p.plane).unwrap_or_default();
     t.retain(|k, _| k != "nav_center" && !listed(&IDLE_KEYS, k));
     let point = |v: &Vec3| toml::Value::Array(v.iter().map(|c| toml::Value::Float(*c)).collect());
     t.insert("nav_center".into(), point(&p.nav_center));
-    match table.get("data_points") {
-        Some(_) => {
+    match source {
+        Source::Points => {
             let points = data.iter().map(point).collect();
             t.insert("data_points".into(), toml::Value::Array(points));
         }
-        None => {
-            let n = (data.len() as f64).cbrt().round() as i64;
+        Source::Grid(n) => {
             let half = table.get("grid_half_width").cloned();
             let half = half.unwrap_or(toml::Value::Float(p.default_grid_half_width()));
-            t.insert("grid_size".into(), toml::Value::Integer(n));
+            t.insert("grid_size".into(), toml::Value::Integer(n as i64));
             t.insert("grid_half_width".into(), half);
         }
     }
@@ -158,11 +176,11 @@ pub(super) fn build(
     no_attitude(file)?;
     let table = &file.controller.gains;
     let params = gains(table)?;
-    let (data, key) = data(&params, table)?;
+    let (data, source) = data(&params, table)?;
     check_richness3(&params, &data)
-        .map_err(|e| ParamError::new(format!("controller.{key}"), e.to_string()))?;
+        .map_err(|e| ParamError::new(format!("controller.{}", source.key()), e.to_string()))?;
     let sim = sim_of(&file.integrator, file.t_final, None)?;
-    let c = common(&file.controller, resolved(&params, table, &data))?;
+    let c = common(&file.controller, resolved(&params, table, &data, source))?;
     let des = Des3 {
         params,
         data,
