@@ -149,28 +149,10 @@ impl Obstacle {
     /// path a segment; an orbit's or a path's course is taken as chords, each at most a
     /// quarter of the radius long (at most [`MAX_CHORDS`] a step).
     pub fn swept_clearance(&self, t0: f64, p0: &Vec2, t1: f64, p1: &Vec2) -> f64 {
-        let dt = t1 - t0;
-        let chords = match self.motion {
-            Motion::Static | Motion::Linear { .. } => 1,
-            // as usize saturates, and takes NaN to 0.
-            _ => ((4.0 * self.motion.speed() * dt / self.radius).ceil() as usize)
-                .clamp(1, MAX_CHORDS),
-        };
-        let relative = |k: usize| {
-            if k == chords {
-                return p1 - self.position(t1);
-            }
-            let f = k as f64 / chords as f64;
-            p0 + (p1 - p0) * f - self.position(t0 + dt * f)
-        };
-        let mut a = p0 - self.position(t0);
-        let mut nearest = f64::INFINITY;
-        for k in 1..=chords {
-            let b = relative(k);
-            nearest = nearest.min(distance_to_segment(&a, &b));
-            a = b;
-        }
-        nearest - self.radius
+        let straight = matches!(self.motion, Motion::Static | Motion::Linear { .. });
+        let chords = chords(straight, self.motion.speed(), t1 - t0, self.radius);
+        let center = |t: f64| self.position(t);
+        swept_clearance(self.radius, chords, center, (t0, p0), (t1, p1))
     }
 
     /// Whether the obstacle moves.
@@ -237,6 +219,46 @@ impl Body for Obstacle {
 
 /// Most chords of an orbit's or a path's course in one step of [`Obstacle::swept_clearance`].
 pub const MAX_CHORDS: usize = 256;
+
+/// How many chords a swept check takes of a centre's course at `speed` over a step `dt`
+/// (docs/model.md §7): one for a straight course, else each at most a quarter of the radius
+/// long, at most [`MAX_CHORDS`].
+pub(crate) fn chords(straight: bool, speed: f64, dt: f64, radius: f64) -> usize {
+    match straight {
+        true => 1,
+        // as usize saturates, and takes NaN to 0.
+        false => ((4.0 * speed * dt / radius).ceil() as usize).clamp(1, MAX_CHORDS),
+    }
+}
+
+/// The smallest clearance between two steps of a run, in the plane or in space (docs/model.md
+/// §7, §10.9): the vehicle moving straight from `p0` at `t0` to `p1` at `t1` and the centre
+/// along `center`, as the closest approach of their relative path to the centre, taken as
+/// `chords` segments of equal time.
+pub(crate) fn swept_clearance<const D: usize>(
+    radius: f64,
+    chords: usize,
+    center: impl Fn(f64) -> nalgebra::SVector<f64, D>,
+    (t0, p0): (f64, &nalgebra::SVector<f64, D>),
+    (t1, p1): (f64, &nalgebra::SVector<f64, D>),
+) -> f64 {
+    let dt = t1 - t0;
+    let relative = |k: usize| {
+        if k == chords {
+            return p1 - center(t1);
+        }
+        let f = k as f64 / chords as f64;
+        p0 + (p1 - p0) * f - center(t0 + dt * f)
+    };
+    let mut a = p0 - center(t0);
+    let mut nearest = f64::INFINITY;
+    for k in 1..=chords {
+        let b = relative(k);
+        nearest = nearest.min(distance_to_segment(&a, &b));
+        a = b;
+    }
+    nearest - radius
+}
 
 /// The distance from the origin to the segment from `a` to `b`, in the plane or in space.
 pub(crate) fn distance_to_segment<const D: usize>(

@@ -76,7 +76,7 @@ impl Tube {
     }
 }
 
-use crate::environment::{distance_to_segment, in_plane, Body};
+use crate::environment::{chords, in_plane, swept_clearance, Body};
 use hybrid_core::param::{non_negative, positive, ParamError};
 
 /// A point or vector of space.
@@ -167,29 +167,10 @@ impl Sphere {
     /// an orbit's is taken as chords, each at most a quarter of the radius long (at most
     /// [`crate::MAX_CHORDS`] a step), as in the plane.
     pub fn swept_clearance(&self, t0: f64, p0: &Vec3, t1: f64, p1: &Vec3) -> f64 {
-        let dt = t1 - t0;
-        let chords = match self.motion {
-            Motion3::Static | Motion3::Linear { .. } => 1,
-            // as usize saturates, and takes NaN to 0.
-            Motion3::Orbit { .. } => ((4.0 * self.motion.speed() * dt / self.radius).ceil()
-                as usize)
-                .clamp(1, crate::MAX_CHORDS),
-        };
-        let relative = |k: usize| {
-            if k == chords {
-                return p1 - self.center_at(t1);
-            }
-            let f = k as f64 / chords as f64;
-            p0 + (p1 - p0) * f - self.center_at(t0 + dt * f)
-        };
-        let mut a = p0 - self.center_at(t0);
-        let mut nearest = f64::INFINITY;
-        for k in 1..=chords {
-            let b = relative(k);
-            nearest = nearest.min(distance_to_segment(&a, &b));
-            a = b;
-        }
-        nearest - self.radius
+        let straight = matches!(self.motion, Motion3::Static | Motion3::Linear { .. });
+        let chords = chords(straight, self.motion.speed(), t1 - t0, self.radius);
+        let center = |t: f64| self.center_at(t);
+        swept_clearance(self.radius, chords, center, (t0, p0), (t1, p1))
     }
 }
 
