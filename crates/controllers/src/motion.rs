@@ -5,6 +5,7 @@
 use crate::environment::{in_plane, within_plane, MAX_POSITION};
 use crate::geometry::Vec2;
 use hybrid_core::param::{finite, non_negative, positive, ParamError};
+use nalgebra::SVector;
 
 /// The motion of an obstacle's centre r_i(t).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -141,31 +142,13 @@ impl Motion {
         match self {
             Motion::Static => Ok(()),
             Motion::Path(p) => p.validate(),
-            Motion::Linear { velocity, at } => {
-                finite("velocity", velocity.as_slice())?;
-                finite("at", &[*at])
-            }
+            Motion::Linear { velocity, at } => validate_linear(velocity.as_slice(), *at),
             Motion::Orbit {
                 center,
                 radius,
                 rate,
                 phase,
-            } => {
-                in_plane("center", center)?;
-                positive("radius", *radius)?;
-                let reach = center.abs().max() + radius;
-                if reach > MAX_POSITION {
-                    let m = format!(
-                        "{radius:?} round [{:?}, {:?}] reaches {reach:e} m from the origin along \
-                         an axis: at most {MAX_POSITION:e} m, so that distances keep their \
-                         precision",
-                        center[0], center[1]
-                    );
-                    return Err(ParamError::new("radius", m));
-                }
-                finite("rate", &[*rate])?;
-                finite("phase", &[*phase])
-            }
+            } => validate_orbit(center, *radius, *rate, *phase),
         }
     }
 
@@ -174,32 +157,14 @@ impl Motion {
     /// both ends of the run (a segment is farthest out at an end), an orbit's angle
     /// phi + w t and a path's arc length s + v t finite at its end (both are monotone in t).
     pub fn validate_until(&self, c0: Vec2, t_final: f64) -> Result<(), ParamError> {
-        let overflow = |field: &str, what: &str| {
-            let m = format!("makes {what} overflow by t = {t_final} s, the end of the run");
-            Err(ParamError::new(field, m))
-        };
         match self {
             Motion::Static => Ok(()),
-            Motion::Linear { .. } => {
-                for t in [0.0, t_final] {
-                    let p = self.position(c0, t);
-                    if !within_plane(&p) {
-                        let m = format!(
-                            "takes the centre to [{:?}, {:?}] at t = {t} s: it must stay within \
-                             {MAX_POSITION:e} m of the origin along each axis, so that \
-                             distances keep their precision",
-                            p[0], p[1]
-                        );
-                        return Err(ParamError::new("", m));
-                    }
-                }
-                Ok(())
-            }
+            Motion::Linear { .. } => linear_until(|t| self.position(c0, t), t_final),
             Motion::Orbit { rate, phase, .. } if !(phase + rate * t_final).is_finite() => {
-                overflow("rate", "the angle phase + rate t")
+                Err(overflow("rate", "the angle phase + rate t", t_final))
             }
             Motion::Path(p) if !(p.start + p.speed * t_final).is_finite() => {
-                overflow("speed", "the arc length start + speed t")
+                Err(overflow("speed", "the arc length start + speed t", t_final))
             }
             Motion::Orbit { .. } | Motion::Path(_) => Ok(()),
         }
@@ -252,6 +217,69 @@ impl Motion {
             Motion::Path(p) => p.speed,
         }
     }
+}
+
+/// A linear motion's own checks, in the plane (2.3) or in space (10.20): the velocity and the
+/// time t_c finite, each named by its field.
+pub(crate) fn validate_linear(velocity: &[f64], at: f64) -> Result<(), ParamError> {
+    finite("velocity", velocity)?;
+    finite("at", &[at])
+}
+
+/// An orbit's own checks, in the plane (2.4) or in space (10.21), where its circle is
+/// horizontal: the centre in range, R > 0, the whole circle within [`MAX_POSITION`] of the
+/// origin along each axis, the rate and the phase finite.
+pub(crate) fn validate_orbit<const D: usize>(
+    center: &SVector<f64, D>,
+    radius: f64,
+    rate: f64,
+    phase: f64,
+) -> Result<(), ParamError> {
+    in_plane("center", center)?;
+    positive("radius", radius)?;
+    let reach = center[0].abs().max(center[1].abs()) + radius;
+    if reach > MAX_POSITION {
+        let m = format!(
+            "{radius:?} round {} reaches {reach:e} m from the origin along an axis: at most \
+             {MAX_POSITION:e} m, so that distances keep their precision",
+            coordinates(center)
+        );
+        return Err(ParamError::new("radius", m));
+    }
+    finite("rate", &[rate])?;
+    finite("phase", &[phase])
+}
+
+/// A linear motion's centre, `position` at t, within [`MAX_POSITION`] of the origin along each
+/// axis over a run from 0 to `t_final`: at both ends (a segment is farthest out at an end).
+pub(crate) fn linear_until<const D: usize>(
+    position: impl Fn(f64) -> SVector<f64, D>,
+    t_final: f64,
+) -> Result<(), ParamError> {
+    for t in [0.0, t_final] {
+        let p = position(t);
+        if !within_plane(&p) {
+            let m = format!(
+                "takes the centre to {} at t = {t} s: it must stay within {MAX_POSITION:e} m of \
+                 the origin along each axis, so that distances keep their precision",
+                coordinates(&p)
+            );
+            return Err(ParamError::new("", m));
+        }
+    }
+    Ok(())
+}
+
+/// The error of an angle or arc length, `what`, that is no longer finite at `t_final`.
+pub(crate) fn overflow(field: &str, what: &str, t_final: f64) -> ParamError {
+    let m = format!("makes {what} overflow by t = {t_final} s, the end of the run");
+    ParamError::new(field, m)
+}
+
+/// A point as `[x, y]` or `[x, y, z]`, each coordinate as Debug writes it.
+fn coordinates<const D: usize>(p: &SVector<f64, D>) -> String {
+    let c: Vec<String> = p.iter().map(|c| format!("{c:?}")).collect();
+    format!("[{}]", c.join(", "))
 }
 
 /// The `motion` table of an obstacle in a scenario file, as written.

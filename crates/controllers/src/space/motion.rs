@@ -3,8 +3,8 @@
 //! the flow map in space stay functions of (t, x, d), as in the plane (§2.1).
 
 use super::Vec3;
-use crate::environment::{in_plane, within_plane, MAX_POSITION};
-use hybrid_core::param::{finite, positive, ParamError};
+use crate::motion::{linear_until, overflow, validate_linear, validate_orbit};
+use hybrid_core::param::ParamError;
 
 /// The motion of a sphere's centre r_i(t).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -40,31 +40,13 @@ impl Motion3 {
     pub fn validate(&self) -> Result<(), ParamError> {
         match self {
             Motion3::Static => Ok(()),
-            Motion3::Linear { velocity, at } => {
-                finite("velocity", velocity.as_slice())?;
-                finite("at", &[*at])
-            }
+            Motion3::Linear { velocity, at } => validate_linear(velocity.as_slice(), *at),
             Motion3::Orbit {
                 center,
                 radius,
                 rate,
                 phase,
-            } => {
-                in_plane("center", center)?;
-                positive("radius", *radius)?;
-                let reach = center[0].abs().max(center[1].abs()) + radius;
-                if reach > MAX_POSITION {
-                    let m = format!(
-                        "{radius:?} round [{:?}, {:?}, {:?}] reaches {reach:e} m from the origin \
-                         along an axis: at most {MAX_POSITION:e} m, so that distances keep their \
-                         precision",
-                        center[0], center[1], center[2]
-                    );
-                    return Err(ParamError::new("radius", m));
-                }
-                finite("rate", &[*rate])?;
-                finite("phase", &[*phase])
-            }
+            } => validate_orbit(center, *radius, *rate, *phase),
         }
     }
 
@@ -75,26 +57,9 @@ impl Motion3 {
     pub fn validate_until(&self, c0: Vec3, t_final: f64) -> Result<(), ParamError> {
         match self {
             Motion3::Static => Ok(()),
-            Motion3::Linear { .. } => {
-                for t in [0.0, t_final] {
-                    let p = self.position(c0, t);
-                    if !within_plane(&p) {
-                        let m = format!(
-                            "takes the centre to [{:?}, {:?}, {:?}] at t = {t} s: it must stay \
-                             within {MAX_POSITION:e} m of the origin along each axis, so that \
-                             distances keep their precision",
-                            p[0], p[1], p[2]
-                        );
-                        return Err(ParamError::new("", m));
-                    }
-                }
-                Ok(())
-            }
+            Motion3::Linear { .. } => linear_until(|t| self.position(c0, t), t_final),
             Motion3::Orbit { rate, phase, .. } if !(phase + rate * t_final).is_finite() => {
-                let m = format!(
-                    "makes the angle phase + rate t overflow by t = {t_final} s, the end of the run"
-                );
-                Err(ParamError::new("rate", m))
+                Err(overflow("rate", "the angle phase + rate t", t_final))
             }
             Motion3::Orbit { .. } => Ok(()),
         }
