@@ -16,12 +16,45 @@ use crate::geometry::{State, Vec2};
 use crate::{FlowLaw, Logic, Mode, ObstacleId, Setting};
 use hybrid_core::param::ParamError;
 
-/// The recorded-data term for one logic state (q, r): M = sum_k Psi(z_k) b(z_k)^T (n x n,
-/// row-major) and v = sum_k Psi(z_k) y_k, over the points where y_k is finite.
-#[derive(Debug, Clone)]
-struct DataTerm {
+/// The recorded-data term of (6.5), in the plane for one logic state (q, r) and in space
+/// (10.14): M = sum_k Psi(z_k) b(z_k)^T (n x n, row-major) and v = sum_k Psi(z_k) y_k, over the
+/// points where y_k is finite, summed in the data's order.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct DataTerm {
     m: Vec<f64>,
     v: Vec<f64>,
+}
+
+impl DataTerm {
+    /// No points yet, at n weights.
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            m: vec![0.0; n * n],
+            v: vec![0.0; n],
+        }
+    }
+
+    /// Adds the point whose n basis values are `b` and whose reading is `y`.
+    pub(crate) fn add(&mut self, b: &[f64], y: f64) {
+        let n = self.v.len();
+        let scale = psi_factor(b);
+        for (i, row) in self.m.chunks_exact_mut(n).enumerate() {
+            let psi = b[i] * scale;
+            self.v[i] += psi * y;
+            for (mij, bj) in row.iter_mut().zip(b) {
+                *mij += psi * bj;
+            }
+        }
+    }
+
+    /// (M w - v)_i, the data's pull on the weight w_i.
+    #[inline(always)]
+    pub(crate) fn residual(&self, i: usize, w: &[f64]) -> f64 {
+        let n = self.v.len();
+        let row = &self.m[i * n..(i + 1) * n];
+        let mw: f64 = row.iter().zip(w).map(|(a, b)| a * b).sum();
+        mw - self.v[i]
+    }
 }
 
 /// The DES law over a continuous state (z1, z2, w_1 .. w_n), N = 2 + n.
@@ -176,8 +209,7 @@ impl<const N: usize> DesLaw<N> {
             stored,
             c: setting.sensor.c0,
         };
-        let mut m = vec![0.0; n * n];
-        let mut v = vec![0.0; n];
+        let mut term = DataTerm::new(n);
         let mut b = [0.0; MAX_WEIGHTS];
         for z in &self.data {
             let y = match self.params.barrier {
@@ -188,16 +220,9 @@ impl<const N: usize> DesLaw<N> {
                 continue;
             }
             self.basis(z, &mut b);
-            let scale = psi_factor(&b[..n]);
-            for i in 0..n {
-                let psi = b[i] * scale;
-                v[i] += psi * y;
-                for j in 0..n {
-                    m[i * n + j] += psi * b[j];
-                }
-            }
+            term.add(&b[..n], y);
         }
-        DataTerm { m, v }
+        term
     }
 
     fn term_for(&self, logic: &Logic) -> &DataTerm {
@@ -237,7 +262,7 @@ impl<const N: usize> DesLaw<N> {
 
 /// The factor of Psi(v) = b(v) / (1 + b(v)^T b(v))^2 (docs/model.md §6.3, (6.6)) for the basis
 /// values `b`.
-fn psi_factor(b: &[f64]) -> f64 {
+pub(crate) fn psi_factor(b: &[f64]) -> f64 {
     let bb: f64 = b.iter().map(|x| x * x).sum();
     1.0 / ((1.0 + bb) * (1.0 + bb))
 }
@@ -274,10 +299,8 @@ impl<const N: usize> FlowLaw<N> for DesLaw<N> {
         let term = self.term_for(logic);
         let mut dx = State::<N>::zeros();
         for i in 0..n {
-            let row = &term.m[i * n..(i + 1) * n];
-            let mw: f64 = row.iter().zip(w).map(|(a, b)| a * b).sum();
-            dx[2 + i] =
-                -p.gamma * (p.alpha1 * b[i] * psi_scale * err + p.alpha2 * (mw - term.v[i]));
+            let now = p.alpha1 * b[i] * psi_scale * err;
+            dx[2 + i] = -p.gamma * (now + p.alpha2 * term.residual(i, w));
         }
         let mut grad = self.gradient(&z, w);
         if known {

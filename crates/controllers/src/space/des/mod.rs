@@ -11,19 +11,11 @@ pub use params::{
 
 use super::controller::position;
 use super::{Setting3, SpaceController, SpaceLaw, Vec3};
-use crate::des::WEIGHT_NAMES;
+use crate::des::{psi_factor, DataTerm, WEIGHT_NAMES};
 use crate::geometry::State;
 use crate::{DesError, Logic};
 use hybrid_core::param::ParamError;
 use hybrid_core::{ByLane, LaneFlow, Real};
-
-/// The recorded-data term (10.14): M = sum_k Psi(z_k) b(z_k)^T (n x n, row-major) and
-/// v = sum_k Psi(z_k) y_k, over the points where y_k is finite.
-#[derive(Debug, Clone)]
-struct DataTerm3 {
-    m: Vec<f64>,
-    v: Vec<f64>,
-}
 
 /// The DES law in space over the continuous state (z1, z2, z3, w_1 .. w_n), N = 3 + n
 /// (docs/model.md §10.8):
@@ -42,7 +34,7 @@ pub struct Des3Law<const N: usize> {
     scale: f64,
     exps: Vec<[usize; 3]>,
     data: Vec<Vec3>,
-    term: DataTerm3,
+    term: DataTerm,
 }
 
 /// Something to do with a DES law in space, whatever state dimension N = 3 + n its order needs:
@@ -91,10 +83,7 @@ impl<const N: usize> Des3Law<N> {
             scale: params.scale(),
             exps: exponents3(params.order()),
             data,
-            term: DataTerm3 {
-                m: Vec::new(),
-                v: Vec::new(),
-            },
+            term: DataTerm::default(),
         };
         law.term = law.data_term(setting);
         Ok(law)
@@ -174,9 +163,9 @@ impl<const N: usize> Des3Law<N> {
     }
 
     /// M and v of (10.14) over the recorded points, y_k = J(z_k), summed in the data's order.
-    fn data_term(&self, setting: &Setting3) -> DataTerm3 {
+    fn data_term(&self, setting: &Setting3) -> DataTerm {
         let n = self.weights();
-        let (mut m, mut v) = (vec![0.0; n * n], vec![0.0; n]);
+        let mut term = DataTerm::new(n);
         let mut b = [0.0; MAX_WEIGHTS3];
         for z in &self.data {
             let y = setting.signal.value(z);
@@ -184,16 +173,9 @@ impl<const N: usize> Des3Law<N> {
                 continue;
             }
             self.basis(z, &mut b);
-            let scale = psi_factor(&b[..n]);
-            for i in 0..n {
-                let psi = b[i] * scale;
-                v[i] += psi * y;
-                for j in 0..n {
-                    m[i * n + j] += psi * b[j];
-                }
-            }
+            term.add(&b[..n], y);
         }
-        DataTerm3 { m, v }
+        term
     }
 
     /// dw/dt of (10.14) into `dx[3..]`, at the basis values `b` and the weights `w`.
@@ -203,18 +185,10 @@ impl<const N: usize> Des3Law<N> {
         let psi_scale = psi_factor(b);
         let err: f64 = b.iter().zip(w).map(|(bi, wi)| bi * wi).sum::<f64>() - y;
         for i in 0..n {
-            let row = &self.term.m[i * n..(i + 1) * n];
-            let mw: f64 = row.iter().zip(w).map(|(a, b)| a * b).sum();
             let now = p.alpha1 * b[i] * psi_scale * err;
-            dx[3 + i] = -p.gamma * (now + p.alpha2 * (mw - self.term.v[i]));
+            dx[3 + i] = -p.gamma * (now + p.alpha2 * self.term.residual(i, w));
         }
     }
-}
-
-/// The factor of Psi(v) = b(v) / (1 + b(v)^T b(v))^2 (6.6) for the basis values `b`.
-fn psi_factor(b: &[f64]) -> f64 {
-    let bb: f64 = b.iter().map(|x| x * x).sum();
-    1.0 / ((1.0 + bb) * (1.0 + bb))
 }
 
 impl<const N: usize> SpaceLaw<N> for Des3Law<N> {
