@@ -241,23 +241,47 @@ pub(super) fn overlay<P: Serialize + DeserializeOwned>(
     })
 }
 
+/// What `[controller]` gives beside the gains, in the plane and in space: the initial mode, the
+/// localization of its kind, and the table resolved.
+pub(super) struct Common {
+    pub q0: Mode,
+    pub localization: Localization,
+    pub resolved: ControllerTable,
+}
+
+/// The initial mode and the localization of `[controller]`'s kind (smooth for `smooth_esc`,
+/// hybrid otherwise), and the table resolved with `gains`, the law's every key.
+pub(super) fn common(table: &ControllerTable, gains: toml::Table) -> Result<Common, ParamError> {
+    let kind = table.kind.unwrap_or_default();
+    let q0 = Mode::from_number(table.q0.unwrap_or(1)).map_err(within)?;
+    let localization = match kind {
+        ControllerKind::SmoothEsc => Localization::Smooth,
+        _ => Localization::Hybrid,
+    };
+    let resolved = ControllerTable {
+        kind: Some(kind),
+        q0: Some(q0.number()),
+        gains,
+    };
+    Ok(Common {
+        q0,
+        localization,
+        resolved,
+    })
+}
+
 impl Gains {
     /// Reads the table for `vehicle`; keys of another law are errors.
     pub fn parse(vehicle: VehicleKind, table: &ControllerTable) -> Result<Self, ParamError> {
         let kind = table.kind.unwrap_or_default();
-        let q0 = Mode::from_number(table.q0.unwrap_or(1)).map_err(within)?;
         check_keys(vehicle, kind, &table.gains)?;
         let params = Params::parse(vehicle, kind, &table.gains)?;
         params.validate().map_err(within)?;
-        let localization = match kind {
-            ControllerKind::SmoothEsc => Localization::Smooth,
-            _ => Localization::Hybrid,
-        };
-        let resolved = ControllerTable {
-            kind: Some(kind),
-            q0: Some(q0.number()),
-            gains: params.table(),
-        };
+        let Common {
+            q0,
+            localization,
+            resolved,
+        } = common(table, params.table())?;
         Ok(Self {
             q0,
             localization,

@@ -4,7 +4,7 @@
 //! spheres and the tube perturbation have their own, built into the library's types, which
 //! check them.
 
-use super::controller::{fields_of, overlay, Gains};
+use super::controller::{common, fields_of, overlay, Common, Gains};
 use super::file::{ControllerKind, ControllerTable, IntegratorTable, LogSpec, VehicleKind};
 use controllers::space::{
     with_des3_law, Des3Law, Des3Params, Field3, Motion3, Motion3Table, PointMass3Esc,
@@ -454,34 +454,6 @@ fn point_mass_gains(table: &ControllerTable) -> Result<(Gains, f64), ParamError>
             .ok_or_else(|| ParamError::new("controller.a_z", "must be a number"))?,
     };
     Ok((gains, a_z))
-}
-
-/// What `[controller]` gives beside the gains: the initial mode, the localization of its
-/// kind, and the table resolved.
-pub(super) struct Common {
-    pub q0: Mode,
-    pub localization: Localization,
-    pub resolved: ControllerTable,
-}
-
-/// The initial mode and the localization of `[controller]`'s kind, and the table with `gains`.
-pub(super) fn common(table: &ControllerTable, gains: toml::Table) -> Result<Common, ParamError> {
-    let kind = table.kind.unwrap_or_default();
-    let q0 = Mode::from_number(table.q0.unwrap_or(1)).map_err(|e| e.within("controller"))?;
-    let localization = match kind {
-        ControllerKind::SmoothEsc => Localization::Smooth,
-        _ => Localization::Hybrid,
-    };
-    let resolved = ControllerTable {
-        kind: Some(kind),
-        q0: Some(q0.number()),
-        gains,
-    };
-    Ok(Common {
-        q0,
-        localization,
-        resolved,
-    })
 }
 
 /// The unicycle's gains (docs/model.md §10.7): the keys of [`Unicycle3Params`].

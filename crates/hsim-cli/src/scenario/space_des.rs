@@ -2,11 +2,9 @@
 //! docs/model.md §10.8): the plane's DES keys that apply, the centre of the navigation ball in
 //! space, and the recorded data, each checked by the library's own types.
 
-use super::controller::{fields_of, overlay, MAX_DATA_POINTS};
+use super::controller::{common, fields_of, overlay, MAX_DATA_POINTS};
 use super::file::{ControllerTable, IntegratorTable};
-use super::space::{
-    common, no_attitude, setting, Controller3, Des3, SpaceFile, WithSpaceController,
-};
+use super::space::{no_attitude, setting, Controller3, Des3, SpaceFile, WithSpaceController};
 use controllers::space::des::{check_richness3, grid3};
 use controllers::space::{Des3Params, SpaceController, SpaceLaw, Vec3};
 use controllers::{DesParams, Judged, ParamError};
