@@ -38,3 +38,41 @@ fn the_reference_stops_where_the_engine_does() {
     }
     assert_eq!(reference_point_mass(100.5 * h, STEPS_PER_PERIOD).steps, 101);
 }
+
+#[test]
+fn the_space_bench_times_every_law_in_the_plane_and_in_space() {
+    let out_dir = std::env::temp_dir().join(format!("hsim-bench-space-{}", std::process::id()));
+    let opts = hsim::bench::BenchOptions {
+        reps: 1,
+        quick: true,
+        out: out_dir.clone(),
+        lockstep_only: false,
+        fields_only: false,
+        space_only: true,
+    };
+    let mut text = Vec::new();
+    hsim::bench::bench(&opts, &mut text).unwrap();
+    let text = String::from_utf8(text).unwrap();
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let rows = [
+        "point mass, plane (discs)",
+        "point mass, space (spheres)",
+        "unicycle, plane (6.3)",
+        "unicycle (10.8), restricted to a plane",
+        "unicycle (10.8), space (spheres)",
+        "DES (6.4), plane (discs), 6 weights",
+        "DES (10.13), space (spheres), 10 weights",
+    ];
+    for name in rows {
+        let line = (text.lines().find(|l| l.starts_with(name)))
+            .unwrap_or_else(|| panic!("no row {name:?} in\n{text}"));
+        let ns: f64 = line[name.len()..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(ns.is_finite() && ns > 0.0, "{line}");
+    }
+    assert!(text.contains("DES per weight: plane "), "{text}");
+}

@@ -1,13 +1,16 @@
-//! The cost of a step in space (docs/model.md §10) against a step in the plane: the point mass
-//! and the unicycle past the thesis's two obstacles, in the plane and lifted off it (§10.6),
-//! through the library's runs, interleaved in the same repetitions.
+//! The cost of a step in space (docs/model.md §10) against a step in the plane: the point mass,
+//! the unicycle and DES past the thesis's two obstacles, in the plane and lifted off it
+//! (§10.6), through the library's runs, interleaved in the same repetitions.
 
 use super::{median, BenchOptions};
 use crate::{outln, Error};
 use controllers::space::{
-    PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Unicycle3Esc, Unicycle3Params, Vec3,
+    Des3Law, Des3Params, PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Unicycle3Esc,
+    Unicycle3Params, Vec3,
 };
-use controllers::{run, HybridController, Judged, Mode, Obstacle, OutcomeParams, PointMassEsc};
+use controllers::{
+    run, DesLaw, DesParams, HybridController, Judged, Mode, Obstacle, OutcomeParams, PointMassEsc,
+};
 use controllers::{Setting, Signal, Vec2};
 use controllers::{UnicycleEsc, DEFAULT_HEADING};
 use hybrid_core::{Integrator, SimConfig};
@@ -84,6 +87,23 @@ fn unicycles(sim: &SimConfig) -> Result<Unicycles, hybrid_core::ParamError> {
     })
 }
 
+/// DES of order 2 with the plane's default gains and data (docs/model.md §6.3: 6 weights, a
+/// 3 x 3 grid) and in space (§10.8: 10 weights, a 3 x 3 x 3 grid), as the shipped
+/// `des_quadratic_two_obstacles` and `des3_two_spheres` run them.
+type DesPair = (HybridController<DesLaw<8>>, SpaceController<Des3Law<13>>);
+
+fn des_pair() -> Result<DesPair, hybrid_core::ParamError> {
+    let des = |e: controllers::DesError| hybrid_core::ParamError::new("des", e.to_string());
+    let (s2, s3) = settings();
+    let p2 = DesParams::default();
+    let law = DesLaw::<8>::new(p2, p2.default_grid(), &s2).map_err(des)?;
+    let c2 = HybridController::new(law, s2, START, Mode::Below)?;
+    let p3 = Des3Params::default();
+    let law = Des3Law::<13>::new(p3, p3.default_grid(), &s3).map_err(des)?;
+    let c3 = SpaceController::new(law, s3, START3, Mode::Below)?;
+    Ok((c2, c3))
+}
+
 /// ns per step of one run of `ctrl` under `sim`.
 fn ns_per_step<const N: usize, S: Judged<N>>(
     ctrl: &S,
@@ -97,7 +117,9 @@ fn ns_per_step<const N: usize, S: Judged<N>>(
 /// ns per step of each run, in the plane and in space, and their ratios, for the point mass
 /// (600 s runs at its RK4 step) and the unicycles (300 s at the 3-D unicycle's step, the same
 /// for all three): the unicycle in space against the plane's and against its own restriction
-/// to a plane, the same law in two dimensions; a tenth of that with `--quick`.
+/// to a plane, the same law in two dimensions; DES (120 s at RK4's h = 1 ms, in place of the
+/// shipped files' dopri5, so that both take the same steps) per step and per weight; a tenth of
+/// that with `--quick`.
 pub(super) fn figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) -> Result<(), Error> {
     let invalid = |e: hybrid_core::ParamError| Error::invalid("bench", 0, &e.field, e.reason);
     let h = std::f64::consts::TAU / 1000.0 / 32.0;
@@ -106,20 +128,25 @@ pub(super) fn figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) ->
     let h = std::f64::consts::TAU / 2000.0 / 32.0;
     let sim_u = SimConfig::new(300.0 * t_scale, Integrator::Rk4 { h });
     let u = unicycles(&sim_u).map_err(invalid)?;
-    let mut t: [Vec<f64>; 5] = Default::default();
+    let sim_d = SimConfig::new(120.0 * t_scale, Integrator::Rk4 { h: 1e-3 });
+    let (d2, d3) = des_pair().map_err(invalid)?;
+    let mut t: [Vec<f64>; 7] = Default::default();
     for _ in 0..opts.reps() {
         t[0].push(ns_per_step::<4, _>(&p2, &sim).map_err(invalid)?);
         t[1].push(ns_per_step::<6, _>(&p3, &sim).map_err(invalid)?);
         t[2].push(ns_per_step::<4, _>(&u.plane, &sim_u).map_err(invalid)?);
         t[3].push(ns_per_step::<6, _>(&u.restricted, &sim_u).map_err(invalid)?);
         t[4].push(ns_per_step::<6, _>(&u.space, &sim_u).map_err(invalid)?);
+        t[5].push(ns_per_step::<8, _>(&d2, &sim_d).map_err(invalid)?);
+        t[6].push(ns_per_step::<13, _>(&d3, &sim_d).map_err(invalid)?);
     }
-    let [a, b, c, r, d] = t.map(|mut v| median(&mut v));
+    let [a, b, c, r, d, e, f] = t.map(|mut v| median(&mut v));
     outln!(
         out,
-        "space, past two obstacles, one run at a time (point mass {} s, unicycle {} s):",
+        "space, past two obstacles, one run at a time (point mass {} s, unicycle {} s, DES {} s):",
         sim.t_final,
-        sim_u.t_final
+        sim_u.t_final,
+        sim_d.t_final
     )?;
     let head = ("run", "ns/step", "x plane", "x restricted");
     outln!(
@@ -146,11 +173,24 @@ pub(super) fn figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) ->
             Some(d / c),
             Some(d / r),
         ),
+        ("DES (6.4), plane (discs), 6 weights", e, Some(1.0), None),
+        (
+            "DES (10.13), space (spheres), 10 weights",
+            f,
+            Some(f / e),
+            None,
+        ),
     ];
     let ratio = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.3}"));
     for (name, ns, x, y) in rows {
         let (x, y) = (ratio(x), ratio(y));
         outln!(out, "{name:<40} {ns:>9.1} {x:>9} {y:>13}")?;
     }
+    let (w2, w3) = (e / 6.0, f / 10.0);
+    outln!(
+        out,
+        "DES per weight: plane {w2:.1} ns, space {w3:.1} ns, x plane {:.3}",
+        w3 / w2
+    )?;
     Ok(())
 }
