@@ -4,12 +4,14 @@
 
 use super::{median, BenchOptions};
 use crate::{outln, Error};
+use controllers::space::des::weights_for_order3;
 use controllers::space::{
     Des3Law, Des3Params, PointMass3Esc, Setting3, Signal3, SpaceController, Sphere, Unicycle3Esc,
     Unicycle3Params, Vec3,
 };
 use controllers::{
-    run, DesLaw, DesParams, HybridController, Judged, Mode, Obstacle, OutcomeParams, PointMassEsc,
+    run, weights_for_order, DesLaw, DesParams, HybridController, Judged, Mode, Obstacle,
+    OutcomeParams, PointMassEsc,
 };
 use controllers::{Setting, Signal, Vec2};
 use controllers::{UnicycleEsc, DEFAULT_HEADING};
@@ -130,6 +132,12 @@ pub(super) fn figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) ->
     let u = unicycles(&sim_u).map_err(invalid)?;
     let sim_d = SimConfig::new(120.0 * t_scale, Integrator::Rk4 { h: 1e-3 });
     let (d2, d3) = des_pair().map_err(invalid)?;
+    let n2 = weights_for_order(DesParams::default().order);
+    let n3 = weights_for_order3(Des3Params::default().order());
+    let (des2, des3) = (
+        format!("DES (6.4), plane (discs), {n2} weights"),
+        format!("DES (10.13), space (spheres), {n3} weights"),
+    );
     let mut t: [Vec<f64>; 7] = Default::default();
     for _ in 0..opts.reps() {
         t[0].push(ns_per_step::<4, _>(&p2, &sim).map_err(invalid)?);
@@ -173,20 +181,15 @@ pub(super) fn figures(opts: &BenchOptions, t_scale: f64, out: &mut dyn Write) ->
             Some(d / c),
             Some(d / r),
         ),
-        ("DES (6.4), plane (discs), 6 weights", e, Some(1.0), None),
-        (
-            "DES (10.13), space (spheres), 10 weights",
-            f,
-            Some(f / e),
-            None,
-        ),
+        (des2.as_str(), e, Some(1.0), None),
+        (des3.as_str(), f, Some(f / e), None),
     ];
     let ratio = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.3}"));
     for (name, ns, x, y) in rows {
         let (x, y) = (ratio(x), ratio(y));
         outln!(out, "{name:<40} {ns:>9.1} {x:>9} {y:>13}")?;
     }
-    let (w2, w3) = (e / 6.0, f / 10.0);
+    let (w2, w3) = (e / n2 as f64, f / n3 as f64);
     outln!(
         out,
         "DES per weight: plane {w2:.1} ns, space {w3:.1} ns, x plane {:.3}",
